@@ -1,0 +1,6 @@
+//! Dynamics (paper §3–4, MODEL §5–6): energies, Lagrange's equations by automatic
+//! differentiation, and the 42-equation Newton–Euler reaction solve.
+
+pub mod energy;
+pub mod lagrange;
+pub mod newton_euler;

@@ -1,0 +1,1 @@
+//! Friction in all nine joints (paper §5, MODEL §7).

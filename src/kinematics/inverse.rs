@@ -1,0 +1,289 @@
+//! Inverse kinematics and body motion: (X, Ẋ, Ẍ) => legs, Jacobian, every body's motion.
+//!
+//! Paper eqs (4)–(7) (closed form), generalised to geometry given as data:
+//! S_n = O2 + R_p s_n, d_n = S_n − R_n, ρ_n = |d_n|, u_n = d_n/ρ_n, q_n = ρ_n − L_n.
+//! J_q row n = u_nᵀ ∂S_n/∂X; q̈ = J_q Ẍ + J̇_q Ẋ.
+
+use super::{axis, platform_rotation, rot_y, BodyMotion, Pose, State};
+use crate::model::Robot;
+use nalgebra::{Matrix3, Vector3};
+
+/// Kinematics of one leg at a state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegKinematics {
+    /// Ball centre S_n in the fixed frame, m.
+    pub s: Vector3<f64>,
+    /// S_n relative to O2 in fixed-frame components, r_n = R_p s_n, m.
+    pub r: Vector3<f64>,
+    /// ∂S_n/∂X (columns x, z, θ), m/m, m/m, m/rad.
+    pub js: Matrix3<f64>,
+    /// Ball-centre velocity Ṡ_n, m/s.
+    pub s_vel: Vector3<f64>,
+    /// Ball-centre acceleration S̈_n, m/s².
+    pub s_acc: Vector3<f64>,
+    /// Leg vector d_n = S_n − R_n, m.
+    pub d: Vector3<f64>,
+    /// Leg length ρ_n, m.
+    pub rho: f64,
+    /// Unit leg direction u_n = (cos φ_n, 0, sin φ_n).
+    pub u: Vector3<f64>,
+    /// Leg angle φ_n from the fixed x axis, rad.
+    pub phi: f64,
+    /// Drive input q_n = ρ_n − L_n and its rates, m, m/s, m/s².
+    pub q: f64,
+    /// q̇_n = ρ̇_n, m/s.
+    pub qd: f64,
+    /// q̈_n = ρ̈_n, m/s².
+    pub qdd: f64,
+    /// φ̇_n, rad/s (ω_leg = −φ̇_n ŷ).
+    pub phid: f64,
+    /// φ̈_n, rad/s².
+    pub phidd: f64,
+    /// Base cylinder motion (COM at R_n + p u_n).
+    pub base: BodyMotion,
+    /// Rod motion (COM at S_n − m u_n).
+    pub rod: BodyMotion,
+}
+
+/// Kinematics of the whole robot at a state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kinematics {
+    /// The state this was computed at.
+    pub state: State,
+    /// O2 in the fixed frame, m.
+    pub o2: Vector3<f64>,
+    /// Platform motion (COM, rotation R_y(π/2 − θ), ω = −θ̇ ŷ).
+    pub platform: BodyMotion,
+    /// Per-leg kinematics.
+    pub legs: [LegKinematics; 3],
+    /// J_q = ∂q/∂X (rows legs, columns x, z, θ).
+    pub jq: Matrix3<f64>,
+    /// J̇_q Ẋ, m/s².
+    pub jqd_xd: Vector3<f64>,
+}
+
+/// X => ρ_n (m) for the three legs, paper eq. (7) before subtracting L_n.
+pub fn leg_lengths(robot: &Robot, pose: Pose) -> [f64; 3] {
+    let g = &robot.geometry;
+    let o2 = Vector3::new(pose.x, g.platform_y(), pose.z);
+    let rp = platform_rotation(pose.theta);
+    std::array::from_fn(|n| (o2 + rp * g.platform_joints[n] - g.base_joints[n]).norm())
+}
+
+/// Rigid-body motion of a point fixed on a body: v = v_o + ω × r, a = a_o + α × r + ω × (ω × r).
+fn point_motion(
+    v_o: &Vector3<f64>,
+    a_o: &Vector3<f64>,
+    omega: &Vector3<f64>,
+    alpha: &Vector3<f64>,
+    r: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let w_r = omega.cross(r);
+    (v_o + w_r, a_o + alpha.cross(r) + omega.cross(&w_r))
+}
+
+/// (X, Ẋ, Ẍ) => every leg's ρ, u, φ and rates, J_q, J̇_qẊ and every body's motion.
+///
+/// Does not check reachability (ρ_n > 0); see [`crate::statics::singularity`] for type-I checks.
+pub fn inverse_kinematics(robot: &Robot, state: &State) -> Kinematics {
+    let g = &robot.geometry;
+    let (x, xd, xdd) = (state.pos, state.vel, state.acc);
+    let y = axis();
+    let o2 = Vector3::new(x[0], g.platform_y(), x[1]);
+    let rp = platform_rotation(x[2]);
+    let v_o2 = Vector3::new(xd[0], 0.0, xd[1]);
+    let a_o2 = Vector3::new(xdd[0], 0.0, xdd[1]);
+    let w_p = -xd[2] * y;
+    let al_p = -xdd[2] * y;
+    let rc = rp * robot.platform.com;
+    let (pv, pa) = point_motion(&v_o2, &a_o2, &w_p, &al_p, &rc);
+    let platform = BodyMotion {
+        pos: o2 + rc,
+        vel: pv,
+        acc: pa,
+        rot: rp,
+        omega: w_p,
+        alpha: al_p,
+    };
+    let mut jq = Matrix3::zeros();
+    let mut jqd_xd = Vector3::zeros();
+    let legs = std::array::from_fn(|n| {
+        let r = rp * g.platform_joints[n];
+        let s = o2 + r;
+        let mut js = Matrix3::zeros();
+        js[(0, 0)] = 1.0;
+        js[(2, 1)] = 1.0;
+        js.set_column(2, &(-y.cross(&r)));
+        let (s_vel, s_acc) = point_motion(&v_o2, &a_o2, &w_p, &al_p, &r);
+        let d = s - g.base_joints[n];
+        let rho = d.norm();
+        let u = d / rho;
+        let phi = d.z.atan2(d.x);
+        let qd = u.dot(&s_vel);
+        // ρ̈ = u·d̈ + (|ḋ|² − ρ̇²)/ρ
+        let transverse = (s_vel.norm_squared() - qd * qd) / rho;
+        let qdd = u.dot(&s_acc) + transverse;
+        let row = u.transpose() * js;
+        jq.set_row(n, &row);
+        // J̇_q Ẋ = q̈ − J_q Ẍ: the velocity-product part of u·S̈ plus the transverse term.
+        jqd_xd[n] = u.dot(&w_p.cross(&w_p.cross(&r))) + transverse;
+        // ω_leg = u × ḋ / ρ,  α_leg = (u × d̈ − 2 ρ̇ ω_leg)/ρ (both along ŷ)
+        let w_l = u.cross(&s_vel) / rho;
+        let al_l = (u.cross(&s_acc) - 2.0 * qd * w_l) / rho;
+        let phid = -w_l.dot(&y);
+        let phidd = -al_l.dot(&y);
+        let rot = rot_y(std::f64::consts::FRAC_PI_2 - phi);
+        // Base COM: R + p u (a point of the base at p u from R, R fixed).
+        let p = robot.base.com_offset;
+        let zero = Vector3::zeros();
+        let (bv, ba) = point_motion(&zero, &zero, &w_l, &al_l, &(p * u));
+        let base = BodyMotion {
+            pos: g.base_joints[n] + p * u,
+            vel: bv,
+            acc: ba,
+            rot,
+            omega: w_l,
+            alpha: al_l,
+        };
+        // Rod COM: S − m u. The rod slides along u relative to the base, rotating with it:
+        // c = R + (ρ − m) u  =>  v = ρ̇ u + ω × (ρ − m) u, a = ρ̈ u + 2 ρ̇ ω × u + α × (ρ−m)u + ω × (ω × (ρ−m)u).
+        let m = robot.rod.com_offset;
+        let arm = (rho - m) * u;
+        let (rv0, ra0) = point_motion(&zero, &zero, &w_l, &al_l, &arm);
+        let rod = BodyMotion {
+            pos: s - m * u,
+            vel: rv0 + qd * u,
+            acc: ra0 + qdd * u + 2.0 * qd * w_l.cross(&u),
+            rot,
+            omega: w_l,
+            alpha: al_l,
+        };
+        LegKinematics {
+            s,
+            r,
+            js,
+            s_vel,
+            s_acc,
+            d,
+            rho,
+            u,
+            phi,
+            q: rho - g.zero_lengths[n],
+            qd,
+            qdd,
+            phid,
+            phidd,
+            base,
+            rod,
+        }
+    });
+    Kinematics {
+        state: *state,
+        o2,
+        platform,
+        legs,
+        jq,
+        jqd_xd,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::presets::preset;
+
+    fn state(t: f64) -> State {
+        // A generic smooth motion with all three coordinates moving.
+        State {
+            pos: Vector3::new(0.01 * t.sin(), 0.5 + 0.02 * t.cos(), 1.2 + 0.1 * (2.0 * t).sin()),
+            vel: Vector3::new(0.01 * t.cos(), -0.02 * t.sin(), 0.2 * (2.0 * t).cos()),
+            acc: Vector3::new(-0.01 * t.sin(), -0.02 * t.cos(), -0.4 * (2.0 * t).sin()),
+        }
+    }
+
+    /// Central difference of f over t with step h.
+    fn fd<F: Fn(f64) -> Vector3<f64>>(f: F, t: f64, h: f64) -> Vector3<f64> {
+        (f(t + h) - f(t - h)) / (2.0 * h)
+    }
+
+    #[test]
+    fn rates_match_finite_differences() {
+        let robot = preset("zhang2018-regular").unwrap();
+        let h = 1e-5;
+        for &t in &[0.0, 0.3, 1.1, 2.5] {
+            let k = inverse_kinematics(&robot, &state(t));
+            let at = |t: f64| inverse_kinematics(&robot, &state(t));
+            // Drive rates
+            let q = |t: f64| Vector3::from_fn(|n, _| at(t).legs[n].q);
+            let qd = |t: f64| Vector3::from_fn(|n, _| at(t).legs[n].qd);
+            let phi = |t: f64| Vector3::from_fn(|n, _| at(t).legs[n].phi);
+            let phid = |t: f64| Vector3::from_fn(|n, _| at(t).legs[n].phid);
+            let kqd = Vector3::from_fn(|n, _| k.legs[n].qd);
+            let kqdd = Vector3::from_fn(|n, _| k.legs[n].qdd);
+            let kphid = Vector3::from_fn(|n, _| k.legs[n].phid);
+            let kphidd = Vector3::from_fn(|n, _| k.legs[n].phidd);
+            assert!((fd(q, t, h) - kqd).norm() < 1e-8, "qd");
+            assert!((fd(qd, t, h) - kqdd).norm() < 1e-7, "qdd");
+            assert!((fd(phi, t, h) - kphid).norm() < 1e-8, "phid");
+            assert!((fd(phid, t, h) - kphidd).norm() < 1e-7, "phidd");
+            // q̇ = J_q Ẋ, q̈ = J_q Ẍ + J̇_q Ẋ
+            assert!((k.jq * k.state.vel - kqd).norm() < 1e-12);
+            assert!((k.jq * k.state.acc + k.jqd_xd - kqdd).norm() < 1e-12);
+            // Every body's COM velocity/acceleration and angular velocity/acceleration.
+            type Pick = fn(&Kinematics) -> BodyMotion;
+            let picks: [Pick; 7] = [
+                |k| k.platform,
+                |k| k.legs[0].base,
+                |k| k.legs[1].base,
+                |k| k.legs[2].base,
+                |k| k.legs[0].rod,
+                |k| k.legs[1].rod,
+                |k| k.legs[2].rod,
+            ];
+            for pick in picks {
+                let b = pick(&k);
+                assert!((fd(|t| pick(&at(t)).pos, t, h) - b.vel).norm() < 1e-8);
+                assert!((fd(|t| pick(&at(t)).vel, t, h) - b.acc).norm() < 1e-7);
+                assert!((fd(|t| pick(&at(t)).omega, t, h) - b.alpha).norm() < 1e-7);
+                // ω from the rotation: skew(ω) = Ṙ Rᵀ
+                let rd = (pick(&at(t + h)).rot - pick(&at(t - h)).rot) / (2.0 * h);
+                let w = rd * b.rot.transpose();
+                let w = Vector3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)]);
+                assert!((w - b.omega).norm() < 1e-8);
+            }
+        }
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let robot = preset("zhang2018-regular").unwrap();
+        let x0 = Vector3::new(0.003, 0.51, 1.1);
+        let k = inverse_kinematics(&robot, &State { pos: x0, vel: Vector3::zeros(), acc: Vector3::zeros() });
+        let h = 1e-6;
+        for c in 0..3 {
+            let mut e = Vector3::zeros();
+            e[c] = h;
+            let qp = leg_lengths(&robot, Pose::from_vector(&(x0 + e)));
+            let qm = leg_lengths(&robot, Pose::from_vector(&(x0 - e)));
+            for n in 0..3 {
+                let fdv = (qp[n] - qm[n]) / (2.0 * h);
+                assert!((fdv - k.jq[(n, c)]).abs() < 1e-8);
+            }
+        }
+    }
+
+    #[test]
+    fn paper_closed_form_eq7() {
+        // On the paper's robot, ρ_n equals paper eq. (7) (with L_n added back).
+        let robot = preset("zhang2018").unwrap();
+        let (l, kk) = (0.45, 0.15);
+        let (x, z, th) = (0.004, 0.5, 1.3f64);
+        let rho = leg_lengths(&robot, Pose::new(x, z, th));
+        let e1 = (x * x + z * z).sqrt();
+        let e2 = ((x + kk * th.sin() - l).powi(2) + (z - kk * th.cos()).powi(2)).sqrt();
+        let e3 = ((x - kk * th.sin() + l).powi(2) + (z + kk * th.cos()).powi(2)).sqrt();
+        assert!((rho[0] - e1).abs() < 1e-14);
+        assert!((rho[1] - e2).abs() < 1e-14);
+        assert!((rho[2] - e3).abs() < 1e-14);
+    }
+}

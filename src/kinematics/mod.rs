@@ -1,0 +1,92 @@
+//! Kinematics (paper §2, MODEL §3): poses, inverse kinematics, Jacobians, body motion,
+//! forward kinematics.
+
+pub mod forward;
+pub mod inverse;
+
+pub use inverse::{inverse_kinematics, leg_lengths, Kinematics, LegKinematics};
+
+use nalgebra::{Matrix3, Vector3};
+
+/// Generalised coordinates X = (x, z, θ): O2's x and z in the fixed frame (m) and the angle
+/// of the platform's outer normal from the fixed x axis (rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// O2_x, m.
+    pub x: f64,
+    /// O2_z, m.
+    pub z: f64,
+    /// θ, rad (π/2: platform parallel to the base).
+    pub theta: f64,
+}
+
+impl Pose {
+    /// A pose from x (m), z (m), θ (rad).
+    pub fn new(x: f64, z: f64, theta: f64) -> Self {
+        Pose { x, z, theta }
+    }
+    /// As the vector X.
+    pub fn to_vector(self) -> Vector3<f64> {
+        Vector3::new(self.x, self.z, self.theta)
+    }
+    /// From the vector X.
+    pub fn from_vector(v: &Vector3<f64>) -> Self {
+        Pose::new(v[0], v[1], v[2])
+    }
+}
+
+/// A point of a trajectory: X, Ẋ, Ẍ (m, m, rad and their time derivatives).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct State {
+    /// X = (x, z, θ).
+    pub pos: Vector3<f64>,
+    /// Ẋ, m/s and rad/s.
+    pub vel: Vector3<f64>,
+    /// Ẍ, m/s² and rad/s².
+    pub acc: Vector3<f64>,
+}
+
+impl State {
+    /// A state at rest at `pose`.
+    pub fn at_rest(pose: Pose) -> Self {
+        State {
+            pos: pose.to_vector(),
+            vel: Vector3::zeros(),
+            acc: Vector3::zeros(),
+        }
+    }
+}
+
+/// Motion of one rigid body: COM position, velocity, acceleration (m, m/s, m/s²), rotation
+/// matrix body → fixed, angular velocity and acceleration (rad/s, rad/s²), fixed frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyMotion {
+    /// COM position, m.
+    pub pos: Vector3<f64>,
+    /// COM velocity, m/s.
+    pub vel: Vector3<f64>,
+    /// COM acceleration, m/s².
+    pub acc: Vector3<f64>,
+    /// Rotation body frame → fixed frame.
+    pub rot: Matrix3<f64>,
+    /// Angular velocity, rad/s.
+    pub omega: Vector3<f64>,
+    /// Angular acceleration, rad/s².
+    pub alpha: Vector3<f64>,
+}
+
+/// R_y(a) = [[cos a, 0, sin a], [0, 1, 0], [−sin a, 0, cos a]] (MODEL §1).
+pub fn rot_y(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+/// The platform rotation for θ: R_y(π/2 − θ).
+pub fn platform_rotation(theta: f64) -> Matrix3<f64> {
+    rot_y(std::f64::consts::FRAC_PI_2 - theta)
+}
+
+/// Unit vector of the revolute axes (fixed y).
+pub fn axis() -> Vector3<f64> {
+    Vector3::y()
+}

@@ -1,0 +1,1 @@
+//! TOML config files (INTERFACE.md): parsing, validation, writing back.

@@ -1,0 +1,261 @@
+//! Robot description: the constants of a 3-RPS robot (geometry, bodies, friction, load,
+//! trajectory). Pinocchio's `Model`: nothing here changes while a trajectory is evaluated.
+//!
+//! Frames and conventions are those of `MODEL.md` §1: fixed frame O1 with z up, every
+//! revolute axis parallel to the fixed y axis, platform frame O2 at the platform's
+//! geometric centre, generalised coordinates X = (x, z, θ) with O2 = (x, y0, z) and the
+//! platform rotation R_y(π/2 − θ). All quantities are SI.
+
+pub mod config;
+pub mod presets;
+
+use nalgebra::{Matrix3, Vector3};
+
+/// Tolerance on leg planarity, relative to the robot's characteristic length (MODEL §1):
+/// the three legs must satisfy R_n,y − s_n,y = O2_y within `PLANARITY_TOL · L_c`.
+pub const PLANARITY_TOL: f64 = 1e-6;
+
+/// Fixed geometry of the three legs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Geometry {
+    /// Revolute joint centres R_n in the fixed frame, m. Axes are all along the fixed y.
+    pub base_joints: [Vector3<f64>; 3],
+    /// Spherical joint centres s_n in the platform frame, m.
+    pub platform_joints: [Vector3<f64>; 3],
+    /// Leg length ρ_n (revolute axis to ball centre) at zero drive input, m: q_n = ρ_n − L_n.
+    pub zero_lengths: [f64; 3],
+    /// Optional stroke limits on the drive input q_n, m: `[q_min, q_max]`, same for every leg.
+    /// Default: none (only ρ_n > 0 is required).
+    pub stroke: Option<[f64; 2]>,
+}
+
+impl Geometry {
+    /// The common y coordinate of O2 that keeps every leg in a plane y = const, m
+    /// (MODEL §1: O2_y = R_n,y − s_n,y). Uses leg 1; [`Geometry::planarity_error`] checks the others.
+    pub fn platform_y(&self) -> f64 {
+        self.base_joints[0].y - self.platform_joints[0].y
+    }
+
+    /// Largest difference of R_n,y − s_n,y between legs, m.
+    pub fn planarity_error(&self) -> f64 {
+        let y: Vec<f64> = (0..3)
+            .map(|n| self.base_joints[n].y - self.platform_joints[n].y)
+            .collect();
+        let max = y.iter().cloned().fold(f64::MIN, f64::max);
+        let min = y.iter().cloned().fold(f64::MAX, f64::min);
+        max - min
+    }
+
+    /// Characteristic length L_c, m: the platform's circumradius (largest |s_n|).
+    /// Used to non-dimensionalise Jacobians, wrenches and singular values (MODEL §4).
+    pub fn characteristic_length(&self) -> f64 {
+        self.platform_joints
+            .iter()
+            .map(|s| s.norm())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// The moving platform as a rigid body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlatformBody {
+    /// Mass m_d, kg.
+    pub mass: f64,
+    /// Inertia tensor about the COM in the platform frame, kg·m².
+    pub inertia: Matrix3<f64>,
+    /// COM in the platform frame, m. Default: the origin O2.
+    pub com: Vector3<f64>,
+}
+
+/// One of the two bodies of a leg (the base cylinder or the rod), same for all three legs.
+/// Its body frame is z = u_n (along the leg, up), y = ŷ, x = ŷ × u_n (MODEL §1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegBody {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Distance along the leg of the COM, m: from the revolute axis for the base (p),
+    /// from the ball centre for the rod (m).
+    pub com_offset: f64,
+    /// Inertia tensor about the COM in the leg body frame, kg·m².
+    pub inertia: Matrix3<f64>,
+}
+
+/// How the friction normal forces and the friction forces are made consistent (MODEL §7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Coupling {
+    /// The paper's procedure: normals from the frictionless reactions.
+    OnePass,
+    /// Normals and friction solved together to a fixed point (default).
+    Coupled,
+}
+
+impl Coupling {
+    /// The config-file spelling.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Coupling::OnePass => "one-pass",
+            Coupling::Coupled => "coupled",
+        }
+    }
+}
+
+/// The sign function used by the Coulomb term.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SignModel {
+    /// sgn(v) with sgn(0) = 0, where |v| ≤ `zero_velocity` (m/s at the sliding surface) counts as 0.
+    Exact { zero_velocity: f64 },
+    /// tanh(v / v_s) with the stiction transition velocity v_s, m/s at the sliding surface.
+    Tanh { transition_velocity: f64 },
+}
+
+impl SignModel {
+    /// The sign of a sliding-surface speed `v` (m/s) under this model, in [−1, 1].
+    pub fn sign(&self, v: f64) -> f64 {
+        match *self {
+            SignModel::Exact { zero_velocity } => {
+                if v.abs() <= zero_velocity {
+                    0.0
+                } else {
+                    v.signum()
+                }
+            }
+            SignModel::Tanh { transition_velocity } => (v / transition_velocity).tanh(),
+        }
+    }
+}
+
+/// Default threshold below which a sliding speed counts as zero, m/s (MODEL §7).
+pub const ZERO_VELOCITY: f64 = 1e-12;
+
+/// "Coulomb + viscous" friction parameters, the same in all nine joints (paper §5).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Friction {
+    /// Coulomb coefficient μ_c, dimensionless. Default 0.
+    pub coulomb: f64,
+    /// Viscous coefficient f_v, N·s/m at the sliding surface. Default 0.
+    pub viscous: f64,
+    /// Contact radius of the revolute pins r_R, m.
+    pub revolute_radius: f64,
+    /// Contact radius of the balls r_S, m.
+    pub spherical_radius: f64,
+    /// Coupling between normals and friction. Default [`Coupling::Coupled`].
+    pub coupling: Coupling,
+    /// Sign model of the Coulomb term. Default exact with 1e-12 m/s.
+    pub sign: SignModel,
+}
+
+impl Friction {
+    /// No friction at all.
+    pub fn none() -> Self {
+        Friction {
+            coulomb: 0.0,
+            viscous: 0.0,
+            revolute_radius: 0.0,
+            spherical_radius: 0.0,
+            coupling: Coupling::Coupled,
+            sign: SignModel::Exact {
+                zero_velocity: ZERO_VELOCITY,
+            },
+        }
+    }
+}
+
+/// External wrench on the platform, applied at O2, fixed-frame components.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Load {
+    /// Force, N.
+    pub force: Vector3<f64>,
+    /// Moment, N·m.
+    pub moment: Vector3<f64>,
+}
+
+/// One coordinate of a harmonic trajectory: offset + amplitude·sin(2π·frequency·t + phase).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Harmonic {
+    /// Offset, m or rad. Default 0.
+    pub offset: f64,
+    /// Amplitude, m or rad. Default 0.
+    pub amplitude: f64,
+    /// Frequency, Hz. Default 1.
+    pub frequency: f64,
+    /// Phase, rad. Default 0.
+    pub phase: f64,
+}
+
+impl Harmonic {
+    /// A constant coordinate.
+    pub fn constant(offset: f64) -> Self {
+        Harmonic {
+            offset,
+            amplitude: 0.0,
+            frequency: 1.0,
+            phase: 0.0,
+        }
+    }
+
+    /// Value, first and second time derivative at time `t` (s), exact.
+    pub fn eval(&self, t: f64) -> (f64, f64, f64) {
+        let w = 2.0 * std::f64::consts::PI * self.frequency;
+        let a = w * t + self.phase;
+        (
+            self.offset + self.amplitude * a.sin(),
+            self.amplitude * w * a.cos(),
+            -self.amplitude * w * w * a.sin(),
+        )
+    }
+}
+
+/// Where the trajectory's poses come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TrajectorySource {
+    /// x, z, θ each harmonic, with exact derivatives.
+    Harmonic {
+        x: Harmonic,
+        z: Harmonic,
+        theta: Harmonic,
+    },
+    /// Poses read from a CSV file (columns t, x, z, theta in s, m, m, rad), already loaded.
+    /// Derivatives by [`crate::trajectory`]'s stated method.
+    Samples {
+        /// Path as written in the config (for messages and for writing the config back).
+        path: String,
+        /// Sample times, s (strictly increasing).
+        t: Vec<f64>,
+        /// Poses (x, z, θ), m, m, rad.
+        poses: Vec<Vector3<f64>>,
+    },
+}
+
+/// The trajectory to run: a source and the sampling.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrajectorySpec {
+    /// Duration, s. Samples at t_i = i·duration/(samples − 1).
+    pub duration: f64,
+    /// Number of samples (≥ 2), both ends included.
+    pub samples: usize,
+    /// The poses.
+    pub source: TrajectorySource,
+}
+
+/// A complete robot: everything the tool needs, constant along a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robot {
+    /// Name, free text.
+    pub name: String,
+    /// Gravity vector, m/s², fixed frame. Default (0, 0, −9.80665).
+    pub gravity: Vector3<f64>,
+    /// Leg geometry.
+    pub geometry: Geometry,
+    /// Moving platform.
+    pub platform: PlatformBody,
+    /// The legs' base cylinders (same for every leg).
+    pub base: LegBody,
+    /// The legs' telescopic rods (same for every leg).
+    pub rod: LegBody,
+    /// Friction in all nine joints.
+    pub friction: Friction,
+    /// External load on the platform.
+    pub load: Load,
+    /// Trajectory, if the config has one.
+    pub trajectory: Option<TrajectorySpec>,
+}

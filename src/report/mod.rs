@@ -1,0 +1,1 @@
+//! Reports: CSV, JSON summary, SVG plots, the reproduction report.

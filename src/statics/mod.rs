@@ -1,0 +1,6 @@
+//! Statics and singularities (paper §1, MODEL §4): screws, mobility by screw theory,
+//! type I / type II / constraint singularity diagnostics.
+
+pub mod mobility;
+pub mod screw;
+pub mod singularity;

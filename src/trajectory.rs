@@ -1,0 +1,1 @@
+//! Trajectory sampling (INTERFACE.md [trajectory]).
