@@ -1,1 +1,356 @@
-//! (in progress)
+//! Lagrange's equations by automatic differentiation (paper §3, eq. 21; MODEL §5, §7).
+//!
+//! The kinetic energy T(X, Ẋ) and potential energy V(X) are written **once**, generic over a
+//! scalar type `D` ([`num_dual::DualNum`] with `Primitive = f64`, `Copy`), directly from the
+//! geometry as data: `robot.geometry.base_joints` R_n, `robot.geometry.platform_joints` s_n,
+//! the platform COM, the leg body frames (z = u_n, y = ŷ, x = ŷ × u_n) and the leg COMs
+//! R_n + p u_n (base) and S_n − m u_n (rod). This code does **not** call
+//! [`crate::kinematics::inverse_kinematics`]; it is the independent check of it (and of
+//! [`crate::dynamics::energy`]).
+//!
+//! One [`num_dual::hessian`] of L = T − V over z = [X; Ẋ] (6 hyper-dual directions) gives
+//! M = ∂²L/∂Ẋ², the mixed block ∂²L/∂Ẋ∂X (rows Ẋ, columns X) and ∂L/∂X, so
+//! EL = d/dt ∂L/∂Ẋ − ∂L/∂X = M·Ẍ + (∂²L/∂Ẋ∂X)·Ẋ − ∂L/∂X.
+//!
+//! Generalised forces by virtual power (MODEL §5, §7): the load wrench at O2 gives
+//! Q_W = (F_x, F_z, −M_y); the friction loads give Q_f = Σ_j (∂v_j/∂Ẋ)ᵀ f_j.
+//! Drive forces: J_qᵀ τ = EL − Q_W − Q_f (paper eqs 21 and 28; the paper prints (21) without
+//! the load term).
+
+use crate::error::{Error, Result};
+use crate::friction::FrictionLoads;
+use crate::kinematics::{inverse_kinematics, Kinematics, State};
+use crate::model::Robot;
+use nalgebra::{Matrix3, SVector, Vector3};
+use num_dual::{gradient, hessian, DualNum};
+
+/// Largest accepted condition number of the non-dimensionalised J̃_q = J_q·diag(1, 1, 1/L_c)
+/// (L_c = [`crate::model::Geometry::characteristic_length`]). Above it [`drive_forces`]
+/// reports a type-II (parallel) singularity (MODEL §4a) instead of forces. Dimensionless.
+pub const JQ_COND_MAX: f64 = 1e8;
+
+/// A scalar the generic energies accept: `f64` or a (hyper-)dual number over `f64`.
+pub trait Scalar: DualNum<Primitive = f64> + Copy {}
+impl<T: DualNum<Primitive = f64> + Copy> Scalar for T {}
+
+/// f64 vector → generic vector.
+fn lift<D: Scalar>(v: &Vector3<f64>) -> Vector3<D> {
+    Vector3::new(D::from(v.x), D::from(v.y), D::from(v.z))
+}
+
+/// Generic vector times an f64 scalar.
+fn scale<D: Scalar>(v: &Vector3<D>, a: f64) -> Vector3<D> {
+    Vector3::new(v.x * a, v.y * a, v.z * a)
+}
+
+/// Generic vector times a generic scalar.
+fn scale_d<D: Scalar>(v: &Vector3<D>, a: D) -> Vector3<D> {
+    Vector3::new(v.x * a, v.y * a, v.z * a)
+}
+
+/// ½ wᵀ I w for a body-frame angular velocity w (rad/s) and body-frame inertia I (kg·m²), J.
+fn rot_energy<D: Scalar>(inertia: &Matrix3<f64>, w: &Vector3<D>) -> D {
+    let mut e = D::zero();
+    for i in 0..3 {
+        for j in 0..3 {
+            e += w[i] * w[j] * inertia[(i, j)];
+        }
+    }
+    e * 0.5
+}
+
+/// Energies of the whole robot, generic: (X, Ẋ) => (T, V), J.
+///
+/// T = Σ_bodies ½ m |v_G|² + ½ ω_bᵀ I ω_b (ω_b = Rᵀ ω in the body frame, I about the COM in
+/// the body frame), V = Σ −m g·c_G (MODEL §5). Per leg n, from the geometry as data:
+/// S_n = O2 + R_p s_n, Ṡ_n = v_O2 + ω_p × R_p s_n, d = S_n − R_n, ρ = |d|, u = d/ρ,
+/// u̇ = (ḋ − u (u·ḋ))/ρ, ω_leg = u × ḋ/ρ; base COM R_n + p u (velocity p u̇), rod COM
+/// S_n − m u (velocity Ṡ_n − m u̇); platform O2 = (x, O2_y, z), R_p = R_y(π/2 − θ),
+/// ω_p = −θ̇ ŷ, COM O2 + R_p c (velocity v_O2 + ω_p × R_p c).
+pub fn energies_generic<D: Scalar>(robot: &Robot, pos: &Vector3<D>, vel: &Vector3<D>) -> (D, D) {
+    let geo = &robot.geometry;
+    let g = &robot.gravity;
+    let (x, z, th) = (pos[0], pos[1], pos[2]);
+    let (xd, zd, thd) = (vel[0], vel[1], vel[2]);
+    let zero = D::zero();
+    let one = D::one();
+    let (s, c) = (th.sin(), th.cos());
+    // R_p = R_y(π/2 − θ) = [[sin θ, 0, cos θ], [0, 1, 0], [−cos θ, 0, sin θ]]
+    let rp = Matrix3::new(s, zero, c, zero, one, zero, -c, zero, s);
+    let o2 = Vector3::new(x, D::from(geo.platform_y()), z);
+    let v_o2 = Vector3::new(xd, zero, zd);
+    let w_p = Vector3::new(zero, -thd, zero);
+
+    // Platform.
+    let pl = &robot.platform;
+    let rc = rp * lift::<D>(&pl.com);
+    let v_c = v_o2 + w_p.cross(&rc);
+    let w_pb = rp.transpose() * w_p;
+    let mut t = v_c.dot(&v_c) * (0.5 * pl.mass) + rot_energy(&pl.inertia, &w_pb);
+    let mut v = -(o2 + rc).dot(&lift::<D>(g)) * pl.mass;
+
+    let (base, rod) = (&robot.base, &robot.rod);
+    for n in 0..3 {
+        let r = rp * lift::<D>(&geo.platform_joints[n]);
+        let sn = o2 + r;
+        let sd = v_o2 + w_p.cross(&r);
+        let d = sn - lift::<D>(&geo.base_joints[n]);
+        let rho = d.dot(&d).sqrt();
+        let inv = rho.recip();
+        let u = scale_d(&d, inv);
+        let ud = scale_d(&(sd - scale_d(&u, u.dot(&sd))), inv);
+        let w_l = scale_d(&u.cross(&sd), inv);
+        // Leg body frame z = u, y = ŷ, x = ŷ × u = (u_z, 0, −u_x): ω_b = (x·ω, y·ω, z·ω).
+        let ex = Vector3::new(u.z, zero, -u.x);
+        let ey = Vector3::new(zero, one, zero);
+        let w_lb = Vector3::new(ex.dot(&w_l), ey.dot(&w_l), u.dot(&w_l));
+        // Base: COM R_n + p u, velocity p u̇.
+        let vb = scale(&ud, base.com_offset);
+        t += vb.dot(&vb) * (0.5 * base.mass) + rot_energy(&base.inertia, &w_lb);
+        let cb = lift::<D>(&geo.base_joints[n]) + scale(&u, base.com_offset);
+        v -= cb.dot(&lift::<D>(g)) * base.mass;
+        // Rod: COM S_n − m u, velocity Ṡ_n − m u̇.
+        let vr = sd - scale(&ud, rod.com_offset);
+        t += vr.dot(&vr) * (0.5 * rod.mass) + rot_energy(&rod.inertia, &w_lb);
+        let cr = sn - scale(&u, rod.com_offset);
+        v -= cr.dot(&lift::<D>(g)) * rod.mass;
+    }
+    (t, v)
+}
+
+/// Generic kinetic energy: (X, Ẋ) => T, J. See [`energies_generic`].
+pub fn kinetic_energy_generic<D: Scalar>(robot: &Robot, pos: &Vector3<D>, vel: &Vector3<D>) -> D {
+    energies_generic(robot, pos, vel).0
+}
+
+/// Generic potential energy: X => V = Σ −m g·c_G, J. See [`energies_generic`].
+pub fn potential_energy_generic<D: Scalar>(robot: &Robot, pos: &Vector3<D>) -> D {
+    let zero = Vector3::new(D::zero(), D::zero(), D::zero());
+    energies_generic(robot, pos, &zero).1
+}
+
+/// Split of the 6-vector z = [X; Ẋ] into generic X and Ẋ.
+fn split<D: Scalar>(z: &SVector<D, 6>) -> (Vector3<D>, Vector3<D>) {
+    (
+        Vector3::new(z[0], z[1], z[2]),
+        Vector3::new(z[3], z[4], z[5]),
+    )
+}
+
+/// z = [X; Ẋ] as an f64 6-vector.
+fn stack(pos: &Vector3<f64>, vel: &Vector3<f64>) -> SVector<f64, 6> {
+    SVector::<f64, 6>::from([pos[0], pos[1], pos[2], vel[0], vel[1], vel[2]])
+}
+
+/// Lagrange's equations, ideal (no load, no friction): (X, Ẋ, Ẍ) => EL, N, N, N·m.
+///
+/// EL = d/dt ∂L/∂Ẋ − ∂L/∂X = M·Ẍ + (∂²L/∂Ẋ∂X)·Ẋ − ∂L/∂X with L = T − V, all from one
+/// hyper-dual Hessian of L over z = [X; Ẋ] (MODEL §5; paper eq. 21 before the J mapping).
+/// Components: generalised forces along x (N), z (N) and θ (N·m).
+pub fn euler_lagrange(robot: &Robot, state: &State) -> Vector3<f64> {
+    let z = stack(&state.pos, &state.vel);
+    let (_, grad, h) = hessian(
+        |z| {
+            let (p, v) = split(&z);
+            let (t, u) = energies_generic(robot, &p, &v);
+            t - u
+        },
+        &z,
+    );
+    let m = h.fixed_view::<3, 3>(3, 3);
+    let mixed = h.fixed_view::<3, 3>(3, 0); // rows Ẋ, columns X
+    let dl_dx = grad.fixed_rows::<3>(0);
+    m * state.acc + mixed * state.vel - dl_dx
+}
+
+/// Mass matrix M(X) = ∂²T/∂Ẋ² (kg, kg·m, kg·m²): X => M, from a hyper-dual Hessian of T over
+/// Ẋ alone (T is quadratic in Ẋ, so the point Ẋ = 0 is exact).
+pub fn mass_matrix(robot: &Robot, pos: &Vector3<f64>) -> Matrix3<f64> {
+    let (_, _, h) = hessian(
+        |v: SVector<_, 3>| {
+            let p = lift(pos);
+            kinetic_energy_generic(robot, &p, &v)
+        },
+        &Vector3::zeros(),
+    );
+    h
+}
+
+/// The terms of Lagrange's equations at (X, Ẋ): EL = M Ẍ + velocity + gravity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LagrangeTerms {
+    /// M = ∂²T/∂Ẋ², kg, kg·m, kg·m² (symmetric positive definite).
+    pub mass: Matrix3<f64>,
+    /// Velocity-product (Coriolis and centrifugal) vector (∂²T/∂Ẋ∂X)·Ẋ − ∂T/∂X, N, N, N·m.
+    pub velocity: Vector3<f64>,
+    /// Gravity vector ∂V/∂X, N, N, N·m.
+    pub gravity: Vector3<f64>,
+}
+
+impl LagrangeTerms {
+    /// Ẍ => EL = M Ẍ + velocity + gravity, N, N, N·m.
+    pub fn euler_lagrange(&self, acc: &Vector3<f64>) -> Vector3<f64> {
+        self.mass * acc + self.velocity + self.gravity
+    }
+}
+
+/// (X, Ẋ) => M, velocity-product vector, gravity vector, from a hyper-dual Hessian of T over
+/// z = [X; Ẋ] and a dual gradient of V over X.
+pub fn lagrange_terms(robot: &Robot, pos: &Vector3<f64>, vel: &Vector3<f64>) -> LagrangeTerms {
+    let z = stack(pos, vel);
+    let (_, grad, h) = hessian(
+        |z| {
+            let (p, v) = split(&z);
+            kinetic_energy_generic(robot, &p, &v)
+        },
+        &z,
+    );
+    let (_, gv) = gradient(|p| potential_energy_generic(robot, &p), pos);
+    LagrangeTerms {
+        mass: h.fixed_view::<3, 3>(3, 3).into_owned(),
+        velocity: h.fixed_view::<3, 3>(3, 0) * vel - grad.fixed_rows::<3>(0),
+        gravity: gv,
+    }
+}
+
+/// Jacobians of the platform twist at O2 with respect to Ẋ: (∂v_O2/∂Ẋ, ∂ω_p/∂Ẋ).
+/// v_O2 = (ẋ, 0, ż), ω_p = −θ̇ ŷ (MODEL §1). Pose-independent.
+pub fn platform_twist_jacobians() -> (Matrix3<f64>, Matrix3<f64>) {
+    let jv = Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+    let jw = Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0);
+    (jv, jw)
+}
+
+/// Generalised force of the load wrench (F, M) at O2 (fixed-frame components), by virtual
+/// power: robot.load => Q_W = (∂v_O2/∂Ẋ)ᵀ F + (∂ω_p/∂Ẋ)ᵀ M = (F_x, F_z, −M_y), N, N, N·m.
+pub fn load_generalized_force(robot: &Robot) -> Vector3<f64> {
+    let (jv, jw) = platform_twist_jacobians();
+    jv.transpose() * robot.load.force + jw.transpose() * robot.load.moment
+}
+
+/// ∂ω_leg,n/∂Ẋ = [u_n]× J_S,n / ρ_n (rad/s per unit Ẋ), from ω_leg = u × ḋ/ρ, ḋ = J_S Ẋ.
+fn leg_omega_jacobian(kin: &Kinematics, n: usize) -> Matrix3<f64> {
+    let leg = &kin.legs[n];
+    leg.u.cross_matrix() * leg.js / leg.rho
+}
+
+/// Generalised friction force by virtual power (MODEL §7): (kinematics, friction loads) =>
+/// Q_f = Σ_j (∂v_j/∂Ẋ)ᵀ f_j, N, N, N·m, with
+/// prismatic n: ∂q̇_n/∂Ẋ = J_q,n (force on the rod along +u_n, reaction on the base);
+/// revolute n: ∂(ŷ·ω_leg,n)/∂Ẋ = ŷᵀ [u_n]× J_S,n/ρ_n (torque on the base about +y);
+/// spherical n: ∂(ω_p − ω_leg,n)/∂Ẋ (torque on the platform, reaction on the rod).
+pub fn friction_generalized_force(kin: &Kinematics, f: &FrictionLoads) -> Vector3<f64> {
+    let (_, jw_p) = platform_twist_jacobians();
+    let y = Vector3::y();
+    let mut q = Vector3::zeros();
+    for n in 0..3 {
+        let jw_l = leg_omega_jacobian(kin, n);
+        q += kin.jq.row(n).transpose() * f.prismatic[n];
+        q += jw_l.transpose() * y * f.revolute[n];
+        q += (jw_p - jw_l).transpose() * f.spherical[n];
+    }
+    q
+}
+
+/// Non-dimensionalised J̃_q = J_q·diag(1, 1, 1/L_c) (θ column divided by L_c, m) and its
+/// condition number σ_max/σ_min (∞ if σ_min = 0). J_q => (J̃_q, cond).
+pub fn jq_condition(jq: &Matrix3<f64>, lc: f64) -> (Matrix3<f64>, f64) {
+    let mut jn = *jq;
+    let c = jn.column(2) / lc;
+    jn.set_column(2, &c);
+    if !jn.iter().all(|a| a.is_finite()) {
+        return (jn, f64::INFINITY);
+    }
+    let sv = jn.singular_values();
+    let (mx, mn) = (sv.max(), sv.min());
+    let cond = if mn > 0.0 { mx / mn } else { f64::INFINITY };
+    (jn, cond)
+}
+
+/// Drive forces: (X, Ẋ, Ẍ, friction loads) => τ = J_q⁻ᵀ (EL − Q_W − Q_f), N
+/// (paper eqs 21 and 28, MODEL §5).
+///
+/// Errors ([`Error::Infeasible`]): a non-finite state; a leg of zero length; a condition number
+/// of J̃_q = J_q·diag(1, 1, 1/L_c) above [`JQ_COND_MAX`] (type-II singularity, MODEL §4a).
+pub fn drive_forces(
+    robot: &Robot,
+    state: &State,
+    friction: &FrictionLoads,
+) -> Result<Vector3<f64>> {
+    let finite = |v: &Vector3<f64>| v.iter().all(|a| a.is_finite());
+    if !(finite(&state.pos) && finite(&state.vel) && finite(&state.acc)) {
+        return Err(Error::Infeasible(format!(
+            "non-finite state X = {:?}, Ẋ = {:?}, Ẍ = {:?}",
+            state.pos.as_slice(),
+            state.vel.as_slice(),
+            state.acc.as_slice()
+        )));
+    }
+    let kin = inverse_kinematics(robot, state);
+    let lc = robot.geometry.characteristic_length();
+    for (n, leg) in kin.legs.iter().enumerate() {
+        if !(leg.rho > 1e-12 * lc.max(1e-300)) || !leg.rho.is_finite() {
+            return Err(Error::Infeasible(format!(
+                "leg {} has zero length at X = ({}, {}, {})",
+                n + 1,
+                state.pos[0],
+                state.pos[1],
+                state.pos[2]
+            )));
+        }
+    }
+    let (_, cond) = jq_condition(&kin.jq, lc);
+    if !(cond <= JQ_COND_MAX) {
+        return Err(Error::Infeasible(format!(
+            "type-II singularity at X = ({:.6} m, {:.6} m, {:.6} rad): condition number {:.3e} of \
+             the non-dimensionalised J_q (θ column divided by L_c = {} m) exceeds {:.0e} (MODEL §4a)",
+            state.pos[0], state.pos[1], state.pos[2], cond, lc, JQ_COND_MAX
+        )));
+    }
+    let rhs = euler_lagrange(robot, state)
+        - load_generalized_force(robot)
+        - friction_generalized_force(&kin, friction);
+    let tau = kin.jq.transpose().lu().solve(&rhs);
+    match tau {
+        Some(t) if finite(&t) => Ok(t),
+        _ => Err(Error::Infeasible(format!(
+            "drive forces not finite at X = ({}, {}, {}) (J_q condition {:.3e})",
+            state.pos[0], state.pos[1], state.pos[2], cond
+        ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::presets::preset;
+    use crate::model::TrajectorySource;
+
+    /// The state of the preset's harmonic trajectory at time t.
+    fn traj_state(robot: &Robot, t: f64) -> State {
+        let TrajectorySource::Harmonic { x, z, theta } = &robot.trajectory.as_ref().unwrap().source
+        else {
+            panic!("preset trajectory is harmonic")
+        };
+        let (a, b, c) = (x.eval(t), z.eval(t), theta.eval(t));
+        State {
+            pos: Vector3::new(a.0, b.0, c.0),
+            vel: Vector3::new(a.1, b.1, c.1),
+            acc: Vector3::new(a.2, b.2, c.2),
+        }
+    }
+
+    #[test]
+    fn ideal_drive_forces_match_model_cross_check() {
+        let robot = preset("zhang2018-regular").unwrap();
+        let cases = [
+            (0.0, Vector3::new(-488.67, 474.70, 118.62)),
+            (0.3, Vector3::new(-499.05, 487.12, 129.69)),
+        ];
+        for (t, want) in cases {
+            let tau = drive_forces(&robot, &traj_state(&robot, t), &FrictionLoads::zero()).unwrap();
+            println!("t = {t}: τ = {tau:?}");
+            assert!((tau - want).amax() < 0.01, "t = {t}: {tau:?} vs {want:?}");
+        }
+    }
+}
