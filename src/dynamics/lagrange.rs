@@ -353,4 +353,281 @@ mod tests {
             assert!((tau - want).amax() < 0.01, "t = {t}: {tau:?} vs {want:?}");
         }
     }
+
+    /// A robot with full inertia tensors and an offset platform COM, so every term of T acts.
+    fn full_robot() -> Robot {
+        let mut robot = preset("zhang2018-regular").unwrap();
+        robot.platform.inertia = Matrix3::new(
+            0.02, 0.001, -0.002, 0.001, 0.0142, 0.003, -0.002, 0.003, 0.03,
+        );
+        robot.platform.com = Vector3::new(0.01, -0.005, 0.02);
+        robot.base.inertia = Matrix3::new(
+            0.04, 0.002, 0.001, 0.002, 0.0502, -0.001, 0.001, -0.001, 0.01,
+        );
+        robot.rod.inertia =
+            Matrix3::new(0.015, -0.001, 0.0, -0.001, 0.0185, 0.002, 0.0, 0.002, 0.005);
+        robot
+    }
+
+    /// A smooth trajectory with all three coordinates moving.
+    fn state(t: f64) -> State {
+        State {
+            pos: Vector3::new(
+                0.01 * t.sin(),
+                0.5 + 0.02 * t.cos(),
+                1.2 + 0.1 * (2.0 * t).sin(),
+            ),
+            vel: Vector3::new(0.01 * t.cos(), -0.02 * t.sin(), 0.2 * (2.0 * t).cos()),
+            acc: Vector3::new(-0.01 * t.sin(), -0.02 * t.cos(), -0.4 * (2.0 * t).sin()),
+        }
+    }
+
+    #[test]
+    fn generic_energies_at_f64_equal_body_kinematics_energies() {
+        use crate::dynamics::energy::{kinetic_energy, potential_energy};
+        for robot in [full_robot(), preset("zhang2018").unwrap()] {
+            for &t in &[0.0, 0.5, 1.7, 3.0] {
+                let s = state(t);
+                let k = inverse_kinematics(&robot, &s);
+                let (tg, vg) = energies_generic::<f64>(&robot, &s.pos, &s.vel);
+                let (tk, vk) = (kinetic_energy(&robot, &k), potential_energy(&robot, &k));
+                assert!((tg - tk).abs() <= 1e-12 * tk.abs(), "T {tg} vs {tk}");
+                assert!((vg - vk).abs() <= 1e-12 * vk.abs(), "V {vg} vs {vk}");
+                assert!((potential_energy_generic(&robot, &s.pos) - vk).abs() <= 1e-12 * vk.abs());
+            }
+        }
+    }
+
+    #[test]
+    fn mass_matrix_is_symmetric_positive_definite_and_reproduces_t() {
+        let robot = full_robot();
+        for &t in &[0.0, 0.9, 2.2] {
+            let s = state(t);
+            let m = mass_matrix(&robot, &s.pos);
+            assert!((m - m.transpose()).amax() <= 1e-14 * m.amax());
+            assert!(m.cholesky().is_some(), "M not positive definite: {m}");
+            // T = ½ Ẋᵀ M Ẋ (T is homogeneous quadratic in Ẋ: scleronomic constraints).
+            let tk = kinetic_energy_generic::<f64>(&robot, &s.pos, &s.vel);
+            let tm = 0.5 * s.vel.dot(&(m * s.vel));
+            assert!((tk - tm).abs() <= 1e-12 * tk, "{tk} vs {tm}");
+            // Same block as the full Hessian over [X; Ẋ].
+            let lt = lagrange_terms(&robot, &s.pos, &s.vel);
+            assert!((lt.mass - m).amax() <= 1e-12 * m.amax());
+        }
+    }
+
+    #[test]
+    fn split_terms_reproduce_euler_lagrange() {
+        let robot = full_robot();
+        for &t in &[0.2, 1.4] {
+            let s = state(t);
+            let el = euler_lagrange(&robot, &s);
+            let lt = lagrange_terms(&robot, &s.pos, &s.vel);
+            assert!((lt.euler_lagrange(&s.acc) - el).norm() <= 1e-12 * el.norm());
+            // At rest, EL is the gravity vector alone.
+            let rest = State {
+                vel: Vector3::zeros(),
+                acc: Vector3::zeros(),
+                ..s
+            };
+            let g = euler_lagrange(&robot, &rest);
+            assert!((g - lt.gravity).norm() <= 1e-12 * g.norm());
+        }
+    }
+
+    #[test]
+    fn euler_lagrange_matches_finite_difference_lagrange() {
+        use crate::dynamics::energy::{kinetic_energy, potential_energy};
+        // Everything by central differences of the body-kinematics energies (energy.rs):
+        // p(t) = ∂T/∂Ẋ (exact for a quadratic), d/dt p along the trajectory, ∂T/∂X, ∂V/∂X.
+        let robot = full_robot();
+        let te = |p: Vector3<f64>, v: Vector3<f64>| {
+            let s = State {
+                pos: p,
+                vel: v,
+                acc: Vector3::zeros(),
+            };
+            kinetic_energy(&robot, &inverse_kinematics(&robot, &s))
+        };
+        let ve = |p: Vector3<f64>| {
+            potential_energy(
+                &robot,
+                &inverse_kinematics(&robot, &State::at_rest(crate::Pose::from_vector(&p))),
+            )
+        };
+        let grad = |f: &dyn Fn(Vector3<f64>) -> f64, x: Vector3<f64>, h: f64| {
+            Vector3::from_fn(|i, _| {
+                let mut e = Vector3::zeros();
+                e[i] = h;
+                (f(x + e) - f(x - e)) / (2.0 * h)
+            })
+        };
+        let p_of = |t: f64| {
+            let s = state(t);
+            grad(&|v| te(s.pos, v), s.vel, 1e-2)
+        };
+        for &t in &[0.1, 1.0, 2.3] {
+            let s = state(t);
+            let ht = 1e-4;
+            let dpdt = (p_of(t + ht) - p_of(t - ht)) / (2.0 * ht);
+            let dtdx = grad(&|x| te(x, s.vel), s.pos, 1e-5);
+            let dvdx = grad(&|x| ve(x), s.pos, 1e-5);
+            let fd = dpdt - dtdx + dvdx;
+            let el = euler_lagrange(&robot, &s);
+            assert!(
+                (el - fd).norm() <= 1e-6 * el.norm(),
+                "t = {t}: {el:?} vs {fd:?}"
+            );
+            // The velocity-product terms alone (at zero gravity) must also agree: they are
+            // small, so check them separately.
+            let mut r0 = robot.clone();
+            r0.gravity = Vector3::zeros();
+            let s0 = State {
+                acc: Vector3::zeros(),
+                ..s
+            };
+            let lt = lagrange_terms(&r0, &s.pos, &s.vel);
+            let el0 = euler_lagrange(&r0, &s0);
+            assert!((el0 - lt.velocity).norm() <= 1e-12 * el0.norm().max(1e-300));
+            assert!(el0.norm() > 1e-6, "velocity terms vanish: {el0:?}");
+        }
+    }
+
+    #[test]
+    fn load_generalized_force_by_virtual_power() {
+        let mut robot = full_robot();
+        robot.load.force = Vector3::new(12.0, -7.0, 30.0);
+        robot.load.moment = Vector3::new(-4.0, 9.0, 2.5);
+        let q = load_generalized_force(&robot);
+        assert_eq!(q, Vector3::new(12.0, 30.0, -9.0));
+        for &t in &[0.3, 1.9] {
+            let k = inverse_kinematics(&robot, &state(t));
+            // v_O2 from the kinematics: platform COM velocity minus ω × (COM − O2).
+            let v_o2 = k.platform.vel - k.platform.omega.cross(&(k.platform.pos - k.o2));
+            let power = robot.load.force.dot(&v_o2) + robot.load.moment.dot(&k.platform.omega);
+            assert!((q.dot(&k.state.vel) - power).abs() <= 1e-13 * power.abs().max(1.0));
+        }
+    }
+
+    #[test]
+    fn friction_generalized_force_power_equals_friction_power() {
+        let robot = full_robot();
+        let f = FrictionLoads {
+            revolute: [0.7, -1.3, 2.1],
+            prismatic: [-15.0, 22.0, 8.0],
+            spherical: [
+                Vector3::new(0.3, -1.1, 0.4),
+                Vector3::new(-0.2, 0.9, 1.5),
+                Vector3::new(1.0, 0.5, -0.6),
+            ],
+        };
+        let y = Vector3::y();
+        for &t in &[0.0, 0.8, 2.6] {
+            let k = inverse_kinematics(&robot, &state(t));
+            let q = friction_generalized_force(&k, &f);
+            let mut power = 0.0;
+            for n in 0..3 {
+                let w_l = k.legs[n].base.omega;
+                power += f.prismatic[n] * k.legs[n].qd
+                    + f.revolute[n] * w_l.dot(&y)
+                    + f.spherical[n].dot(&(k.platform.omega - w_l));
+            }
+            assert!(power.abs() > 1e-3);
+            assert!(
+                (q.dot(&k.state.vel) - power).abs() <= 1e-12 * power.abs(),
+                "{q:?} {power}"
+            );
+            // Linear in Ẋ: the same Q_f must give the power at a second, independent velocity.
+            let s2 = State {
+                vel: Vector3::new(-0.03, 0.05, 0.4),
+                ..k.state
+            };
+            let k2 = inverse_kinematics(&robot, &s2);
+            let mut p2 = 0.0;
+            for n in 0..3 {
+                let w_l = k2.legs[n].base.omega;
+                p2 += f.prismatic[n] * k2.legs[n].qd
+                    + f.revolute[n] * w_l.dot(&y)
+                    + f.spherical[n].dot(&(k2.platform.omega - w_l));
+            }
+            assert!((q.dot(&s2.vel) - p2).abs() <= 1e-12 * p2.abs().max(1e-3));
+            assert_eq!(
+                friction_generalized_force(&k, &FrictionLoads::zero()),
+                Vector3::zeros()
+            );
+        }
+    }
+
+    #[test]
+    fn drive_forces_power_and_zero_friction() {
+        let robot = full_robot();
+        let f = FrictionLoads {
+            revolute: [0.7, -1.3, 2.1],
+            prismatic: [-15.0, 22.0, 8.0],
+            spherical: [Vector3::new(0.3, -1.1, 0.4); 3],
+        };
+        for &t in &[0.0, 1.2] {
+            let s = state(t);
+            let k = inverse_kinematics(&robot, &s);
+            let tau = drive_forces(&robot, &s, &f).unwrap();
+            // J_qᵀ τ = EL − Q_W − Q_f.
+            let rhs = euler_lagrange(&robot, &s)
+                - load_generalized_force(&robot)
+                - friction_generalized_force(&k, &f);
+            assert!((k.jq.transpose() * tau - rhs).norm() <= 1e-10 * rhs.norm());
+            // Zero friction loads give the ideal forces exactly.
+            let ideal = drive_forces(&robot, &s, &FrictionLoads::zero()).unwrap();
+            let rhs0 = euler_lagrange(&robot, &s) - load_generalized_force(&robot);
+            assert_eq!(ideal, k.jq.transpose().lu().solve(&rhs0).unwrap());
+            assert!((ideal - tau).norm() > 1.0);
+        }
+    }
+
+    #[test]
+    fn paper_case_is_reported_singular() {
+        let robot = preset("zhang2018").unwrap();
+        for &t in &[0.0, 0.25, 0.5] {
+            match drive_forces(&robot, &traj_state(&robot, t), &FrictionLoads::zero()) {
+                Err(Error::Infeasible(msg)) => {
+                    assert!(msg.contains("condition number"), "{msg}");
+                    assert!(msg.contains("L_c"), "{msg}");
+                }
+                other => panic!("expected a type-II singularity, got {other:?}"),
+            }
+        }
+        let (_, cond) = jq_condition(
+            &inverse_kinematics(&robot, &traj_state(&robot, 0.1)).jq,
+            robot.geometry.characteristic_length(),
+        );
+        assert!(cond > JQ_COND_MAX);
+        let reg = preset("zhang2018-regular").unwrap();
+        let (_, cond) = jq_condition(
+            &inverse_kinematics(&reg, &traj_state(&reg, 0.1)).jq,
+            reg.geometry.characteristic_length(),
+        );
+        assert!(cond < 1e3, "regular variant condition {cond}");
+    }
+
+    #[test]
+    fn bad_states_are_errors_not_panics() {
+        let robot = preset("zhang2018-regular").unwrap();
+        let mut s = traj_state(&robot, 0.0);
+        s.vel[1] = f64::NAN;
+        assert!(matches!(
+            drive_forces(&robot, &s, &FrictionLoads::zero()),
+            Err(Error::Infeasible(_))
+        ));
+        let mut s = traj_state(&robot, 0.0);
+        s.acc[2] = f64::INFINITY;
+        assert!(drive_forces(&robot, &s, &FrictionLoads::zero()).is_err());
+        // Platform ball S1 on the revolute axis of leg 1: zero leg length.
+        let mut s = traj_state(&robot, 0.0);
+        let r1 = robot.geometry.base_joints[0];
+        let s1 = robot.geometry.platform_joints[0];
+        let rp = crate::kinematics::platform_rotation(s.pos[2]);
+        let off = rp * s1;
+        s.pos[0] = r1.x - off.x;
+        s.pos[1] = r1.z - off.z;
+        assert!(drive_forces(&robot, &s, &FrictionLoads::zero()).is_err());
+    }
 }
