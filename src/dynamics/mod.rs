@@ -4,3 +4,4 @@
 pub mod energy;
 pub mod lagrange;
 pub mod newton_euler;
+pub mod solve;

@@ -1,5 +1,9 @@
 //! Friction in all nine joints (paper §5, MODEL §7): "Coulomb + viscous" with the normal
-//! force taken from the joint reactions.
+//! force taken from the joint reactions. [`model`] is the law, [`coupled`] the fixed point
+//! between normals and friction.
+
+pub mod coupled;
+pub mod model;
 
 use nalgebra::Vector3;
 

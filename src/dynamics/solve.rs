@@ -1,0 +1,304 @@
+//! One sample of inverse dynamics with friction, the reference (dense) path:
+//! `(robot, X, Ẋ, Ẍ) => kinematics, ideal reactions, coupled friction, reactions with friction`.
+//!
+//! 1. kinematics (paper eq. 7 and its derivatives); type-I check (ρ_n > 0, stroke);
+//! 2. the 42 × 42 Newton–Euler system (paper §4), factored once by SVD; refused when rank < 42
+//!    (MODEL §4: no forces from a singular solve);
+//! 3. ideal reactions (no friction); the friction law at the joint velocities;
+//! 4. the normals: one-pass (frictionless reactions, the paper's procedure) or coupled (fixed
+//!    point, [`crate::friction::coupled`]); friction changes only the right-hand side;
+//! 5. reactions and drive forces with friction (paper eq. 28 in Newton–Euler form).
+
+use super::newton_euler::{DenseSystem, Normals, Reactions, SystemDiagnostics};
+use crate::friction::coupled::{Failure, FixedPoint, LinearResponse, NormalComponents, Response};
+use crate::friction::model::FrictionLaw;
+use crate::friction::FrictionLoads;
+use crate::kinematics::{inverse_kinematics, Kinematics, State};
+use crate::model::{Coupling, Robot};
+use std::fmt;
+
+/// Smallest admissible leg length as a fraction of L_c (type-I singularity below it).
+pub const MIN_LEG_LENGTH_REL: f64 = 1e-6;
+
+/// Why a sample has no drive forces at all.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SampleError {
+    /// A leg at (or through) zero length: type-I singularity.
+    LegLength {
+        /// Leg index 0..3.
+        leg: usize,
+        /// ρ_n, m.
+        rho: f64,
+    },
+    /// A drive input outside the stroke limits.
+    Stroke {
+        /// Leg index 0..3.
+        leg: usize,
+        /// q_n, m.
+        q: f64,
+        /// The limits, m.
+        limits: [f64; 2],
+    },
+    /// The reaction system is rank deficient (parallel and/or constraint singularity).
+    Singular(SystemDiagnostics),
+}
+
+impl fmt::Display for SampleError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SampleError::LegLength { leg, rho } => {
+                write!(f, "leg {}: length ρ = {rho:.3e} m: type-I singularity", leg + 1)
+            }
+            SampleError::Stroke { leg, q, limits } => write!(
+                f,
+                "leg {}: drive input q = {q:.6} m outside the stroke [{}, {}] m",
+                leg + 1,
+                limits[0],
+                limits[1]
+            ),
+            SampleError::Singular(d) => write!(
+                f,
+                "singular reaction system: rank {} of 42 (σ_min/σ_max = {:.2e}), {} self-stress, \
+                 unbalanced wrench {:.3} N (non-dimensional rows, L_c moments): no forces from a singular solve",
+                d.rank, d.sigma_min_rel, d.self_stress, d.unbalanced
+            ),
+        }
+    }
+}
+
+/// The friction part of a solved sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrictionSolution {
+    /// Reactions (and drive forces) with friction.
+    pub reactions: Reactions,
+    /// The normals used by the friction law, N.
+    pub normals: Normals,
+    /// The friction loads applied.
+    pub loads: FrictionLoads,
+    /// The fixed point (iterations, loop gain, method).
+    pub fixed_point: FixedPoint,
+}
+
+/// One solved sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampleSolution {
+    /// Kinematics at the sample.
+    pub kin: Kinematics,
+    /// Frictionless reactions (τ_ideal = `ideal.drive()`).
+    pub ideal: Reactions,
+    /// The friction law at this sample's joint velocities.
+    pub law: FrictionLaw,
+    /// With friction, or why the friction problem has no solution.
+    pub friction: Result<FrictionSolution, Failure>,
+}
+
+/// `reactions => z`: the components that enter the normals (per leg F_R,x, F_R,z, the lateral
+/// prismatic force, F_S).
+pub fn normal_components(r: &Reactions) -> NormalComponents {
+    let mut z = NormalComponents::zeros();
+    for (n, l) in r.legs.iter().enumerate() {
+        let o = 8 * n;
+        z[o] = l.revolute_force.x;
+        z[o + 1] = l.revolute_force.z;
+        z.fixed_rows_mut::<3>(o + 2).copy_from(&l.prismatic_force);
+        z.fixed_rows_mut::<3>(o + 5).copy_from(&l.ball_force);
+    }
+    z
+}
+
+/// Type-I checks: every ρ_n above `MIN_LEG_LENGTH_REL·L_c` and every q_n inside the stroke.
+pub fn check_reach(robot: &Robot, kin: &Kinematics) -> Result<(), SampleError> {
+    let lc = robot.geometry.characteristic_length();
+    for (n, l) in kin.legs.iter().enumerate() {
+        if !(l.rho > MIN_LEG_LENGTH_REL * lc) {
+            return Err(SampleError::LegLength { leg: n, rho: l.rho });
+        }
+        if let Some(lim) = robot.geometry.stroke {
+            if l.q < lim[0] || l.q > lim[1] {
+                return Err(SampleError::Stroke {
+                    leg: n,
+                    q: l.q,
+                    limits: lim,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `(robot, kinematics, factored system, law) => z(N) = z0 + Y·N`: the normal-force
+/// components under the viscous part plus the response to each joint's Coulomb load per newton
+/// (10 solves with one factorisation).
+pub fn friction_response(
+    robot: &Robot,
+    kin: &Kinematics,
+    sys: &DenseSystem,
+    law: &FrictionLaw,
+) -> LinearResponse {
+    let viscous = sys.reactions(robot, kin, &law.viscous);
+    let z0 = normal_components(&viscous);
+    let mut y = Response::zeros();
+    for j in 0..9 {
+        if law.is_active(j) {
+            let mut f = law.viscous;
+            let u = law.unit_load(j);
+            f.revolute[j % 3] += u.revolute[j % 3];
+            f.prismatic[j % 3] += u.prismatic[j % 3];
+            f.spherical[j % 3] += u.spherical[j % 3];
+            let col = normal_components(&sys.reactions(robot, kin, &f)) - z0;
+            y.set_column(j, &col);
+        }
+    }
+    LinearResponse { z0, y }
+}
+
+/// `(robot, state) => sample` on the dense reference path (SVD, rank-revealing).
+pub fn solve_sample(robot: &Robot, state: &State) -> Result<SampleSolution, SampleError> {
+    let kin = inverse_kinematics(robot, state);
+    check_reach(robot, &kin)?;
+    let sys = DenseSystem::new(robot, &kin);
+    if sys.rank() < super::newton_euler::N_UNKNOWNS {
+        let b = super::newton_euler::right_hand_side(robot, &kin, &FrictionLoads::zero());
+        return Err(SampleError::Singular(sys.diagnose(&b)));
+    }
+    let ideal = sys.reactions(robot, &kin, &FrictionLoads::zero());
+    let law = FrictionLaw::new(&robot.friction, &kin);
+    let resp = friction_response(robot, &kin, &sys, &law);
+    let fixed = match robot.friction.coupling {
+        Coupling::OnePass => Ok(resp.one_pass(&normal_components(&ideal))),
+        Coupling::Coupled => resp.solve(),
+    };
+    let friction = fixed.map(|fp| {
+        let normals = Normals::from_array(&fp.normals.into());
+        let loads = law.loads(&normals);
+        FrictionSolution {
+            reactions: sys.reactions(robot, &kin, &loads),
+            normals,
+            loads,
+            fixed_point: fp,
+        }
+    });
+    Ok(SampleSolution {
+        kin,
+        ideal,
+        law,
+        friction,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::friction::coupled::{Method, NormalVector, FP_TOL, SUBSTITUTION_MAX_ITER};
+    use crate::model::presets::preset;
+    use nalgebra::Vector3;
+
+    /// The paper's trajectory (29) at time t for a preset's θ.
+    pub(crate) fn paper_state(robot: &Robot, t: f64) -> State {
+        match &robot.trajectory.as_ref().unwrap().source {
+            crate::model::TrajectorySource::Harmonic { x, z, theta } => {
+                let (a, b, c) = (x.eval(t), z.eval(t), theta.eval(t));
+                State {
+                    pos: Vector3::new(a.0, b.0, c.0),
+                    vel: Vector3::new(a.1, b.1, c.1),
+                    acc: Vector3::new(a.2, b.2, c.2),
+                }
+            }
+            _ => unreachable!(),
+        }
+    }
+
+    fn response_at(robot: &Robot, t: f64) -> LinearResponse {
+        let kin = inverse_kinematics(robot, &paper_state(robot, t));
+        let sys = DenseSystem::new(robot, &kin);
+        friction_response(robot, &kin, &sys, &FrictionLaw::new(&robot.friction, &kin))
+    }
+
+    #[test]
+    fn canonical_variant_coupled_cross_check() {
+        // MODEL §4: t = 0.3 s, coupled τ = (−476.08, 429.37, 92.70) N; loop gain ≤ 0.2.
+        let robot = preset("zhang2018-regular").unwrap();
+        let s = solve_sample(&robot, &paper_state(&robot, 0.3)).unwrap();
+        let fr = s.friction.unwrap();
+        let tau = fr.reactions.drive();
+        for (n, want) in [-476.08, 429.37, 92.70].iter().enumerate() {
+            assert!(
+                (tau[n] - want).abs() < 0.006,
+                "leg {n}: {} vs {want}",
+                tau[n]
+            );
+        }
+        assert!(fr.fixed_point.loop_gain <= 0.2);
+        // The returned normals are the normals of the returned reactions (its own equations).
+        let n2 = fr.reactions.normals().to_array();
+        let n1 = fr.normals.to_array();
+        for j in 0..9 {
+            assert!(
+                (n1[j] - n2[j]).abs() <= 1e-10 * n1[j].abs().max(1.0),
+                "joint {j}"
+            );
+        }
+    }
+
+    #[test]
+    fn zero_friction_gives_ideal_forces() {
+        let mut robot = preset("zhang2018-regular").unwrap();
+        robot.friction.coulomb = 0.0;
+        robot.friction.viscous = 0.0;
+        let s = solve_sample(&robot, &paper_state(&robot, 0.42)).unwrap();
+        let (a, b) = (s.ideal.drive(), s.friction.unwrap().reactions.drive());
+        assert!((a - b).norm() <= 1e-12 * a.norm());
+    }
+
+    #[test]
+    fn near_singular_variant_cases() {
+        // MODEL §7 checks on S1 dropped 0.05 m, θ = 65°, paper's load.
+        let robot = preset("zhang2018-near-singular").unwrap();
+        // t = 0.3 s: gain ≈ 0.89, substitution converges slowly; coupled solve agrees.
+        let s = solve_sample(&robot, &paper_state(&robot, 0.3)).unwrap();
+        let fr = s.friction.expect("fixed point at t = 0.3 s");
+        assert!(
+            (fr.fixed_point.loop_gain - 0.89).abs() < 0.03,
+            "gain {}",
+            fr.fixed_point.loop_gain
+        );
+        let resp = response_at(&robot, 0.3);
+        let sub = resp
+            .substitution(SUBSTITUTION_MAX_ITER)
+            .expect("substitution converges at 0.3 s");
+        assert!(sub.iterations > 100 && sub.iterations > 10 * fr.fixed_point.iterations.max(1));
+        assert!(
+            (sub.normals - NormalVector::from(fr.normals.to_array())).amax()
+                < 1e-8 * sub.normals.amax()
+        );
+        // t = 0.5 s: gain ≈ 1.7, substitution diverges, the coupled solve finds the point.
+        let s = solve_sample(&robot, &paper_state(&robot, 0.5)).unwrap();
+        let fr = s.friction.expect("fixed point at t = 0.5 s");
+        assert!(
+            (fr.fixed_point.loop_gain - 1.7).abs() < 0.15,
+            "gain {}",
+            fr.fixed_point.loop_gain
+        );
+        assert_ne!(fr.fixed_point.method, Method::Substitution);
+        assert!(response_at(&robot, 0.5)
+            .substitution(SUBSTITUTION_MAX_ITER)
+            .is_err());
+        let n1 = fr.normals.to_array();
+        let n2 = fr.reactions.normals().to_array();
+        for j in 0..9 {
+            assert!(
+                (n1[j] - n2[j]).abs() <= 1e3 * FP_TOL * n1[j].abs().max(1.0),
+                "joint {j}"
+            );
+        }
+        // t = 0: no fixed point on the branch from μ = 0; fold at μ* ≈ 0.062.
+        let s = solve_sample(&robot, &paper_state(&robot, 0.0)).unwrap();
+        match s.friction {
+            Err(Failure::NoFixedPoint { s_star, .. }) => {
+                let mu_star = s_star * robot.friction.coulomb;
+                assert!((mu_star - 0.062).abs() < 0.004, "μ* = {mu_star}");
+            }
+            other => panic!("expected no fixed point at t = 0, got {other:?}"),
+        }
+    }
+}

@@ -1,0 +1,386 @@
+//! The coupled friction problem (MODEL §7): normals ↔ friction to a fixed point.
+//!
+//! Reactions are affine in the friction loads, and the loads are affine in the normals
+//! (`FrictionLaw`), so the normal-force components z of the reactions (per leg: F_R,x, F_R,z,
+//! the prismatic lateral force, F_S; 8 per leg, 24 in all) are z(N) = z0 + Y·N, with z0 the
+//! reactions under the viscous part alone and column j of Y the response to joint j's
+//! Coulomb load per newton of normal force. The fixed point is
+//!
+//!   N = g(z0 + s·Y·N),   g = the nine norms (MODEL §7), s = 1 (s scales μ_c for continuation).
+//!
+//! Solvers: plain substitution (the paper's idea, iterated), Newton on F(N) = N − g(z(N)) with
+//! a backtracking line search, and natural-parameter continuation in s from the frictionless
+//! solution (s = 0) that tells "no fixed point" (a fold at s* < 1, μ* = s*·μ_c) from "not found".
+//! Loop gain: spectral radius of ∂g/∂N = G·Y at the returned point (G = ∂g/∂z); plain
+//! substitution converges only while it is below 1.
+
+use nalgebra::{SMatrix, SVector};
+
+/// Normal-force components of the reactions: 8 per leg.
+pub type NormalComponents = SVector<f64, 24>;
+/// Response of the normal-force components to unit Coulomb loads, 24 × 9.
+pub type Response = SMatrix<f64, 24, 9>;
+/// Nine normals, ordered (R1..R3, P1..P3, S1..S3), N.
+pub type NormalVector = SVector<f64, 9>;
+
+/// Relative residual at which a fixed point counts as converged:
+/// ‖N − g(z(N))‖∞ ≤ FP_TOL · max(1 N, ‖N‖∞).
+pub const FP_TOL: f64 = 1e-12;
+/// Iteration cap of Newton's method (per call).
+pub const NEWTON_MAX_ITER: usize = 50;
+/// Iteration cap of plain substitution.
+pub const SUBSTITUTION_MAX_ITER: usize = 2000;
+/// Smallest continuation step in s before a fold is declared.
+pub const CONTINUATION_MIN_STEP: f64 = 1e-5;
+/// At a fold the continuation's Jacobian I − s·G·Y is singular: σ_min below this (at the last
+/// converged point) marks "no fixed point exists"; above it the failure is "not found".
+pub const FOLD_SIGMA: f64 = 0.05;
+
+/// The affine map z(N) = z0 + Y·N of one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearResponse {
+    /// Normal components under the viscous friction alone, N.
+    pub z0: NormalComponents,
+    /// Response per newton of normal force in each joint.
+    pub y: Response,
+}
+
+/// Indices into z of joint j's components (R: 2, P: 3, S: 3).
+fn group(j: usize) -> (usize, usize) {
+    let leg = j % 3;
+    let o = 8 * leg;
+    match j / 3 {
+        0 => (o, 2),
+        1 => (o + 2, 3),
+        _ => (o + 5, 3),
+    }
+}
+
+/// `z => N`: the nine norms.
+pub fn norms(z: &NormalComponents) -> NormalVector {
+    NormalVector::from_fn(|j, _| {
+        let (o, len) = group(j);
+        z.rows(o, len).norm()
+    })
+}
+
+/// `z => G = ∂N/∂z` (9 × 24); the derivative of a zero norm is taken as 0.
+fn norm_jacobian(z: &NormalComponents) -> SMatrix<f64, 9, 24> {
+    let mut g = SMatrix::<f64, 9, 24>::zeros();
+    for j in 0..9 {
+        let (o, len) = group(j);
+        let nrm = z.rows(o, len).norm();
+        if nrm > 0.0 {
+            for i in 0..len {
+                g[(j, o + i)] = z[o + i] / nrm;
+            }
+        }
+    }
+    g
+}
+
+/// A converged fixed point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FixedPoint {
+    /// The normals, N.
+    pub normals: NormalVector,
+    /// Iterations used (substitution steps, or Newton steps summed over continuation steps).
+    pub iterations: usize,
+    /// Spectral radius of G·Y at the fixed point.
+    pub loop_gain: f64,
+    /// Which solver produced it.
+    pub method: Method,
+}
+
+/// Solver that produced a fixed point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Normals from the frictionless reactions (the paper's one-pass procedure).
+    OnePass,
+    /// Plain substitution N ← g(z(N)).
+    Substitution,
+    /// Newton from the frictionless normals.
+    Newton,
+    /// Continuation in μ from the frictionless solution.
+    Continuation,
+}
+
+/// Why no fixed point was returned.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Failure {
+    /// The branch continued from μ = 0 folds at μ* = s*·μ_c < μ_c: no fixed point on it
+    /// (jamming / self-locking).
+    NoFixedPoint {
+        /// Fold parameter s* ∈ (0, 1).
+        s_star: f64,
+        /// The joint with the largest component of the critical mode (index R1..S3).
+        joint: usize,
+        /// Loop gain at the last converged point.
+        loop_gain: f64,
+    },
+    /// The solver stopped without converging and without evidence of a fold.
+    NotFound {
+        /// Iterations spent.
+        iterations: usize,
+        /// Relative residual at the end.
+        residual: f64,
+        /// The joint with the largest residual.
+        joint: usize,
+        /// Loop gain at the last iterate.
+        loop_gain: f64,
+    },
+}
+
+impl LinearResponse {
+    /// `N => z0 + s·Y·N`.
+    pub fn z(&self, n: &NormalVector, s: f64) -> NormalComponents {
+        self.z0 + self.y * n * s
+    }
+
+    /// `N => F(N) = N − g(z(N))`.
+    pub fn residual(&self, n: &NormalVector, s: f64) -> NormalVector {
+        n - norms(&self.z(n, s))
+    }
+
+    /// Relative residual ‖F‖∞ / max(1, ‖N‖∞).
+    pub fn relative_residual(&self, n: &NormalVector, s: f64) -> f64 {
+        self.residual(n, s).amax() / n.amax().max(1.0)
+    }
+
+    /// `N => ∂g/∂N = s·G·Y` (9 × 9).
+    pub fn map_jacobian(&self, n: &NormalVector, s: f64) -> SMatrix<f64, 9, 9> {
+        norm_jacobian(&self.z(n, s)) * self.y * s
+    }
+
+    /// Spectral radius of ∂g/∂N at N.
+    pub fn loop_gain(&self, n: &NormalVector, s: f64) -> f64 {
+        spectral_radius(&self.map_jacobian(n, s))
+    }
+
+    /// The frictionless normals g(z0).
+    pub fn start(&self) -> NormalVector {
+        norms(&self.z0)
+    }
+
+    /// Plain substitution N ← g(z(N)) from the frictionless normals, at most `max_iter` steps.
+    pub fn substitution(&self, max_iter: usize) -> Result<FixedPoint, Failure> {
+        let mut n = self.start();
+        for k in 1..=max_iter {
+            let next = norms(&self.z(&n, 1.0));
+            let done = (next - n).amax() <= FP_TOL * next.amax().max(1.0);
+            n = next;
+            if !n.iter().all(|v| v.is_finite()) {
+                break;
+            }
+            if done {
+                return Ok(FixedPoint {
+                    normals: n,
+                    iterations: k,
+                    loop_gain: self.loop_gain(&n, 1.0),
+                    method: Method::Substitution,
+                });
+            }
+        }
+        Err(self.not_found(&n, 1.0, max_iter))
+    }
+
+    fn not_found(&self, n: &NormalVector, s: f64, iterations: usize) -> Failure {
+        let r = self.residual(n, s);
+        Failure::NotFound {
+            iterations,
+            residual: self.relative_residual(n, s),
+            joint: r.iamax(),
+            loop_gain: self.loop_gain(n, s),
+        }
+    }
+
+    /// Newton on F(N; s) = 0 from `n0`, with backtracking on ‖F‖. Returns the point and the
+    /// number of steps, or `None` after the cap / a singular Jacobian / no descent.
+    pub fn newton(&self, n0: &NormalVector, s: f64) -> Option<(NormalVector, usize)> {
+        let mut n = *n0;
+        let mut f = self.residual(&n, s);
+        for k in 0..NEWTON_MAX_ITER {
+            if f.amax() <= FP_TOL * n.amax().max(1.0) {
+                return Some((n, k));
+            }
+            let j = SMatrix::<f64, 9, 9>::identity() - self.map_jacobian(&n, s);
+            let step = j.lu().solve(&f)?;
+            let mut lambda = 1.0;
+            let f0 = f.norm();
+            loop {
+                let cand = n - step * lambda;
+                let fc = self.residual(&cand, s);
+                if fc.norm() < (1.0 - 1e-4 * lambda) * f0
+                    || fc.amax() <= FP_TOL * cand.amax().max(1.0)
+                {
+                    n = cand;
+                    f = fc;
+                    break;
+                }
+                lambda *= 0.5;
+                if lambda < 1e-6 {
+                    return None;
+                }
+            }
+        }
+        (f.amax() <= FP_TOL * n.amax().max(1.0)).then_some((n, NEWTON_MAX_ITER))
+    }
+
+    /// Natural-parameter continuation in s ∈ [0, 1] from the frictionless solution, with a
+    /// tangent predictor and step halving. Reaches s = 1 or reports a fold.
+    pub fn continuation(&self) -> Result<FixedPoint, Failure> {
+        let id = SMatrix::<f64, 9, 9>::identity();
+        let mut s = 0.0;
+        let mut n = self.start();
+        let mut ds = 0.125;
+        let mut iters = 0;
+        let mut steps = 0;
+        while s < 1.0 {
+            steps += 1;
+            if steps > 10_000 {
+                return Err(self.not_found(&n, s, iters));
+            }
+            let s_new = (s + ds).min(1.0);
+            // Tangent: (I − s G Y) dN/ds = G Y N
+            let gy = norm_jacobian(&self.z(&n, s)) * self.y;
+            let pred = (id - gy * s)
+                .lu()
+                .solve(&(gy * n))
+                .map(|t| n + t * (s_new - s))
+                .unwrap_or(n);
+            match self.newton(&pred, s_new) {
+                Some((m, k)) => {
+                    iters += k;
+                    n = m;
+                    s = s_new;
+                    ds = (ds * 1.5).min(0.25);
+                }
+                None => {
+                    ds *= 0.5;
+                    if ds < CONTINUATION_MIN_STEP {
+                        let jac = id - self.map_jacobian(&n, s);
+                        let svd = jac.svd(false, true);
+                        let (imin, smin) = svd
+                            .singular_values
+                            .iter()
+                            .enumerate()
+                            .fold((0, f64::MAX), |a, (i, &v)| if v < a.1 { (i, v) } else { a });
+                        let gain = self.loop_gain(&n, s);
+                        if smin < FOLD_SIGMA {
+                            let vt = svd.v_t.expect("v_t computed");
+                            let joint = vt.row(imin).transpose().iamax();
+                            return Err(Failure::NoFixedPoint {
+                                s_star: s,
+                                joint,
+                                loop_gain: gain,
+                            });
+                        }
+                        return Err(self.not_found(&n, s, iters));
+                    }
+                }
+            }
+        }
+        Ok(FixedPoint {
+            normals: n,
+            iterations: iters,
+            loop_gain: self.loop_gain(&n, 1.0),
+            method: Method::Continuation,
+        })
+    }
+
+    /// The coupled solve (default): Newton from the frictionless normals; accepted directly
+    /// when its loop gain is below 1 (a contraction: the branch from μ = 0). Otherwise the
+    /// continuation decides, so that a point on another branch is never returned as the
+    /// solution and a fold is reported as "no fixed point".
+    pub fn solve(&self) -> Result<FixedPoint, Failure> {
+        if let Some((n, k)) = self.newton(&self.start(), 1.0) {
+            let gain = self.loop_gain(&n, 1.0);
+            if gain < 1.0 {
+                return Ok(FixedPoint {
+                    normals: n,
+                    iterations: k,
+                    loop_gain: gain,
+                    method: Method::Newton,
+                });
+            }
+        }
+        self.continuation()
+    }
+
+    /// The paper's one-pass procedure: N from the frictionless reactions g(z0) (no iteration).
+    pub fn one_pass(&self, frictionless: &NormalComponents) -> FixedPoint {
+        let n = norms(frictionless);
+        FixedPoint {
+            normals: n,
+            iterations: 0,
+            loop_gain: self.loop_gain(&n, 1.0),
+            method: Method::OnePass,
+        }
+    }
+}
+
+/// Spectral radius of a 9 × 9 real matrix (largest |eigenvalue|, complex ones included).
+pub fn spectral_radius(m: &SMatrix<f64, 9, 9>) -> f64 {
+    m.complex_eigenvalues()
+        .iter()
+        .map(|c| c.norm())
+        .fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic response with a known fixed point: z0 and Y random-ish, scaled by `gain`.
+    fn synthetic(gain: f64) -> LinearResponse {
+        let z0 =
+            NormalComponents::from_fn(|i, _| 10.0 + ((i * 7) % 5) as f64 - 2.0 * (i % 3) as f64);
+        let y = Response::from_fn(|i, j| gain * (((i * 3 + j * 5) % 7) as f64 - 3.0) / 30.0);
+        LinearResponse { z0, y }
+    }
+
+    #[test]
+    fn newton_and_substitution_agree_on_a_contraction() {
+        let r = synthetic(0.5);
+        let a = r.substitution(SUBSTITUTION_MAX_ITER).unwrap();
+        let b = r.solve().unwrap();
+        assert!(a.loop_gain < 1.0);
+        assert!((a.normals - b.normals).amax() < 1e-9 * a.normals.amax());
+        assert!(b.iterations < a.iterations);
+        assert!(r.relative_residual(&b.normals, 1.0) <= FP_TOL);
+    }
+
+    #[test]
+    fn loop_gain_matches_finite_difference_jacobian() {
+        let r = synthetic(1.0);
+        let n = r.start();
+        let j = r.map_jacobian(&n, 1.0);
+        let h = 1e-6;
+        for c in 0..9 {
+            let mut e = NormalVector::zeros();
+            e[c] = h;
+            let d = (norms(&r.z(&(n + e), 1.0)) - norms(&r.z(&(n - e), 1.0))) / (2.0 * h);
+            assert!((d - j.column(c)).amax() < 1e-7);
+        }
+    }
+
+    #[test]
+    fn strong_coupling_folds_and_reports_mu_star() {
+        // A scalar-like problem N = a + b N with b > 1 for part: a single joint coupling
+        // z = a + c·N along one component: N = |a + c N| has the fixed point a/(1 − c) for c < 1
+        // and, for the sign chosen, none for c ≥ 1 (fold at s* = 1/c).
+        let mut z0 = NormalComponents::zeros();
+        z0[0] = 10.0; // R1
+        let mut y = Response::zeros();
+        y[(0, 0)] = 2.0; // c = 2 at s = 1, so fixed point needs 1 − 2s > 0: fold at s* = 0.5
+        let r = LinearResponse { z0, y };
+        match r.solve() {
+            Err(Failure::NoFixedPoint { s_star, joint, .. }) => {
+                // N(s) = 10/(1 − 2s) blows up at s = 0.5; natural continuation stops close to it.
+                assert!(s_star > 0.45 && s_star < 0.5, "{s_star}");
+                assert_eq!(joint, 0);
+            }
+            other => panic!("expected a fold, got {other:?}"),
+        }
+    }
+}
