@@ -158,12 +158,6 @@ fn as_vec3(ctx: &Ctx, v: &Value, key: &str) -> Result<Vector3<f64>> {
     Ok(out)
 }
 
-/// `[a, b, c]` of numbers => [f64; 3].
-fn as_f64x3(ctx: &Ctx, v: &Value, key: &str) -> Result<[f64; 3]> {
-    let v = as_vec3(ctx, v, key)?;
-    Ok([v[0], v[1], v[2]])
-}
-
 /// Three points `[[..], [..], [..]]` => [Vector3; 3].
 fn as_points(ctx: &Ctx, v: &Value, key: &str) -> Result<[Vector3<f64>; 3]> {
     let a = as_array(ctx, v, key, 3)?;
@@ -685,11 +679,13 @@ pub fn read_poses_csv(path: &Path) -> std::result::Result<(Vec<f64>, Vec<Vector3
             let s = rec.get(idx[c]).unwrap_or("");
             vals[c] = match s.parse::<f64>() {
                 Ok(v) if v.is_finite() => v,
-                _ => return Err(format!(
+                _ => {
+                    return Err(format!(
                     "{shown}: line {line} (data row {}), column `{}`: not a finite number: {s:?}",
                     row + 1,
                     COLS[c]
-                )),
+                ))
+                }
             };
         }
         if let Some(&prev) = times.last() {

@@ -1,0 +1,228 @@
+//! The `rps3` command line (INTERFACE.md), a thin layer over the library.
+//!
+//! Exit codes: 0 success; 2 bad command line (clap usage errors, and a malformed `--pose`
+//! value, rejected by clap's value parser before any command runs); 3 invalid input file or
+//! unknown preset ([`rps3::Error::Config`]); 4 infeasible request; 1 failure writing output.
+
+pub mod bench;
+pub mod check;
+pub mod presets;
+pub mod reproduce;
+pub mod simulate;
+
+use clap::{Args, Parser, Subcommand};
+use rps3::{Error, Pose, Result};
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Kinematics and dynamics of 3-RPS parallel robots with load-dependent friction in every
+/// joint (Zhang et al. 2018). SI units everywhere (m, kg, s, N, rad); `--pose` takes θ in degrees.
+#[derive(Debug, Parser)]
+#[command(name = "rps3", version, propagate_version = true)]
+pub struct Cli {
+    /// The command to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Validate a robot: mobility (screw rank) and a singularity report at `--pose` or at every
+    /// trajectory sample; exit 0 if regular, 4 if singular.
+    Check(CheckArgs),
+    /// Run the config's trajectory: kinematics, ideal and friction drive forces, reactions,
+    /// energy audit; writes DIR/timeseries.csv, DIR/summary.json, DIR/drive_forces.svg.
+    ///
+    /// Harmonic trajectories are sampled at t_i = i·duration/(samples − 1) with exact
+    /// derivatives. A `trajectory.file` CSV (columns t,x,z,theta in s, m, m, rad) keeps the
+    /// file's samples; velocities and accelerations are the derivatives of the polynomial
+    /// through the 5 nearest samples (centred; the first/last five at the ends; any grid
+    /// spacing): 4th order in velocity, 3rd order in acceleration at the ends and on
+    /// non-uniform grids, 4th order inside a uniform grid. Write poses with full precision.
+    Simulate(SimulateArgs),
+    /// Reproduce the paper's case (MODEL §8): evidence that it is singular, then the regular
+    /// variants, with the paper's figures side by side.
+    Reproduce(ReproduceArgs),
+    /// List the built-in robots.
+    Presets,
+    /// Print a built-in robot as a commented config file (unknown name: exit 3).
+    Preset(PresetArgs),
+    /// Time the per-sample pipeline.
+    Bench(BenchArgs),
+    /// Only load and validate a config file (or preset); prints a one-line summary, exit 0 or 3.
+    Validate(ValidateArgs),
+}
+
+/// `rps3 check` arguments.
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// Config file, or a built-in robot name (see `rps3 presets`).
+    #[arg(long, value_name = "FILE")]
+    pub config: String,
+    /// A single pose "x,z,theta_deg": x and z in m, θ in degrees (validated by [`parse_pose`];
+    /// a bad value is a usage error, exit 2). Without it, every trajectory sample is checked.
+    #[arg(long, value_name = "X,Z,THETA_DEG", value_parser = pose_value, allow_hyphen_values = true)]
+    pub pose: Option<String>,
+}
+
+/// `rps3 simulate` arguments.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Config file, or a built-in robot name (see `rps3 presets`).
+    #[arg(long, value_name = "FILE")]
+    pub config: String,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+/// `rps3 reproduce` arguments.
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    /// Output directory for the report (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+/// `rps3 preset` arguments.
+#[derive(Debug, Args)]
+pub struct PresetArgs {
+    /// Built-in robot name (see `rps3 presets`).
+    pub name: String,
+}
+
+/// `rps3 bench` arguments.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Config file or built-in robot name; default chosen by the bench command.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<String>,
+    /// Print the timings as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `rps3 validate` arguments.
+#[derive(Debug, Args)]
+pub struct ValidateArgs {
+    /// Config file, or a built-in robot name (see `rps3 presets`).
+    #[arg(long, value_name = "FILE")]
+    pub config: String,
+}
+
+/// Parse the command line and run the command. argv => exit code. Usage errors (and `--help`,
+/// `--version`) exit from inside clap with 2 (0).
+pub fn run() -> Result<i32> {
+    let cli = Cli::parse();
+    dispatch(&cli.command)
+}
+
+/// Run one parsed command. command => exit code.
+pub fn dispatch(command: &Command) -> Result<i32> {
+    match command {
+        Command::Check(a) => check::run(a),
+        Command::Simulate(a) => simulate::run(a),
+        Command::Reproduce(a) => reproduce::run(a),
+        Command::Presets => presets::list(),
+        Command::Preset(a) => presets::show(a),
+        Command::Bench(a) => bench::run(a),
+        Command::Validate(a) => validate(a),
+    }
+}
+
+/// `rps3 validate`: load the robot (file or preset) and print a summary. args => 0, or the
+/// config error (exit 3).
+fn validate(args: &ValidateArgs) -> Result<i32> {
+    let r = rps3::model::config::load_robot(&args.config)?;
+    let traj = match &r.trajectory {
+        None => "no trajectory".to_string(),
+        Some(t) => format!("trajectory {} samples over {} s", t.samples, t.duration),
+    };
+    print(&format!(
+        "ok: {}: robot `{}`, {traj}\n",
+        args.config, r.name
+    ))?;
+    Ok(0)
+}
+
+/// A pose from "x,z,theta_deg" (x, z in m; θ in degrees, converted to rad). text => Pose.
+/// Errors (wrong count, not a finite number) are [`Error::Config`] naming `--pose`; on the
+/// command line they are caught earlier by clap (exit 2).
+pub fn parse_pose(s: &str) -> Result<Pose> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let bad = |reason: String| Error::config("command line", "--pose", reason);
+    if parts.len() != 3 {
+        return Err(bad(format!(
+            "expected three comma-separated numbers x,z,theta_deg (m, m, degrees), found {} in {s:?}",
+            parts.len()
+        )));
+    }
+    let mut v = [0.0; 3];
+    for (i, (p, what)) in parts.iter().zip(["x", "z", "theta_deg"]).enumerate() {
+        v[i] = match p.parse::<f64>() {
+            Ok(x) if x.is_finite() => x,
+            _ => return Err(bad(format!("{what}: not a finite number: {p:?}"))),
+        };
+    }
+    Ok(Pose::new(v[0], v[1], v[2].to_radians()))
+}
+
+/// clap value parser for `--pose`: keeps the text, rejects what [`parse_pose`] rejects.
+fn pose_value(s: &str) -> std::result::Result<String, String> {
+    match parse_pose(s) {
+        Ok(_) => Ok(s.to_string()),
+        Err(Error::Config { reason, .. }) => Err(reason),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// Write `text` to stdout. A closed pipe (e.g. `| head`) is not an error; other write
+/// failures are [`Error::Output`] (exit 1).
+pub fn print(text: &str) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(Error::output("stdout", e)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn pose_parsing() {
+        let p = parse_pose(" 0.01, 0.5 ,65").unwrap();
+        assert_eq!((p.x, p.z), (0.01, 0.5));
+        assert!((p.theta - 65f64.to_radians()).abs() < 1e-15);
+        let p = parse_pose("-0.01,0.5,90").unwrap();
+        assert!((p.theta - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        for bad in ["", "1,2", "1,2,3,4", "a,2,3", "1,nan,3", "1,2,inf"] {
+            assert!(
+                matches!(parse_pose(bad), Err(Error::Config { .. })),
+                "{bad}"
+            );
+        }
+    }
+
+    #[test]
+    fn cli_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn bad_pose_is_a_usage_error() {
+        let e =
+            Cli::try_parse_from(["rps3", "check", "--config", "x", "--pose", "1,2"]).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        let ok = Cli::try_parse_from(["rps3", "check", "--config", "x", "--pose", "-0.01,0.5,65"])
+            .unwrap();
+        match ok.command {
+            Command::Check(a) => assert_eq!(a.pose.as_deref(), Some("-0.01,0.5,65")),
+            other => panic!("{other:?}"),
+        }
+    }
+}
