@@ -9,7 +9,7 @@
 
 use crate::kinematics::{BodyMotion, Kinematics};
 use crate::model::Robot;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 
 /// One body's motion with its mass (kg) and inertia about its COM in its body frame (kg·m²).
 fn bodies<'a>(
@@ -113,6 +113,7 @@ mod tests {
     use super::*;
     use crate::kinematics::{inverse_kinematics, State};
     use crate::model::presets::preset;
+    use nalgebra::Vector3;
 
     /// A smooth trajectory with all three coordinates moving, around the regular pose.
     fn state(t: f64) -> State {

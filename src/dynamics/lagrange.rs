@@ -49,14 +49,32 @@ fn scale_d<D: Scalar>(v: &Vector3<D>, a: D) -> Vector3<D> {
 }
 
 /// ½ wᵀ I w for a body-frame angular velocity w (rad/s) and body-frame inertia I (kg·m²), J.
+/// Only the symmetric part of I contributes: ½ (Σ_i I_ii w_i² + Σ_{i<j} (I_ij + I_ji) w_i w_j).
 fn rot_energy<D: Scalar>(inertia: &Matrix3<f64>, w: &Vector3<D>) -> D {
-    let mut e = D::zero();
-    for i in 0..3 {
-        for j in 0..3 {
-            e += w[i] * w[j] * inertia[(i, j)];
-        }
-    }
-    e * 0.5
+    let i = inertia;
+    let (a, b, c) = (w[0], w[1], w[2]);
+    (a * a * i[(0, 0)]
+        + b * b * i[(1, 1)]
+        + c * c * i[(2, 2)]
+        + a * b * (i[(0, 1)] + i[(1, 0)])
+        + a * c * (i[(0, 2)] + i[(2, 0)])
+        + b * c * (i[(1, 2)] + i[(2, 1)]))
+        * 0.5
+}
+
+/// Generic matrix times f64 vector: (A, v) => A v.
+fn mul_f<D: Scalar>(a: &Matrix3<D>, v: &Vector3<f64>) -> Vector3<D> {
+    Vector3::from_fn(|i, _| a[(i, 0)] * v[0] + a[(i, 1)] * v[1] + a[(i, 2)] * v[2])
+}
+
+/// Generic vector dotted with an f64 vector: (a, b) => a·b.
+fn dot_f<D: Scalar>(a: &Vector3<D>, b: &Vector3<f64>) -> D {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Generic vector minus an f64 vector: (a, b) => a − b.
+fn sub_f<D: Scalar>(a: &Vector3<D>, b: &Vector3<f64>) -> Vector3<D> {
+    Vector3::new(a[0] - b[0], a[1] - b[1], a[2] - b[2])
 }
 
 /// Energies of the whole robot, generic: (X, Ẋ) => (T, V), J.
@@ -83,18 +101,20 @@ pub fn energies_generic<D: Scalar>(robot: &Robot, pos: &Vector3<D>, vel: &Vector
 
     // Platform.
     let pl = &robot.platform;
-    let rc = rp * lift::<D>(&pl.com);
+    let rc = mul_f(&rp, &pl.com);
     let v_c = v_o2 + w_p.cross(&rc);
     let w_pb = rp.transpose() * w_p;
     let mut t = v_c.dot(&v_c) * (0.5 * pl.mass) + rot_energy(&pl.inertia, &w_pb);
-    let mut v = -(o2 + rc).dot(&lift::<D>(g)) * pl.mass;
+    let mut v = -dot_f(&(o2 + rc), g) * pl.mass;
 
     let (base, rod) = (&robot.base, &robot.rod);
+    // Base and rod rotate together (same ω, same body frame): one rotational term.
+    let leg_inertia = base.inertia + rod.inertia;
     for n in 0..3 {
-        let r = rp * lift::<D>(&geo.platform_joints[n]);
+        let r = mul_f(&rp, &geo.platform_joints[n]);
         let sn = o2 + r;
         let sd = v_o2 + w_p.cross(&r);
-        let d = sn - lift::<D>(&geo.base_joints[n]);
+        let d = sub_f(&sn, &geo.base_joints[n]);
         let rho = d.dot(&d).sqrt();
         let inv = rho.recip();
         let u = scale_d(&d, inv);
@@ -104,16 +124,16 @@ pub fn energies_generic<D: Scalar>(robot: &Robot, pos: &Vector3<D>, vel: &Vector
         let ex = Vector3::new(u.z, zero, -u.x);
         let ey = Vector3::new(zero, one, zero);
         let w_lb = Vector3::new(ex.dot(&w_l), ey.dot(&w_l), u.dot(&w_l));
+        t += rot_energy(&leg_inertia, &w_lb);
         // Base: COM R_n + p u, velocity p u̇.
         let vb = scale(&ud, base.com_offset);
-        t += vb.dot(&vb) * (0.5 * base.mass) + rot_energy(&base.inertia, &w_lb);
-        let cb = lift::<D>(&geo.base_joints[n]) + scale(&u, base.com_offset);
-        v -= cb.dot(&lift::<D>(g)) * base.mass;
+        t += vb.dot(&vb) * (0.5 * base.mass);
+        v -= (dot_f(&u, g) * base.com_offset + geo.base_joints[n].dot(g)) * base.mass;
         // Rod: COM S_n − m u, velocity Ṡ_n − m u̇.
         let vr = sd - scale(&ud, rod.com_offset);
-        t += vr.dot(&vr) * (0.5 * rod.mass) + rot_energy(&rod.inertia, &w_lb);
+        t += vr.dot(&vr) * (0.5 * rod.mass);
         let cr = sn - scale(&u, rod.com_offset);
-        v -= cr.dot(&lift::<D>(g)) * rod.mass;
+        v -= dot_f(&cr, g) * rod.mass;
     }
     (t, v)
 }
