@@ -11,6 +11,7 @@ pub mod error;
 pub mod friction;
 pub mod kinematics;
 pub mod model;
+pub mod realtime;
 pub mod report;
 pub mod simulate;
 pub mod statics;

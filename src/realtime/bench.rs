@@ -1,0 +1,248 @@
+//! Timing harness behind `rps3 bench` (issue 4): `(robot, settings) => median ns per sample`
+//! of four per-sample paths over the robot's trajectory, and a rayon batch throughput.
+//!
+//! Method: the trajectory's samples (t_i, X_i, Ẋ_i, Ẍ_i) are evaluated in one pass per round;
+//! a round's time divided by the sample count is one per-sample figure; the reported value is
+//! the median over rounds (at least [`BenchSettings::min_rounds`], more until the time budget of
+//! that path is used). Results go through `std::hint::black_box`. The batch solves
+//! `batch_samples` states (the trajectory repeated) once on a one-thread pool and once on all
+//! cores, best of two runs each; `batch_speedup` is the ratio of the two throughputs.
+
+use super::batch::{solve_batch, BatchOutput};
+use super::solver::{Options, Output, Solver};
+use crate::dynamics::lagrange::drive_forces;
+use crate::dynamics::solve::solve_sample;
+use crate::friction::FrictionLoads;
+use crate::kinematics::State;
+use crate::model::Robot;
+use crate::{Error, Result};
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+/// How long and how much to measure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BenchSettings {
+    /// Minimum number of timed rounds per path.
+    pub min_rounds: usize,
+    /// Time budget per path, s (rounds continue until it is spent, after `min_rounds`).
+    pub budget_s: f64,
+    /// Number of samples of the batch run (10^6 by default).
+    pub batch_samples: usize,
+}
+
+impl Default for BenchSettings {
+    /// 5 rounds minimum, 2 s per path, 10^6 batch samples.
+    fn default() -> Self {
+        BenchSettings {
+            min_rounds: 5,
+            budget_s: 2.0,
+            batch_samples: 1_000_000,
+        }
+    }
+}
+
+/// The measured figures (the keys of `rps3 bench --json` and a few extra).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchReport {
+    /// Real-time path, frictionless (τ_ideal only): median ns per sample.
+    pub ideal_ns: f64,
+    /// Real-time path, friction with the configured coupling: median ns per sample.
+    pub friction_ns: f64,
+    /// Dense reference path (42 × 42 SVD, coupled friction): median ns per sample.
+    pub dense_ns: f64,
+    /// Lagrange automatic-differentiation path, frictionless: median ns per sample.
+    pub lagrange_ns: f64,
+    /// Batch throughput on all cores, samples per second.
+    pub batch_samples_per_s: f64,
+    /// Rayon threads of the batch.
+    pub threads: usize,
+    /// Throughput on all cores over throughput on one thread (same run).
+    pub batch_speedup: f64,
+    /// Trajectory samples per round.
+    pub samples: usize,
+    /// Batch size.
+    pub batch_samples: usize,
+    /// Samples the real-time path refused (singular, jamming) in one pass.
+    pub failed: usize,
+    /// Mean fixed-point iterations per sample on the real-time path.
+    pub mean_iterations: f64,
+}
+
+/// Median of a non-empty list (the mean of the two middle values for even length).
+pub fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    let n = v.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// `(pass, samples, settings) => median ns per sample` of `pass` (one call = one pass).
+fn time_pass<F: FnMut()>(mut pass: F, samples: usize, st: &BenchSettings) -> f64 {
+    pass(); // warm-up
+    let budget = Duration::from_secs_f64(st.budget_s.max(0.0));
+    let start = Instant::now();
+    let mut per = Vec::new();
+    while per.len() < st.min_rounds.max(1) || (start.elapsed() < budget && per.len() < 10_000) {
+        let t0 = Instant::now();
+        pass();
+        per.push(t0.elapsed().as_nanos() as f64 / samples as f64);
+    }
+    median(&mut per)
+}
+
+/// `(robot, settings) => report`. Errors: the robot has no trajectory or none of its samples.
+pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
+    let spec = robot.trajectory.as_ref().ok_or_else(|| {
+        Error::config(
+            &robot.name,
+            "trajectory",
+            "`rps3 bench` needs a trajectory to time",
+        )
+    })?;
+    let states: Vec<State> = crate::trajectory::samples(spec)
+        .iter()
+        .map(|s| s.state)
+        .collect();
+    if states.is_empty() {
+        return Err(Error::config(
+            &robot.name,
+            "trajectory.samples",
+            "no samples to time",
+        ));
+    }
+    let ns = states.len();
+    let ideal = Solver::with_options(
+        robot,
+        Options {
+            friction: false,
+            reactions: false,
+        },
+    );
+    let fric = Solver::new(robot);
+    let mut out = Output::default();
+    let mut failed = 0;
+    let mut iters = 0usize;
+    for s in &states {
+        match fric.solve(s, &mut out) {
+            Ok(()) => iters += out.iterations,
+            Err(_) => failed += 1,
+        }
+    }
+    let ideal_ns = time_pass(
+        || {
+            for s in &states {
+                let _ = black_box(ideal.solve(black_box(s), &mut out));
+            }
+            black_box(&out);
+        },
+        ns,
+        st,
+    );
+    let friction_ns = time_pass(
+        || {
+            for s in &states {
+                let _ = black_box(fric.solve(black_box(s), &mut out));
+            }
+            black_box(&out);
+        },
+        ns,
+        st,
+    );
+    let dense_ns = time_pass(
+        || {
+            for s in &states {
+                let _ = black_box(solve_sample(robot, black_box(s)));
+            }
+        },
+        ns,
+        st,
+    );
+    let zero = FrictionLoads::zero();
+    let lagrange_ns = time_pass(
+        || {
+            for s in &states {
+                let _ = black_box(drive_forces(robot, black_box(s), &zero));
+            }
+        },
+        ns,
+        st,
+    );
+    // Batch: the trajectory repeated up to batch_samples states.
+    let nb = st.batch_samples.max(1);
+    let batch: Vec<State> = (0..nb).map(|i| states[i % ns]).collect();
+    let mut bout = vec![BatchOutput::default(); nb];
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| Error::Infeasible(format!("cannot build a one-thread pool: {e}")))?;
+    let threads = rayon::current_num_threads();
+    let best = |pool: Option<&rayon::ThreadPool>, out: &mut [BatchOutput]| {
+        let mut t = f64::INFINITY;
+        for _ in 0..2 {
+            let t0 = Instant::now();
+            match pool {
+                Some(p) => p.install(|| black_box(solve_batch(&fric, &batch, out))),
+                None => black_box(solve_batch(&fric, &batch, out)),
+            };
+            t = t.min(t0.elapsed().as_secs_f64());
+        }
+        t
+    };
+    let t1 = best(Some(&one), &mut bout);
+    let tn = best(None, &mut bout);
+    Ok(BenchReport {
+        ideal_ns,
+        friction_ns,
+        dense_ns,
+        lagrange_ns,
+        batch_samples_per_s: nb as f64 / tn,
+        threads,
+        batch_speedup: t1 / tn,
+        samples: ns,
+        batch_samples: nb,
+        failed,
+        mean_iterations: iters as f64 / (ns - failed).max(1) as f64,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_of_odd_and_even() {
+        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert!(median(&mut []).is_nan());
+    }
+
+    #[test]
+    fn tiny_run_gives_positive_figures() {
+        let mut robot = crate::model::presets::preset("zhang2018-regular").unwrap();
+        robot.trajectory.as_mut().unwrap().samples = 11;
+        let st = BenchSettings {
+            min_rounds: 1,
+            budget_s: 0.0,
+            batch_samples: 100,
+        };
+        let r = run(&robot, &st).unwrap();
+        for v in [
+            r.ideal_ns,
+            r.friction_ns,
+            r.dense_ns,
+            r.lagrange_ns,
+            r.batch_samples_per_s,
+        ] {
+            assert!(v > 0.0 && v.is_finite());
+        }
+        assert_eq!((r.samples, r.batch_samples, r.failed), (11, 100, 0));
+        robot.trajectory = None;
+        assert!(run(&robot, &st).is_err());
+    }
+}

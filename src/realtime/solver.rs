@@ -1,0 +1,876 @@
+//! The structured real-time solve (MODEL §6, §7): `(X, Ẋ, Ẍ) => τ_ideal, τ, normals, reactions`.
+//!
+//! # Elimination (MODEL §6, unknown layout of [`crate::dynamics::newton_euler`])
+//!
+//! Per leg n, with the body right-hand sides (inertial minus gravity, friction moved to the
+//! right) f_b, m_b (base) and f_r, m_r (rod), and the ball force F_S as the only unknown left:
+//!
+//! - rod force balance: F_P = F_S + f_r, so τ_n = t_n·F_P with the dual vector
+//!   t_n = (u − u_y ŷ)/(1 − u_y²) of the basis (a_n = ŷ × u_n, ŷ, u_n) (t_n = u_n for planar legs),
+//!   and the lateral prismatic force F_P − τ_n u_n;
+//! - rod moment balance about the rod COM c_r: M_P = m_r + (S − c_r) × F_S;
+//! - base force balance: F_R = F_P + f_b;
+//! - base moment balance about c_b: M_R = m_b − (R − c_b) × F_R + M_P + (c_r − c_b) × F_P; its
+//!   ŷ component must vanish (M_R ⟂ axis): w_n·F_S = −c_n with w_n = ŷ × d_n and
+//!   c_n = ŷ·[m_b + m_r + (c_b − R) × f_b + (c_r − R) × f_r] (the leg's moment about its axis).
+//!
+//! Writing F_S,n = α_n u_n + β_n a_n + γ_n ŷ, the axis balance gives β_n = −c_n/(w_n·a_n)
+//! directly. The platform's six equations Σ F_S = F_p, Σ r_n × F_S = M_p (r_n = S_n − c_p) are
+//! then block lower-triangular: the in-plane rows (F_x, F_z, M_y) contain only α (3 × 3 P), the
+//! out-of-plane rows (F_y, M_x, M_z) contain γ (3 × 3 Q) with the α and β terms on the right.
+//! Nothing here assumes zero COM offsets, diagonal inertia or exactly planar legs; only that every
+//! revolute axis is ŷ (MODEL §1).
+//!
+//! # Friction (MODEL §7)
+//!
+//! Friction loads change only the right-hand side: a revolute torque T_R changes c_n by −T_R; a
+//! spherical torque T_S changes c_n by ŷ·T_S and M_p by −T_S; a prismatic force f_P changes f_r by
+//! −f_P u and f_b by +f_P u (so c_n by f_P ŷ·((c_b − c_r) × u) = 0 for COMs on the leg axis, and
+//! τ_n by −f_P). The 24 normal components z (per leg F_R,x, F_R,z, lateral prismatic force, F_S)
+//! are affine in the nine normals, z = z0 + Y·N; Y is built from six homogeneous block solves.
+//! The fixed point N = g(z0 + Y N) is solved by Newton with the reference's backtracking and
+//! tolerance ([`FP_TOL`]); the result is accepted when a cheap induced-norm bound on the loop
+//! gain is below 1, else by the exact spectral radius, else the reference
+//! [`LinearResponse::solve`] (continuation with fold detection) decides on the same z0, Y.
+
+use crate::dynamics::newton_euler::{inertial_wrench, LegReactions, Normals, Reactions};
+use crate::friction::coupled::{
+    spectral_radius, Failure, LinearResponse, Method, NormalComponents, NormalVector, Response,
+    FP_TOL, NEWTON_MAX_ITER,
+};
+use crate::friction::model::FrictionLaw;
+use crate::friction::FrictionLoads;
+use crate::kinematics::{axis, inverse_kinematics, Kinematics, State};
+use crate::model::{Coupling, Robot};
+use nalgebra::{Matrix3, SMatrix, Vector3};
+use std::fmt;
+
+type V3 = Vector3<f64>;
+type M3 = Matrix3<f64>;
+
+/// Largest admissible 1-norm condition number κ₁ = ‖B‖₁‖B⁻¹‖₁ of each non-dimensionalised
+/// platform block (moment rows divided by L_c). Above it the in-plane block is reported as a
+/// type-II (parallel) singularity and the out-of-plane block as a constraint singularity
+/// (MODEL §4). The dense path's rank threshold 1e-9 corresponds to κ₂ ≈ 1e9 of the whole
+/// 42 × 42 system; 1e8 on the 3 × 3 blocks (κ₁ ≤ 3 κ₂) refuses at least as early.
+pub const BLOCK_COND_MAX: f64 = 1e8;
+
+/// Smallest admissible |w_n·a_n| / ρ_n (the leg's axis lever, dimensionless: 1 for a leg ⟂ ŷ).
+/// Below it the leg is along its revolute axis and the axis balance cannot fix F_S.
+pub const MIN_AXIS_LEVER: f64 = 1e-9;
+
+/// Smallest admissible leg length as a fraction of L_c (type-I singularity below it), the same
+/// as the dense path's [`crate::dynamics::solve::MIN_LEG_LENGTH_REL`].
+pub const MIN_LEG_LENGTH_REL: f64 = crate::dynamics::solve::MIN_LEG_LENGTH_REL;
+
+/// What the per-sample call computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Options {
+    /// Solve the friction problem (the robot's configured coupling). When false only τ_ideal
+    /// (and the ideal reactions) are computed; `tau` is set equal to `tau_ideal`.
+    pub friction: bool,
+    /// Fill [`Output::reactions_ideal`] and [`Output::reactions`] (all 42 unknowns).
+    pub reactions: bool,
+}
+
+impl Default for Options {
+    /// Friction on, reactions off.
+    fn default() -> Self {
+        Options {
+            friction: true,
+            reactions: false,
+        }
+    }
+}
+
+/// How the friction result of a sample was obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Status {
+    /// Friction not requested ([`Options::friction`] false): `tau` = `tau_ideal`.
+    #[default]
+    Frictionless,
+    /// The paper's one-pass procedure (normals from the frictionless reactions).
+    OnePass,
+    /// Fast-path Newton, accepted by the induced-norm bound on the loop gain.
+    Newton,
+    /// Fast-path Newton, accepted by the exact spectral radius (bound ≥ 1, radius < 1).
+    NewtonSpectral,
+    /// The reference [`LinearResponse::solve`] decided (continuation from μ = 0).
+    Reference(Method),
+}
+
+/// One sample's result (all SI; fixed size, no heap).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Output {
+    /// Frictionless drive forces τ_ideal, N (paper eq. 21).
+    pub tau_ideal: V3,
+    /// Drive forces with friction under the configured coupling, N (paper eq. 28).
+    pub tau: V3,
+    /// The normals used by the friction law, N (zero when friction is off).
+    pub normals: Normals,
+    /// The friction loads applied (zero when friction is off).
+    pub loads: FrictionLoads,
+    /// Newton steps of the fixed point (reference iterations when it decided); 0 for one-pass.
+    pub iterations: usize,
+    /// How the friction result was obtained.
+    pub status: Status,
+    /// An upper bound on the loop gain at the returned normals (an induced norm of ∂g/∂N, or the
+    /// spectral radius itself when the bound was not below 1); 0 when friction is off.
+    pub loop_gain_bound: f64,
+    /// Frictionless reactions (only with [`Options::reactions`]).
+    pub reactions_ideal: Reactions,
+    /// Reactions with friction (only with [`Options::reactions`] and [`Options::friction`]).
+    pub reactions: Reactions,
+}
+
+/// Why a sample has no drive forces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RtError {
+    /// A component of X, Ẋ or Ẍ is not finite, or the result was not finite.
+    NonFinite,
+    /// A leg at (or through) zero length: type-I singularity.
+    LegLength {
+        /// Leg index 0..3.
+        leg: usize,
+        /// ρ_n, m.
+        rho: f64,
+    },
+    /// A drive input outside the stroke limits.
+    Stroke {
+        /// Leg index 0..3.
+        leg: usize,
+        /// q_n, m.
+        q: f64,
+        /// The limits, m.
+        limits: [f64; 2],
+    },
+    /// A leg along its revolute axis (|w·a|/ρ below [`MIN_AXIS_LEVER`]).
+    LegAlongAxis {
+        /// Leg index 0..3.
+        leg: usize,
+    },
+    /// The in-plane block (F_x, F_z, M_y in α) is singular: parallel (type-II) singularity.
+    TypeII {
+        /// κ₁ of the non-dimensionalised block (∞ if exactly singular).
+        cond: f64,
+    },
+    /// The out-of-plane block (F_y, M_x, M_z in γ) is singular: constraint singularity.
+    Constraint {
+        /// κ₁ of the non-dimensionalised block (∞ if exactly singular).
+        cond: f64,
+    },
+    /// The coupled friction problem has no solution (jamming) or none was found; the same
+    /// failure the reference reports for this z0, Y.
+    Friction(Failure),
+}
+
+impl fmt::Display for RtError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RtError::NonFinite => write!(f, "non-finite state or result"),
+            RtError::LegLength { leg, rho } => {
+                write!(f, "leg {}: length ρ = {rho:.3e} m: type-I singularity", leg + 1)
+            }
+            RtError::Stroke { leg, q, limits } => write!(
+                f,
+                "leg {}: drive input q = {q:.6} m outside the stroke [{}, {}] m",
+                leg + 1,
+                limits[0],
+                limits[1]
+            ),
+            RtError::LegAlongAxis { leg } => {
+                write!(f, "leg {}: along its revolute axis", leg + 1)
+            }
+            RtError::TypeII { cond } => write!(
+                f,
+                "type-II (parallel) singularity: in-plane block condition κ₁ = {cond:.3e} > {BLOCK_COND_MAX:.0e} (MODEL §4a)"
+            ),
+            RtError::Constraint { cond } => write!(
+                f,
+                "constraint singularity: out-of-plane block condition κ₁ = {cond:.3e} > {BLOCK_COND_MAX:.0e} (MODEL §4b)"
+            ),
+            RtError::Friction(Failure::NoFixedPoint {
+                s_star,
+                joint,
+                loop_gain,
+            }) => write!(
+                f,
+                "friction jamming: no fixed point, the branch from μ = 0 folds at μ/μ_c = {s_star:.4} \
+                 (joint {}, loop gain {loop_gain:.3})",
+                crate::dynamics::newton_euler::joint_name(*joint)
+            ),
+            RtError::Friction(Failure::NotFound {
+                iterations,
+                residual,
+                joint,
+                loop_gain,
+            }) => write!(
+                f,
+                "friction fixed point not found after {iterations} iterations (residual {residual:.2e}, \
+                 joint {}, loop gain {loop_gain:.3})",
+                crate::dynamics::newton_euler::joint_name(*joint)
+            ),
+        }
+    }
+}
+
+impl std::error::Error for RtError {}
+
+impl From<RtError> for crate::Error {
+    /// Every real-time failure is an infeasible request (exit 4).
+    fn from(e: RtError) -> Self {
+        crate::Error::Infeasible(e.to_string())
+    }
+}
+
+/// The real-time solver: robot constants precomputed once, then [`Solver::solve`] per sample.
+/// `Sync`: one solver can serve many threads.
+#[derive(Debug, Clone)]
+pub struct Solver {
+    robot: Robot,
+    options: Options,
+    /// L_c, m.
+    lc: f64,
+    /// Leg-length floor, m.
+    min_rho: f64,
+}
+
+/// Per-sample structured data: everything the block solves need, built once per pose.
+struct Frame {
+    kin: Kinematics,
+    /// Per leg: u_n, a_n = ŷ × u_n, dual t_n, r_n × u_n, r_n × a_n.
+    u: [V3; 3],
+    a: [V3; 3],
+    t: [V3; 3],
+    ru: [V3; 3],
+    ra: [V3; 3],
+    /// 1/(w_n·a_n), 1/N.
+    inv_wa: [f64; 3],
+    /// ŷ·((c_b − c_r) × u_n): axis moment of a unit prismatic friction pair, m (0 in the model).
+    kp: [f64; 3],
+    /// Ideal (frictionless) right-hand sides per leg.
+    fb: [V3; 3],
+    mb: [V3; 3],
+    fr: [V3; 3],
+    mr: [V3; 3],
+    /// Ideal axis moments c_n, N·m.
+    c0: [f64; 3],
+    /// Platform force and moment right-hand sides (with the load), N, N·m.
+    fp: V3,
+    mp: V3,
+    /// Inverses of the scaled blocks P̃ = diag(1, 1, 1/L_c)·P, Q̃ = diag(1, 1/L_c, 1/L_c)·Q.
+    pinv: M3,
+    qinv: M3,
+    inv_lc: f64,
+}
+
+/// Explicit inverse of a 3 × 3 matrix by cofactors, with κ₁ = ‖B‖₁‖B⁻¹‖₁; `None` if det = 0 or
+/// anything is non-finite. B => (B⁻¹, κ₁).
+fn inverse3(b: &M3) -> Option<(M3, f64)> {
+    let c00 = b[(1, 1)] * b[(2, 2)] - b[(1, 2)] * b[(2, 1)];
+    let c01 = b[(1, 2)] * b[(2, 0)] - b[(1, 0)] * b[(2, 2)];
+    let c02 = b[(1, 0)] * b[(2, 1)] - b[(1, 1)] * b[(2, 0)];
+    let det = b[(0, 0)] * c00 + b[(0, 1)] * c01 + b[(0, 2)] * c02;
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let id = 1.0 / det;
+    let inv = M3::new(
+        c00 * id,
+        (b[(0, 2)] * b[(2, 1)] - b[(0, 1)] * b[(2, 2)]) * id,
+        (b[(0, 1)] * b[(1, 2)] - b[(0, 2)] * b[(1, 1)]) * id,
+        c01 * id,
+        (b[(0, 0)] * b[(2, 2)] - b[(0, 2)] * b[(2, 0)]) * id,
+        (b[(0, 2)] * b[(1, 0)] - b[(0, 0)] * b[(1, 2)]) * id,
+        c02 * id,
+        (b[(0, 1)] * b[(2, 0)] - b[(0, 0)] * b[(2, 1)]) * id,
+        (b[(0, 0)] * b[(1, 1)] - b[(0, 1)] * b[(1, 0)]) * id,
+    );
+    let norm1 = |m: &M3| {
+        (0..3)
+            .map(|j| m.column(j).abs().sum())
+            .fold(0.0_f64, f64::max)
+    };
+    let cond = norm1(b) * norm1(&inv);
+    cond.is_finite().then_some((inv, cond))
+}
+
+impl Frame {
+    /// `(solver, kinematics) => frame`: ideal right-hand sides, per-leg vectors, block inverses.
+    /// Errors: leg along its axis, singular blocks (thresholds [`MIN_AXIS_LEVER`], [`BLOCK_COND_MAX`]).
+    fn new(sv: &Solver, kin: Kinematics) -> Result<Frame, RtError> {
+        let robot = &sv.robot;
+        let y = axis();
+        let g = robot.gravity;
+        let cp = kin.platform.pos;
+        let (pf, mut pm) = inertial_wrench(
+            robot.platform.mass,
+            &robot.platform.inertia,
+            &kin.platform,
+            &g,
+        );
+        let load = &robot.load;
+        pm -= load.moment + (kin.o2 - cp).cross(&load.force);
+        let fp = pf - load.force;
+        let z3 = [V3::zeros(); 3];
+        let mut f = Frame {
+            kin,
+            u: z3,
+            a: z3,
+            t: z3,
+            ru: z3,
+            ra: z3,
+            inv_wa: [0.0; 3],
+            kp: [0.0; 3],
+            fb: z3,
+            mb: z3,
+            fr: z3,
+            mr: z3,
+            c0: [0.0; 3],
+            fp,
+            mp: pm,
+            pinv: M3::zeros(),
+            qinv: M3::zeros(),
+            inv_lc: 1.0 / sv.lc,
+        };
+        let mut p = M3::zeros();
+        let mut q = M3::zeros();
+        for n in 0..3 {
+            let lk = &f.kin.legs[n];
+            let u = lk.u;
+            let a = y.cross(&u);
+            let w = y.cross(&lk.d);
+            let wa = w.dot(&a);
+            if !(wa.abs() > MIN_AXIS_LEVER * lk.rho) {
+                return Err(RtError::LegAlongAxis { leg: n });
+            }
+            let uy = u.y;
+            let t = (u - uy * y) / (1.0 - uy * uy);
+            let r = lk.s - cp;
+            let rn = robot.geometry.base_joints[n];
+            let (cb, cr) = (lk.base.pos, lk.rod.pos);
+            let (fb, mb) = inertial_wrench(robot.base.mass, &robot.base.inertia, &lk.base, &g);
+            let (fr, mr) = inertial_wrench(robot.rod.mass, &robot.rod.inertia, &lk.rod, &g);
+            f.c0[n] = (mb + mr + (cb - rn).cross(&fb) + (cr - rn).cross(&fr)).y;
+            f.kp[n] = (cb - cr).cross(&u).y;
+            f.u[n] = u;
+            f.a[n] = a;
+            f.t[n] = t;
+            f.ru[n] = r.cross(&u);
+            f.ra[n] = r.cross(&a);
+            f.inv_wa[n] = 1.0 / wa;
+            f.fb[n] = fb;
+            f.mb[n] = mb;
+            f.fr[n] = fr;
+            f.mr[n] = mr;
+            // In-plane block (rows F_x, F_z, M_y/L_c; column n multiplies α_n).
+            p[(0, n)] = u.x;
+            p[(1, n)] = u.z;
+            p[(2, n)] = f.ru[n].y * f.inv_lc;
+            // Out-of-plane block (rows F_y, M_x/L_c, M_z/L_c; column n multiplies γ_n): r × ŷ = (−r_z, 0, r_x).
+            q[(0, n)] = 1.0;
+            q[(1, n)] = -r.z * f.inv_lc;
+            q[(2, n)] = r.x * f.inv_lc;
+        }
+        match inverse3(&p) {
+            Some((inv, cond)) if cond <= BLOCK_COND_MAX => f.pinv = inv,
+            Some((_, cond)) => return Err(RtError::TypeII { cond }),
+            None => {
+                return Err(RtError::TypeII {
+                    cond: f64::INFINITY,
+                })
+            }
+        }
+        match inverse3(&q) {
+            Some((inv, cond)) if cond <= BLOCK_COND_MAX => f.qinv = inv,
+            Some((_, cond)) => return Err(RtError::Constraint { cond }),
+            None => {
+                return Err(RtError::Constraint {
+                    cond: f64::INFINITY,
+                })
+            }
+        }
+        Ok(f)
+    }
+
+    /// `(c, F_p, M_p) => F_S,1..3`: the block solve. β_n = −c_n/(w_n·a_n);
+    /// P̃ α = [F_x, F_z, M_y/L_c] − Σ β (a, r×a); Q̃ γ = [F_y, M_x/L_c, M_z/L_c] − Σ β(…) − Σ α(…);
+    /// F_S,n = α_n u_n + β_n a_n + γ_n ŷ. Linear in (c, F_p, M_p).
+    #[inline]
+    fn ball_forces(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> [V3; 3] {
+        let il = self.inv_lc;
+        let beta = [
+            -c[0] * self.inv_wa[0],
+            -c[1] * self.inv_wa[1],
+            -c[2] * self.inv_wa[2],
+        ];
+        let mut rin = V3::new(fp.x, fp.z, mp.y * il);
+        let mut rout = V3::new(fp.y, mp.x * il, mp.z * il);
+        for n in 0..3 {
+            let (a, ra) = (&self.a[n], &self.ra[n]);
+            rin -= beta[n] * V3::new(a.x, a.z, ra.y * il);
+            rout -= beta[n] * V3::new(a.y, ra.x * il, ra.z * il);
+        }
+        let alpha = self.pinv * rin;
+        for n in 0..3 {
+            let (u, ru) = (&self.u[n], &self.ru[n]);
+            rout -= alpha[n] * V3::new(u.y, ru.x * il, ru.z * il);
+        }
+        let gamma = self.qinv * rout;
+        std::array::from_fn(|n| {
+            let mut v = alpha[n] * self.u[n] + beta[n] * self.a[n];
+            v.y += gamma[n];
+            v
+        })
+    }
+
+    /// `friction loads => (c, M_p)`: the axis moments and platform moment with friction
+    /// (the platform force does not change).
+    #[inline]
+    fn rhs_with(&self, fl: &FrictionLoads) -> ([f64; 3], V3) {
+        let mut mp = self.mp;
+        let c = std::array::from_fn(|n| {
+            mp -= fl.spherical[n];
+            self.c0[n] - fl.revolute[n] + fl.spherical[n].y + self.kp[n] * fl.prismatic[n]
+        });
+        (c, mp)
+    }
+
+    /// `F_S (friction loads' prismatic force f_P) => (τ_n, z_n)` for leg n:
+    /// F_P = F_S + f_r − f_P u, τ = t·F_P, lateral = F_P − τ u, F_R = F_S + f_r + f_b.
+    #[inline]
+    fn leg_out(&self, n: usize, fs: &V3, fpris: f64) -> (f64, V3, V3) {
+        let fpv = fs + self.fr[n] - fpris * self.u[n];
+        let tau = self.t[n].dot(&fpv);
+        let lat = fpv - tau * self.u[n];
+        let fr = fs + self.fr[n] + self.fb[n];
+        (tau, lat, fr)
+    }
+
+    /// `friction loads => (τ, z, F_S)`: one full solve.
+    #[inline]
+    fn solve_loads(&self, fl: &FrictionLoads) -> (V3, NormalComponents, [V3; 3]) {
+        let (c, mp) = self.rhs_with(fl);
+        let fs = self.ball_forces(&c, &self.fp, &mp);
+        let mut z = NormalComponents::zeros();
+        let mut tau = V3::zeros();
+        for n in 0..3 {
+            let (t, lat, fr) = self.leg_out(n, &fs[n], fl.prismatic[n]);
+            tau[n] = t;
+            let o = 8 * n;
+            z[o] = fr.x;
+            z[o + 1] = fr.z;
+            z[o + 2] = lat.x;
+            z[o + 3] = lat.y;
+            z[o + 4] = lat.z;
+            z[o + 5] = fs[n].x;
+            z[o + 6] = fs[n].y;
+            z[o + 7] = fs[n].z;
+        }
+        (tau, z, fs)
+    }
+
+    /// `(F_S, friction loads) => all 42 reactions` (MODEL §6 layout, physical units).
+    fn reactions(&self, sv: &Solver, fs: &[V3; 3], fl: &FrictionLoads) -> Reactions {
+        let y = axis();
+        Reactions {
+            legs: std::array::from_fn(|n| {
+                let lk = &self.kin.legs[n];
+                let (tau, lat, fr) = self.leg_out(n, &fs[n], fl.prismatic[n]);
+                let fpv = lat + tau * self.u[n];
+                let mr = self.mr[n] + fl.spherical[n];
+                let mb = self.mb[n] - fl.revolute[n] * y;
+                let mpm = mr + (lk.s - lk.rod.pos).cross(&fs[n]);
+                let rn = sv.robot.geometry.base_joints[n];
+                let mut mrv = mb - (rn - lk.base.pos).cross(&fr)
+                    + mpm
+                    + (lk.rod.pos - lk.base.pos).cross(&fpv);
+                mrv.y = 0.0;
+                LegReactions {
+                    revolute_force: fr,
+                    revolute_moment: mrv,
+                    prismatic_force: lat,
+                    drive: tau,
+                    prismatic_moment: mpm,
+                    ball_force: fs[n],
+                }
+            }),
+        }
+    }
+
+    /// `law => z(N) = z0 + Y·N` (the same affine map the reference builds with 10 dense solves):
+    /// z0 from the viscous loads, column j of Y from joint j's unit Coulomb load through the
+    /// homogeneous block solve (F_p = 0), mapped to z by ΔF_R = ΔF_S, Δlateral = ΔF_S − (t·ΔF_S) u.
+    fn response(&self, law: &FrictionLaw) -> LinearResponse {
+        let (_, z0, _) = self.solve_loads(&law.viscous);
+        let mut y = Response::zeros();
+        let zero = V3::zeros();
+        let pn = &law.per_normal;
+        for j in 0..9 {
+            let leg = j % 3;
+            let mut c = [0.0; 3];
+            let mut mp = zero;
+            match j / 3 {
+                0 => c[leg] = -pn.revolute[leg],
+                1 => c[leg] = self.kp[leg] * pn.prismatic[leg],
+                _ => {
+                    let ts = pn.spherical[leg];
+                    c[leg] = ts.y;
+                    mp = -ts;
+                }
+            }
+            if c == [0.0; 3] && mp == zero {
+                continue;
+            }
+            let dfs = self.ball_forces(&c, &zero, &mp);
+            for n in 0..3 {
+                let d = dfs[n];
+                let lat = d - self.t[n].dot(&d) * self.u[n];
+                let o = 8 * n;
+                y[(o, j)] = d.x;
+                y[(o + 1, j)] = d.z;
+                y[(o + 2, j)] = lat.x;
+                y[(o + 3, j)] = lat.y;
+                y[(o + 4, j)] = lat.z;
+                y[(o + 5, j)] = d.x;
+                y[(o + 6, j)] = d.y;
+                y[(o + 7, j)] = d.z;
+            }
+        }
+        LinearResponse { z0, y }
+    }
+}
+
+/// Indices into z of joint j's components (R: 2, P: 3, S: 3), as in the reference.
+#[inline]
+fn group(j: usize) -> (usize, usize) {
+    let o = 8 * (j % 3);
+    match j / 3 {
+        0 => (o, 2),
+        1 => (o + 2, 3),
+        _ => (o + 5, 3),
+    }
+}
+
+/// `z => (N, G·Y)`: the nine norms and ∂g/∂N = G·Y exploiting the sparsity of G = ∂N/∂z
+/// (≤ 3 non-zeros per row; the derivative of a zero norm is 0, as in the reference).
+#[inline]
+fn norms_and_gain(z: &NormalComponents, y: &Response) -> (NormalVector, SMatrix<f64, 9, 9>) {
+    let mut nv = NormalVector::zeros();
+    let mut m = SMatrix::<f64, 9, 9>::zeros();
+    for j in 0..9 {
+        let (o, len) = group(j);
+        let mut s = 0.0;
+        for i in 0..len {
+            s += z[o + i] * z[o + i];
+        }
+        let nrm = s.sqrt();
+        nv[j] = nrm;
+        if nrm > 0.0 {
+            let inv = 1.0 / nrm;
+            for i in 0..len {
+                let w = z[o + i] * inv;
+                for c in 0..9 {
+                    m[(j, c)] += w * y[(o + i, c)];
+                }
+            }
+        }
+    }
+    (nv, m)
+}
+
+/// `z => N`: the nine norms.
+#[inline]
+fn norms(z: &NormalComponents) -> NormalVector {
+    NormalVector::from_fn(|j, _| {
+        let (o, len) = group(j);
+        let mut s = 0.0;
+        for i in 0..len {
+            s += z[o + i] * z[o + i];
+        }
+        s.sqrt()
+    })
+}
+
+/// A cheap upper bound on the spectral radius of M: min(‖M‖∞, ‖D⁻¹ M D‖∞) with D = diag(N)
+/// (every induced norm bounds ρ(M); the N-weighted one is tight near the Perron vector).
+fn gain_bound(m: &SMatrix<f64, 9, 9>, n: &NormalVector) -> f64 {
+    let mut plain = 0.0_f64;
+    let mut weighted = 0.0_f64;
+    let all_pos = n.iter().all(|&v| v > 0.0);
+    for i in 0..9 {
+        let mut s = 0.0;
+        let mut w = 0.0;
+        for j in 0..9 {
+            s += m[(i, j)].abs();
+            if all_pos {
+                w += m[(i, j)].abs() * n[j];
+            }
+        }
+        plain = plain.max(s);
+        if all_pos {
+            weighted = weighted.max(w / n[i]);
+        }
+    }
+    if all_pos {
+        plain.min(weighted)
+    } else {
+        plain
+    }
+}
+
+/// Newton on F(N) = N − g(z0 + Y N) from g(z0), with the reference's backtracking and
+/// convergence test ‖F‖∞ ≤ FP_TOL·max(1, ‖N‖∞). `response => Some((N, steps, G·Y at N))`.
+fn newton(r: &LinearResponse) -> Option<(NormalVector, usize, SMatrix<f64, 9, 9>)> {
+    let id = SMatrix::<f64, 9, 9>::identity();
+    let mut n = norms(&r.z0);
+    let (g, mut m) = norms_and_gain(&(r.z0 + r.y * n), &r.y);
+    let mut f = n - g;
+    for k in 0..NEWTON_MAX_ITER {
+        if f.amax() <= FP_TOL * n.amax().max(1.0) {
+            return Some((n, k, m));
+        }
+        let step = (id - m).lu().solve(&f)?;
+        let mut lambda = 1.0;
+        let f0 = f.norm();
+        loop {
+            let cand = n - step * lambda;
+            let (gc, mc) = norms_and_gain(&(r.z0 + r.y * cand), &r.y);
+            let fc = cand - gc;
+            if fc.norm() < (1.0 - 1e-4 * lambda) * f0 || fc.amax() <= FP_TOL * cand.amax().max(1.0)
+            {
+                n = cand;
+                f = fc;
+                m = mc;
+                break;
+            }
+            lambda *= 0.5;
+            if lambda < 1e-6 {
+                return None;
+            }
+        }
+    }
+    (f.amax() <= FP_TOL * n.amax().max(1.0)).then_some((n, NEWTON_MAX_ITER, m))
+}
+
+impl Solver {
+    /// `robot => solver` with [`Options::default`] (friction on, reactions off). Clones the robot
+    /// once; nothing is allocated per sample afterwards.
+    pub fn new(robot: &Robot) -> Self {
+        Self::with_options(robot, Options::default())
+    }
+
+    /// `(robot, options) => solver`.
+    pub fn with_options(robot: &Robot, options: Options) -> Self {
+        let lc = robot.geometry.characteristic_length();
+        let lc = if lc > 0.0 && lc.is_finite() { lc } else { 1.0 };
+        Solver {
+            robot: robot.clone(),
+            options,
+            lc,
+            min_rho: MIN_LEG_LENGTH_REL * lc,
+        }
+    }
+
+    /// The options in use.
+    pub fn options(&self) -> Options {
+        self.options
+    }
+
+    /// Change what [`Solver::solve`] computes.
+    pub fn set_options(&mut self, options: Options) {
+        self.options = options;
+    }
+
+    /// The robot the solver was built from.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// `(X, Ẋ, Ẍ) => out`: τ_ideal, τ with friction (configured coupling), normals, loads,
+    /// iterations, status and optionally all reactions; MODEL §6 structured solve and §7 fixed
+    /// point. Writes `out` only on success. No heap allocation on the fast path (the reference
+    /// fallback for hard friction samples is fixed-size too).
+    pub fn solve(&self, state: &State, out: &mut Output) -> Result<(), RtError> {
+        let fin = |v: &V3| v.iter().all(|a| a.is_finite());
+        if !(fin(&state.pos) && fin(&state.vel) && fin(&state.acc)) {
+            return Err(RtError::NonFinite);
+        }
+        let kin = inverse_kinematics(&self.robot, state);
+        for (n, l) in kin.legs.iter().enumerate() {
+            if !(l.rho > self.min_rho) || !l.rho.is_finite() {
+                return Err(RtError::LegLength { leg: n, rho: l.rho });
+            }
+            if let Some(lim) = self.robot.geometry.stroke {
+                if l.q < lim[0] || l.q > lim[1] {
+                    return Err(RtError::Stroke {
+                        leg: n,
+                        q: l.q,
+                        limits: lim,
+                    });
+                }
+            }
+        }
+        let fr = Frame::new(self, kin)?;
+        let zero = FrictionLoads::zero();
+        let (tau_ideal, z_ideal, fs_ideal) = fr.solve_loads(&zero);
+        if !fin(&tau_ideal) {
+            return Err(RtError::NonFinite);
+        }
+        let mut res = Output {
+            tau_ideal,
+            tau: tau_ideal,
+            ..Output::default()
+        };
+        if self.options.reactions {
+            res.reactions_ideal = fr.reactions(self, &fs_ideal, &zero);
+        }
+        if self.options.friction {
+            let law = FrictionLaw::new(&self.robot.friction, &fr.kin);
+            let resp = fr.response(&law);
+            let (normals, iterations, status, bound) = match self.robot.friction.coupling {
+                Coupling::OnePass => {
+                    let n = norms(&z_ideal);
+                    let (_, m) = norms_and_gain(&(resp.z0 + resp.y * n), &resp.y);
+                    (n, 0, Status::OnePass, gain_bound(&m, &n))
+                }
+                Coupling::Coupled => self.fixed_point(&resp)?,
+            };
+            let nrm = Normals::from_array(&normals.into());
+            let loads = law.loads(&nrm);
+            let (tau, _, fs) = fr.solve_loads(&loads);
+            if !fin(&tau) {
+                return Err(RtError::NonFinite);
+            }
+            res.tau = tau;
+            res.normals = nrm;
+            res.loads = loads;
+            res.iterations = iterations;
+            res.status = status;
+            res.loop_gain_bound = bound;
+            if self.options.reactions {
+                res.reactions = fr.reactions(self, &fs, &loads);
+            }
+        } else if self.options.reactions {
+            res.reactions = res.reactions_ideal;
+        }
+        *out = res;
+        Ok(())
+    }
+
+    /// `(X, Ẋ, Ẍ) => z(N) = z0 + Y·N`: the structured path's affine normal map at a state
+    /// (for diagnostics and tests; the same map [`crate::dynamics::solve::friction_response`]
+    /// builds densely).
+    pub fn response(&self, state: &State) -> Result<LinearResponse, RtError> {
+        let kin = inverse_kinematics(&self.robot, state);
+        let fr = Frame::new(self, kin)?;
+        Ok(fr.response(&FrictionLaw::new(&self.robot.friction, &fr.kin)))
+    }
+
+    /// `response => (N, iterations, status, loop-gain bound)`: fast Newton accepted by the
+    /// induced-norm bound, else by the spectral radius, else the reference decides.
+    fn fixed_point(
+        &self,
+        resp: &LinearResponse,
+    ) -> Result<(NormalVector, usize, Status, f64), RtError> {
+        if let Some((n, k, m)) = newton(resp) {
+            let b = gain_bound(&m, &n);
+            if b < 1.0 {
+                return Ok((n, k, Status::Newton, b));
+            }
+            let rho = spectral_radius(&m);
+            if rho < 1.0 {
+                return Ok((n, k, Status::NewtonSpectral, rho));
+            }
+        }
+        match resp.solve() {
+            Ok(fp) => Ok((
+                fp.normals,
+                fp.iterations,
+                Status::Reference(fp.method),
+                fp.loop_gain,
+            )),
+            Err(e) => Err(RtError::Friction(e)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::solve::{friction_response, solve_sample};
+    use crate::model::presets::preset;
+
+    fn traj_state(robot: &Robot, t: f64) -> State {
+        match &robot.trajectory.as_ref().unwrap().source {
+            crate::model::TrajectorySource::Harmonic { x, z, theta } => {
+                let (a, b, c) = (x.eval(t), z.eval(t), theta.eval(t));
+                State {
+                    pos: V3::new(a.0, b.0, c.0),
+                    vel: V3::new(a.1, b.1, c.1),
+                    acc: V3::new(a.2, b.2, c.2),
+                }
+            }
+            _ => unreachable!(),
+        }
+    }
+
+    #[test]
+    fn inverse3_round_trip_and_condition() {
+        let b = M3::new(2.0, -1.0, 0.5, 0.3, 4.0, -2.0, 1.0, 0.0, 3.0);
+        let (inv, cond) = inverse3(&b).unwrap();
+        assert!((inv * b - M3::identity()).amax() < 1e-14);
+        assert!(cond >= 1.0);
+        let s = M3::new(1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 1.0, 1.0);
+        assert!(inverse3(&s).map(|x| x.1 > BLOCK_COND_MAX).unwrap_or(true));
+    }
+
+    #[test]
+    fn cross_check_values_and_dense_agreement() {
+        // MODEL §4 cross-check: t = 0.3 s, τ_ideal = (−499.05, 487.12, 129.69) N and coupled
+        // τ = (−476.08, 429.37, 92.70) N on zhang2018-regular.
+        let robot = preset("zhang2018-regular").unwrap();
+        let sv = Solver::with_options(
+            &robot,
+            Options {
+                friction: true,
+                reactions: true,
+            },
+        );
+        let st = traj_state(&robot, 0.3);
+        let mut out = Output::default();
+        sv.solve(&st, &mut out).unwrap();
+        for (n, w) in [-499.05, 487.12, 129.69].iter().enumerate() {
+            assert!((out.tau_ideal[n] - w).abs() < 0.006);
+        }
+        for (n, w) in [-476.08, 429.37, 92.70].iter().enumerate() {
+            assert!((out.tau[n] - w).abs() < 0.006);
+        }
+        assert_eq!(out.status, Status::Newton);
+        let d = solve_sample(&robot, &st).unwrap();
+        let df = d.friction.unwrap();
+        assert!((out.tau - df.reactions.drive()).norm() < 1e-10 * out.tau.norm());
+        // The structured affine map equals the dense one.
+        let kin = inverse_kinematics(&robot, &st);
+        let sys = crate::dynamics::newton_euler::DenseSystem::new(&robot, &kin);
+        let dr = friction_response(&robot, &kin, &sys, &FrictionLaw::new(&robot.friction, &kin));
+        let r = sv.response(&st).unwrap();
+        assert!((r.z0 - dr.z0).amax() < 1e-10 * dr.z0.amax());
+        assert!((r.y - dr.y).amax() < 1e-10 * dr.y.amax().max(1.0));
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        let robot = preset("zhang2018-regular").unwrap();
+        let sv = Solver::new(&robot);
+        let mut out = Output::default();
+        let mut st = traj_state(&robot, 0.1);
+        st.vel.x = f64::NAN;
+        assert_eq!(sv.solve(&st, &mut out), Err(RtError::NonFinite));
+        let mut st = traj_state(&robot, 0.1);
+        st.acc.z = f64::INFINITY;
+        assert_eq!(sv.solve(&st, &mut out), Err(RtError::NonFinite));
+        let st = State::at_rest(crate::Pose::new(1e300, 0.5, 1.0));
+        assert!(sv.solve(&st, &mut out).is_err());
+    }
+}
