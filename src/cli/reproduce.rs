@@ -1,9 +1,45 @@
-//! `rps3 reproduce` (INTERFACE.md). Placeholder until its owner builds it.
+//! `rps3 reproduce --out DIR`: the paper's case end to end (MODEL §8); writes DIR/report.md and
+//! one directory per regular run; prints the evidence and the metrics tables. Exit 0 when the
+//! report was written.
 
-/// Runs `rps3 reproduce`: args => exit code. Not built yet: always an infeasible-request error.
-pub fn run(args: &super::ReproduceArgs) -> rps3::Result<i32> {
-    let _ = args;
-    Err(rps3::Error::Infeasible(
-        "`rps3 reproduce` is not built yet".into(),
-    ))
+use super::ReproduceArgs;
+use rps3::report::reproduce::{metrics_table, reproduce};
+use rps3::Result;
+use std::io::IsTerminal;
+
+/// args => exit code.
+pub fn run(args: &ReproduceArgs) -> Result<i32> {
+    let tty = std::io::stderr().is_terminal();
+    let r = reproduce(&args.out, &|stage| {
+        if tty {
+            eprintln!("… {stage}");
+        }
+    })?;
+    println!("Zhang et al. 2018: the paper's case (θ = 90°) is singular at every sample:");
+    for e in &r.evidence {
+        println!(
+            "  {:<18} type II: cond ≥ {:.1e}, moment about the leg-line concurrency point {:.2}–{:.2} N·m; \
+             constraint rank {}–{} (not 3); reaction system rank {}–{} of 42",
+            e.robot,
+            e.cond_min,
+            e.moment_range.0,
+            e.moment_range.1,
+            e.constraint_rank.0,
+            e.constraint_rank.1,
+            e.reaction_rank.0,
+            e.reaction_rank.1
+        );
+    }
+    println!("  → no drive forces exist for it; none are printed.\n");
+    println!("Regular variants (paper's figures beside ours):\n");
+    for run in &r.runs {
+        println!(
+            "{} — friction coupling: {}",
+            run.robot,
+            run.coupling.as_str()
+        );
+        println!("{}", metrics_table(&run.summary));
+    }
+    println!("wrote {}/report.md", args.out.display());
+    Ok(0)
 }

@@ -1,9 +1,71 @@
-//! `rps3 simulate` (INTERFACE.md). Placeholder until its owner builds it.
+//! `rps3 simulate --config FILE --out DIR` (INTERFACE.md): run the trajectory, write
+//! `timeseries.csv`, `summary.json`, `drive_forces.svg`, print the summary table. Exit 4 when
+//! some samples failed (all samples are still written; the failed ones are named on stderr).
 
-/// Runs `rps3 simulate`: args => exit code. Not built yet: always an infeasible-request error.
-pub fn run(args: &super::SimulateArgs) -> rps3::Result<i32> {
-    let _ = args;
-    Err(rps3::Error::Infeasible(
-        "`rps3 simulate` is not built yet".into(),
-    ))
+use super::SimulateArgs;
+use indicatif::{ProgressBar, ProgressStyle};
+use rps3::model::config::load_robot;
+use rps3::{report, simulate, Error, Result};
+use std::io::IsTerminal;
+
+/// args => exit code.
+pub fn run(args: &SimulateArgs) -> Result<i32> {
+    let robot = load_robot(&args.config)?;
+    let n = robot
+        .trajectory
+        .as_ref()
+        .map_or(0, |t| rps3::trajectory::samples(t).len());
+    let bar = progress_bar(n as u64, "simulating");
+    let records = simulate::run(&robot, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let summary = report::outputs::write_run(&args.out, &robot, &records)?;
+    print!("{}", summary.table());
+    println!(
+        "wrote {0}/timeseries.csv, {0}/summary.json, {0}/drive_forces.svg",
+        args.out.display()
+    );
+    if summary.failed == 0 {
+        return Ok(0);
+    }
+    let bad: Vec<_> = records
+        .iter()
+        .filter_map(|r| r.failure_message(robot.friction.coulomb))
+        .collect();
+    for m in bad.iter().take(20) {
+        eprintln!("failed: {m}");
+    }
+    if bad.len() > 20 {
+        eprintln!(
+            "... and {} more failed samples (see the status column)",
+            bad.len() - 20
+        );
+    }
+    let singular = records.iter().any(|r| r.status.tag() == "singular");
+    let hint = if singular {
+        format!(
+            "; the reaction system is singular (MODEL §4): run `rps3 check --config {}` for the \
+             type-II and constraint-singularity report",
+            args.config
+        )
+    } else {
+        String::new()
+    };
+    Err(Error::Infeasible(format!(
+        "{} of {} samples failed{hint}",
+        summary.failed, summary.samples
+    )))
+}
+
+/// A progress bar on stderr when stderr is a terminal, hidden otherwise. (len, label) => bar.
+pub fn progress_bar(len: u64, label: &str) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(len);
+    if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} samples ({eta})")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(label.to_string());
+    bar
 }

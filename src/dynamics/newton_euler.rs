@@ -159,7 +159,7 @@ pub fn coefficient_matrix(robot: &Robot, kin: &Kinematics) -> DMatrix<f64> {
     let mut a = DMatrix::zeros(N_UNKNOWNS, N_UNKNOWNS);
     let ay = axis();
     let cp = kin.platform.pos;
-    let mut put = |a: &mut DMatrix<f64>, r: usize, c: usize, m: &Matrix3<f64>| {
+    let put = |a: &mut DMatrix<f64>, r: usize, c: usize, m: &Matrix3<f64>| {
         a.fixed_view_mut::<3, 3>(r, c).copy_from(m);
     };
     let id = Matrix3::identity();
@@ -209,7 +209,7 @@ pub fn right_hand_side(robot: &Robot, kin: &Kinematics, fr: &FrictionLoads) -> D
     let mut b = DVector::zeros(N_UNKNOWNS);
     let g = robot.gravity;
     let ay = axis();
-    let mut set = |b: &mut DVector<f64>, r: usize, f: Vector3<f64>, m: Vector3<f64>| {
+    let set = |b: &mut DVector<f64>, r: usize, f: Vector3<f64>, m: Vector3<f64>| {
         b.fixed_rows_mut::<3>(r).copy_from(&f);
         b.fixed_rows_mut::<3>(r + 3).copy_from(&m);
     };

@@ -1,1 +1,9 @@
-//! Reports: CSV, JSON summary, SVG plots, the reproduction report.
+//! Reports: the friction-effect metrics, `timeseries.csv`, `summary.json`, `drive_forces.svg`
+//! and the reproduction report of the paper's case.
+
+pub mod metrics;
+pub mod outputs;
+pub mod plot;
+pub mod reproduce;
+pub mod summary;
+pub mod timeseries;

@@ -1,0 +1,121 @@
+//! `drive_forces.svg`, in the spirit of the paper's Fig. 7: one panel per leg, the drive
+//! force with and without friction against time, labelled axes with units, plus a fourth
+//! panel with the difference Δ = τ − τ0 of the three legs.
+
+use crate::simulate::Record;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// One series: a label and (t, value) points.
+type Series = (String, Vec<(f64, f64)>);
+
+fn range(series: &[Series]) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (_, pts) in series {
+        for &(_, v) in pts {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.08).max(1e-9 + 0.01 * hi.abs().max(lo.abs()));
+    (lo - pad, hi + pad)
+}
+
+fn panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    y_label: &str,
+    t_range: (f64, f64),
+    series: &[Series],
+) -> Result<(), String> {
+    let (lo, hi) = range(series);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 18))
+        .margin(8)
+        .x_label_area_size(36)
+        .y_label_area_size(64)
+        .build_cartesian_2d(t_range.0..t_range.1, lo..hi)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc(y_label)
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let colors = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+    ];
+    for (i, (label, pts)) in series.iter().enumerate() {
+        let c = colors[i % colors.len()];
+        chart
+            .draw_series(LineSeries::new(pts.iter().cloned(), c.stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label(label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// `records => SVG file` at `path`, titled with `title`.
+pub fn drive_forces_svg(path: &Path, title: &str, records: &[Record]) -> Result<(), String> {
+    let t0 = records.first().map_or(0.0, |r| r.t);
+    let t1 = records.last().map_or(1.0, |r| r.t).max(t0 + 1e-9);
+    let root = SVGBackend::new(path, (900, 1100)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (head, body) = root.split_vertically(36);
+    head.draw(&Text::new(title.to_string(), (12, 8), ("sans-serif", 20)))
+        .map_err(|e| e.to_string())?;
+    let areas = body.split_evenly((4, 1));
+    for n in 0..3 {
+        let ideal: Vec<_> = records
+            .iter()
+            .filter_map(|r| Some((r.t, r.tau_ideal()?[n])))
+            .collect();
+        let fric: Vec<_> = records
+            .iter()
+            .filter_map(|r| Some((r.t, r.tau()?[n])))
+            .collect();
+        panel(
+            &areas[n],
+            &format!("leg {}: drive force", n + 1),
+            &format!("τ{} (N)", n + 1),
+            (t0, t1),
+            &[
+                ("without friction".into(), ideal),
+                ("with friction".into(), fric),
+            ],
+        )?;
+    }
+    let diff: Vec<Series> = (0..3)
+        .map(|n| {
+            (
+                format!("leg {}", n + 1),
+                records
+                    .iter()
+                    .filter_map(|r| Some((r.t, r.tau()?[n] - r.tau_ideal()?[n])))
+                    .collect(),
+            )
+        })
+        .collect();
+    panel(
+        &areas[3],
+        "friction share: τ − τ0",
+        "Δτ (N)",
+        (t0, t1),
+        &diff,
+    )?;
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}

@@ -1,0 +1,186 @@
+//! `timeseries.csv` (INTERFACE.md): required columns first, then normals, friction per joint,
+//! reactions (fixed frame, action of the lower body on the upper; prismatic moment about the
+//! rod's COM), energy audit, solver data and the per-sample status. Empty cells where a value
+//! does not exist (failed samples).
+
+use crate::simulate::Record;
+use std::io::Write;
+
+/// The column names, in order.
+pub fn header() -> Vec<String> {
+    let mut h: Vec<String> = "t,x,z,theta,q1,q2,q3,qd1,qd2,qd3,qdd1,qdd2,qdd3,tau_ideal_1,tau_ideal_2,tau_ideal_3,tau_1,tau_2,tau_3"
+        .split(',')
+        .map(String::from)
+        .collect();
+    h.push("status".into());
+    for k in ["R", "P", "S"] {
+        for n in 1..=3 {
+            h.push(format!("N_{k}{n}"));
+        }
+    }
+    for n in 1..=3 {
+        h.push(format!("friction_R{n}_torque"));
+    }
+    for n in 1..=3 {
+        h.push(format!("friction_P{n}_force"));
+    }
+    for n in 1..=3 {
+        for c in ["x", "y", "z"] {
+            h.push(format!("friction_S{n}_torque_{c}"));
+        }
+    }
+    for n in 1..=3 {
+        for (name, comps) in [
+            ("F_R", &["x", "y", "z"][..]),
+            ("M_R", &["x", "z"][..]),
+            ("F_P", &["x", "y", "z"][..]),
+            ("M_P", &["x", "y", "z"][..]),
+            ("F_S", &["x", "y", "z"][..]),
+        ] {
+            for c in comps {
+                h.push(format!("{name}{n}_{c}"));
+            }
+        }
+    }
+    for c in [
+        "power_drive",
+        "power_load",
+        "power_friction",
+        "power_viscous",
+        "energy_rate",
+        "audit_residual",
+        "audit_relative",
+        "ne_vs_lagrange",
+        "friction_iterations",
+        "loop_gain",
+        "friction_method",
+    ] {
+        h.push(c.into());
+    }
+    h
+}
+
+fn num(v: f64) -> String {
+    format!("{v}")
+}
+
+/// One record => one row (same length as [`header`]).
+pub fn row(r: &Record) -> Vec<String> {
+    let mut out = vec![num(r.t)];
+    out.extend(r.state.pos.iter().map(|v| num(*v)));
+    let blank = |out: &mut Vec<String>, k: usize| out.extend(std::iter::repeat_n(String::new(), k));
+    match &r.solution {
+        Some(s) => {
+            out.extend(s.kin.legs.iter().map(|l| num(l.q)));
+            out.extend(s.kin.legs.iter().map(|l| num(l.qd)));
+            out.extend(s.kin.legs.iter().map(|l| num(l.qdd)));
+            out.extend(s.ideal.drive().iter().map(|v| num(*v)));
+        }
+        None => blank(&mut out, 12),
+    }
+    let fr = r.solution.as_ref().and_then(|s| s.friction.as_ref().ok());
+    match fr {
+        Some(f) => out.extend(f.reactions.drive().iter().map(|v| num(*v))),
+        None => blank(&mut out, 3),
+    }
+    out.push(r.status.tag().into());
+    match fr {
+        Some(f) => {
+            out.extend(f.normals.to_array().iter().map(|v| num(*v)));
+            out.extend(f.loads.revolute.iter().map(|v| num(*v)));
+            out.extend(f.loads.prismatic.iter().map(|v| num(*v)));
+            for t in &f.loads.spherical {
+                out.extend(t.iter().map(|v| num(*v)));
+            }
+            for l in &f.reactions.legs {
+                let rf = l.revolute_force;
+                out.extend(
+                    [rf.x, rf.y, rf.z, l.revolute_moment.x, l.revolute_moment.z]
+                        .iter()
+                        .map(|v| num(*v)),
+                );
+                out.extend(l.prismatic_force.iter().map(|v| num(*v)));
+                out.extend(l.prismatic_moment.iter().map(|v| num(*v)));
+                out.extend(l.ball_force.iter().map(|v| num(*v)));
+            }
+        }
+        None => blank(&mut out, 9 + 3 + 3 + 9 + 3 * 14),
+    }
+    match &r.audit {
+        Some(a) => out.extend(
+            [
+                a.drive,
+                a.load,
+                a.friction,
+                a.viscous,
+                a.energy_rate,
+                a.residual,
+                a.relative,
+            ]
+            .iter()
+            .map(|v| num(*v)),
+        ),
+        None => blank(&mut out, 7),
+    }
+    out.push(r.ne_vs_lagrange.map(num).unwrap_or_default());
+    match fr {
+        Some(f) => {
+            out.push(f.fixed_point.iterations.to_string());
+            out.push(num(f.fixed_point.loop_gain));
+            out.push(format!("{:?}", f.fixed_point.method).to_lowercase());
+        }
+        None => blank(&mut out, 3),
+    }
+    out
+}
+
+/// Write all records as CSV to `w`.
+pub fn write<W: Write>(w: W, records: &[Record]) -> csv::Result<()> {
+    let mut wr = csv::Writer::from_writer(w);
+    wr.write_record(header())?;
+    for r in records {
+        wr.write_record(row(r))?;
+    }
+    wr.flush()?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::presets::preset;
+
+    #[test]
+    fn rows_match_header_and_parse_back() {
+        let mut robot = preset("zhang2018-regular").unwrap();
+        robot.trajectory.as_mut().unwrap().samples = 5;
+        let recs = crate::simulate::run(&robot, &|| {}).unwrap();
+        let mut buf = Vec::new();
+        write(&mut buf, &recs).unwrap();
+        let mut rd = csv::Reader::from_reader(buf.as_slice());
+        let h = rd.headers().unwrap().clone();
+        assert_eq!(h.len(), header().len());
+        assert!(h.iter().take(19).eq(
+            "t,x,z,theta,q1,q2,q3,qd1,qd2,qd3,qdd1,qdd2,qdd3,tau_ideal_1,tau_ideal_2,tau_ideal_3,tau_1,tau_2,tau_3".split(',')
+        ));
+        let rows: Vec<_> = rd.records().map(|r| r.unwrap()).collect();
+        assert_eq!(rows.len(), 5);
+        // τ_1 round-trips exactly through the text.
+        let tau1: f64 = rows[2][16].parse().unwrap();
+        assert_eq!(tau1, recs[2].tau().unwrap()[0]);
+        // Singular samples: status and blanks, same width.
+        let bad = crate::simulate::run(
+            &{
+                let mut r = preset("zhang2018").unwrap();
+                r.trajectory.as_mut().unwrap().samples = 2;
+                r
+            },
+            &|| {},
+        )
+        .unwrap();
+        let row0 = row(&bad[0]);
+        assert_eq!(row0.len(), header().len());
+        assert_eq!(row0[19], "singular");
+        assert!(row0[13].is_empty());
+    }
+}
