@@ -1,9 +1,86 @@
-//! `rps3 bench` (INTERFACE.md). Placeholder until its owner builds it.
+//! `rps3 bench [--config FILE] [--json]` (issue 4): times the per-sample paths over the robot's
+//! trajectory (default robot `zhang2018-regular`) with [`rps3::realtime::bench::run`].
+//!
+//! With `--json` it prints exactly one JSON object with exactly the keys `ideal_ns`,
+//! `friction_ns`, `dense_ns`, `lagrange_ns` (median ns per sample), `batch_samples_per_s`,
+//! `threads` (rayon batch over 10^6 samples on all cores) and `batch_speedup` (vs one thread).
+//! Without it, a table. Hidden knobs for fast tests (environment): `RPS3_BENCH_BATCH` (batch
+//! samples, default 10^6) and `RPS3_BENCH_BUDGET_S` (time budget per path, default 2 s).
 
-/// Runs `rps3 bench`: args => exit code. Not built yet: always an infeasible-request error.
-pub fn run(args: &super::BenchArgs) -> rps3::Result<i32> {
-    let _ = args;
-    Err(rps3::Error::Infeasible(
-        "`rps3 bench` is not built yet".into(),
-    ))
+use rps3::realtime::bench::{run as bench_run, BenchReport, BenchSettings};
+use rps3::Result;
+
+/// The robot timed when `--config` is not given.
+pub const DEFAULT_ROBOT: &str = "zhang2018-regular";
+
+/// Settings from the defaults and the hidden environment knobs. env => settings.
+fn settings() -> BenchSettings {
+    let mut st = BenchSettings::default();
+    if let Some(n) = std::env::var("RPS3_BENCH_BATCH")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        st.batch_samples = n.max(1);
+    }
+    if let Some(b) = std::env::var("RPS3_BENCH_BUDGET_S")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .filter(|b| b.is_finite() && *b >= 0.0)
+    {
+        st.budget_s = b;
+    }
+    st
+}
+
+/// `report => JSON object` with exactly the seven keys of INTERFACE/issue 4.
+pub fn to_json(r: &BenchReport) -> String {
+    let v = serde_json::json!({
+        "ideal_ns": r.ideal_ns,
+        "friction_ns": r.friction_ns,
+        "dense_ns": r.dense_ns,
+        "lagrange_ns": r.lagrange_ns,
+        "batch_samples_per_s": r.batch_samples_per_s,
+        "threads": r.threads,
+        "batch_speedup": r.batch_speedup,
+    });
+    format!("{v}\n")
+}
+
+/// `report => table` for people.
+pub fn to_table(name: &str, r: &BenchReport) -> String {
+    let mut s = format!(
+        "rps3 bench: robot `{name}`, {} trajectory samples per round, median per sample\n",
+        r.samples
+    );
+    s += &format!("  {:<44} {:>12}\n", "path", "ns/sample");
+    for (what, v) in [
+        ("real-time, frictionless (ideal_ns)", r.ideal_ns),
+        ("real-time, coupled friction (friction_ns)", r.friction_ns),
+        ("dense 42x42 SVD, coupled (dense_ns)", r.dense_ns),
+        ("Lagrange AD, frictionless (lagrange_ns)", r.lagrange_ns),
+    ] {
+        s += &format!("  {what:<44} {v:>12.1}\n");
+    }
+    s += &format!(
+        "  batch: {} samples, {} threads: {:.3e} samples/s, speedup {:.2} vs 1 thread\n",
+        r.batch_samples, r.threads, r.batch_samples_per_s, r.batch_speedup
+    );
+    s += &format!(
+        "  real-time path: {} refused samples, {:.2} fixed-point iterations per sample\n",
+        r.failed, r.mean_iterations
+    );
+    s
+}
+
+/// Runs `rps3 bench`: args => exit code 0 (config errors exit 3 through the caller).
+pub fn run(args: &super::BenchArgs) -> Result<i32> {
+    let spec = args.config.as_deref().unwrap_or(DEFAULT_ROBOT);
+    let robot = rps3::model::config::load_robot(spec)?;
+    let r = bench_run(&robot, &settings())?;
+    if args.json {
+        super::print(&to_json(&r))?;
+    } else {
+        super::print(&to_table(&robot.name, &r))?;
+    }
+    Ok(0)
 }
