@@ -42,9 +42,13 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
     }
     let singular = records.iter().any(|r| r.status.tag() == "singular");
     let hint = if singular {
+        let first = records.iter().find(|r| r.status.tag() == "singular");
+        let why = first
+            .map(|r| rps3::statics::singularity::analyse(&robot, &r.state).summary())
+            .unwrap_or_default();
         format!(
-            "; the reaction system is singular (MODEL §4): run `rps3 check --config {}` for the \
-             type-II and constraint-singularity report",
+            ": the reaction system is singular (MODEL §4); first singular sample {why}; \
+             `rps3 check --config {}` prints the full type-II and constraint-singularity report",
             args.config
         )
     } else {
