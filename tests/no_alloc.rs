@@ -1,0 +1,112 @@
+//! The real-time per-sample call allocates nothing on the heap (issue 4): a counting global
+//! allocator counts allocations made on this thread while `Solver::solve` runs, over a whole
+//! trajectory with coupled friction and reactions, the one-pass coupling, error samples
+//! (singular robot, non-finite input) and the hard samples of the near-singular robot (fallback
+//! to the reference continuation, jamming).
+
+use rps3::model::presets::preset;
+use rps3::model::Coupling;
+use rps3::realtime::{Options, Output, Solver};
+use rps3::State;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            ALLOCS.fetch_add(1, Ordering::SeqCst);
+        }
+        System.alloc(layout)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            ALLOCS.fetch_add(1, Ordering::SeqCst);
+        }
+        System.realloc(ptr, layout, new_size)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations made on this thread while `f` runs.
+fn count<F: FnOnce()>(f: F) -> usize {
+    let before = ALLOCS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
+    f();
+    COUNTING.with(|c| c.set(false));
+    ALLOCS.load(Ordering::SeqCst) - before
+}
+
+fn states(robot: &rps3::Robot, n: usize) -> Vec<State> {
+    let mut spec = robot.trajectory.clone().unwrap();
+    spec.samples = n;
+    rps3::trajectory::samples(&spec)
+        .iter()
+        .map(|s| s.state)
+        .collect()
+}
+
+#[test]
+fn solve_allocates_nothing() {
+    // The counter itself works.
+    assert!(count(|| drop(std::hint::black_box(vec![1u8; 16]))) >= 1);
+
+    let all = Options {
+        friction: true,
+        reactions: true,
+    };
+    let mut out = Output::default();
+    let mut ok = 0;
+    let mut err = 0;
+    let mut run = |sv: &Solver, sts: &[State]| {
+        let n = count(|| {
+            for s in sts {
+                match sv.solve(s, &mut out) {
+                    Ok(()) => ok += 1,
+                    Err(_) => err += 1,
+                }
+            }
+        });
+        assert_eq!(n, 0, "{} allocations on {}", n, sv.robot().name);
+    };
+    // Regular robot: coupled friction with reactions, ideal only, one-pass.
+    let robot = preset("zhang2018-regular").unwrap();
+    let sts = states(&robot, 2001);
+    run(&Solver::with_options(&robot, all), &sts);
+    run(
+        &Solver::with_options(
+            &robot,
+            Options {
+                friction: false,
+                reactions: false,
+            },
+        ),
+        &sts,
+    );
+    let mut one = robot.clone();
+    one.friction.coupling = Coupling::OnePass;
+    run(&Solver::new(&one), &sts);
+    // Singular robot (every sample an error) and bad input.
+    let sing = preset("zhang2018").unwrap();
+    run(&Solver::new(&sing), &states(&sing, 101));
+    let mut bad = sts[3];
+    bad.acc.x = f64::NAN;
+    run(&Solver::new(&robot), &[bad]);
+    // Near-singular robot: spectral acceptance, reference continuation, jamming (t = 0).
+    let near = preset("zhang2018-near-singular").unwrap();
+    run(&Solver::with_options(&near, all), &states(&near, 101));
+    assert!(ok > 6000 && err > 100, "ok {ok}, err {err}");
+}
