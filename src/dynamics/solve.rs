@@ -241,6 +241,36 @@ mod tests {
     }
 
     #[test]
+    fn regularised_sign_tends_to_the_exact_sign() {
+        // tanh(v/v_s) → sgn v as v_s → 0 away from zero velocity; the coupled solve still
+        // satisfies its own equations.
+        let exact = preset("zhang2018-regular").unwrap();
+        let st = paper_state(&exact, 0.3);
+        let te = solve_sample(&exact, &st)
+            .unwrap()
+            .friction
+            .unwrap()
+            .reactions
+            .drive();
+        let mut prev = f64::INFINITY;
+        for vs in [1e-3, 1e-5, 1e-7] {
+            let mut r = exact.clone();
+            r.friction.sign = crate::model::SignModel::Tanh {
+                transition_velocity: vs,
+            };
+            let f = solve_sample(&r, &st).unwrap().friction.unwrap();
+            let d = (f.reactions.drive() - te).amax();
+            assert!(d <= prev, "v_s = {vs}: {d} > {prev}");
+            prev = d;
+            let (n1, n2) = (f.normals.to_array(), f.reactions.normals().to_array());
+            for j in 0..9 {
+                assert!((n1[j] - n2[j]).abs() <= 1e-9 * n1[j].max(1.0));
+            }
+        }
+        assert!(prev < 1e-6 * te.amax(), "{prev}");
+    }
+
+    #[test]
     fn zero_friction_gives_ideal_forces() {
         let mut robot = preset("zhang2018-regular").unwrap();
         robot.friction.coulomb = 0.0;
