@@ -70,17 +70,33 @@ proptest! {
         let truth = Pose::new(x, z, th_deg.to_radians());
         let q = q_of(&robot, truth);
         let guess = Pose::new(x + dx, z + dz, (th_deg + dth).to_radians());
-        let got = forward_newton(&robot, &q, guess).unwrap();
-        let cond = cond_at(&robot, truth);
-        // Pose error ≲ cond × round-off of ρ (≈ 1e-16 m): 1e-10 covers cond up to 1e5.
-        prop_assert!(dist(&got, &truth) <= 1e-10_f64.max(1e-15 * cond), "{got:?} vs {truth:?}, cond {cond}");
         let modes = assembly_modes(&robot, &q);
         prop_assert!(!modes.is_empty() && modes.len() <= 6, "{} modes", modes.len());
         check_modes(&robot, &q, &modes);
         prop_assert!(modes.iter().any(|m| dist(m, &truth) <= 1e-10), "truth {truth:?} not in {modes:?}");
-        // mode_near from the guess picks the true mode.
+        let got = forward_newton(&robot, &q, guess).unwrap();
+        prop_assert!(drive_residual(&robot, &q, got).amax() <= RESIDUAL_TOL);
+        // Newton recovers the true pose when the guess is clearly in its neighbourhood: no
+        // other mode within twice the guess error (near x = 0.05, θ = 80° a second mode sits
+        // only 3.5° away, and a guess 3° off may legitimately converge to it).
+        let lc = robot.geometry.characteristic_length();
+        let d = |a: &Pose, b: &Pose| (a.x - b.x).abs().max((a.z - b.z).abs()).max(lc * wrap_angle(a.theta - b.theta).abs());
+        let d_true = d(&guess, &truth);
+        let d_other = modes.iter().filter(|m| dist(m, &truth) > 1e-10).map(|m| d(&guess, m)).fold(f64::MAX, f64::min);
+        let cond = cond_at(&robot, truth);
+        if d_other > 2.0 * d_true {
+            // Pose error ≲ cond × round-off of ρ (≈ 1e-16 m): 1e-10 covers cond up to 1e5.
+            prop_assert!(dist(&got, &truth) <= 1e-10_f64.max(1e-15 * cond), "{got:?} vs {truth:?}, cond {cond}");
+        } else {
+            prop_assert!(modes.iter().any(|m| dist(m, &got) <= 1e-9), "Newton gave {got:?}, not a mode");
+        }
+        // mode_near returns a mode at least as near to the guess as the true pose.
         let near = mode_near(&robot, &q, guess).unwrap();
-        prop_assert!(dist(&near, &truth) <= 1e-10);
+        prop_assert!(modes.iter().any(|m| dist(m, &near) <= 1e-12));
+        prop_assert!(d(&guess, &near) <= d_true + 1e-12);
+        if d_other > d_true {
+            prop_assert!(dist(&near, &truth) <= 1e-10);
+        }
     }
 
     /// The paper's robot (collinear joints, det A ≡ 0): at most 4 modes, mirror pairs
