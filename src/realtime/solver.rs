@@ -25,21 +25,24 @@
 //!
 //! Friction loads change only the right-hand side: a revolute torque T_R changes c_n by −T_R; a
 //! spherical torque T_S changes c_n by ŷ·T_S and M_p by −T_S; a prismatic force f_P changes f_r by
-//! −f_P u and f_b by +f_P u (so c_n by f_P ŷ·((c_b − c_r) × u) = 0 for COMs on the leg axis, and
-//! τ_n by −f_P). The 24 normal components z (per leg F_R,x, F_R,z, lateral prismatic force, F_S)
+//! −f_P u and f_b by +f_P u (so c_n by f_P ŷ·((c_b − c_r) × u) = 0 exactly, since the model puts
+//! both leg COMs on the leg axis (MODEL §5), and τ_n by −f_P). The prismatic columns of Y are
+//! therefore exactly zero: the N_P do not feed back, and Newton runs on the six normals of the
+//! revolute and spherical joints (N_P follows from the converged z). The 24 normal components z (per leg F_R,x, F_R,z, lateral prismatic force, F_S)
 //! are affine in the nine normals, z = z0 + Y·N; Y is built from six homogeneous block solves.
 //! The fixed point N = g(z0 + Y N) is solved by Newton with the reference's backtracking and
 //! tolerance ([`FP_TOL`]); the result is accepted when a cheap induced-norm bound on the loop
 //! gain is below 1, else by the exact spectral radius, else the reference
 //! [`LinearResponse::solve`] (continuation with fold detection) decides on the same z0, Y.
 
-use crate::dynamics::newton_euler::{inertial_wrench, LegReactions, Normals, Reactions};
+use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
 use crate::friction::coupled::{
     spectral_radius, Failure, LinearResponse, Method, NormalComponents, NormalVector, Response,
     FP_TOL, NEWTON_MAX_ITER,
 };
 use crate::friction::model::FrictionLaw;
 use crate::friction::FrictionLoads;
+use crate::kinematics::BodyMotion;
 use crate::kinematics::{axis, inverse_kinematics, Kinematics, State};
 use crate::model::{Coupling, Robot};
 use nalgebra::{Matrix3, SMatrix, Vector3};
@@ -236,8 +239,8 @@ pub struct Solver {
 }
 
 /// Per-sample structured data: everything the block solves need, built once per pose.
-struct Frame {
-    kin: Kinematics,
+struct Frame<'k> {
+    kin: &'k Kinematics,
     /// Per leg: u_n, a_n = ŷ × u_n, dual t_n, r_n × u_n, r_n × a_n.
     u: [V3; 3],
     a: [V3; 3],
@@ -246,8 +249,6 @@ struct Frame {
     ra: [V3; 3],
     /// 1/(w_n·a_n), 1/N.
     inv_wa: [f64; 3],
-    /// ŷ·((c_b − c_r) × u_n): axis moment of a unit prismatic friction pair, m (0 in the model).
-    kp: [f64; 3],
     /// Ideal (frictionless) right-hand sides per leg.
     fb: [V3; 3],
     mb: [V3; 3],
@@ -262,6 +263,17 @@ struct Frame {
     pinv: M3,
     qinv: M3,
     inv_lc: f64,
+}
+
+/// Inertial minus gravity force and Euler moment of a body, `(m, I, motion, g) =>
+/// (m (a − g), I_w α + ω × I_w ω)` with I_w v = R (I (Rᵀ v)) (no 3 × 3 products; the same
+/// quantities as [`crate::dynamics::newton_euler::inertial_wrench`]).
+#[inline]
+fn inertial_wrench(m: f64, inertia: &M3, b: &BodyMotion, g: &V3) -> (V3, V3) {
+    let rt = b.rot.transpose();
+    let iw = b.rot * (inertia * (rt * b.omega));
+    let ia = b.rot * (inertia * (rt * b.alpha));
+    (m * (b.acc - g), ia + b.omega.cross(&iw))
 }
 
 /// Explicit inverse of a 3 × 3 matrix by cofactors, with κ₁ = ‖B‖₁‖B⁻¹‖₁; `None` if det = 0 or
@@ -295,10 +307,10 @@ fn inverse3(b: &M3) -> Option<(M3, f64)> {
     cond.is_finite().then_some((inv, cond))
 }
 
-impl Frame {
+impl<'k> Frame<'k> {
     /// `(solver, kinematics) => frame`: ideal right-hand sides, per-leg vectors, block inverses.
     /// Errors: leg along its axis, singular blocks (thresholds [`MIN_AXIS_LEVER`], [`BLOCK_COND_MAX`]).
-    fn new(sv: &Solver, kin: Kinematics) -> Result<Frame, RtError> {
+    fn new(sv: &Solver, kin: &'k Kinematics) -> Result<Frame<'k>, RtError> {
         let robot = &sv.robot;
         let y = axis();
         let g = robot.gravity;
@@ -321,7 +333,6 @@ impl Frame {
             ru: z3,
             ra: z3,
             inv_wa: [0.0; 3],
-            kp: [0.0; 3],
             fb: z3,
             mb: z3,
             fr: z3,
@@ -352,7 +363,6 @@ impl Frame {
             let (fb, mb) = inertial_wrench(robot.base.mass, &robot.base.inertia, &lk.base, &g);
             let (fr, mr) = inertial_wrench(robot.rod.mass, &robot.rod.inertia, &lk.rod, &g);
             f.c0[n] = (mb + mr + (cb - rn).cross(&fb) + (cr - rn).cross(&fr)).y;
-            f.kp[n] = (cb - cr).cross(&u).y;
             f.u[n] = u;
             f.a[n] = a;
             f.t[n] = t;
@@ -431,7 +441,7 @@ impl Frame {
         let mut mp = self.mp;
         let c = std::array::from_fn(|n| {
             mp -= fl.spherical[n];
-            self.c0[n] - fl.revolute[n] + fl.spherical[n].y + self.kp[n] * fl.prismatic[n]
+            self.c0[n] - fl.revolute[n] + fl.spherical[n].y
         });
         (c, mp)
     }
@@ -512,7 +522,9 @@ impl Frame {
             let mut mp = zero;
             match j / 3 {
                 0 => c[leg] = -pn.revolute[leg],
-                1 => c[leg] = self.kp[leg] * pn.prismatic[leg],
+                // Prismatic pairs act along u_n: no axis moment (c_b − c_r ∥ u_n), no
+                // change of F_S, so the column is exactly zero (τ_n alone changes).
+                1 => continue,
                 _ => {
                     let ts = pn.spherical[leg];
                     c[leg] = ts.y;
@@ -552,33 +564,6 @@ fn group(j: usize) -> (usize, usize) {
     }
 }
 
-/// `z => (N, G·Y)`: the nine norms and ∂g/∂N = G·Y exploiting the sparsity of G = ∂N/∂z
-/// (≤ 3 non-zeros per row; the derivative of a zero norm is 0, as in the reference).
-#[inline]
-fn norms_and_gain(z: &NormalComponents, y: &Response) -> (NormalVector, SMatrix<f64, 9, 9>) {
-    let mut nv = NormalVector::zeros();
-    let mut m = SMatrix::<f64, 9, 9>::zeros();
-    for j in 0..9 {
-        let (o, len) = group(j);
-        let mut s = 0.0;
-        for i in 0..len {
-            s += z[o + i] * z[o + i];
-        }
-        let nrm = s.sqrt();
-        nv[j] = nrm;
-        if nrm > 0.0 {
-            let inv = 1.0 / nrm;
-            for i in 0..len {
-                let w = z[o + i] * inv;
-                for c in 0..9 {
-                    m[(j, c)] += w * y[(o + i, c)];
-                }
-            }
-        }
-    }
-    (nv, m)
-}
-
 /// `z => N`: the nine norms.
 #[inline]
 fn norms(z: &NormalComponents) -> NormalVector {
@@ -592,24 +577,123 @@ fn norms(z: &NormalComponents) -> NormalVector {
     })
 }
 
-/// A cheap upper bound on the spectral radius of M: min(‖M‖∞, ‖D⁻¹ M D‖∞) with D = diag(N)
-/// (every induced norm bounds ρ(M); the N-weighted one is tight near the Perron vector).
-fn gain_bound(m: &SMatrix<f64, 9, 9>, n: &NormalVector) -> f64 {
-    let mut plain = 0.0_f64;
-    let mut weighted = 0.0_f64;
-    let all_pos = n.iter().all(|&v| v > 0.0);
-    for i in 0..9 {
-        let mut s = 0.0;
-        let mut w = 0.0;
-        for j in 0..9 {
-            s += m[(i, j)].abs();
-            if all_pos {
-                w += m[(i, j)].abs() * n[j];
+/// The joints that feed back (revolute and spherical, R1..R3, S1..S3 in the reference order);
+/// the prismatic columns of Y are exactly zero (see the module comment).
+const ACTIVE: [usize; 6] = [0, 1, 2, 6, 7, 8];
+
+/// The affine normal map restricted to the active joints: z = z0 + Ya·x with x = N_active.
+struct Reduced<'r> {
+    z0: &'r NormalComponents,
+    y: &'r Response,
+}
+
+/// 6 × 6 matrices and vectors of the reduced fixed point.
+type M6 = [[f64; 6]; 6];
+
+impl Reduced<'_> {
+    /// `x => (g(z(x)), ∂g/∂x)` on the active joints: the norms of their groups and G·Ya
+    /// (G sparse: ≤ 3 non-zeros per row; the derivative of a zero norm is 0, as in the reference).
+    #[inline]
+    fn eval(&self, x: &[f64; 6]) -> ([f64; 6], M6) {
+        let mut g = [0.0; 6];
+        let mut m = [[0.0; 6]; 6];
+        for (i, &j) in ACTIVE.iter().enumerate() {
+            let (o, len) = group(j);
+            let mut zs = [0.0; 3];
+            let mut s = 0.0;
+            for (k, zk) in zs.iter_mut().enumerate().take(len) {
+                let row = o + k;
+                let mut v = self.z0[row];
+                for (c, &jc) in ACTIVE.iter().enumerate() {
+                    v += self.y[(row, jc)] * x[c];
+                }
+                *zk = v;
+                s += v * v;
+            }
+            let nrm = s.sqrt();
+            g[i] = nrm;
+            if nrm > 0.0 {
+                let inv = 1.0 / nrm;
+                for (k, zk) in zs.iter().enumerate().take(len) {
+                    let w = zk * inv;
+                    for (c, &jc) in ACTIVE.iter().enumerate() {
+                        m[i][c] += w * self.y[(o + k, jc)];
+                    }
+                }
             }
         }
+        (g, m)
+    }
+
+    /// `x => all nine normals` (the prismatic ones from the converged z).
+    fn full(&self, x: &[f64; 6]) -> NormalVector {
+        let mut xn = NormalVector::zeros();
+        for (c, &jc) in ACTIVE.iter().enumerate() {
+            xn[jc] = x[c];
+        }
+        norms(&(self.z0 + self.y * xn))
+    }
+}
+
+/// Solve A x = b in place (Gaussian elimination with partial pivoting), N × N fixed arrays.
+/// Returns false for a zero or non-finite pivot. (A, b) => x in b.
+fn solve_in_place<const N: usize>(a: &mut [[f64; N]; N], b: &mut [f64; N]) -> bool {
+    for k in 0..N {
+        let mut p = k;
+        let mut mx = a[k][k].abs();
+        for (i, row) in a.iter().enumerate().skip(k + 1) {
+            if row[k].abs() > mx {
+                mx = row[k].abs();
+                p = i;
+            }
+        }
+        if !(mx > 0.0 && mx.is_finite()) {
+            return false;
+        }
+        a.swap(k, p);
+        b.swap(k, p);
+        let inv = 1.0 / a[k][k];
+        let pivot_row = a[k];
+        for i in k + 1..N {
+            let f = a[i][k] * inv;
+            if f != 0.0 {
+                for j in k + 1..N {
+                    a[i][j] -= f * pivot_row[j];
+                }
+                b[i] -= f * b[k];
+            }
+        }
+    }
+    for k in (0..N).rev() {
+        let mut v = b[k];
+        for j in k + 1..N {
+            v -= a[k][j] * b[j];
+        }
+        b[k] = v / a[k][k];
+    }
+    b.iter().all(|v| v.is_finite())
+}
+
+fn amax6(v: &[f64; 6]) -> f64 {
+    v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+}
+
+fn norm6(v: &[f64; 6]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// A cheap upper bound on the spectral radius of M: min(‖M‖∞, ‖D⁻¹ M D‖∞) with D = diag(x)
+/// (every induced norm bounds ρ(M); the x-weighted one is tight near the Perron vector).
+fn gain_bound(m: &M6, x: &[f64; 6]) -> f64 {
+    let all_pos = x.iter().all(|&v| v > 0.0);
+    let mut plain = 0.0_f64;
+    let mut weighted = 0.0_f64;
+    for (i, row) in m.iter().enumerate() {
+        let s: f64 = row.iter().map(|v| v.abs()).sum();
         plain = plain.max(s);
         if all_pos {
-            weighted = weighted.max(w / n[i]);
+            let w: f64 = row.iter().zip(x).map(|(v, xj)| v.abs() * xj).sum();
+            weighted = weighted.max(w / x[i]);
         }
     }
     if all_pos {
@@ -619,27 +703,43 @@ fn gain_bound(m: &SMatrix<f64, 9, 9>, n: &NormalVector) -> f64 {
     }
 }
 
-/// Newton on F(N) = N − g(z0 + Y N) from g(z0), with the reference's backtracking and
-/// convergence test ‖F‖∞ ≤ FP_TOL·max(1, ‖N‖∞). `response => Some((N, steps, G·Y at N))`.
-fn newton(r: &LinearResponse) -> Option<(NormalVector, usize, SMatrix<f64, 9, 9>)> {
-    let id = SMatrix::<f64, 9, 9>::identity();
-    let mut n = norms(&r.z0);
-    let (g, mut m) = norms_and_gain(&(r.z0 + r.y * n), &r.y);
-    let mut f = n - g;
+/// Newton on F(x) = x − g(z0 + Ya x) over the six active normals from the frictionless
+/// normals g(z0), with the reference's backtracking (sufficient decrease 1e-4, halving to
+/// 1e-6) and convergence test ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞), at most NEWTON_MAX_ITER steps.
+/// `response => Some((x, steps, ∂g/∂x at x))`, `None` when not converged.
+fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
+    let mut x = [0.0; 6];
+    for (c, &jc) in ACTIVE.iter().enumerate() {
+        let (o, len) = group(jc);
+        x[c] = red.z0.rows(o, len).norm();
+    }
+    let (g, mut m) = red.eval(&x);
+    let mut f: [f64; 6] = std::array::from_fn(|i| x[i] - g[i]);
     for k in 0..NEWTON_MAX_ITER {
-        if f.amax() <= FP_TOL * n.amax().max(1.0) {
-            return Some((n, k, m));
+        if amax6(&f) <= FP_TOL * amax6(&x).max(1.0) {
+            return Some((x, k, m));
         }
-        let step = (id - m).lu().solve(&f)?;
+        let mut j = [[0.0; 6]; 6];
+        for (i, row) in j.iter_mut().enumerate() {
+            for (c, v) in row.iter_mut().enumerate() {
+                *v = -m[i][c];
+            }
+            row[i] += 1.0;
+        }
+        let mut step = f;
+        if !solve_in_place(&mut j, &mut step) {
+            return None;
+        }
         let mut lambda = 1.0;
-        let f0 = f.norm();
+        let f0 = norm6(&f);
         loop {
-            let cand = n - step * lambda;
-            let (gc, mc) = norms_and_gain(&(r.z0 + r.y * cand), &r.y);
-            let fc = cand - gc;
-            if fc.norm() < (1.0 - 1e-4 * lambda) * f0 || fc.amax() <= FP_TOL * cand.amax().max(1.0)
+            let cand: [f64; 6] = std::array::from_fn(|i| x[i] - step[i] * lambda);
+            let (gc, mc) = red.eval(&cand);
+            let fc: [f64; 6] = std::array::from_fn(|i| cand[i] - gc[i]);
+            if norm6(&fc) < (1.0 - 1e-4 * lambda) * f0
+                || amax6(&fc) <= FP_TOL * amax6(&cand).max(1.0)
             {
-                n = cand;
+                x = cand;
                 f = fc;
                 m = mc;
                 break;
@@ -650,7 +750,7 @@ fn newton(r: &LinearResponse) -> Option<(NormalVector, usize, SMatrix<f64, 9, 9>
             }
         }
     }
-    (f.amax() <= FP_TOL * n.amax().max(1.0)).then_some((n, NEWTON_MAX_ITER, m))
+    (amax6(&f) <= FP_TOL * amax6(&x).max(1.0)).then_some((x, NEWTON_MAX_ITER, m))
 }
 
 impl Solver {
@@ -689,7 +789,8 @@ impl Solver {
 
     /// `(X, Ẋ, Ẍ) => out`: τ_ideal, τ with friction (configured coupling), normals, loads,
     /// iterations, status and optionally all reactions; MODEL §6 structured solve and §7 fixed
-    /// point. Writes `out` only on success. No heap allocation on the fast path (the reference
+    /// point. Writes `out` only on success (fields are overwritten in place; the reactions only
+    /// when requested). No heap allocation on the fast path (the reference
     /// fallback for hard friction samples is fixed-size too).
     pub fn solve(&self, state: &State, out: &mut Output) -> Result<(), RtError> {
         let fin = |v: &V3| v.iter().all(|a| a.is_finite());
@@ -711,50 +812,58 @@ impl Solver {
                 }
             }
         }
-        let fr = Frame::new(self, kin)?;
+        let fr = Frame::new(self, &kin)?;
         let zero = FrictionLoads::zero();
         let (tau_ideal, z_ideal, fs_ideal) = fr.solve_loads(&zero);
         if !fin(&tau_ideal) {
             return Err(RtError::NonFinite);
         }
-        let mut res = Output {
-            tau_ideal,
-            tau: tau_ideal,
-            ..Output::default()
-        };
-        if self.options.reactions {
-            res.reactions_ideal = fr.reactions(self, &fs_ideal, &zero);
-        }
-        if self.options.friction {
-            let law = FrictionLaw::new(&self.robot.friction, &fr.kin);
-            let resp = fr.response(&law);
-            let (normals, iterations, status, bound) = match self.robot.friction.coupling {
-                Coupling::OnePass => {
-                    let n = norms(&z_ideal);
-                    let (_, m) = norms_and_gain(&(resp.z0 + resp.y * n), &resp.y);
-                    (n, 0, Status::OnePass, gain_bound(&m, &n))
-                }
-                Coupling::Coupled => self.fixed_point(&resp)?,
-            };
-            let nrm = Normals::from_array(&normals.into());
-            let loads = law.loads(&nrm);
-            let (tau, _, fs) = fr.solve_loads(&loads);
-            if !fin(&tau) {
-                return Err(RtError::NonFinite);
-            }
-            res.tau = tau;
-            res.normals = nrm;
-            res.loads = loads;
-            res.iterations = iterations;
-            res.status = status;
-            res.loop_gain_bound = bound;
+        if !self.options.friction {
+            out.tau_ideal = tau_ideal;
+            out.tau = tau_ideal;
+            out.normals = Normals::default();
+            out.loads = zero;
+            out.iterations = 0;
+            out.status = Status::Frictionless;
+            out.loop_gain_bound = 0.0;
             if self.options.reactions {
-                res.reactions = fr.reactions(self, &fs, &loads);
+                out.reactions_ideal = fr.reactions(self, &fs_ideal, &zero);
+                out.reactions = out.reactions_ideal;
             }
-        } else if self.options.reactions {
-            res.reactions = res.reactions_ideal;
+            return Ok(());
         }
-        *out = res;
+        let law = FrictionLaw::new(&self.robot.friction, fr.kin);
+        let resp = fr.response(&law);
+        let (normals, iterations, status, bound) = match self.robot.friction.coupling {
+            Coupling::OnePass => {
+                let n = norms(&z_ideal);
+                let red = Reduced {
+                    z0: &resp.z0,
+                    y: &resp.y,
+                };
+                let x = ACTIVE.map(|j| n[j]);
+                let (_, m) = red.eval(&x);
+                (n, 0, Status::OnePass, gain_bound(&m, &x))
+            }
+            Coupling::Coupled => self.fixed_point(&resp)?,
+        };
+        let nrm = Normals::from_array(&normals.into());
+        let loads = law.loads(&nrm);
+        let (tau, _, fs) = fr.solve_loads(&loads);
+        if !fin(&tau) {
+            return Err(RtError::NonFinite);
+        }
+        out.tau_ideal = tau_ideal;
+        out.tau = tau;
+        out.normals = nrm;
+        out.loads = loads;
+        out.iterations = iterations;
+        out.status = status;
+        out.loop_gain_bound = bound;
+        if self.options.reactions {
+            out.reactions_ideal = fr.reactions(self, &fs_ideal, &zero);
+            out.reactions = fr.reactions(self, &fs, &loads);
+        }
         Ok(())
     }
 
@@ -763,8 +872,8 @@ impl Solver {
     /// builds densely).
     pub fn response(&self, state: &State) -> Result<LinearResponse, RtError> {
         let kin = inverse_kinematics(&self.robot, state);
-        let fr = Frame::new(self, kin)?;
-        Ok(fr.response(&FrictionLaw::new(&self.robot.friction, &fr.kin)))
+        let fr = Frame::new(self, &kin)?;
+        Ok(fr.response(&FrictionLaw::new(&self.robot.friction, fr.kin)))
     }
 
     /// `response => (N, iterations, status, loop-gain bound)`: fast Newton accepted by the
@@ -773,14 +882,26 @@ impl Solver {
         &self,
         resp: &LinearResponse,
     ) -> Result<(NormalVector, usize, Status, f64), RtError> {
-        if let Some((n, k, m)) = newton(resp) {
-            let b = gain_bound(&m, &n);
+        let red = Reduced {
+            z0: &resp.z0,
+            y: &resp.y,
+        };
+        if let Some((x, k, m)) = newton(&red) {
+            let b = gain_bound(&m, &x);
             if b < 1.0 {
-                return Ok((n, k, Status::Newton, b));
+                return Ok((red.full(&x), k, Status::Newton, b));
             }
-            let rho = spectral_radius(&m);
+            // The full 9 × 9 ∂g/∂N has the reduced block and zero prismatic columns: the same
+            // non-zero spectrum.
+            let mut m9 = SMatrix::<f64, 9, 9>::zeros();
+            for (i, &ji) in ACTIVE.iter().enumerate() {
+                for (c, &jc) in ACTIVE.iter().enumerate() {
+                    m9[(ji, jc)] = m[i][c];
+                }
+            }
+            let rho = spectral_radius(&m9);
             if rho < 1.0 {
-                return Ok((n, k, Status::NewtonSpectral, rho));
+                return Ok((red.full(&x), k, Status::NewtonSpectral, rho));
             }
         }
         match resp.solve() {
