@@ -154,6 +154,11 @@ mod tests {
                 dt.abs() > 1e-4 && dv.abs() > 1e-2,
                 "rates too small to test: {dt} {dv}"
             );
+            println!(
+                "t = {t}: dT/dt rel err {:.1e}, dV/dt rel err {:.1e}",
+                (dt - dt_fd).abs() / dt.abs(),
+                (dv - dv_fd).abs() / dv.abs()
+            );
             assert!(
                 (dt - dt_fd).abs() <= 1e-7 * dt.abs(),
                 "dT/dt {dt} vs {dt_fd}"

@@ -455,24 +455,22 @@ mod tests {
         }
     }
 
-    #[test]
-    fn euler_lagrange_matches_finite_difference_lagrange() {
+    /// EL by central differences of the body-kinematics energies (energy.rs) along the
+    /// trajectory [`state`]: p(t) = ∂T/∂Ẋ (exact for a quadratic), d/dt p, ∂T/∂X, ∂V/∂X.
+    fn fd_lagrange(robot: &Robot, t: f64) -> Vector3<f64> {
         use crate::dynamics::energy::{kinetic_energy, potential_energy};
-        // Everything by central differences of the body-kinematics energies (energy.rs):
-        // p(t) = ∂T/∂Ẋ (exact for a quadratic), d/dt p along the trajectory, ∂T/∂X, ∂V/∂X.
-        let robot = full_robot();
         let te = |p: Vector3<f64>, v: Vector3<f64>| {
             let s = State {
                 pos: p,
                 vel: v,
                 acc: Vector3::zeros(),
             };
-            kinetic_energy(&robot, &inverse_kinematics(&robot, &s))
+            kinetic_energy(robot, &inverse_kinematics(robot, &s))
         };
         let ve = |p: Vector3<f64>| {
             potential_energy(
-                &robot,
-                &inverse_kinematics(&robot, &State::at_rest(crate::Pose::from_vector(&p))),
+                robot,
+                &inverse_kinematics(robot, &State::at_rest(crate::Pose::from_vector(&p))),
             )
         };
         let grad = |f: &dyn Fn(Vector3<f64>) -> f64, x: Vector3<f64>, h: f64| {
@@ -486,30 +484,33 @@ mod tests {
             let s = state(t);
             grad(&|v| te(s.pos, v), s.vel, 1e-2)
         };
+        let s = state(t);
+        let ht = 1e-4;
+        let dpdt = (p_of(t + ht) - p_of(t - ht)) / (2.0 * ht);
+        let dtdx = grad(&|x| te(x, s.vel), s.pos, 1e-5);
+        let dvdx = grad(&|x| ve(x), s.pos, 1e-5);
+        dpdt - dtdx + dvdx
+    }
+
+    #[test]
+    fn euler_lagrange_matches_finite_difference_lagrange() {
+        let robot = full_robot();
+        let mut r0 = robot.clone();
+        r0.gravity = Vector3::zeros();
         for &t in &[0.1, 1.0, 2.3] {
             let s = state(t);
-            let ht = 1e-4;
-            let dpdt = (p_of(t + ht) - p_of(t - ht)) / (2.0 * ht);
-            let dtdx = grad(&|x| te(x, s.vel), s.pos, 1e-5);
-            let dvdx = grad(&|x| ve(x), s.pos, 1e-5);
-            let fd = dpdt - dtdx + dvdx;
+            let fd = fd_lagrange(&robot, t);
             let el = euler_lagrange(&robot, &s);
-            assert!(
-                (el - fd).norm() <= 1e-6 * el.norm(),
-                "t = {t}: {el:?} vs {fd:?}"
-            );
-            // The velocity-product terms alone (at zero gravity) must also agree: they are
-            // small, so check them separately.
-            let mut r0 = robot.clone();
-            r0.gravity = Vector3::zeros();
-            let s0 = State {
-                acc: Vector3::zeros(),
-                ..s
-            };
+            let err = (el - fd).norm() / el.norm();
+            assert!(err <= 1e-6, "t = {t}: {el:?} vs {fd:?}");
+            // The velocity-product terms alone are small beside gravity: check them on their
+            // own, at zero gravity, as EL_fd − M Ẍ against the AD velocity-product vector.
             let lt = lagrange_terms(&r0, &s.pos, &s.vel);
-            let el0 = euler_lagrange(&r0, &s0);
-            assert!((el0 - lt.velocity).norm() <= 1e-12 * el0.norm().max(1e-300));
-            assert!(el0.norm() > 1e-6, "velocity terms vanish: {el0:?}");
+            let c_fd = fd_lagrange(&r0, t) - lt.mass * s.acc;
+            let c_err = (c_fd - lt.velocity).norm() / lt.velocity.norm();
+            println!("t = {t}: |EL − EL_fd|/|EL| = {err:.2e}; velocity terms {c_err:.2e}");
+            assert!(lt.velocity.norm() > 1e-6, "velocity terms vanish");
+            assert!(c_err <= 1e-5, "t = {t}: {:?} vs {c_fd:?}", lt.velocity);
         }
     }
 
@@ -619,12 +620,14 @@ mod tests {
             &inverse_kinematics(&robot, &traj_state(&robot, 0.1)).jq,
             robot.geometry.characteristic_length(),
         );
+        println!("zhang2018 cond(J̃_q) = {cond:.3e}");
         assert!(cond > JQ_COND_MAX);
         let reg = preset("zhang2018-regular").unwrap();
         let (_, cond) = jq_condition(
             &inverse_kinematics(&reg, &traj_state(&reg, 0.1)).jq,
             reg.geometry.characteristic_length(),
         );
+        println!("zhang2018-regular cond(J̃_q) = {cond:.3e}");
         assert!(cond < 1e3, "regular variant condition {cond}");
     }
 
