@@ -309,7 +309,7 @@ pub fn drive_forces(
     let kin = inverse_kinematics(robot, state);
     let lc = robot.geometry.characteristic_length();
     for (n, leg) in kin.legs.iter().enumerate() {
-        if !(leg.rho > 1e-12 * lc.max(1e-300)) || !leg.rho.is_finite() {
+        if leg.rho.is_nan() || leg.rho <= 1e-12 * lc.max(1e-300) || !leg.rho.is_finite() {
             return Err(Error::Infeasible(format!(
                 "leg {} has zero length at X = ({}, {}, {})",
                 n + 1,
@@ -320,7 +320,7 @@ pub fn drive_forces(
         }
     }
     let (_, cond) = jq_condition(&kin.jq, lc);
-    if !(cond <= JQ_COND_MAX) {
+    if cond.is_nan() || cond > JQ_COND_MAX {
         return Err(Error::Infeasible(format!(
             "type-II singularity at X = ({:.6} m, {:.6} m, {:.6} rad): condition number {:.3e} of \
              the non-dimensionalised J_q (θ column divided by L_c = {} m) exceeds {:.0e} (MODEL §4a)",
