@@ -240,7 +240,7 @@ pub fn check_inertia(m: &Matrix3<f64>) -> std::result::Result<(), String> {
         .copied()
         .collect();
     e.sort_by(f64::total_cmp);
-    if !(e[0] > 0.0) {
+    if e[0] <= 0.0 || e[0].is_nan() {
         return Err(format!(
             "not positive definite: principal moments {:?}, {:?}, {:?} kg·m²",
             e[0], e[1], e[2]
@@ -408,7 +408,7 @@ fn parse_geometry(ctx: &Ctx, t: &Table) -> Result<Geometry> {
         stroke,
     };
     let lc = g.characteristic_length();
-    if !(lc > 0.0) {
+    if lc <= 0.0 || lc.is_nan() {
         return Err(ctx.err(
             "geometry.platform_joints",
             "all platform joints are at O2: the characteristic length L_c is zero",
@@ -689,7 +689,7 @@ pub fn read_poses_csv(path: &Path) -> std::result::Result<(Vec<f64>, Vec<Vector3
             };
         }
         if let Some(&prev) = times.last() {
-            if !(vals[0] > prev) {
+            if vals[0] <= prev {
                 return Err(format!(
                     "{shown}: line {line} (data row {}), column `t`: times must increase strictly ({:?} s after {prev:?} s)",
                     row + 1,
@@ -1036,7 +1036,7 @@ mod tests {
         let text = to_toml(&r);
         let back = parse(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
         assert_eq!(back, r);
-        assert!(text.contains("Based on built-in robot") == false);
+        assert!(!text.contains("Based on built-in robot"));
     }
 
     #[test]
