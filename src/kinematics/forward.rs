@@ -15,6 +15,7 @@
 //!   in the same ratio, e.g. `zhang2018`): the rows are parallel for every θ, the combination
 //!   λ₂(E_2 − E_1) + λ₃(E_3 − E_1) with λ = (v·v, −u·v), u = w_2 − w_1, v = w_3 − w_1,
 //!   eliminates p and leaves g(θ) = λ₂(e_2 − e_1) + λ₃(e_3 − e_1) = 0.
+//!
 //! The scalar function is sampled on [`GRID_CELLS`] cells of (−π, π]; sign changes are bisected,
 //! local minima of its magnitude (double roots, i.e. type-II singular poses, or close root
 //! pairs) are refined by golden-section search. For each root θ, p comes from adj(A) c / det A,
@@ -95,7 +96,7 @@ pub fn target_lengths(robot: &Robot, q: &Vector3<f64>) -> Result<Vector3<f64>> {
         }
         let r = qn + g.zero_lengths[n];
         let dy = (y0 + g.platform_joints[n].y - g.base_joints[n].y).abs();
-        if !(r > 0.0) || r < dy {
+        if r.is_nan() || r <= 0.0 || r < dy {
             return Err(Error::Infeasible(format!(
                 "forward kinematics: leg {}: leg length ρ = q + L = {r:.6} m is not positive \
                  (or shorter than the leg's out-of-plane offset {dy:.3e} m): unreachable",
@@ -377,7 +378,7 @@ impl Planar {
         if t.det != 0.0 && t.det.is_finite() {
             out.push(adj_times(&t) / t.det);
         }
-        if !(t.det.abs() > 1e-3 * scale) {
+        if t.det.is_nan() || t.det.abs() <= 1e-3 * scale {
             // Line 2 n·p = γ from the longer row, intersected with |p + w_1|² = r_1².
             let (n, gamma) = if t.u.norm_squared() >= t.v.norm_squared() {
                 (2.0 * t.u, t.c.x)
@@ -385,7 +386,7 @@ impl Planar {
                 (2.0 * t.v, t.c.y)
             };
             let nn = n.norm();
-            if !(nn > 0.0) {
+            if nn.is_nan() || nn <= 0.0 {
                 return;
             }
             let nh = n / nn;
@@ -480,7 +481,7 @@ fn scalar_roots<F: Fn(f64) -> f64>(f: &F) -> Vec<f64> {
     let vals: Vec<f64> = (0..=n).map(|i| f(th(i))).collect();
     let scale = vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let mut out = Vec::new();
-    if !vals.iter().all(|v| v.is_finite()) || !(scale > 0.0) {
+    if !vals.iter().all(|v| v.is_finite()) || scale <= 0.0 {
         return out;
     }
     for i in 0..n {
@@ -568,7 +569,7 @@ pub fn assembly_modes(robot: &Robot, q: &Vector3<f64>) -> Vec<Pose> {
             } else {
                 (raw, raw_res)
             };
-            if !(res <= VERIFY_TOL) {
+            if res.is_nan() || res > VERIFY_TOL {
                 continue;
             }
             let pose = Pose::new(x[0], x[1], wrap_angle(x[2]));
