@@ -109,4 +109,11 @@ fn solve_allocates_nothing() {
     let near = preset("zhang2018-near-singular").unwrap();
     run(&Solver::with_options(&near, all), &states(&near, 101));
     assert!(ok > 6000 && err > 100, "ok {ok}, err {err}");
+    // The reference inverse kinematics (used by the dense path) is fixed-size too.
+    let n = count(|| {
+        for s in &sts {
+            std::hint::black_box(rps3::kinematics::inverse_kinematics(&robot, s));
+        }
+    });
+    assert_eq!(n, 0, "inverse_kinematics allocated {n} times");
 }

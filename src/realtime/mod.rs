@@ -11,6 +11,7 @@
 
 pub mod batch;
 pub mod bench;
+pub mod kin;
 pub mod solver;
 
 pub use batch::{solve_batch, BatchOutput};

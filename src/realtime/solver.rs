@@ -35,15 +35,16 @@
 //! gain is below 1, else by the exact spectral radius, else the reference
 //! [`LinearResponse::solve`] (continuation with fold detection) decides on the same z0, Y.
 
+use super::kin::{lean_kinematics, Body, Lean};
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
 use crate::friction::coupled::{
     spectral_radius, Failure, LinearResponse, Method, NormalComponents, NormalVector, Response,
     FP_TOL, NEWTON_MAX_ITER,
 };
 use crate::friction::model::FrictionLaw;
+use crate::friction::model::JointVelocities;
 use crate::friction::FrictionLoads;
-use crate::kinematics::BodyMotion;
-use crate::kinematics::{axis, inverse_kinematics, Kinematics, State};
+use crate::kinematics::{axis, State};
 use crate::model::{Coupling, Robot};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 use std::fmt;
@@ -240,7 +241,7 @@ pub struct Solver {
 
 /// Per-sample structured data: everything the block solves need, built once per pose.
 struct Frame<'k> {
-    kin: &'k Kinematics,
+    kin: &'k Lean,
     /// Per leg: u_n, a_n = ŷ × u_n, dual t_n, r_n × u_n, r_n × a_n.
     u: [V3; 3],
     a: [V3; 3],
@@ -269,11 +270,21 @@ struct Frame<'k> {
 /// (m (a − g), I_w α + ω × I_w ω)` with I_w v = R (I (Rᵀ v)) (no 3 × 3 products; the same
 /// quantities as [`crate::dynamics::newton_euler::inertial_wrench`]).
 #[inline]
-fn inertial_wrench(m: f64, inertia: &M3, b: &BodyMotion, g: &V3) -> (V3, V3) {
+fn inertial_wrench(m: f64, inertia: &M3, b: &Body, g: &V3) -> (V3, V3) {
     let rt = b.rot.transpose();
     let iw = b.rot * (inertia * (rt * b.omega));
     let ia = b.rot * (inertia * (rt * b.alpha));
     (m * (b.acc - g), ia + b.omega.cross(&iw))
+}
+
+/// `lean kinematics => joint velocities` (as [`JointVelocities::from_kinematics`]).
+#[inline]
+fn joint_velocities(k: &Lean) -> JointVelocities {
+    JointVelocities {
+        revolute: std::array::from_fn(|n| k.legs[n].base.omega.y),
+        prismatic: std::array::from_fn(|n| k.legs[n].qd),
+        spherical: std::array::from_fn(|n| k.platform.omega - k.legs[n].base.omega),
+    }
 }
 
 /// Explicit inverse of a 3 × 3 matrix by cofactors, with κ₁ = ‖B‖₁‖B⁻¹‖₁; `None` if det = 0 or
@@ -310,7 +321,7 @@ fn inverse3(b: &M3) -> Option<(M3, f64)> {
 impl<'k> Frame<'k> {
     /// `(solver, kinematics) => frame`: ideal right-hand sides, per-leg vectors, block inverses.
     /// Errors: leg along its axis, singular blocks (thresholds [`MIN_AXIS_LEVER`], [`BLOCK_COND_MAX`]).
-    fn new(sv: &Solver, kin: &'k Kinematics) -> Result<Frame<'k>, RtError> {
+    fn new(sv: &Solver, kin: &'k Lean) -> Result<Frame<'k>, RtError> {
         let robot = &sv.robot;
         let y = axis();
         let g = robot.gravity;
@@ -797,7 +808,7 @@ impl Solver {
         if !(fin(&state.pos) && fin(&state.vel) && fin(&state.acc)) {
             return Err(RtError::NonFinite);
         }
-        let kin = inverse_kinematics(&self.robot, state);
+        let kin = lean_kinematics(&self.robot, state);
         for (n, l) in kin.legs.iter().enumerate() {
             if !(l.rho > self.min_rho) || !l.rho.is_finite() {
                 return Err(RtError::LegLength { leg: n, rho: l.rho });
@@ -832,7 +843,7 @@ impl Solver {
             }
             return Ok(());
         }
-        let law = FrictionLaw::new(&self.robot.friction, fr.kin);
+        let law = FrictionLaw::from_velocities(&self.robot.friction, joint_velocities(fr.kin));
         let resp = fr.response(&law);
         let (normals, iterations, status, bound) = match self.robot.friction.coupling {
             Coupling::OnePass => {
@@ -871,9 +882,12 @@ impl Solver {
     /// (for diagnostics and tests; the same map [`crate::dynamics::solve::friction_response`]
     /// builds densely).
     pub fn response(&self, state: &State) -> Result<LinearResponse, RtError> {
-        let kin = inverse_kinematics(&self.robot, state);
+        let kin = lean_kinematics(&self.robot, state);
         let fr = Frame::new(self, &kin)?;
-        Ok(fr.response(&FrictionLaw::new(&self.robot.friction, fr.kin)))
+        Ok(fr.response(&FrictionLaw::from_velocities(
+            &self.robot.friction,
+            joint_velocities(fr.kin),
+        )))
     }
 
     /// `response => (N, iterations, status, loop-gain bound)`: fast Newton accepted by the
@@ -920,6 +934,7 @@ impl Solver {
 mod tests {
     use super::*;
     use crate::dynamics::solve::{friction_response, solve_sample};
+    use crate::kinematics::inverse_kinematics;
     use crate::model::presets::preset;
 
     fn traj_state(robot: &Robot, t: f64) -> State {

@@ -1,0 +1,179 @@
+//! Lean inverse kinematics for the real-time path: `(robot, X, Ẋ, Ẍ) => what the structured
+//! solve needs` — the same formulas as [`crate::kinematics::inverse`] (paper eqs 4–7, MODEL §3),
+//! without the Jacobian, the COM velocities and the leg angles' atan2: the leg rotation
+//! R_y(π/2 − φ_n) is built from d_n directly (cos φ = d_x/h, sin φ = d_z/h, h = |d_xz|), so a
+//! sample costs one sin_cos and three square roots.
+
+use crate::kinematics::{axis, platform_rotation, State};
+use crate::model::Robot;
+use nalgebra::{Matrix3, Vector3};
+
+type V3 = Vector3<f64>;
+
+/// Motion of one body: COM position and acceleration (m, m/s²), rotation body → fixed,
+/// angular velocity and acceleration (rad/s, rad/s²), fixed frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Body {
+    /// COM position, m.
+    pub pos: V3,
+    /// COM acceleration, m/s².
+    pub acc: V3,
+    /// Rotation body → fixed.
+    pub rot: Matrix3<f64>,
+    /// Angular velocity, rad/s.
+    pub omega: V3,
+    /// Angular acceleration, rad/s².
+    pub alpha: V3,
+}
+
+/// One leg.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Leg {
+    /// Ball centre S_n, m.
+    pub s: V3,
+    /// d_n = S_n − R_n, m.
+    pub d: V3,
+    /// ρ_n = |d_n|, m.
+    pub rho: f64,
+    /// u_n = d_n/ρ_n.
+    pub u: V3,
+    /// q_n = ρ_n − L_n, m.
+    pub q: f64,
+    /// q̇_n, m/s.
+    pub qd: f64,
+    /// Base cylinder (COM R_n + p u_n).
+    pub base: Body,
+    /// Rod (COM S_n − m u_n).
+    pub rod: Body,
+}
+
+/// The robot at one state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lean {
+    /// O2, m.
+    pub o2: V3,
+    /// Platform (COM O2 + R_p c).
+    pub platform: Body,
+    /// Legs.
+    pub legs: [Leg; 3],
+}
+
+/// Point on a rotating body: r => (ω × r, α × r + ω × (ω × r)) velocity and acceleration parts.
+#[inline]
+fn rigid(omega: &V3, alpha: &V3, r: &V3) -> (V3, V3) {
+    let wr = omega.cross(r);
+    (wr, alpha.cross(r) + omega.cross(&wr))
+}
+
+/// `(robot, X, Ẋ, Ẍ) => lean kinematics`. S = O2 + R_p s, Ṡ = v_O2 + ω_p × r, S̈ likewise;
+/// q̇ = u·Ṡ, q̈ = u·S̈ + (|Ṡ|² − q̇²)/ρ; ω_leg = u × Ṡ/ρ, α_leg = (u × S̈ − 2 q̇ ω_leg)/ρ;
+/// base COM acceleration α × p u + ω × (ω × p u); rod COM (ρ − m) u: rigid part + q̈ u + 2 q̇ ω × u.
+pub fn lean_kinematics(robot: &Robot, state: &State) -> Lean {
+    let g = &robot.geometry;
+    let (x, xd, xdd) = (state.pos, state.vel, state.acc);
+    let y = axis();
+    let o2 = V3::new(x[0], g.platform_y(), x[1]);
+    let rp = platform_rotation(x[2]);
+    let v_o2 = V3::new(xd[0], 0.0, xd[1]);
+    let a_o2 = V3::new(xdd[0], 0.0, xdd[1]);
+    let w_p = -xd[2] * y;
+    let al_p = -xdd[2] * y;
+    let rc = rp * robot.platform.com;
+    let (_, pa) = rigid(&w_p, &al_p, &rc);
+    let platform = Body {
+        pos: o2 + rc,
+        acc: a_o2 + pa,
+        rot: rp,
+        omega: w_p,
+        alpha: al_p,
+    };
+    let (p, m) = (robot.base.com_offset, robot.rod.com_offset);
+    let legs = std::array::from_fn(|n| {
+        let r = rp * g.platform_joints[n];
+        let s = o2 + r;
+        let (rv, ra) = rigid(&w_p, &al_p, &r);
+        let s_vel = v_o2 + rv;
+        let s_acc = a_o2 + ra;
+        let d = s - g.base_joints[n];
+        let rho = d.norm();
+        let u = d / rho;
+        let qd = u.dot(&s_vel);
+        let qdd = u.dot(&s_acc) + (s_vel.norm_squared() - qd * qd) / rho;
+        let w_l = u.cross(&s_vel) / rho;
+        let al_l = (u.cross(&s_acc) - 2.0 * qd * w_l) / rho;
+        let h = (d.x * d.x + d.z * d.z).sqrt();
+        let (c, sn) = (d.x / h, d.z / h);
+        let rot = Matrix3::new(sn, 0.0, c, 0.0, 1.0, 0.0, -c, 0.0, sn);
+        let (_, ba) = rigid(&w_l, &al_l, &(p * u));
+        let (_, ra0) = rigid(&w_l, &al_l, &((rho - m) * u));
+        Leg {
+            s,
+            d,
+            rho,
+            u,
+            q: rho - g.zero_lengths[n],
+            qd,
+            base: Body {
+                pos: g.base_joints[n] + p * u,
+                acc: ba,
+                rot,
+                omega: w_l,
+                alpha: al_l,
+            },
+            rod: Body {
+                pos: s - m * u,
+                acc: ra0 + qdd * u + 2.0 * qd * w_l.cross(&u),
+                rot,
+                omega: w_l,
+                alpha: al_l,
+            },
+        }
+    });
+    Lean { o2, platform, legs }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::{inverse_kinematics, BodyMotion};
+    use crate::model::presets::preset;
+
+    fn close(a: &Body, b: &BodyMotion) {
+        let e = (a.pos - b.pos).amax()
+            + (a.acc - b.acc).amax()
+            + (a.rot - b.rot).amax()
+            + (a.omega - b.omega).amax()
+            + (a.alpha - b.alpha).amax();
+        assert!(e < 1e-13, "{e:e}");
+    }
+
+    #[test]
+    fn matches_the_reference_kinematics() {
+        let mut robot = preset("zhang2018-regular").unwrap();
+        robot.platform.com = V3::new(0.01, -0.02, 0.03);
+        for i in 0..20 {
+            let t = i as f64 * 0.37;
+            let st = State {
+                pos: V3::new(
+                    0.02 * t.sin(),
+                    0.5 + 0.03 * t.cos(),
+                    1.1 + 0.2 * (2.0 * t).sin(),
+                ),
+                vel: V3::new(0.1 * t.cos(), -0.2 * t.sin(), 0.5 * (2.0 * t).cos()),
+                acc: V3::new(-1.0 * t.sin(), -2.0 * t.cos(), -4.0 * (2.0 * t).sin()),
+            };
+            let a = lean_kinematics(&robot, &st);
+            let b = inverse_kinematics(&robot, &st);
+            assert!((a.o2 - b.o2).amax() < 1e-15);
+            close(&a.platform, &b.platform);
+            for n in 0..3 {
+                let (la, lb) = (&a.legs[n], &b.legs[n]);
+                assert!((la.s - lb.s).amax() < 1e-15 && (la.u - lb.u).amax() < 1e-15);
+                assert!((la.rho - lb.rho).abs() < 1e-15 && (la.q - lb.q).abs() < 1e-15);
+                assert!((la.qd - lb.qd).abs() < 1e-14);
+                close(&la.base, &lb.base);
+                close(&la.rod, &lb.rod);
+            }
+        }
+    }
+}
