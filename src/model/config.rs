@@ -1328,5 +1328,26 @@ mod tests {
         fn arbitrary_text_never_panics(s in "\\PC{0,200}") {
             let _ = parse(&s);
         }
+
+        /// One value of a valid config replaced by an odd one: an error or a robot, never a panic;
+        /// and whatever parses must write back to an equal robot.
+        #[test]
+        fn mutated_values_never_panic(line in 0usize..60, pick in 0usize..16, x in any::<f64>()) {
+            let odd = [
+                "0", "-1", "nan", "-inf", "1e308", "\"text\"", "[]", "[1, 2]", "{}", "true",
+                "[[1, 0, 0], [0, 1, 0], [0, 0]]", "[0.0, 0.0, 0.0]", "9223372036854775807", "-0.0",
+                "[[0,0,0],[0,0,0],[0,0,0]]",
+            ];
+            let value = if pick < odd.len() { odd[pick].to_string() } else { fmt_f64(x) };
+            let text = to_toml(&preset("zhang2018-regular").unwrap());
+            let mut lines: Vec<String> = text.lines().map(String::from).collect();
+            let eq: Vec<usize> = (0..lines.len()).filter(|&i| lines[i].contains(" = ")).collect();
+            let i = eq[line % eq.len()];
+            let key = lines[i].split(" = ").next().unwrap_or("").to_string();
+            lines[i] = format!("{key} = {value}");
+            if let Ok(r) = parse(&lines.join("\n")) {
+                prop_assert_eq!(parse(&to_toml(&r)).ok(), Some(r));
+            }
+        }
     }
 }
