@@ -327,3 +327,27 @@ fn bad_input_is_an_error_not_a_panic() {
     let _ = assembly_modes(&point, &Vector3::new(0.5, 0.5, 0.5));
     let _ = forward_newton(&point, &Vector3::new(0.5, 0.5, 0.5), guess);
 }
+
+/// A guess on the paper robot's type-II singularity (θ = 90°, J_q singular) cannot give a
+/// Newton step: the error says so and names the residual and cond(J_q); mode_near still works.
+#[test]
+fn singular_guess_is_reported() {
+    let robot = preset("zhang2018").unwrap();
+    let truth = Pose::new(0.01, 0.52, 80f64.to_radians());
+    let q = q_of(&robot, truth);
+    let guess = Pose::new(0.0, 0.5, FRAC_PI_2);
+    let e = forward_newton(&robot, &q, guess).unwrap_err();
+    let msg = e.to_string();
+    assert!(matches!(e, Error::Infeasible(_)), "{msg}");
+    assert!(
+        msg.contains("singular")
+            && msg.contains("cond(J_q)")
+            && msg.contains("max |ρ(X) − ρ_target|"),
+        "{msg}"
+    );
+    let near = mode_near(&robot, &q, guess).unwrap();
+    assert!(drive_residual(&robot, &q, near).amax() <= 1e-10);
+    // A guess near the truth converges to it to round-off.
+    let got = forward_newton(&robot, &q, Pose::new(0.012, 0.518, 79f64.to_radians())).unwrap();
+    assert!(dist(&got, &truth) <= 1e-12, "{got:?}");
+}
