@@ -215,7 +215,7 @@ fn random_planar_robots_at_most_six_modes() {
         let q = q_of(&robot, truth);
         let modes = assembly_modes(&robot, &q);
         assert!(
-            modes.len() <= 6 && modes.len() % 2 == 0,
+            modes.len() <= 6 && modes.len().is_multiple_of(2),
             "{} modes",
             modes.len()
         );
