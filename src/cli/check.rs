@@ -1,9 +1,187 @@
-//! `rps3 check` (INTERFACE.md). Placeholder until its owner builds it.
+//! `rps3 check --config FILE [--pose x,z,theta_deg]` (INTERFACE.md; MODEL §4).
+//!
+//! Loads the robot (file or preset), then reports mobility (constraint rank, freedoms, ξ*) and
+//! singularities ([`rps3::statics::singularity::analyse`]) at the pose (at rest: Ẋ = Ẍ = 0;
+//! x, z in m, θ in degrees) or at every trajectory sample, worst first: the worst
+//! [`SHOWN_IN_FULL`] samples in full, then a one-line summary of the rest.
+//!
+//! Exit codes: 0 when every analysed state is regular; 4 when any is singular or unreachable
+//! (the report is still printed on stdout; stderr names the worst sample and its measures);
+//! 3 for a bad config, or no trajectory and no `--pose`.
 
-/// Runs `rps3 check`: args => exit code. Not built yet: always an infeasible-request error.
-pub fn run(args: &super::CheckArgs) -> rps3::Result<i32> {
-    let _ = args;
-    Err(rps3::Error::Infeasible(
-        "`rps3 check` is not built yet".into(),
-    ))
+use super::{parse_pose, print, CheckArgs};
+use rayon::prelude::*;
+use rps3::kinematics::State;
+use rps3::model::config::load_robot;
+use rps3::statics::singularity::{analyse, worst_first, SingularityReport};
+use rps3::{Error, Result};
+use std::fmt::Write as _;
+
+/// How many of the worst trajectory samples are printed in full.
+pub const SHOWN_IN_FULL: usize = 3;
+
+/// `rps3 check`: args => exit code (0 regular), or [`Error::Infeasible`] (exit 4) when singular.
+pub fn run(args: &CheckArgs) -> Result<i32> {
+    let robot = load_robot(&args.config)?;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "robot `{}` ({}), L_c = {:.6} m",
+        robot.name,
+        args.config,
+        robot.geometry.characteristic_length()
+    );
+    let (times, reports): (Vec<Option<f64>>, Vec<SingularityReport>) = match &args.pose {
+        Some(text) => {
+            let pose = parse_pose(text)?;
+            let _ = writeln!(out, "check at --pose {text} (at rest)");
+            (vec![None], vec![analyse(&robot, &State::at_rest(pose))])
+        }
+        None => {
+            let spec = robot.trajectory.as_ref().ok_or_else(|| {
+                Error::config(
+                    args.config.clone(),
+                    "trajectory",
+                    "no [trajectory] to check; give one or use --pose x,z,theta_deg",
+                )
+            })?;
+            let samples = rps3::trajectory::samples(spec);
+            if samples.is_empty() {
+                return Err(Error::config(
+                    args.config.clone(),
+                    "trajectory",
+                    "the trajectory has no samples",
+                ));
+            }
+            let _ = writeln!(
+                out,
+                "check at every trajectory sample ({} samples, {} s), worst first",
+                samples.len(),
+                spec.duration
+            );
+            let reports: Vec<SingularityReport> = samples
+                .par_iter()
+                .map(|s| analyse(&robot, &s.state))
+                .collect();
+            (samples.iter().map(|s| Some(s.t)).collect(), reports)
+        }
+    };
+    let order = worst_first(&reports);
+    let label = |i: usize| match times[i] {
+        Some(t) => format!("t = {t:.6} s"),
+        None => "pose".to_string(),
+    };
+    for &i in order.iter().take(SHOWN_IN_FULL) {
+        let _ = writeln!(out, "\n[{}] {}", label(i), verdict(&reports[i]));
+        out.push_str(&reports[i].render());
+    }
+    let rest = &order[order.len().min(SHOWN_IN_FULL)..];
+    if !rest.is_empty() {
+        let _ = writeln!(
+            out,
+            "\nother {} samples: {}",
+            rest.len(),
+            summarise(&reports, rest)
+        );
+    }
+    let singular: Vec<usize> = (0..reports.len())
+        .filter(|&i| reports[i].is_singular())
+        .collect();
+    let _ = writeln!(
+        out,
+        "\nresult: {} of {} analysed states singular",
+        singular.len(),
+        reports.len()
+    );
+    print(&out)?;
+    if singular.is_empty() {
+        return Ok(0);
+    }
+    let w = order[0];
+    Err(Error::Infeasible(format!(
+        "singular configuration at {} of {} states; worst at {}: {}",
+        singular.len(),
+        reports.len(),
+        label(w),
+        reports[w].summary()
+    )))
+}
+
+/// "SINGULAR (…)" or "regular", naming each kind found.
+fn verdict(r: &SingularityReport) -> String {
+    let mut kinds = Vec::new();
+    if r.type_i {
+        kinds.push("type I");
+    }
+    if r.type_ii.as_ref().is_some_and(|t| t.singular) {
+        kinds.push("type II");
+    }
+    if r.constraint.as_ref().is_some_and(|c| c.singular) {
+        kinds.push("constraint");
+    }
+    if r.uncontrolled.is_some() {
+        kinds.push("uncontrolled twist with actuators locked");
+    }
+    if r.is_singular() {
+        if kinds.is_empty() {
+            kinds.push("not analysable");
+        }
+        format!("SINGULAR: {}", kinds.join(", "))
+    } else {
+        "regular".to_string()
+    }
+}
+
+/// One line over `idx`: counts per kind, margin range, ranges of the type-II moment and the
+/// ξ* residual where present.
+fn summarise(reports: &[SingularityReport], idx: &[usize]) -> String {
+    let (mut n1, mut n2, mut nc, mut nu, mut ns) = (0, 0, 0, 0, 0);
+    let mut margin = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut moment = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut resid = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut rank = (usize::MAX, 0usize);
+    let widen = |r: &mut (f64, f64), v: f64| {
+        r.0 = r.0.min(v);
+        r.1 = r.1.max(v);
+    };
+    for &i in idx {
+        let r = &reports[i];
+        ns += r.is_singular() as usize;
+        n1 += r.type_i as usize;
+        widen(&mut margin, r.margin());
+        if let Some(t) = r.type_ii.as_ref().filter(|t| t.singular) {
+            n2 += 1;
+            widen(&mut moment, t.unbalanced);
+        }
+        if let Some(c) = &r.constraint {
+            nc += c.singular as usize;
+            rank = (rank.0.min(c.rank), rank.1.max(c.rank));
+        }
+        if let Some(u) = &r.uncontrolled {
+            nu += 1;
+            widen(&mut resid, u.residual);
+        }
+    }
+    let mut s = format!(
+        "{ns} singular (type I {n1}, type II {n2}, constraint {nc}, ξ* {nu}); margin {:.3e} … {:.3e}",
+        margin.0, margin.1
+    );
+    if rank.1 > 0 {
+        let _ = write!(s, "; constraint rank {} … {}", rank.0, rank.1);
+    }
+    if n2 > 0 {
+        let _ = write!(
+            s,
+            "; type-II moment of G about the concurrency point {:.4} … {:.4} N·m",
+            moment.0, moment.1
+        );
+    }
+    if nu > 0 {
+        let _ = write!(
+            s,
+            "; ξ* residual {:.4} … {:.4} W per rad/s",
+            resid.0, resid.1
+        );
+    }
+    s
 }

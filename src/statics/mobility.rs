@@ -178,7 +178,14 @@ fn project_out(x: &Screw6, basis: &[Screw6]) -> Screw6 {
 /// not finite (u_n undefined).
 pub fn mobility_at(robot: &Robot, kin: &Kinematics) -> Option<Mobility> {
     let lc = robot.geometry.characteristic_length();
-    if !(lc > 0.0) || kin.legs.iter().any(|l| !(l.rho > MIN_LEG_LENGTH_REL * lc)) {
+    // Written so that NaN counts as degenerate.
+    if lc.is_nan()
+        || lc <= 0.0
+        || kin
+            .legs
+            .iter()
+            .any(|l| l.rho.is_nan() || l.rho <= MIN_LEG_LENGTH_REL * lc)
+    {
         return None;
     }
     let o = kin.o2;

@@ -170,7 +170,8 @@ pub fn concurrency_point(robot: &Robot, kin: &Kinematics) -> Option<Concurrency>
         pts[n] = p;
     }
     // a has trace 3 for unit normals; parallel lines make it rank 1.
-    if !(a.determinant().abs() > 1e-12) {
+    let det = a.determinant();
+    if det.is_nan() || det.abs() <= 1e-12 {
         return None;
     }
     let p = a.lu().solve(&b)?;
@@ -277,7 +278,11 @@ pub fn type_ii(robot: &Robot, kin: &Kinematics) -> TypeII {
         None
     };
     let g = euler_lagrange(robot, &kin.state) - load_generalized_force(robot);
-    let singular = !(cond <= TYPE_II_COND_MAX) || !(det_nd.abs() >= TYPE_II_DET_MIN);
+    // NaN counts as singular.
+    let singular = cond.is_nan()
+        || cond > TYPE_II_COND_MAX
+        || det_nd.is_nan()
+        || det_nd.abs() < TYPE_II_DET_MIN;
     TypeII {
         jq_nd: jn,
         det_nd,
@@ -300,7 +305,7 @@ fn self_stress(m: &Mobility, kin: &Kinematics) -> Option<SelfStress> {
     let lc = m.characteristic_length;
     let mut a = SMatrix::<f64, 6, 3>::zeros();
     let mut ws = [Wrench::couple(Vector3::zeros()); 3];
-    for n in 0..3 {
+    for (n, wn) in ws.iter_mut().enumerate() {
         let lw = &m.legs[n].locked_wrenches;
         if lw.len() != 2 {
             return None;
@@ -309,15 +314,19 @@ fn self_stress(m: &Mobility, kin: &Kinematics) -> Option<SelfStress> {
         let (fa, fb) = (lw[0].f.dot(&u), lw[1].f.dot(&u));
         let w = lw[0].scale(fb).add(&lw[1].scale(-fa));
         let nrm = w.nd_norm(lc);
-        if !(nrm > 0.0) {
+        if nrm.is_nan() || nrm <= 0.0 {
             return None;
         }
-        ws[n] = w.scale(1.0 / nrm);
-        a.set_column(n, &ws[n].to_nd(lc));
+        // Sign: the force's largest component positive, so that the coefficients carry the
+        // signs of the forces (paper's robot: (F, −F/2, −F/2) along +ŷ).
+        let imax = w.f.iamax();
+        let sign = if w.f[imax] < 0.0 { -1.0 } else { 1.0 };
+        *wn = w.scale(sign / nrm);
+        a.set_column(n, &wn.to_nd(lc));
     }
     let svd = nalgebra::linalg::SVD::try_new(a, false, true, f64::EPSILON, 1000)?;
     let ratio = svd.singular_values[2] / svd.singular_values[0];
-    if !(ratio <= RANK_RTOL) {
+    if ratio.is_nan() || ratio > RANK_RTOL {
         return None;
     }
     let c = svd.v_t?.row(2).transpose();
@@ -351,7 +360,7 @@ pub fn analyse_kinematics(robot: &Robot, kin: &Kinematics) -> SingularityReport 
         .all(|v| v.is_finite());
     let legs: [LegStatus; 3] = std::array::from_fn(|n| {
         let l = &kin.legs[n];
-        let degenerate = !finite || !(l.rho > RHO_MIN_REL * lc);
+        let degenerate = !finite || l.rho.is_nan() || l.rho <= RHO_MIN_REL * lc;
         let out_of_stroke = match robot.geometry.stroke {
             Some([lo, hi]) => !(l.q >= lo && l.q <= hi),
             None => false,
@@ -394,7 +403,7 @@ pub fn analyse_kinematics(robot: &Robot, kin: &Kinematics) -> SingularityReport 
             rank: m.constraint_rank,
             singular_values: ns.values().to_vec(),
             ratio,
-            singular: rows.len() < 3 || !(ratio >= CONSTRAINT_RATIO_MIN),
+            singular: rows.len() < 3 || ratio.is_nan() || ratio < CONSTRAINT_RATIO_MIN,
         });
     }
     report.uncontrolled = m.uncontrolled.map(|t| Uncontrolled {
@@ -784,11 +793,7 @@ mod tests {
                 assert!((ss.coefficients[0] - 1.0).abs() < 1e-9);
                 for (n, want) in [(0usize, 1.0f64), (1, -0.5), (2, -0.5)] {
                     let f = ss.forces[n];
-                    assert!(
-                        (f.y.abs() - want.abs()).abs() < 1e-9
-                            && Vector2::new(f.x, f.z).norm() < 1e-9
-                    );
-                    assert!((f.y * ss.forces[0].y.signum() - want).abs() < 1e-9);
+                    assert!((f.y - want).abs() < 1e-9 && Vector2::new(f.x, f.z).norm() < 1e-9);
                 }
                 let rs = r.reaction_system.as_ref().unwrap();
                 assert_eq!(rs.rank, 41);
