@@ -51,7 +51,7 @@ pub const GRID_CELLS: usize = 1440;
 /// det A(θ) counts as identically zero when max_θ |det A| / (4 |u| |v|) is below this.
 pub const DEGENERATE_SINE: f64 = 1e-9;
 
-/// θ wrapped into (−π, π], rad.
+/// θ => θ − 2πk in (−π, π], rad.
 pub fn wrap_angle(theta: f64) -> f64 {
     let t = theta.rem_euclid(2.0 * PI);
     if t > PI {
