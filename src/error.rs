@@ -14,7 +14,7 @@ pub const EXIT_OTHER: i32 = 1;
 #[derive(Debug, Error)]
 pub enum Error {
     /// An input file is invalid: names the file, the key and the reason. Exit 3.
-    #[error("{file}: key `{key}`: {reason}")]
+    #[error("{file}: {}{reason}", if key.is_empty() { String::new() } else { format!("key `{key}`: ") })]
     Config {
         /// The file (or `preset NAME`).
         file: String,
