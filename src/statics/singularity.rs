@@ -824,6 +824,40 @@ mod tests {
     }
 
     #[test]
+    fn uncontrolled_twist_is_admissible_with_locked_actuators() {
+        // Off θ = 90° ξ* mixes roll and in-plane motion; the legs must follow it through R only:
+        // every ball centre moves ⟂ u_n (q̇ = 0) and ⟂ ŷ (the R axis); base and rod turn
+        // together about ŷ.
+        let robot = preset("zhang2018").unwrap();
+        let st = State {
+            pos: Vector3::new(0.01, 0.5, 65f64.to_radians()),
+            vel: Vector3::new(0.02, -0.01, 0.3),
+            acc: Vector3::new(-0.1, 0.2, 0.5),
+        };
+        let kin = inverse_kinematics(&robot, &st);
+        let r = analyse_kinematics(&robot, &kin);
+        let u = r.uncontrolled.as_ref().unwrap();
+        assert!((u.twist.w.norm() - 1.0).abs() < 1e-12);
+        assert!(
+            u.twist.w.x.abs() > 1e-3,
+            "roll component expected: {:?}",
+            u.twist.w
+        );
+        for leg in &kin.legs {
+            let vs = u.twist.v + u.twist.w.cross(&leg.r);
+            assert!(leg.u.dot(&vs).abs() < 1e-12 && vs.y.abs() < 1e-12, "{vs:?}");
+        }
+        let tw = body_twists(&robot, &kin, &u.twist);
+        for n in 0..3 {
+            // Base and rod rotate together about ŷ; the rod does not slide.
+            assert!((tw[1 + n].1 - tw[4 + n].1).norm() < 1e-15);
+            assert!(tw[1 + n].1.x.abs() < 1e-15 && tw[1 + n].1.z.abs() < 1e-15);
+        }
+        assert!(u.residual.is_finite() && u.residual.abs() > 1.0);
+        assert!(r.is_singular() && !r.type_ii.as_ref().unwrap().singular);
+    }
+
+    #[test]
     fn concurrency_point_formula_and_null_centre() {
         let robot = preset("zhang2018").unwrap();
         let (l, k) = (0.45, 0.15);
