@@ -596,44 +596,68 @@ const ACTIVE: [usize; 6] = [0, 1, 2, 6, 7, 8];
 struct Reduced<'r> {
     z0: &'r NormalComponents,
     y: &'r Response,
+    /// The 15 active rows of z0 (per leg: F_R,x, F_R,z, F_S,x, F_S,y, F_S,z), contiguous.
+    z0a: [f64; 15],
+    /// The 15 active rows × 6 active columns of Y, contiguous.
+    ya: [[f64; 6]; 15],
 }
 
 /// 6 × 6 matrices and vectors of the reduced fixed point.
 type M6 = [[f64; 6]; 6];
 
-impl Reduced<'_> {
+/// The z rows of the active groups: per leg the revolute pair then the ball force.
+const ACTIVE_ROWS: [usize; 15] = [0, 1, 5, 6, 7, 8, 9, 13, 14, 15, 16, 17, 21, 22, 23];
+
+impl<'r> Reduced<'r> {
+    /// `(z0, Y) => the active block`, copied once per sample into contiguous arrays.
+    fn new(z0: &'r NormalComponents, y: &'r Response) -> Self {
+        let mut z0a = [0.0; 15];
+        let mut ya = [[0.0; 6]; 15];
+        for (r, &row) in ACTIVE_ROWS.iter().enumerate() {
+            z0a[r] = z0[row];
+            for (c, &jc) in ACTIVE.iter().enumerate() {
+                ya[r][c] = y[(row, jc)];
+            }
+        }
+        Reduced { z0, y, z0a, ya }
+    }
+
     /// `x => (g(z(x)), ∂g/∂x)` on the active joints: the norms of their groups and G·Ya
     /// (G sparse: ≤ 3 non-zeros per row; the derivative of a zero norm is 0, as in the reference).
+    /// Active order (R1, R2, R3, S1, S2, S3); leg l's rows are 5l, 5l+1 (R) and 5l+2..5l+5 (S).
     #[inline]
-    fn eval(&self, x: &[f64; 6]) -> ([f64; 6], M6) {
-        let mut g = [0.0; 6];
-        let mut m = [[0.0; 6]; 6];
-        for (i, &j) in ACTIVE.iter().enumerate() {
-            let (o, len) = group(j);
-            let mut zs = [0.0; 3];
-            let mut s = 0.0;
-            for (k, zk) in zs.iter_mut().enumerate().take(len) {
-                let row = o + k;
-                let mut v = self.z0[row];
-                for (c, &jc) in ACTIVE.iter().enumerate() {
-                    v += self.y[(row, jc)] * x[c];
-                }
-                *zk = v;
-                s += v * v;
+    fn eval(&self, x: &[f64; 6], g: &mut [f64; 6], m: &mut M6) {
+        let mut z = [0.0; 15];
+        for r in 0..15 {
+            let row = &self.ya[r];
+            let mut v = self.z0a[r];
+            for c in 0..6 {
+                v += row[c] * x[c];
             }
-            let nrm = s.sqrt();
-            g[i] = nrm;
-            if nrm > 0.0 {
-                let inv = 1.0 / nrm;
-                for (k, zk) in zs.iter().enumerate().take(len) {
-                    let w = zk * inv;
-                    for (c, &jc) in ACTIVE.iter().enumerate() {
-                        m[i][c] += w * self.y[(o + k, jc)];
+            z[r] = v;
+        }
+        for l in 0..3 {
+            for (i, lo, len) in [(l, 5 * l, 2), (3 + l, 5 * l + 2, 3)] {
+                let mut s = 0.0;
+                for k in 0..len {
+                    s += z[lo + k] * z[lo + k];
+                }
+                let nrm = s.sqrt();
+                g[i] = nrm;
+                let mi = &mut m[i];
+                *mi = [0.0; 6];
+                if nrm > 0.0 {
+                    let inv = 1.0 / nrm;
+                    for k in 0..len {
+                        let w = z[lo + k] * inv;
+                        let row = &self.ya[lo + k];
+                        for c in 0..6 {
+                            mi[c] += w * row[c];
+                        }
                     }
                 }
             }
         }
-        (g, m)
     }
 
     /// `x => all nine normals` (the prismatic ones from the converged z).
@@ -724,8 +748,11 @@ fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
         let (o, len) = group(jc);
         x[c] = red.z0.rows(o, len).norm();
     }
-    let (g, mut m) = red.eval(&x);
+    let mut g = [0.0; 6];
+    let mut m = [[0.0; 6]; 6];
+    red.eval(&x, &mut g, &mut m);
     let mut f: [f64; 6] = std::array::from_fn(|i| x[i] - g[i]);
+    let mut mc = [[0.0; 6]; 6];
     for k in 0..NEWTON_MAX_ITER {
         if amax6(&f) <= FP_TOL * amax6(&x).max(1.0) {
             return Some((x, k, m));
@@ -745,14 +772,14 @@ fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
         let f0 = norm6(&f);
         loop {
             let cand: [f64; 6] = std::array::from_fn(|i| x[i] - step[i] * lambda);
-            let (gc, mc) = red.eval(&cand);
-            let fc: [f64; 6] = std::array::from_fn(|i| cand[i] - gc[i]);
+            red.eval(&cand, &mut g, &mut mc);
+            let fc: [f64; 6] = std::array::from_fn(|i| cand[i] - g[i]);
             if norm6(&fc) < (1.0 - 1e-4 * lambda) * f0
                 || amax6(&fc) <= FP_TOL * amax6(&cand).max(1.0)
             {
                 x = cand;
                 f = fc;
-                m = mc;
+                std::mem::swap(&mut m, &mut mc);
                 break;
             }
             lambda *= 0.5;
@@ -848,12 +875,10 @@ impl Solver {
         let (normals, iterations, status, bound) = match self.robot.friction.coupling {
             Coupling::OnePass => {
                 let n = norms(&z_ideal);
-                let red = Reduced {
-                    z0: &resp.z0,
-                    y: &resp.y,
-                };
+                let red = Reduced::new(&resp.z0, &resp.y);
                 let x = ACTIVE.map(|j| n[j]);
-                let (_, m) = red.eval(&x);
+                let (mut g, mut m) = ([0.0; 6], [[0.0; 6]; 6]);
+                red.eval(&x, &mut g, &mut m);
                 (n, 0, Status::OnePass, gain_bound(&m, &x))
             }
             Coupling::Coupled => self.fixed_point(&resp)?,
@@ -896,10 +921,7 @@ impl Solver {
         &self,
         resp: &LinearResponse,
     ) -> Result<(NormalVector, usize, Status, f64), RtError> {
-        let red = Reduced {
-            z0: &resp.z0,
-            y: &resp.y,
-        };
+        let red = Reduced::new(&resp.z0, &resp.y);
         if let Some((x, k, m)) = newton(&red) {
             let b = gain_bound(&m, &x);
             if b < 1.0 {
