@@ -48,7 +48,11 @@ impl Error {
     }
 
     /// Shorthand for a config error.
-    pub fn config(file: impl Into<String>, key: impl Into<String>, reason: impl Into<String>) -> Self {
+    pub fn config(
+        file: impl Into<String>,
+        key: impl Into<String>,
+        reason: impl Into<String>,
+    ) -> Self {
         Error::Config {
             file: file.into(),
             key: key.into(),

@@ -195,7 +195,11 @@ mod tests {
     fn state(t: f64) -> State {
         // A generic smooth motion with all three coordinates moving.
         State {
-            pos: Vector3::new(0.01 * t.sin(), 0.5 + 0.02 * t.cos(), 1.2 + 0.1 * (2.0 * t).sin()),
+            pos: Vector3::new(
+                0.01 * t.sin(),
+                0.5 + 0.02 * t.cos(),
+                1.2 + 0.1 * (2.0 * t).sin(),
+            ),
             vel: Vector3::new(0.01 * t.cos(), -0.02 * t.sin(), 0.2 * (2.0 * t).cos()),
             acc: Vector3::new(-0.01 * t.sin(), -0.02 * t.cos(), -0.4 * (2.0 * t).sin()),
         }
@@ -258,7 +262,14 @@ mod tests {
     fn jacobian_matches_finite_differences() {
         let robot = preset("zhang2018-regular").unwrap();
         let x0 = Vector3::new(0.003, 0.51, 1.1);
-        let k = inverse_kinematics(&robot, &State { pos: x0, vel: Vector3::zeros(), acc: Vector3::zeros() });
+        let k = inverse_kinematics(
+            &robot,
+            &State {
+                pos: x0,
+                vel: Vector3::zeros(),
+                acc: Vector3::zeros(),
+            },
+        );
         let h = 1e-6;
         for c in 0..3 {
             let mut e = Vector3::zeros();

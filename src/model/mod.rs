@@ -119,7 +119,9 @@ impl SignModel {
                     v.signum()
                 }
             }
-            SignModel::Tanh { transition_velocity } => (v / transition_velocity).tanh(),
+            SignModel::Tanh {
+                transition_velocity,
+            } => (v / transition_velocity).tanh(),
         }
     }
 }
