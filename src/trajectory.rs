@@ -14,7 +14,7 @@
 //!   with full precision (a 5-point stencil amplifies noise ≈ 1.3× more than a 3-point one).
 
 use crate::kinematics::State;
-use crate::model::{TrajectorySource, TrajectorySpec};
+use crate::model::{Harmonic, Robot, TrajectorySource, TrajectorySpec};
 use nalgebra::Vector3;
 
 /// Number of samples in the finite-difference stencil for CSV poses.
@@ -27,6 +27,25 @@ pub struct Sample {
     pub t: f64,
     /// X = (x, z, θ) with Ẋ, Ẍ (m, m, rad; per s; per s²).
     pub state: State,
+}
+
+/// The exact state of harmonic coordinates at time `t` (s): (x, z, θ) => (X, Ẋ, Ẍ).
+pub fn harmonic_state(x: &Harmonic, z: &Harmonic, theta: &Harmonic, t: f64) -> State {
+    let (a, b, c) = (x.eval(t), z.eval(t), theta.eval(t));
+    State {
+        pos: Vector3::new(a.0, b.0, c.0),
+        vel: Vector3::new(a.1, b.1, c.1),
+        acc: Vector3::new(a.2, b.2, c.2),
+    }
+}
+
+/// The exact state at any time `t` (s) of a robot's harmonic trajectory; `None` when the robot
+/// has no trajectory or its poses come from a file.
+pub fn state_at(robot: &Robot, t: f64) -> Option<State> {
+    match &robot.trajectory.as_ref()?.source {
+        TrajectorySource::Harmonic { x, z, theta } => Some(harmonic_state(x, z, theta, t)),
+        TrajectorySource::Samples { .. } => None,
+    }
 }
 
 /// The samples of a trajectory. spec => [(t_i, X_i, Ẋ_i, Ẍ_i)].
@@ -49,14 +68,9 @@ pub fn samples(spec: &TrajectorySpec) -> Vec<Sample> {
                     } else {
                         0.0
                     };
-                    let (a, b, c) = (x.eval(t), z.eval(t), theta.eval(t));
                     Sample {
                         t,
-                        state: State {
-                            pos: Vector3::new(a.0, b.0, c.0),
-                            vel: Vector3::new(a.1, b.1, c.1),
-                            acc: Vector3::new(a.2, b.2, c.2),
-                        },
+                        state: harmonic_state(x, z, theta, t),
                     }
                 })
                 .collect()

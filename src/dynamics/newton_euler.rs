@@ -372,19 +372,9 @@ mod tests {
     use crate::kinematics::{inverse_kinematics, State};
     use crate::model::presets::preset;
 
+    /// The robot's harmonic trajectory (the paper's eq. 29 for the presets) at time t.
     fn paper_state(robot: &Robot, t: f64) -> State {
-        let spec = robot.trajectory.as_ref().unwrap();
-        match &spec.source {
-            crate::model::TrajectorySource::Harmonic { x, z, theta } => {
-                let (a, b, c) = (x.eval(t), z.eval(t), theta.eval(t));
-                State {
-                    pos: Vector3::new(a.0, b.0, c.0),
-                    vel: Vector3::new(a.1, b.1, c.1),
-                    acc: Vector3::new(a.2, b.2, c.2),
-                }
-            }
-            _ => unreachable!(),
-        }
+        crate::trajectory::state_at(robot, t).expect("harmonic trajectory")
     }
 
     #[test]

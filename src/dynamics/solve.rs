@@ -191,21 +191,11 @@ mod tests {
     use super::*;
     use crate::friction::coupled::{Method, NormalVector, FP_TOL, SUBSTITUTION_MAX_ITER};
     use crate::model::presets::preset;
-    use nalgebra::Vector3;
 
     /// The paper's trajectory (29) at time t for a preset's θ.
-    pub(crate) fn paper_state(robot: &Robot, t: f64) -> State {
-        match &robot.trajectory.as_ref().unwrap().source {
-            crate::model::TrajectorySource::Harmonic { x, z, theta } => {
-                let (a, b, c) = (x.eval(t), z.eval(t), theta.eval(t));
-                State {
-                    pos: Vector3::new(a.0, b.0, c.0),
-                    vel: Vector3::new(a.1, b.1, c.1),
-                    acc: Vector3::new(a.2, b.2, c.2),
-                }
-            }
-            _ => unreachable!(),
-        }
+    /// The robot's harmonic trajectory (the paper's eq. 29 for the presets) at time t.
+    fn paper_state(robot: &Robot, t: f64) -> State {
+        crate::trajectory::state_at(robot, t).expect("harmonic trajectory")
     }
 
     fn response_at(robot: &Robot, t: f64) -> LinearResponse {
