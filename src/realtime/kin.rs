@@ -12,7 +12,7 @@ type V3 = Vector3<f64>;
 
 /// Motion of one body: COM position and acceleration (m, m/s²), rotation body → fixed,
 /// angular velocity and acceleration (rad/s, rad/s²), fixed frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Body {
     /// COM position, m.
     pub pos: V3,
@@ -27,7 +27,7 @@ pub struct Body {
 }
 
 /// One leg.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Leg {
     /// Ball centre S_n, m.
     pub s: V3,
@@ -48,7 +48,7 @@ pub struct Leg {
 }
 
 /// The robot at one state.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Lean {
     /// O2, m.
     pub o2: V3,
@@ -69,6 +69,13 @@ fn rigid(omega: &V3, alpha: &V3, r: &V3) -> (V3, V3) {
 /// q̇ = u·Ṡ, q̈ = u·S̈ + (|Ṡ|² − q̇²)/ρ; ω_leg = u × Ṡ/ρ, α_leg = (u × S̈ − 2 q̇ ω_leg)/ρ;
 /// base COM acceleration α × p u + ω × (ω × p u); rod COM (ρ − m) u: rigid part + q̈ u + 2 q̇ ω × u.
 pub fn lean_kinematics(robot: &Robot, state: &State) -> Lean {
+    let mut k = Lean::default();
+    lean_kinematics_into(robot, state, &mut k);
+    k
+}
+
+/// As [`lean_kinematics`], written in place into `k` (no large moves on the hot path).
+pub fn lean_kinematics_into(robot: &Robot, state: &State, k: &mut Lean) {
     let g = &robot.geometry;
     let (x, xd, xdd) = (state.pos, state.vel, state.acc);
     let y = axis();
@@ -80,7 +87,8 @@ pub fn lean_kinematics(robot: &Robot, state: &State) -> Lean {
     let al_p = -xdd[2] * y;
     let rc = rp * robot.platform.com;
     let (_, pa) = rigid(&w_p, &al_p, &rc);
-    let platform = Body {
+    k.o2 = o2;
+    k.platform = Body {
         pos: o2 + rc,
         acc: a_o2 + pa,
         rot: rp,
@@ -88,7 +96,7 @@ pub fn lean_kinematics(robot: &Robot, state: &State) -> Lean {
         alpha: al_p,
     };
     let (p, m) = (robot.base.com_offset, robot.rod.com_offset);
-    let legs = std::array::from_fn(|n| {
+    for (n, leg) in k.legs.iter_mut().enumerate() {
         let r = rp * g.platform_joints[n];
         let s = o2 + r;
         let (rv, ra) = rigid(&w_p, &al_p, &r);
@@ -106,30 +114,23 @@ pub fn lean_kinematics(robot: &Robot, state: &State) -> Lean {
         let rot = Matrix3::new(sn, 0.0, c, 0.0, 1.0, 0.0, -c, 0.0, sn);
         let (_, ba) = rigid(&w_l, &al_l, &(p * u));
         let (_, ra0) = rigid(&w_l, &al_l, &((rho - m) * u));
-        Leg {
-            s,
-            d,
-            rho,
-            u,
-            q: rho - g.zero_lengths[n],
-            qd,
-            base: Body {
-                pos: g.base_joints[n] + p * u,
-                acc: ba,
-                rot,
-                omega: w_l,
-                alpha: al_l,
-            },
-            rod: Body {
-                pos: s - m * u,
-                acc: ra0 + qdd * u + 2.0 * qd * w_l.cross(&u),
-                rot,
-                omega: w_l,
-                alpha: al_l,
-            },
-        }
-    });
-    Lean { o2, platform, legs }
+        leg.s = s;
+        leg.d = d;
+        leg.rho = rho;
+        leg.u = u;
+        leg.q = rho - g.zero_lengths[n];
+        leg.qd = qd;
+        leg.base.pos = g.base_joints[n] + p * u;
+        leg.base.acc = ba;
+        leg.base.rot = rot;
+        leg.base.omega = w_l;
+        leg.base.alpha = al_l;
+        leg.rod.pos = s - m * u;
+        leg.rod.acc = ra0 + qdd * u + 2.0 * qd * w_l.cross(&u);
+        leg.rod.rot = rot;
+        leg.rod.omega = w_l;
+        leg.rod.alpha = al_l;
+    }
 }
 
 #[cfg(test)]

@@ -35,7 +35,7 @@
 //! gain is below 1, else by the exact spectral radius, else the reference
 //! [`LinearResponse::solve`] (continuation with fold detection) decides on the same z0, Y.
 
-use super::kin::{lean_kinematics, Body, Lean};
+use super::kin::{lean_kinematics, lean_kinematics_into, Body, Lean};
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
 use crate::friction::coupled::{
     spectral_radius, Failure, LinearResponse, Method, NormalComponents, NormalVector, Response,
@@ -95,9 +95,11 @@ pub enum Status {
     Frictionless,
     /// The paper's one-pass procedure (normals from the frictionless reactions).
     OnePass,
-    /// Fast-path Newton, accepted by the induced-norm bound on the loop gain.
+    /// Fast path (chord iteration, or full Newton if the chord stalls), accepted by the
+    /// induced-norm bound on the loop gain.
     Newton,
-    /// Fast-path Newton, accepted by the exact spectral radius (bound ≥ 1, radius < 1).
+    /// Fast path as [`Status::Newton`], accepted by the exact spectral radius (bound ≥ 1,
+    /// radius < 1).
     NewtonSpectral,
     /// The reference [`LinearResponse::solve`] decided (continuation from μ = 0).
     Reference(Method),
@@ -114,7 +116,8 @@ pub struct Output {
     pub normals: Normals,
     /// The friction loads applied (zero when friction is off).
     pub loads: FrictionLoads,
-    /// Newton steps of the fixed point (reference iterations when it decided); 0 for one-pass.
+    /// Fixed-point steps (chord steps; Newton steps if the chord stalled; the reference's
+    /// iterations when it decided); 0 for one-pass.
     pub iterations: usize,
     /// How the friction result was obtained.
     pub status: Status,
@@ -622,6 +625,25 @@ impl<'r> Reduced<'r> {
         Reduced { z0, y, z0a, ya }
     }
 
+    /// `x => g(z(x))` on the active joints (norms only).
+    #[inline]
+    fn norms(&self, x: &[f64; 6], g: &mut [f64; 6]) {
+        let mut z = [0.0; 15];
+        for r in 0..15 {
+            let row = &self.ya[r];
+            let mut v = self.z0a[r];
+            for c in 0..6 {
+                v += row[c] * x[c];
+            }
+            z[r] = v;
+        }
+        for l in 0..3 {
+            let b = 5 * l;
+            g[l] = (z[b] * z[b] + z[b + 1] * z[b + 1]).sqrt();
+            g[3 + l] = (z[b + 2] * z[b + 2] + z[b + 3] * z[b + 3] + z[b + 4] * z[b + 4]).sqrt();
+        }
+    }
+
     /// `x => (g(z(x)), ∂g/∂x)` on the active joints: the norms of their groups and G·Ya
     /// (G sparse: ≤ 3 non-zeros per row; the derivative of a zero norm is 0, as in the reference).
     /// Active order (R1, R2, R3, S1, S2, S3); leg l's rows are 5l, 5l+1 (R) and 5l+2..5l+5 (S).
@@ -738,6 +760,113 @@ fn gain_bound(m: &M6, x: &[f64; 6]) -> f64 {
     }
 }
 
+/// LU factors of a 6 × 6 matrix with partial pivoting (row permutation `perm`).
+struct Lu6 {
+    a: M6,
+    perm: [usize; 6],
+}
+
+impl Lu6 {
+    /// `A => L U` (unit lower L and U packed in `a`); `None` for a zero or non-finite pivot.
+    fn new(mut a: M6) -> Option<Self> {
+        let mut perm = [0, 1, 2, 3, 4, 5];
+        for k in 0..6 {
+            let mut p = k;
+            let mut mx = a[k][k].abs();
+            for (i, row) in a.iter().enumerate().skip(k + 1) {
+                if row[k].abs() > mx {
+                    mx = row[k].abs();
+                    p = i;
+                }
+            }
+            if !(mx > 0.0 && mx.is_finite()) {
+                return None;
+            }
+            a.swap(k, p);
+            perm.swap(k, p);
+            let inv = 1.0 / a[k][k];
+            let pivot_row = a[k];
+            for row in a.iter_mut().skip(k + 1) {
+                let f = row[k] * inv;
+                row[k] = f;
+                for j in k + 1..6 {
+                    row[j] -= f * pivot_row[j];
+                }
+            }
+        }
+        Some(Lu6 { a, perm })
+    }
+
+    /// `b => A⁻¹ b` by forward and back substitution.
+    fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
+        let mut x: [f64; 6] = std::array::from_fn(|i| b[self.perm[i]]);
+        for i in 1..6 {
+            let mut v = x[i];
+            for j in 0..i {
+                v -= self.a[i][j] * x[j];
+            }
+            x[i] = v;
+        }
+        for i in (0..6).rev() {
+            let mut v = x[i];
+            for j in i + 1..6 {
+                v -= self.a[i][j] * x[j];
+            }
+            x[i] = v / self.a[i][i];
+        }
+        x
+    }
+}
+
+/// Iteration cap of the chord (simplified Newton) iteration before full Newton takes over.
+pub const CHORD_MAX_ITER: usize = 30;
+
+/// Chord (simplified Newton) iteration on F(x) = x − g(z0 + Ya x): the Jacobian I − ∂g/∂x is
+/// factored once at the frictionless normals and reused, x ← x − J0⁻¹ F(x). It converges
+/// linearly with the rate ‖J0⁻¹(∂g/∂x(x) − ∂g/∂x(x0))‖, tiny when the normals move little.
+/// Stops at ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞) (the reference's test); gives up (None) when ‖F‖ fails
+/// to halve in a step or after [`CHORD_MAX_ITER`] steps. `response => Some((x, steps, ∂g/∂x at x))`.
+fn chord(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
+    let mut x = [0.0; 6];
+    for (c, &jc) in ACTIVE.iter().enumerate() {
+        let (o, len) = group(jc);
+        x[c] = red.z0.rows(o, len).norm();
+    }
+    let mut g = [0.0; 6];
+    let mut m = [[0.0; 6]; 6];
+    red.eval(&x, &mut g, &mut m);
+    let mut f: [f64; 6] = std::array::from_fn(|i| x[i] - g[i]);
+    let mut j = [[0.0; 6]; 6];
+    for (i, row) in j.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            *v = -m[i][c];
+        }
+        row[i] += 1.0;
+    }
+    let lu = Lu6::new(j)?;
+    let mut fn_prev = f64::INFINITY;
+    for k in 0..=CHORD_MAX_ITER {
+        if amax6(&f) <= FP_TOL * amax6(&x).max(1.0) {
+            if k > 0 {
+                red.eval(&x, &mut g, &mut m);
+            }
+            return Some((x, k, m));
+        }
+        let fnorm = norm6(&f);
+        if !(fnorm < 0.5 * fn_prev) || k == CHORD_MAX_ITER {
+            return None;
+        }
+        fn_prev = fnorm;
+        let step = lu.solve(&f);
+        for i in 0..6 {
+            x[i] -= step[i];
+        }
+        red.norms(&x, &mut g);
+        f = std::array::from_fn(|i| x[i] - g[i]);
+    }
+    None
+}
+
 /// Newton on F(x) = x − g(z0 + Ya x) over the six active normals from the frictionless
 /// normals g(z0), with the reference's backtracking (sufficient decrease 1e-4, halving to
 /// 1e-6) and convergence test ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞), at most NEWTON_MAX_ITER steps.
@@ -835,7 +964,8 @@ impl Solver {
         if !(fin(&state.pos) && fin(&state.vel) && fin(&state.acc)) {
             return Err(RtError::NonFinite);
         }
-        let kin = lean_kinematics(&self.robot, state);
+        let mut kin = Lean::default();
+        lean_kinematics_into(&self.robot, state, &mut kin);
         for (n, l) in kin.legs.iter().enumerate() {
             if !(l.rho > self.min_rho) || !l.rho.is_finite() {
                 return Err(RtError::LegLength { leg: n, rho: l.rho });
@@ -922,7 +1052,7 @@ impl Solver {
         resp: &LinearResponse,
     ) -> Result<(NormalVector, usize, Status, f64), RtError> {
         let red = Reduced::new(&resp.z0, &resp.y);
-        if let Some((x, k, m)) = newton(&red) {
+        if let Some((x, k, m)) = chord(&red).or_else(|| newton(&red)) {
             let b = gain_bound(&m, &x);
             if b < 1.0 {
                 return Ok((red.full(&x), k, Status::Newton, b));
