@@ -522,6 +522,45 @@ impl<'k> Frame<'k> {
         }
     }
 
+    /// `law => the active block of z(N) = z0 + Y·N` (rows F_R,x, F_R,z, F_S per leg; columns R1..R3,
+    /// S1..S3), built directly: z0 from the viscous loads, each column from one homogeneous block
+    /// solve (ΔF_R = ΔF_S).
+    fn reduced(&self, law: &FrictionLaw) -> Reduced {
+        let (_, z0, _) = self.solve_loads(&law.viscous);
+        let mut z0a = [0.0; 15];
+        for (k, &row) in ACTIVE_ROWS.iter().enumerate() {
+            z0a[k] = z0[row];
+        }
+        let mut ya = [[0.0; 6]; 15];
+        let zero = V3::zeros();
+        let pn = &law.per_normal;
+        for (c, &j) in ACTIVE.iter().enumerate() {
+            let leg = j % 3;
+            let mut cc = [0.0; 3];
+            let mut mp = zero;
+            if j < 3 {
+                cc[leg] = -pn.revolute[leg];
+            } else {
+                let ts = pn.spherical[leg];
+                cc[leg] = ts.y;
+                mp = -ts;
+            }
+            if cc == [0.0; 3] && mp == zero {
+                continue;
+            }
+            let dfs = self.ball_forces(&cc, &zero, &mp);
+            for (l, d) in dfs.iter().enumerate() {
+                let b = 5 * l;
+                ya[b][c] = d.x;
+                ya[b + 1][c] = d.z;
+                ya[b + 2][c] = d.x;
+                ya[b + 3][c] = d.y;
+                ya[b + 4][c] = d.z;
+            }
+        }
+        Reduced { z0a, ya }
+    }
+
     /// `law => z(N) = z0 + Y·N` (the same affine map the reference builds with 10 dense solves):
     /// z0 from the viscous loads, column j of Y from joint j's unit Coulomb load through the
     /// homogeneous block solve (F_p = 0), mapped to z by ΔF_R = ΔF_S, Δlateral = ΔF_S − (t·ΔF_S) u.
@@ -596,9 +635,7 @@ fn norms(z: &NormalComponents) -> NormalVector {
 const ACTIVE: [usize; 6] = [0, 1, 2, 6, 7, 8];
 
 /// The affine normal map restricted to the active joints: z = z0 + Ya·x with x = N_active.
-struct Reduced<'r> {
-    z0: &'r NormalComponents,
-    y: &'r Response,
+struct Reduced {
     /// The 15 active rows of z0 (per leg: F_R,x, F_R,z, F_S,x, F_S,y, F_S,z), contiguous.
     z0a: [f64; 15],
     /// The 15 active rows × 6 active columns of Y, contiguous.
@@ -611,18 +648,26 @@ type M6 = [[f64; 6]; 6];
 /// The z rows of the active groups: per leg the revolute pair then the ball force.
 const ACTIVE_ROWS: [usize; 15] = [0, 1, 5, 6, 7, 8, 9, 13, 14, 15, 16, 17, 21, 22, 23];
 
-impl<'r> Reduced<'r> {
-    /// `(z0, Y) => the active block`, copied once per sample into contiguous arrays.
-    fn new(z0: &'r NormalComponents, y: &'r Response) -> Self {
+impl Reduced {
+    /// `(z0, Y) => the active block`, copied into contiguous arrays (tests).
+    #[cfg(test)]
+    fn from_response(r: &LinearResponse) -> Self {
         let mut z0a = [0.0; 15];
         let mut ya = [[0.0; 6]; 15];
-        for (r, &row) in ACTIVE_ROWS.iter().enumerate() {
-            z0a[r] = z0[row];
+        for (k, &row) in ACTIVE_ROWS.iter().enumerate() {
+            z0a[k] = r.z0[row];
             for (c, &jc) in ACTIVE.iter().enumerate() {
-                ya[r][c] = y[(row, jc)];
+                ya[k][c] = r.y[(row, jc)];
             }
         }
-        Reduced { z0, y, z0a, ya }
+        Reduced { z0a, ya }
+    }
+
+    /// The frictionless start g(z0) on the active joints.
+    fn start(&self) -> [f64; 6] {
+        let mut g = [0.0; 6];
+        self.norms(&[0.0; 6], &mut g);
+        g
     }
 
     /// `x => g(z(x))` on the active joints (norms only).
@@ -680,15 +725,6 @@ impl<'r> Reduced<'r> {
                 }
             }
         }
-    }
-
-    /// `x => all nine normals` (the prismatic ones from the converged z).
-    fn full(&self, x: &[f64; 6]) -> NormalVector {
-        let mut xn = NormalVector::zeros();
-        for (c, &jc) in ACTIVE.iter().enumerate() {
-            xn[jc] = x[c];
-        }
-        norms(&(self.z0 + self.y * xn))
     }
 }
 
@@ -827,11 +863,7 @@ pub const CHORD_MAX_ITER: usize = 30;
 /// Stops at ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞) (the reference's test); gives up (None) when ‖F‖ fails
 /// to halve in a step or after [`CHORD_MAX_ITER`] steps. `response => Some((x, steps, ∂g/∂x at x))`.
 fn chord(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
-    let mut x = [0.0; 6];
-    for (c, &jc) in ACTIVE.iter().enumerate() {
-        let (o, len) = group(jc);
-        x[c] = red.z0.rows(o, len).norm();
-    }
+    let mut x = red.start();
     let mut g = [0.0; 6];
     let mut m = [[0.0; 6]; 6];
     red.eval(&x, &mut g, &mut m);
@@ -872,11 +904,7 @@ fn chord(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
 /// 1e-6) and convergence test ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞), at most NEWTON_MAX_ITER steps.
 /// `response => Some((x, steps, ∂g/∂x at x))`, `None` when not converged.
 fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
-    let mut x = [0.0; 6];
-    for (c, &jc) in ACTIVE.iter().enumerate() {
-        let (o, len) = group(jc);
-        x[c] = red.z0.rows(o, len).norm();
-    }
+    let mut x = red.start();
     let mut g = [0.0; 6];
     let mut m = [[0.0; 6]; 6];
     red.eval(&x, &mut g, &mut m);
@@ -1001,21 +1029,33 @@ impl Solver {
             return Ok(());
         }
         let law = FrictionLaw::from_velocities(&self.robot.friction, joint_velocities(fr.kin));
-        let resp = fr.response(&law);
-        let (normals, iterations, status, bound) = match self.robot.friction.coupling {
-            Coupling::OnePass => {
-                let n = norms(&z_ideal);
-                let red = Reduced::new(&resp.z0, &resp.y);
-                let x = ACTIVE.map(|j| n[j]);
-                let (mut g, mut m) = ([0.0; 6], [[0.0; 6]; 6]);
-                red.eval(&x, &mut g, &mut m);
-                (n, 0, Status::OnePass, gain_bound(&m, &x))
+        let (normals, iterations, status, bound, prismatic_after) =
+            match self.robot.friction.coupling {
+                Coupling::OnePass => {
+                    let n = norms(&z_ideal);
+                    let red = fr.reduced(&law);
+                    let x = ACTIVE.map(|j| n[j]);
+                    let (mut g, mut m) = ([0.0; 6], [[0.0; 6]; 6]);
+                    red.eval(&x, &mut g, &mut m);
+                    (n, 0, Status::OnePass, gain_bound(&m, &x), false)
+                }
+                Coupling::Coupled => self.fixed_point(&fr, &law)?,
+            };
+        let mut nrm = Normals::from_array(&normals.into());
+        let mut loads = law.loads(&nrm);
+        let (mut tau, z, fs) = fr.solve_loads(&loads);
+        if prismatic_after {
+            // The fast path leaves N_P = 0: prismatic friction changes neither F_S nor z, so
+            // N_P = |lateral force| of this solve, and τ_n changes by −c_P,n·N_P,n exactly.
+            for n in 0..3 {
+                let (o, len) = group(3 + n);
+                let np = z.rows(o, len).norm();
+                nrm.prismatic[n] = np;
+                let df = law.per_normal.prismatic[n] * np;
+                loads.prismatic[n] += df;
+                tau[n] -= df;
             }
-            Coupling::Coupled => self.fixed_point(&resp)?,
-        };
-        let nrm = Normals::from_array(&normals.into());
-        let loads = law.loads(&nrm);
-        let (tau, _, fs) = fr.solve_loads(&loads);
+        }
         if !fin(&tau) {
             return Err(RtError::NonFinite);
         }
@@ -1045,17 +1085,27 @@ impl Solver {
         )))
     }
 
-    /// `response => (N, iterations, status, loop-gain bound)`: fast Newton accepted by the
-    /// induced-norm bound, else by the spectral radius, else the reference decides.
+    /// `(frame, law) => (N, iterations, status, loop-gain bound, N_P still to fill)`: the chord
+    /// iteration (then full Newton) on the six active normals, accepted by the induced-norm
+    /// bound, else by the spectral radius; else the reference [`LinearResponse::solve`] decides
+    /// on the full z0, Y (continuation, fold detection).
     fn fixed_point(
         &self,
-        resp: &LinearResponse,
-    ) -> Result<(NormalVector, usize, Status, f64), RtError> {
-        let red = Reduced::new(&resp.z0, &resp.y);
+        fr: &Frame,
+        law: &FrictionLaw,
+    ) -> Result<(NormalVector, usize, Status, f64, bool), RtError> {
+        let red = fr.reduced(law);
+        let active = |x: &[f64; 6]| {
+            let mut n = NormalVector::zeros();
+            for (c, &jc) in ACTIVE.iter().enumerate() {
+                n[jc] = x[c];
+            }
+            n
+        };
         if let Some((x, k, m)) = chord(&red).or_else(|| newton(&red)) {
             let b = gain_bound(&m, &x);
             if b < 1.0 {
-                return Ok((red.full(&x), k, Status::Newton, b));
+                return Ok((active(&x), k, Status::Newton, b, true));
             }
             // The full 9 × 9 ∂g/∂N has the reduced block and zero prismatic columns: the same
             // non-zero spectrum.
@@ -1067,15 +1117,16 @@ impl Solver {
             }
             let rho = spectral_radius(&m9);
             if rho < 1.0 {
-                return Ok((red.full(&x), k, Status::NewtonSpectral, rho));
+                return Ok((active(&x), k, Status::NewtonSpectral, rho, true));
             }
         }
-        match resp.solve() {
+        match fr.response(law).solve() {
             Ok(fp) => Ok((
                 fp.normals,
                 fp.iterations,
                 Status::Reference(fp.method),
                 fp.loop_gain,
+                false,
             )),
             Err(e) => Err(RtError::Friction(e)),
         }
@@ -1145,6 +1196,30 @@ mod tests {
         let r = sv.response(&st).unwrap();
         assert!((r.z0 - dr.z0).amax() < 1e-10 * dr.z0.amax());
         assert!((r.y - dr.y).amax() < 1e-10 * dr.y.amax().max(1.0));
+    }
+
+    #[test]
+    fn direct_reduced_block_equals_the_full_response() {
+        let robot = preset("zhang2018-regular").unwrap();
+        let sv = Solver::new(&robot);
+        for t in [0.0, 0.13, 0.5, 0.77] {
+            let kin = lean_kinematics(&robot, &traj_state(&robot, t));
+            let fr = Frame::new(&sv, &kin).unwrap();
+            let law = FrictionLaw::from_velocities(&robot.friction, joint_velocities(&kin));
+            let full = fr.response(&law);
+            let a = fr.reduced(&law);
+            let b = Reduced::from_response(&full);
+            assert_eq!(a.z0a, b.z0a);
+            for r in 0..15 {
+                for c in 0..6 {
+                    assert!((a.ya[r][c] - b.ya[r][c]).abs() <= 1e-15 * full.y.amax());
+                }
+            }
+            // The prismatic columns of the full map are exactly zero.
+            for j in 3..6 {
+                assert!(full.y.column(j).iter().all(|&v| v == 0.0));
+            }
+        }
     }
 
     #[test]
