@@ -161,7 +161,7 @@ mod tests {
                     1.1 + 0.2 * (2.0 * t).sin(),
                 ),
                 vel: V3::new(0.1 * t.cos(), -0.2 * t.sin(), 0.5 * (2.0 * t).cos()),
-                acc: V3::new(-1.0 * t.sin(), -2.0 * t.cos(), -4.0 * (2.0 * t).sin()),
+                acc: V3::new(-t.sin(), -2.0 * t.cos(), -4.0 * (2.0 * t).sin()),
             };
             let a = lean_kinematics(&robot, &st);
             let b = inverse_kinematics(&robot, &st);

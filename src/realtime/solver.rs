@@ -29,11 +29,15 @@
 //! both leg COMs on the leg axis (MODEL §5), and τ_n by −f_P). The prismatic columns of Y are
 //! therefore exactly zero: the N_P do not feed back, and Newton runs on the six normals of the
 //! revolute and spherical joints (N_P follows from the converged z). The 24 normal components z (per leg F_R,x, F_R,z, lateral prismatic force, F_S)
-//! are affine in the nine normals, z = z0 + Y·N; Y is built from six homogeneous block solves.
-//! The fixed point N = g(z0 + Y N) is solved by Newton with the reference's backtracking and
-//! tolerance ([`FP_TOL`]); the result is accepted when a cheap induced-norm bound on the loop
-//! gain is below 1, else by the exact spectral radius, else the reference
-//! [`LinearResponse::solve`] (continuation with fold detection) decides on the same z0, Y.
+//! are affine in the nine normals, z = z0 + Y·N; the fast path builds only the 15 × 6 active
+//! block (rows F_R,x, F_R,z, F_S; columns R, S) from six homogeneous block solves.
+//! The fixed point x = g(z0 + Y x) on the six active normals is solved by the chord
+//! (simplified Newton) iteration — one 6 × 6 LU of I − ∂g/∂N at the frictionless normals per
+//! sample — falling back to full Newton with the reference's backtracking, all to the reference
+//! tolerance ([`FP_TOL`]). The result is accepted when a cheap induced-norm bound on the loop gain
+//! (min of ‖M‖∞ and ‖D⁻¹MD‖∞, D = diag(N)) is below 1, else by the exact spectral radius, else
+//! the reference [`LinearResponse::solve`] (continuation with fold detection) decides on the full
+//! z0, Y built by [`Frame::response`]: the same fixed point, or the same failure.
 
 use super::kin::{lean_kinematics, lean_kinematics_into, Body, Lean};
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
