@@ -37,7 +37,7 @@
 //! tolerance ([`FP_TOL`]). The result is accepted when a cheap induced-norm bound on the loop gain
 //! (min of ‖M‖∞ and ‖D⁻¹MD‖∞, D = diag(N)) is below 1, else by the exact spectral radius, else
 //! the reference [`LinearResponse::solve`] (continuation with fold detection) decides on the full
-//! z0, Y built by [`Frame::response`]: the same fixed point, or the same failure.
+//! z0, Y (built densely by `Frame::response`): the same fixed point, or the same failure.
 
 use super::kin::{lean_kinematics, lean_kinematics_into, Body, Lean};
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
