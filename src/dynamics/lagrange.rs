@@ -389,18 +389,7 @@ mod tests {
         robot
     }
 
-    /// A smooth trajectory with all three coordinates moving.
-    fn state(t: f64) -> State {
-        State {
-            pos: Vector3::new(
-                0.01 * t.sin(),
-                0.5 + 0.02 * t.cos(),
-                1.2 + 0.1 * (2.0 * t).sin(),
-            ),
-            vel: Vector3::new(0.01 * t.cos(), -0.02 * t.sin(), 0.2 * (2.0 * t).cos()),
-            acc: Vector3::new(-0.01 * t.sin(), -0.02 * t.cos(), -0.4 * (2.0 * t).sin()),
-        }
-    }
+    use crate::kinematics::smooth_test_state as state;
 
     #[test]
     fn generic_energies_at_f64_equal_body_kinematics_energies() {

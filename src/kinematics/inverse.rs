@@ -192,18 +192,7 @@ mod tests {
     use super::*;
     use crate::model::presets::preset;
 
-    fn state(t: f64) -> State {
-        // A generic smooth motion with all three coordinates moving.
-        State {
-            pos: Vector3::new(
-                0.01 * t.sin(),
-                0.5 + 0.02 * t.cos(),
-                1.2 + 0.1 * (2.0 * t).sin(),
-            ),
-            vel: Vector3::new(0.01 * t.cos(), -0.02 * t.sin(), 0.2 * (2.0 * t).cos()),
-            acc: Vector3::new(-0.01 * t.sin(), -0.02 * t.cos(), -0.4 * (2.0 * t).sin()),
-        }
-    }
+    use crate::kinematics::smooth_test_state as state;
 
     /// Central difference of f over t with step h.
     fn fd<F: Fn(f64) -> Vector3<f64>>(f: F, t: f64, h: f64) -> Vector3<f64> {

@@ -90,3 +90,19 @@ pub fn platform_rotation(theta: f64) -> Matrix3<f64> {
 pub fn axis() -> Vector3<f64> {
     Vector3::y()
 }
+
+/// A smooth test motion with all three coordinates moving near the regular workspace
+/// (x ≈ 0, z ≈ 0.5 m, θ ≈ 1.2 rad) and its exact derivatives; shared by the unit tests that
+/// compare rates with finite differences.
+#[cfg(test)]
+pub(crate) fn smooth_test_state(t: f64) -> State {
+    State {
+        pos: Vector3::new(
+            0.01 * t.sin(),
+            0.5 + 0.02 * t.cos(),
+            1.2 + 0.1 * (2.0 * t).sin(),
+        ),
+        vel: Vector3::new(0.01 * t.cos(), -0.02 * t.sin(), 0.2 * (2.0 * t).cos()),
+        acc: Vector3::new(-0.01 * t.sin(), -0.02 * t.cos(), -0.4 * (2.0 * t).sin()),
+    }
+}
