@@ -309,7 +309,10 @@ pub fn drive_forces(
     let kin = inverse_kinematics(robot, state);
     let lc = robot.geometry.characteristic_length();
     for (n, leg) in kin.legs.iter().enumerate() {
-        if leg.rho.is_nan() || leg.rho <= 1e-12 * lc.max(1e-300) || !leg.rho.is_finite() {
+        if leg.rho.is_nan()
+            || leg.rho <= crate::kinematics::MIN_LEG_LENGTH_REL * lc
+            || !leg.rho.is_finite()
+        {
             return Err(Error::Infeasible(format!(
                 "leg {} has zero length at X = ({}, {}, {})",
                 n + 1,

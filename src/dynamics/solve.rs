@@ -17,8 +17,7 @@ use crate::kinematics::{inverse_kinematics, Kinematics, State};
 use crate::model::{Coupling, Robot};
 use std::fmt;
 
-/// Smallest admissible leg length as a fraction of L_c (type-I singularity below it).
-pub const MIN_LEG_LENGTH_REL: f64 = 1e-6;
+pub use crate::kinematics::MIN_LEG_LENGTH_REL;
 
 /// Why a sample has no drive forces at all.
 #[derive(Debug, Clone, PartialEq)]

@@ -8,6 +8,10 @@ pub use inverse::{inverse_kinematics, leg_lengths, Kinematics, LegKinematics};
 
 use nalgebra::{Matrix3, Vector3};
 
+/// Type-I threshold shared by every path: a leg with ρ_n ≤ `MIN_LEG_LENGTH_REL`·L_c has no
+/// defined direction u_n (the pose is unreachable). Dimensionless.
+pub const MIN_LEG_LENGTH_REL: f64 = 1e-9;
+
 /// Generalised coordinates X = (x, z, θ): O2's x and z in the fixed frame (m) and the angle
 /// of the platform's outer normal from the fixed x axis (rad).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -18,7 +18,7 @@ use nalgebra::Vector3;
 
 /// A leg shorter than `MIN_LEG_LENGTH_REL`·L_c has no defined direction u_n: mobility is not
 /// computed there (a type-I singularity, see [`super::singularity`]).
-pub const MIN_LEG_LENGTH_REL: f64 = 1e-9;
+pub use crate::kinematics::MIN_LEG_LENGTH_REL;
 
 /// Tolerance for "this canonical twist lies in the twist space": the non-dimensional distance
 /// of the unit canonical twist from the space must be below this.

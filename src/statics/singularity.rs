@@ -20,7 +20,7 @@ use nalgebra::{Matrix2, Matrix3, SMatrix, Vector2, Vector3};
 use std::fmt::Write as _;
 
 /// Type I: a leg with ρ_n ≤ `RHO_MIN_REL`·L_c has no direction (the pose is unreachable).
-pub const RHO_MIN_REL: f64 = 1e-9;
+pub use crate::kinematics::MIN_LEG_LENGTH_REL as RHO_MIN_REL;
 /// Type II when cond(J̃_q) = σ_max/σ_min exceeds this (same as
 /// [`crate::dynamics::lagrange::JQ_COND_MAX`], which refuses drive forces there).
 pub const TYPE_II_COND_MAX: f64 = JQ_COND_MAX;
