@@ -86,6 +86,8 @@ fn solve_allocates_nothing() {
     let robot = preset("zhang2018-regular").unwrap();
     let sts = states(&robot, 2001);
     run(&Solver::with_options(&robot, all), &sts);
+    // The controller's call (coupled friction, reactions off): the planar fast path.
+    run(&Solver::new(&robot), &sts);
     run(
         &Solver::with_options(
             &robot,
@@ -108,7 +110,8 @@ fn solve_allocates_nothing() {
     // Near-singular robot: spectral acceptance, reference continuation, jamming (t = 0).
     let near = preset("zhang2018-near-singular").unwrap();
     run(&Solver::with_options(&near, all), &states(&near, 101));
-    assert!(ok > 6000 && err > 100, "ok {ok}, err {err}");
+    run(&Solver::new(&near), &states(&near, 101));
+    assert!(ok > 8000 && err > 100, "ok {ok}, err {err}");
     // The reference inverse kinematics (used by the dense path) is fixed-size too.
     let n = count(|| {
         for s in &sts {

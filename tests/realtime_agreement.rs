@@ -6,7 +6,8 @@
 //! Filter (regular, away from folds): dense system full rank with σ_min/σ_max ≥ 1e-4
 //! (condition ≤ 1e4, non-dimensionalised as in newton_euler.rs) and dense loop gain ≤ 0.9.
 //! Relative error: ‖a − b‖∞ ≤ 1e-10 · max(1, ‖b‖∞) per quantity (τ_ideal, τ, the nine normals,
-//! the 42 reactions together).
+//! the 42 reactions together). τ_ideal, τ and the normals are checked for both real-time paths:
+//! the planar fast path (reactions off) and the general path (reactions on).
 
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
@@ -84,9 +85,17 @@ fn compare(robot: &Robot, st: &State) -> Option<(f64, f64, f64, f64)> {
     );
     let mut out = Output::default();
     sv.solve(st, &mut out).expect("regular state must solve");
-    let e_ideal = rel(out.tau_ideal.as_slice(), dense.ideal.drive().as_slice());
-    let e_tau = rel(out.tau.as_slice(), df.reactions.drive().as_slice());
-    let e_n = rel(&out.normals.to_array(), &df.normals.to_array());
+    // The controller's call (reactions off): the planar fast path on these robots.
+    let fast = Solver::new(robot);
+    assert!(fast.has_fast_path());
+    let mut fo = Output::default();
+    fast.solve(st, &mut fo).expect("regular state must solve");
+    let mut e_ideal = rel(out.tau_ideal.as_slice(), dense.ideal.drive().as_slice());
+    let mut e_tau = rel(out.tau.as_slice(), df.reactions.drive().as_slice());
+    let mut e_n = rel(&out.normals.to_array(), &df.normals.to_array());
+    e_ideal = e_ideal.max(rel(fo.tau_ideal.as_slice(), dense.ideal.drive().as_slice()));
+    e_tau = e_tau.max(rel(fo.tau.as_slice(), df.reactions.drive().as_slice()));
+    e_n = e_n.max(rel(&fo.normals.to_array(), &df.normals.to_array()));
     let e_r = rel(&flat(&out.reactions), &flat(&df.reactions))
         .max(rel(&flat(&out.reactions_ideal), &flat(&dense.ideal)));
     Some((e_ideal, e_tau, e_n, e_r))
@@ -192,6 +201,26 @@ fn agrees_along_the_regular_trajectory_and_one_pass() {
         let d = solve_sample(&robot, &st).unwrap().friction.unwrap();
         assert!(rel(out.tau.as_slice(), d.reactions.drive().as_slice()) <= TOL);
         assert!(rel(&out.normals.to_array(), &d.normals.to_array()) <= TOL);
+    }
+}
+
+#[test]
+fn robot_planar_only_to_the_config_tolerance_uses_the_general_path() {
+    // Leg 3's ball raised by 1e-7 m (accepted by the config, PLANARITY_TOL = 1e-6·L_c): the
+    // legs are not exactly planar, the fast path is off and the general path agrees with dense.
+    let mut robot = preset("zhang2018-regular").unwrap();
+    robot.geometry.platform_joints[2].y += 1e-7;
+    let sv = Solver::new(&robot);
+    assert!(!sv.has_fast_path());
+    let mut out = Output::default();
+    for i in 0..10 {
+        let st = traj_state(&robot, i as f64 / 10.0);
+        sv.solve(&st, &mut out).unwrap();
+        let d = solve_sample(&robot, &st).unwrap();
+        let df = d.friction.unwrap();
+        assert!(rel(out.tau_ideal.as_slice(), d.ideal.drive().as_slice()) <= TOL);
+        assert!(rel(out.tau.as_slice(), df.reactions.drive().as_slice()) <= TOL);
+        assert!(rel(&out.normals.to_array(), &df.normals.to_array()) <= TOL);
     }
 }
 

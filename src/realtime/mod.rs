@@ -12,6 +12,7 @@
 pub mod batch;
 pub mod bench;
 pub mod kin;
+pub mod planar;
 pub mod solver;
 
 pub use batch::{solve_batch, BatchOutput};

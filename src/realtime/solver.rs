@@ -40,6 +40,7 @@
 //! z0, Y (built densely by `Frame::response`): the same fixed point, or the same failure.
 
 use super::kin::{lean_kinematics, lean_kinematics_into, Body, Lean};
+use super::planar::Planar;
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
 use crate::friction::coupled::{
     spectral_radius, Failure, LinearResponse, Method, NormalComponents, NormalVector, Response,
@@ -244,6 +245,9 @@ pub struct Solver {
     lc: f64,
     /// Leg-length floor, m.
     min_rho: f64,
+    /// The planar fast path's constants (`None`: the legs are planar only to the config
+    /// tolerance, the general path serves every sample).
+    pub(super) planar: Option<Planar>,
 }
 
 /// Per-sample structured data: everything the block solves need, built once per pose.
@@ -296,7 +300,7 @@ fn joint_velocities(k: &Lean) -> JointVelocities {
 
 /// Explicit inverse of a 3 × 3 matrix by cofactors, with κ₁ = ‖B‖₁‖B⁻¹‖₁; `None` if det = 0 or
 /// anything is non-finite. B => (B⁻¹, κ₁).
-fn inverse3(b: &M3) -> Option<(M3, f64)> {
+pub(super) fn inverse3(b: &M3) -> Option<(M3, f64)> {
     let c00 = b[(1, 1)] * b[(2, 2)] - b[(1, 2)] * b[(2, 1)];
     let c01 = b[(1, 2)] * b[(2, 0)] - b[(1, 0)] * b[(2, 2)];
     let c02 = b[(1, 0)] * b[(2, 1)] - b[(1, 1)] * b[(2, 0)];
@@ -771,17 +775,17 @@ fn solve_in_place<const N: usize>(a: &mut [[f64; N]; N], b: &mut [f64; N]) -> bo
     b.iter().all(|v| v.is_finite())
 }
 
-fn amax6(v: &[f64; 6]) -> f64 {
+pub(super) fn amax6(v: &[f64; 6]) -> f64 {
     v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
 }
 
-fn norm6(v: &[f64; 6]) -> f64 {
+pub(super) fn norm6(v: &[f64; 6]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 /// A cheap upper bound on the spectral radius of M: min(‖M‖∞, ‖D⁻¹ M D‖∞) with D = diag(x)
 /// (every induced norm bounds ρ(M); the x-weighted one is tight near the Perron vector).
-fn gain_bound(m: &M6, x: &[f64; 6]) -> f64 {
+pub(super) fn gain_bound(m: &M6, x: &[f64; 6]) -> f64 {
     let all_pos = x.iter().all(|&v| v > 0.0);
     let mut plain = 0.0_f64;
     let mut weighted = 0.0_f64;
@@ -800,17 +804,17 @@ fn gain_bound(m: &M6, x: &[f64; 6]) -> f64 {
     }
 }
 
-/// LU factors of a 6 × 6 matrix with partial pivoting (row permutation `perm`).
-struct Lu6 {
-    a: M6,
-    perm: [usize; 6],
+/// LU factors of an N × N matrix with partial pivoting (row permutation `perm`).
+pub(super) struct Lu<const N: usize> {
+    a: [[f64; N]; N],
+    perm: [usize; N],
 }
 
-impl Lu6 {
+impl<const N: usize> Lu<N> {
     /// `A => L U` (unit lower L and U packed in `a`); `None` for a zero or non-finite pivot.
-    fn new(mut a: M6) -> Option<Self> {
-        let mut perm = [0, 1, 2, 3, 4, 5];
-        for k in 0..6 {
+    pub(super) fn new(mut a: [[f64; N]; N]) -> Option<Self> {
+        let mut perm: [usize; N] = std::array::from_fn(|i| i);
+        for k in 0..N {
             let mut p = k;
             let mut mx = a[k][k].abs();
             for (i, row) in a.iter().enumerate().skip(k + 1) {
@@ -829,27 +833,27 @@ impl Lu6 {
             for row in a.iter_mut().skip(k + 1) {
                 let f = row[k] * inv;
                 row[k] = f;
-                for j in k + 1..6 {
+                for j in k + 1..N {
                     row[j] -= f * pivot_row[j];
                 }
             }
         }
-        Some(Lu6 { a, perm })
+        Some(Lu { a, perm })
     }
 
     /// `b => A⁻¹ b` by forward and back substitution.
-    fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
-        let mut x: [f64; 6] = std::array::from_fn(|i| b[self.perm[i]]);
-        for i in 1..6 {
+    pub(super) fn solve(&self, b: &[f64; N]) -> [f64; N] {
+        let mut x: [f64; N] = std::array::from_fn(|i| b[self.perm[i]]);
+        for i in 1..N {
             let mut v = x[i];
             for j in 0..i {
                 v -= self.a[i][j] * x[j];
             }
             x[i] = v;
         }
-        for i in (0..6).rev() {
+        for i in (0..N).rev() {
             let mut v = x[i];
-            for j in i + 1..6 {
+            for j in i + 1..N {
                 v -= self.a[i][j] * x[j];
             }
             x[i] = v / self.a[i][i];
@@ -879,7 +883,7 @@ fn chord(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
         }
         row[i] += 1.0;
     }
-    let lu = Lu6::new(j)?;
+    let lu = Lu::new(j)?;
     let mut fn_prev = f64::INFINITY;
     for k in 0..=CHORD_MAX_ITER {
         if amax6(&f) <= FP_TOL * amax6(&x).max(1.0) {
@@ -963,11 +967,13 @@ impl Solver {
     pub fn with_options(robot: &Robot, options: Options) -> Self {
         let lc = robot.geometry.characteristic_length();
         let lc = if lc > 0.0 && lc.is_finite() { lc } else { 1.0 };
+        let min_rho = MIN_LEG_LENGTH_REL * lc;
         Solver {
             robot: robot.clone(),
             options,
             lc,
-            min_rho: MIN_LEG_LENGTH_REL * lc,
+            min_rho,
+            planar: Planar::new(robot, lc, min_rho),
         }
     }
 
@@ -979,6 +985,12 @@ impl Solver {
     /// Change what [`Solver::solve`] computes.
     pub fn set_options(&mut self, options: Options) {
         self.options = options;
+    }
+
+    /// True when the planar fast path (`planar.rs`) serves this robot's samples (legs planar
+    /// to [`super::planar::PLANAR_TOL`]·L_c); false when the general path serves them all.
+    pub fn has_fast_path(&self) -> bool {
+        self.planar.is_some()
     }
 
     /// The robot the solver was built from.
@@ -996,6 +1008,20 @@ impl Solver {
         if !(fin(&state.pos) && fin(&state.vel) && fin(&state.acc)) {
             return Err(RtError::NonFinite);
         }
+        // The planar fast path (planar.rs) serves τ, normals and loads; it hands everything
+        // else (reactions, hard or singular samples, non-planar robots) to the general path.
+        if let (Some(pl), false) = (&self.planar, self.options.reactions) {
+            if pl.solve(state, self.options.friction, out).is_some() {
+                return Ok(());
+            }
+        }
+        self.solve_general(state, out)
+    }
+
+    /// The general structured path of [`Solver::solve`] (module comment): any planar-axis robot,
+    /// the reactions, the spectral and reference fallbacks, and every error.
+    fn solve_general(&self, state: &State, out: &mut Output) -> Result<(), RtError> {
+        let fin = |v: &V3| v.iter().all(|a| a.is_finite());
         let mut kin = Lean::default();
         lean_kinematics_into(&self.robot, state, &mut kin);
         for (n, l) in kin.legs.iter().enumerate() {
