@@ -277,7 +277,7 @@ impl Planar {
             Some((inv, cond)) if cond <= BLOCK_COND_MAX => smp.qinv = inv,
             _ => return None,
         }
-        let be = std::array::from_fn(|n| -c0[n] / smp.rho[n]);
+        let be = [-c0[0] / smp.rho[0], -c0[1] / smp.rho[1], -c0[2] / smp.rho[2]];
         let rin = V3::new(fp.x, fp.z, mp.y * il);
         let rout = V3::new(fp.y, mp.x * il, mp.z * il);
         smp.ideal = self.block_solve(smp, be, rin, rout);
@@ -371,6 +371,16 @@ struct Loop {
 type V6 = [f64; 6];
 type M64 = [[f64; 4]; 6];
 
+/// `(a, b) => a − b`.
+#[inline(always)]
+fn sub6(a: &V6, b: &V6) -> V6 {
+    let mut d = *a;
+    for (di, bi) in d.iter_mut().zip(b) {
+        *di -= bi;
+    }
+    d
+}
+
 impl Loop {
     /// `(sample, law) => loop`: B from four homogeneous block solves (unit Δc_n, unit ΔM_p,y),
     /// s_v = s_ideal + B w_v with w_v the viscous part of w.
@@ -379,7 +389,7 @@ impl Loop {
         let zero = V3::zeros();
         let mut da = [[0.0; 4]; 3];
         let mut dg = [[0.0; 4]; 3];
-        let db = std::array::from_fn(|n| -1.0 / smp.rho[n]);
+        let db = [-1.0 / smp.rho[0], -1.0 / smp.rho[1], -1.0 / smp.rho[2]];
         for k in 0..4 {
             let mut be = [0.0; 3];
             let mut rin = zero;
@@ -417,12 +427,14 @@ impl Loop {
     /// `(s₀, w) => s₀ + B w`.
     #[inline(always)]
     fn s_of_w(&self, s0: &Abc, w: &[f64; 4]) -> Abc {
-        let dot = |r: &[f64; 4]| r[0] * w[0] + r[1] * w[1] + r[2] * w[2] + r[3] * w[3];
-        Abc {
-            al: std::array::from_fn(|n| s0.al[n] + dot(&self.da[n])),
-            be: std::array::from_fn(|n| s0.be[n] + self.db[n] * w[n]),
-            ga: std::array::from_fn(|n| s0.ga[n] + dot(&self.dg[n])),
+        let mut s = *s0;
+        for n in 0..3 {
+            let (a, g) = (&self.da[n], &self.dg[n]);
+            s.al[n] += a[0] * w[0] + a[1] * w[1] + a[2] * w[2] + a[3] * w[3];
+            s.be[n] += self.db[n] * w[n];
+            s.ga[n] += g[0] * w[0] + g[1] * w[1] + g[2] * w[2] + g[3] * w[3];
         }
+        s
     }
 
     /// `x => w = E x`.
@@ -514,7 +526,7 @@ impl Loop {
         // K₀ = I − E G₀B: column k of G₀B is a 6-vector; E maps it to a 4-vector.
         let mut k0 = [[0.0; 4]; 4];
         for k in 0..4 {
-            let col: V6 = std::array::from_fn(|i| gb0[i][k]);
+            let col = [gb0[0][k], gb0[1][k], gb0[2][k], gb0[3][k], gb0[4][k], gb0[5][k]];
             let e = self.e_times(&col);
             for i in 0..4 {
                 k0[i][k] = -e[i];
@@ -522,7 +534,7 @@ impl Loop {
             k0[k][k] += 1.0;
         }
         let lu = Lu::new(k0)?;
-        let mut f: V6 = std::array::from_fn(|i| x[i] - g[i]);
+        let mut f = sub6(&x, &g);
         let mut fn_prev = f64::INFINITY;
         for k in 0..=CHORD_MAX_ITER {
             if amax6(&f) <= FP_TOL * amax6(&x).max(1.0) {
@@ -543,7 +555,7 @@ impl Loop {
             }
             s = self.s_of_x(&x);
             g = self.norms(&s);
-            f = std::array::from_fn(|i| x[i] - g[i]);
+            f = sub6(&x, &g);
         }
         None
     }

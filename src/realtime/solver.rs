@@ -843,7 +843,10 @@ impl<const N: usize> Lu<N> {
 
     /// `b => A⁻¹ b` by forward and back substitution.
     pub(super) fn solve(&self, b: &[f64; N]) -> [f64; N] {
-        let mut x: [f64; N] = std::array::from_fn(|i| b[self.perm[i]]);
+        let mut x = [0.0; N];
+        for (xi, &pi) in x.iter_mut().zip(&self.perm) {
+            *xi = b[pi];
+        }
         for i in 1..N {
             let mut v = x[i];
             for j in 0..i {
