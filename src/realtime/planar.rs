@@ -277,7 +277,11 @@ impl Planar {
             Some((inv, cond)) if cond <= BLOCK_COND_MAX => smp.qinv = inv,
             _ => return None,
         }
-        let be = [-c0[0] / smp.rho[0], -c0[1] / smp.rho[1], -c0[2] / smp.rho[2]];
+        let be = [
+            -c0[0] / smp.rho[0],
+            -c0[1] / smp.rho[1],
+            -c0[2] / smp.rho[2],
+        ];
         let rin = V3::new(fp.x, fp.z, mp.y * il);
         let rout = V3::new(fp.y, mp.x * il, mp.z * il);
         smp.ideal = self.block_solve(smp, be, rin, rout);
@@ -526,14 +530,27 @@ impl Loop {
         // K₀ = I − E G₀B: column k of G₀B is a 6-vector; E maps it to a 4-vector.
         let mut k0 = [[0.0; 4]; 4];
         for k in 0..4 {
-            let col = [gb0[0][k], gb0[1][k], gb0[2][k], gb0[3][k], gb0[4][k], gb0[5][k]];
+            let col = [
+                gb0[0][k], gb0[1][k], gb0[2][k], gb0[3][k], gb0[4][k], gb0[5][k],
+            ];
             let e = self.e_times(&col);
             for i in 0..4 {
                 k0[i][k] = -e[i];
             }
             k0[k][k] += 1.0;
         }
+        // K₀⁻¹ explicitly (four LU solves, once): each step is then two short products with no
+        // division on the iteration's critical path.
         let lu = Lu::new(k0)?;
+        let mut kinv = [[0.0; 4]; 4];
+        for c in 0..4 {
+            let mut e = [0.0; 4];
+            e[c] = 1.0;
+            let col = lu.solve(&e);
+            for i in 0..4 {
+                kinv[i][c] = col[i];
+            }
+        }
         let mut f = sub6(&x, &g);
         let mut fn_prev = f64::INFINITY;
         for k in 0..=CHORD_MAX_ITER {
@@ -548,7 +565,8 @@ impl Loop {
                 return None;
             }
             fn_prev = fnorm;
-            let y = lu.solve(&self.e_times(&f));
+            let ef = self.e_times(&f);
+            let y = kinv.map(|r| r[0] * ef[0] + r[1] * ef[1] + r[2] * ef[2] + r[3] * ef[3]);
             for (i, xi) in x.iter_mut().enumerate() {
                 let r = &gb0[i];
                 *xi -= f[i] + r[0] * y[0] + r[1] * y[1] + r[2] * y[2] + r[3] * y[3];
