@@ -1,6 +1,7 @@
 //! The real-time per-sample call allocates nothing on the heap (issue 4): a counting global
 //! allocator counts allocations made on this thread while `Solver::solve` runs, over a whole
-//! trajectory with coupled friction and reactions, the one-pass coupling, error samples
+//! trajectory with coupled friction and reactions (planar fast path), the same without
+//! reactions, a robot that only the general path serves, the one-pass coupling, error samples
 //! (singular robot, non-finite input) and the hard samples of the near-singular robot (fallback
 //! to the reference continuation, jamming).
 
@@ -101,6 +102,12 @@ fn solve_allocates_nothing() {
     let mut one = robot.clone();
     one.friction.coupling = Coupling::OnePass;
     run(&Solver::new(&one), &sts);
+    // Legs planar only to the config tolerance: the general path on every sample.
+    let mut tilted = robot.clone();
+    tilted.geometry.platform_joints[2].y += 1e-7;
+    let gen = Solver::with_options(&tilted, all);
+    assert!(!gen.has_fast_path());
+    run(&gen, &sts);
     // Singular robot (every sample an error) and bad input.
     let sing = preset("zhang2018").unwrap();
     run(&Solver::new(&sing), &states(&sing, 101));
@@ -111,7 +118,7 @@ fn solve_allocates_nothing() {
     let near = preset("zhang2018-near-singular").unwrap();
     run(&Solver::with_options(&near, all), &states(&near, 101));
     run(&Solver::new(&near), &states(&near, 101));
-    assert!(ok > 8000 && err > 100, "ok {ok}, err {err}");
+    assert!(ok > 10000 && err > 100, "ok {ok}, err {err}");
     // The reference inverse kinematics (used by the dense path) is fixed-size too.
     let n = count(|| {
         for s in &sts {

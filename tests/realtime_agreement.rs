@@ -7,7 +7,10 @@
 //! (condition ≤ 1e4, non-dimensionalised as in newton_euler.rs) and dense loop gain ≤ 0.9.
 //! Relative error: ‖a − b‖∞ ≤ 1e-10 · max(1, ‖b‖∞) per quantity (τ_ideal, τ, the nine normals,
 //! the 42 reactions together). τ_ideal, τ and the normals are checked for both real-time paths:
-//! the planar fast path (reactions off) and the general path (reactions on).
+//! the controller's call (reactions off) and the full call (reactions on); on these robots
+//! both take the planar fast path. The general path is checked against dense on a robot
+//! whose legs are planar only to the config tolerance (and against the fast path to 1e-12 in
+//! `src/realtime/planar.rs`).
 
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
@@ -210,7 +213,13 @@ fn robot_planar_only_to_the_config_tolerance_uses_the_general_path() {
     // legs are not exactly planar, the fast path is off and the general path agrees with dense.
     let mut robot = preset("zhang2018-regular").unwrap();
     robot.geometry.platform_joints[2].y += 1e-7;
-    let sv = Solver::new(&robot);
+    let sv = Solver::with_options(
+        &robot,
+        Options {
+            friction: true,
+            reactions: true,
+        },
+    );
     assert!(!sv.has_fast_path());
     let mut out = Output::default();
     for i in 0..10 {
@@ -221,6 +230,8 @@ fn robot_planar_only_to_the_config_tolerance_uses_the_general_path() {
         assert!(rel(out.tau_ideal.as_slice(), d.ideal.drive().as_slice()) <= TOL);
         assert!(rel(out.tau.as_slice(), df.reactions.drive().as_slice()) <= TOL);
         assert!(rel(&out.normals.to_array(), &df.normals.to_array()) <= TOL);
+        assert!(rel(&flat(&out.reactions), &flat(&df.reactions)) <= TOL);
+        assert!(rel(&flat(&out.reactions_ideal), &flat(&d.ideal)) <= TOL);
     }
 }
 

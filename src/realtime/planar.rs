@@ -34,8 +34,10 @@
 //! [`PLANAR_TOL`]) — is handed to the general structured path in `solver.rs`, which gives the
 //! result or the error exactly as before.
 
-use super::solver::{amax6, gain_bound, inverse3, norm6, Lu, BLOCK_COND_MAX, CHORD_MAX_ITER};
-use crate::dynamics::newton_euler::Normals;
+use super::solver::{
+    amax6, gain_bound, inverse3, norm6, Lu, Options, Output, Status, BLOCK_COND_MAX, CHORD_MAX_ITER,
+};
+use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
 use crate::friction::coupled::FP_TOL;
 use crate::friction::FrictionLoads;
 use crate::kinematics::State;
@@ -73,6 +75,9 @@ pub(super) struct Planar {
     m: f64,
     /// I_b,yy + I_r,yy, kg·m².
     i_leg: f64,
+    /// I_b e_y and I_r e_y in the leg frame, kg·m² (for the reactions' full moments).
+    ib_y: V3,
+    ir_y: V3,
     /// Gravity, m/s².
     g: V3,
     /// Load force and moment on the platform at O2, N and N·m.
@@ -119,6 +124,8 @@ impl Planar {
             p: robot.base.com_offset,
             m: robot.rod.com_offset,
             i_leg: robot.base.inertia[(1, 1)] + robot.rod.inertia[(1, 1)],
+            ib_y: col_y(&robot.base.inertia),
+            ir_y: col_y(&robot.rod.inertia),
             g: robot.gravity,
             load_f: robot.load.force,
             load_m: robot.load.moment,
@@ -145,13 +152,16 @@ struct Sample {
     rho: [f64; 3],
     /// q̇_n, m/s.
     qd: [f64; 3],
-    /// ω_leg,n and ω_platform about ŷ, rad/s.
+    /// ω_leg,n and ω_platform about ŷ, rad/s; α_leg,n about ŷ, rad/s².
     w_leg: [f64; 3],
+    al_leg: [f64; 3],
     w_p: f64,
     /// Rod force f_r,n = m_r (a − g) in (u, a, ŷ), N.
     fr_u: [f64; 3],
     fr_a: [f64; 3],
     fr_y: [f64; 3],
+    /// Base force f_b,n = m_b (a − g) in (u, a, ŷ), N (reactions only).
+    fb: [[f64; 3]; 3],
     /// h_n = f_r + f_b in (u, a), N (F_R = F_S + h).
     h_u: [f64; 3],
     h_a: [f64; 3],
@@ -255,6 +265,8 @@ impl Planar {
             smp.fr_u[n] = fr_u;
             smp.fr_a[n] = fr_a;
             smp.fr_y[n] = -self.m_r * g.y;
+            smp.al_leg[n] = alpha_l;
+            smp.fb[n] = [fb_u, fb_a, -self.m_b * g.y];
             smp.h_u[n] = fr_u + fb_u;
             smp.h_a[n] = fr_a + fb_a;
             // Lever of the ball about the platform COM, in-plane: r − rc.
@@ -579,11 +591,57 @@ impl Loop {
     }
 }
 
+/// `(u, v) => u × v` for an in-plane u = (u_x, 0, u_z).
+#[inline(always)]
+fn ucross(u: &[f64; 2], v: &V3) -> V3 {
+    V3::new(-u[1] * v.y, u[1] * v.x - u[0] * v.z, u[0] * v.y)
+}
+
 impl Planar {
-    /// `(X, Ẋ, Ẍ, friction?) => out`, or `None` when the general path must decide (module
-    /// comment). Writes τ_ideal, τ, normals, loads, iterations, status and the loop-gain bound;
-    /// never the reactions.
-    pub(super) fn solve(&self, st: &State, friction: bool, out: &mut super::Output) -> Option<()> {
+    /// `(sample, s = (α, β, γ), friction loads) => all 42 reactions` (MODEL §6 layout, as
+    /// `Frame::reactions` of the general path), per leg with u3 = (u_x, 0, u_z), a3 = ŷ × u3:
+    /// F_S = α u3 + β a3 + γ ŷ; F_P = F_S + f_r − f_P u3, τ = α + f_r,u − f_P,
+    /// lateral = F_P − τ u3; F_R = F_S + f_r + f_b; M_P = m_r + T_S + m u3 × F_S;
+    /// M_R = m_b − T_R ŷ + p u3 × F_R + M_P + (ρ − m − p) u3 × F_P with its ŷ part dropped, where
+    /// m_b, m_r are the Euler moments α_leg R(I e_y) + ω_leg² ŷ × R(I e_y) (R = R_y(π/2 − φ)).
+    fn reactions(&self, smp: &Sample, s: &Abc, fl: &FrictionLoads) -> Reactions {
+        let mut r = Reactions::default();
+        for (n, leg) in r.legs.iter_mut().enumerate() {
+            let u = &smp.u[n];
+            let u3 = V3::new(u[0], 0.0, u[1]);
+            let a3 = V3::new(u[1], 0.0, -u[0]);
+            let basis = |c: &[f64; 3]| c[0] * u3 + c[1] * a3 + V3::new(0.0, c[2], 0.0);
+            let fs = basis(&[s.al[n], s.be[n], s.ga[n]]);
+            let fr = basis(&[smp.fr_u[n], smp.fr_a[n], smp.fr_y[n]]);
+            let fpv = fs + fr - fl.prismatic[n] * u3;
+            let tau = s.al[n] + smp.fr_u[n] - fl.prismatic[n];
+            let frv = fs + fr + basis(&smp.fb[n]);
+            // Leg rotation R_y(π/2 − φ) with cos φ = u_x, sin φ = u_z.
+            let rl = |v: &V3| V3::new(u[1] * v.x + u[0] * v.z, v.y, -u[0] * v.x + u[1] * v.z);
+            let (al, w) = (smp.al_leg[n], smp.w_leg[n]);
+            let mr = euler_y(al, w, &rl(&self.ir_y)) + fl.spherical[n];
+            let mut mb = euler_y(al, w, &rl(&self.ib_y));
+            mb.y -= fl.revolute[n];
+            let mpm = mr + self.m * ucross(u, &fs);
+            let lever = smp.rho[n] - self.m - self.p;
+            let mut mrv = mb + self.p * ucross(u, &frv) + mpm + lever * ucross(u, &fpv);
+            mrv.y = 0.0;
+            *leg = LegReactions {
+                revolute_force: frv,
+                revolute_moment: mrv,
+                prismatic_force: fpv - tau * u3,
+                drive: tau,
+                prismatic_moment: mpm,
+                ball_force: fs,
+            };
+        }
+        r
+    }
+
+    /// `(X, Ẋ, Ẍ, options) => out`, or `None` when the general path must decide (module
+    /// comment). Writes τ_ideal, τ, normals, loads, iterations, status, the loop-gain bound and,
+    /// when asked, the reactions.
+    pub(super) fn solve(&self, st: &State, opt: &Options, out: &mut Output) -> Option<()> {
         let mut smp = Sample::default();
         self.sample(st, &mut smp)?;
         let ideal = &smp.ideal;
@@ -591,14 +649,19 @@ impl Planar {
         if !tau_ideal.iter().all(|v| v.is_finite()) {
             return None;
         }
-        if !friction {
+        let zero = FrictionLoads::zero();
+        if !opt.friction {
             out.tau_ideal = tau_ideal;
             out.tau = tau_ideal;
             out.normals = Normals::default();
-            out.loads = FrictionLoads::zero();
+            out.loads = zero;
             out.iterations = 0;
-            out.status = super::Status::Frictionless;
+            out.status = Status::Frictionless;
             out.loop_gain_bound = 0.0;
+            if opt.reactions {
+                out.reactions_ideal = self.reactions(&smp, ideal, &zero);
+                out.reactions = out.reactions_ideal;
+            }
             return Some(());
         }
         let law = Law::new(self, &smp);
@@ -611,7 +674,7 @@ impl Planar {
                 if !(b < 1.0) {
                     return None;
                 }
-                (x, s, k, super::Status::Newton, b, s)
+                (x, s, k, Status::Newton, b, s)
             }
             Coupling::OnePass => {
                 // Normals from the frictionless solve (no viscous loads), as the paper.
@@ -619,7 +682,7 @@ impl Planar {
                 let s = lp.s_of_x(&x);
                 let g = lp.norms(&s);
                 let b = gain_bound(&lp.map_jacobian(&lp.grad_b(&s, &g)), &x);
-                (x, *ideal, 0, super::Status::OnePass, b, s)
+                (x, *ideal, 0, Status::OnePass, b, s)
             }
         };
         // N_P = |lateral prismatic force| = |(β + f_r,a, γ + f_r,y)|; prismatic friction changes
@@ -648,13 +711,17 @@ impl Planar {
         out.iterations = iterations;
         out.status = status;
         out.loop_gain_bound = bound;
+        if opt.reactions {
+            out.reactions_ideal = self.reactions(&smp, ideal, &zero);
+            out.reactions = self.reactions(&smp, &s, &loads);
+        }
         Some(())
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::super::{Options, Output, Solver, Status};
+    use super::super::Solver;
     use super::*;
     use crate::friction::model::{FrictionLaw, JointVelocities};
     use crate::model::presets::preset;
@@ -687,37 +754,49 @@ mod tests {
             / scale
     }
 
-    /// The planar path (reactions off) against the general path (reactions on) of the same
-    /// solver: τ_ideal, τ, normals, loads to 1e-12 relative; status, iterations, bound.
+    fn flat(r: &Reactions) -> Vec<f64> {
+        let mut v = Vec::new();
+        for l in &r.legs {
+            for x in [
+                l.revolute_force,
+                l.revolute_moment,
+                l.prismatic_force,
+                l.prismatic_moment,
+                l.ball_force,
+            ] {
+                v.extend_from_slice(x.as_slice());
+            }
+            v.push(l.drive);
+        }
+        v
+    }
+
+    /// The planar path against the general path of the same solver (reactions on): τ_ideal, τ,
+    /// normals, loads and both sets of 42 reactions to 1e-12 relative; same status, iterations
+    /// and bound. Returns how many samples the fast path served itself.
     fn compare(robot: &Robot, coupling: Coupling) -> usize {
         let mut robot = robot.clone();
         robot.friction.coupling = coupling;
-        let fast = Solver::new(&robot);
-        assert!(fast.planar.is_some());
-        let gen = Solver::with_options(
+        let sv = Solver::with_options(
             &robot,
             Options {
                 friction: true,
                 reactions: true,
             },
         );
+        assert!(sv.planar.is_some());
         let (mut a, mut b) = (Output::default(), Output::default());
         let mut fast_hits = 0;
         for st in states(300) {
-            let ra = fast.solve(&st, &mut a);
-            let rb = gen.solve(&st, &mut b);
+            let ra = sv.solve(&st, &mut a);
+            let rb = sv.solve_general(&st, &mut b);
             assert_eq!(ra.is_ok(), rb.is_ok(), "{ra:?} {rb:?}");
             if ra.is_err() {
                 continue;
             }
             let tol = 1e-12;
             assert!(rel(a.tau_ideal.as_slice(), b.tau_ideal.as_slice()) < tol);
-            assert!(
-                rel(a.tau.as_slice(), b.tau.as_slice()) < tol,
-                "{} {}",
-                a.tau,
-                b.tau
-            );
+            assert!(rel(a.tau.as_slice(), b.tau.as_slice()) < tol);
             assert!(rel(&a.normals.to_array(), &b.normals.to_array()) < tol);
             let fl = |l: &FrictionLoads| {
                 let mut v = vec![];
@@ -728,18 +807,15 @@ mod tests {
                 v
             };
             assert!(rel(&fl(&a.loads), &fl(&b.loads)) < tol);
+            assert!(rel(&flat(&a.reactions), &flat(&b.reactions)) < tol);
+            assert!(rel(&flat(&a.reactions_ideal), &flat(&b.reactions_ideal)) < tol);
             assert_eq!(a.status, b.status);
             assert_eq!(a.iterations, b.iterations);
             assert!((a.loop_gain_bound - b.loop_gain_bound).abs() < 1e-9);
             // Whether the fast path served the sample: recompute it alone.
             let mut c = Output::default();
-            if fast
-                .planar
-                .as_ref()
-                .unwrap()
-                .solve(&st, true, &mut c)
-                .is_some()
-            {
+            let pl = sv.planar.as_ref().unwrap();
+            if pl.solve(&st, &sv.options(), &mut c).is_some() {
                 fast_hits += 1;
                 assert_eq!(c, a);
             }
@@ -779,8 +855,8 @@ mod tests {
             crate::trajectory::samples(&sp)[(t * 10.0) as usize].state
         };
         let mut out = Output::default();
-        assert!(pl.solve(&st(0.0), true, &mut out).is_none());
-        assert!(pl.solve(&st(0.5), true, &mut out).is_none());
+        assert!(pl.solve(&st(0.0), &Options::default(), &mut out).is_none());
+        assert!(pl.solve(&st(0.5), &Options::default(), &mut out).is_none());
         assert_eq!(out, Output::default());
         // Legs planar only to the config tolerance: no fast path.
         let mut r = preset("zhang2018-regular").unwrap();
@@ -789,14 +865,8 @@ mod tests {
         // The paper's robot is singular at every sample: handed over.
         let sing = preset("zhang2018").unwrap();
         let ps = Solver::new(&sing).planar.unwrap();
-        assert!(ps
-            .solve(
-                &State::at_rest(crate::Pose::new(0.0, 0.505, 1.0)),
-                true,
-                &mut out
-            )
-            .is_none());
-        let _ = Status::Newton;
+        let rest = State::at_rest(crate::Pose::new(0.0, 0.505, 1.0));
+        assert!(ps.solve(&rest, &Options::default(), &mut out).is_none());
     }
 
     #[test]

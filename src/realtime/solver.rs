@@ -1011,19 +1011,19 @@ impl Solver {
         if !(fin(&state.pos) && fin(&state.vel) && fin(&state.acc)) {
             return Err(RtError::NonFinite);
         }
-        // The planar fast path (planar.rs) serves τ, normals and loads; it hands everything
-        // else (reactions, hard or singular samples, non-planar robots) to the general path.
-        if let (Some(pl), false) = (&self.planar, self.options.reactions) {
-            if pl.solve(state, self.options.friction, out).is_some() {
+        // The planar fast path (planar.rs) serves the regular samples of planar robots; it
+        // hands everything else (hard or singular samples, non-planar robots) to the general path.
+        if let Some(pl) = &self.planar {
+            if pl.solve(state, &self.options, out).is_some() {
                 return Ok(());
             }
         }
         self.solve_general(state, out)
     }
 
-    /// The general structured path of [`Solver::solve`] (module comment): any planar-axis robot,
-    /// the reactions, the spectral and reference fallbacks, and every error.
-    fn solve_general(&self, state: &State, out: &mut Output) -> Result<(), RtError> {
+    /// The general structured path of [`Solver::solve`] (module comment): any robot with ŷ
+    /// revolute axes, the spectral and reference fallbacks, and every error.
+    pub(super) fn solve_general(&self, state: &State, out: &mut Output) -> Result<(), RtError> {
         let fin = |v: &V3| v.iter().all(|a| a.is_finite());
         let mut kin = Lean::default();
         lean_kinematics_into(&self.robot, state, &mut kin);
