@@ -1,6 +1,6 @@
 //! Per-sample inverse dynamics over a paper-like trajectory (the `zhang2018-regular` preset's
 //! trajectory (29) at θ = 65°, 1001 samples): real-time frictionless, real-time coupled
-//! friction, dense reference (42 × 42 SVD, coupled), Lagrange automatic differentiation
+//! friction (reactions off), real-time coupled friction with all 42 reactions, dense reference (42 × 42 SVD, coupled), Lagrange automatic differentiation
 //! (frictionless). Each benchmark iteration is one pass over all samples; divide by 1001 for
 //! the per-sample time. `cargo bench --bench realtime`.
 
@@ -48,6 +48,25 @@ fn realtime_ideal(b: divan::Bencher) {
 fn realtime_coupled(b: divan::Bencher) {
     let (robot, states) = setup();
     let sv = Solver::new(&robot);
+    let mut out = Output::default();
+    b.counter(divan::counter::ItemsCount::new(states.len()))
+        .bench_local(|| {
+            for s in &states {
+                let _ = black_box(sv.solve(black_box(s), &mut out));
+            }
+        });
+}
+
+#[divan::bench]
+fn realtime_coupled_reactions(b: divan::Bencher) {
+    let (robot, states) = setup();
+    let sv = Solver::with_options(
+        &robot,
+        Options {
+            friction: true,
+            reactions: true,
+        },
+    );
     let mut out = Output::default();
     b.counter(divan::counter::ItemsCount::new(states.len()))
         .bench_local(|| {

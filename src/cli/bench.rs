@@ -56,6 +56,7 @@ pub fn to_table(name: &str, r: &BenchReport) -> String {
     for (what, v) in [
         ("real-time, frictionless (ideal_ns)", r.ideal_ns),
         ("real-time, coupled friction (friction_ns)", r.friction_ns),
+        ("real-time, coupled friction + 42 reactions", r.reactions_ns),
         ("dense 42x42 SVD, coupled (dense_ns)", r.dense_ns),
         ("Lagrange AD, frictionless (lagrange_ns)", r.lagrange_ns),
     ] {

@@ -1,6 +1,10 @@
 //! Timing harness behind `rps3 bench` (issue 4): `(robot, settings) => median ns per sample`
 //! of four per-sample paths over the robot's trajectory, and a rayon batch throughput.
 //!
+//! `ideal_ns` times `Options { friction: false, reactions: false }`, `friction_ns` the
+//! controller's call `Options::default()` (coupled friction, reactions off), `reactions_ns`
+//! friction plus all 42 reactions.
+//!
 //! Method: the trajectory's samples (t_i, X_i, Ẋ_i, Ẍ_i) are evaluated in one pass per round;
 //! a round's time divided by the sample count is one per-sample figure; the reported value is
 //! the median over rounds (at least [`BenchSettings::min_rounds`], more until the time budget of
@@ -46,8 +50,12 @@ impl Default for BenchSettings {
 pub struct BenchReport {
     /// Real-time path, frictionless (τ_ideal only): median ns per sample.
     pub ideal_ns: f64,
-    /// Real-time path, friction with the configured coupling: median ns per sample.
+    /// Real-time path, friction with the configured coupling, reactions off (the controller's
+    /// call): median ns per sample.
     pub friction_ns: f64,
+    /// Real-time path, friction with the configured coupling and all 42 reactions (both sets):
+    /// median ns per sample (table only, not a JSON key).
+    pub reactions_ns: f64,
     /// Dense reference path (42 × 42 SVD, coupled friction): median ns per sample.
     pub dense_ns: f64,
     /// Lagrange automatic-differentiation path, frictionless: median ns per sample.
@@ -125,6 +133,13 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
         },
     );
     let fric = Solver::new(robot);
+    let full = Solver::with_options(
+        robot,
+        Options {
+            friction: true,
+            reactions: true,
+        },
+    );
     let mut out = Output::default();
     let mut failed = 0;
     let mut iters = 0usize;
@@ -148,6 +163,16 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
         || {
             for s in &states {
                 let _ = black_box(fric.solve(black_box(s), &mut out));
+            }
+            black_box(&out);
+        },
+        ns,
+        st,
+    );
+    let reactions_ns = time_pass(
+        || {
+            for s in &states {
+                let _ = black_box(full.solve(black_box(s), &mut out));
             }
             black_box(&out);
         },
@@ -199,6 +224,7 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
     Ok(BenchReport {
         ideal_ns,
         friction_ns,
+        reactions_ns,
         dense_ns,
         lagrange_ns,
         batch_samples_per_s: nb as f64 / tn,
@@ -235,6 +261,7 @@ mod tests {
         for v in [
             r.ideal_ns,
             r.friction_ns,
+            r.reactions_ns,
             r.dense_ns,
             r.lagrange_ns,
             r.batch_samples_per_s,

@@ -1,5 +1,9 @@
 //! The structured real-time solve (MODEL §6, §7): `(X, Ẋ, Ẍ) => τ_ideal, τ, normals, reactions`.
 //!
+//! [`Solver::solve`] first tries the planar fast path ([`super::planar`], same equations
+//! specialised to rotations about ŷ); this file is the general path it hands hard, singular and
+//! non-planar samples to, and the public types.
+//!
 //! # Elimination (MODEL §6, unknown layout of [`crate::dynamics::newton_euler`])
 //!
 //! Per leg n, with the body right-hand sides (inertial minus gravity, friction moved to the
