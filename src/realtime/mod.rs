@@ -13,7 +13,7 @@
 //!   4 × 4 matrix. Agrees with the general path to 1e-12.
 //! - [`kin`]: lean kinematics for the general path.
 //! - [`batch`]: a rayon batch over many samples.
-//! - [`bench`]: the timing harness behind `rps3 bench` (median ns per sample).
+//! - [`mod@bench`]: the timing harness behind `rps3 bench` (median ns per sample).
 
 pub mod batch;
 pub mod bench;
