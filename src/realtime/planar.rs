@@ -870,6 +870,33 @@ mod tests {
     }
 
     #[test]
+    fn fast_path_serves_the_whole_bench_trajectory() {
+        // `rps3 bench` times this trajectory: every sample must be a fast-path sample.
+        let served = |name: &str| {
+            let robot = preset(name).unwrap();
+            let sv = Solver::new(&robot);
+            let pl = sv.planar.as_ref().unwrap();
+            let samples = crate::trajectory::samples(robot.trajectory.as_ref().unwrap());
+            let mut out = Output::default();
+            let hits = samples
+                .iter()
+                .filter(|s| pl.solve(&s.state, &sv.options(), &mut out).is_some())
+                .count();
+            eprintln!(
+                "{name}: fast path served {hits} of {} samples",
+                samples.len()
+            );
+            (hits, samples.len())
+        };
+        let (hits, n) = served("zhang2018-regular");
+        assert_eq!(hits, n);
+        // The near-singular robot's samples need the exact spectral radius (bound ≥ 1) or the
+        // continuation: all handed over.
+        let (hits, n) = served("zhang2018-near-singular");
+        assert!(hits < n);
+    }
+
+    #[test]
     fn planar_law_equals_the_general_law() {
         let robot = preset("zhang2018-regular").unwrap();
         let pl = Solver::new(&robot).planar.unwrap();
