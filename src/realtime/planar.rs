@@ -453,7 +453,7 @@ impl Loop {
         s
     }
 
-    /// `x => w = E x`.
+    /// `x => w = E x` (also E f for a residual f).
     #[inline(always)]
     fn w_of_x(&self, x: &V6) -> [f64; 4] {
         let ts = [self.k_s[0] * x[3], self.k_s[1] * x[4], self.k_s[2] * x[5]];
@@ -523,12 +523,6 @@ impl Loop {
         m
     }
 
-    /// `(G B, f) => E f` (4-vector).
-    #[inline(always)]
-    fn e_times(&self, f: &V6) -> [f64; 4] {
-        self.w_of_x(f)
-    }
-
     /// Chord iteration on F(x) = x − g(s(x)) from x₀ = g(s_v), as the general path's `chord`:
     /// J₀ = I − G₀BE at x₀, applied as J₀⁻¹f = f + G₀B K₀⁻¹ E f with K₀ = I₄ − E G₀ B (Woodbury);
     /// stop at ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞), give up when ‖F‖₂ fails to halve or after
@@ -545,7 +539,7 @@ impl Loop {
             let col = [
                 gb0[0][k], gb0[1][k], gb0[2][k], gb0[3][k], gb0[4][k], gb0[5][k],
             ];
-            let e = self.e_times(&col);
+            let e = self.w_of_x(&col);
             for i in 0..4 {
                 k0[i][k] = -e[i];
             }
@@ -577,8 +571,11 @@ impl Loop {
                 return None;
             }
             fn_prev = fnorm;
-            let ef = self.e_times(&f);
-            let y = kinv.map(|r| r[0] * ef[0] + r[1] * ef[1] + r[2] * ef[2] + r[3] * ef[3]);
+            let ef = self.w_of_x(&f);
+            let mut y = [0.0; 4];
+            for (yi, r) in y.iter_mut().zip(&kinv) {
+                *yi = r[0] * ef[0] + r[1] * ef[1] + r[2] * ef[2] + r[3] * ef[3];
+            }
             for (i, xi) in x.iter_mut().enumerate() {
                 let r = &gb0[i];
                 *xi -= f[i] + r[0] * y[0] + r[1] * y[1] + r[2] * y[2] + r[3] * y[3];
