@@ -9,10 +9,13 @@
 //! a round's time divided by the sample count is one per-sample figure; the reported value is
 //! the median over rounds (at least [`BenchSettings::min_rounds`], more until the time budget of
 //! that path is used). Results go through `std::hint::black_box`. The batch solves
-//! `batch_samples` states (the trajectory repeated) once on a one-thread pool and once on all
-//! cores, best of two runs each; `batch_speedup` is the ratio of the two throughputs.
+//! `batch_samples` states (the trajectory repeated) on a one-thread pool and on all cores,
+//! interleaved, best of [`BATCH_RUNS`] runs each; `batch_speedup` is the ratio of the two throughputs.
 
 use super::batch::{solve_batch, BatchOutput};
+
+/// Timed runs of each side (one thread, all cores) of the batch measurement; the best counts.
+pub const BATCH_RUNS: usize = 4;
 use super::solver::{Options, Output, Solver};
 use crate::dynamics::lagrange::drive_forces;
 use crate::dynamics::solve::solve_sample;
@@ -207,20 +210,21 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
         .build()
         .map_err(|e| Error::Infeasible(format!("cannot build a one-thread pool: {e}")))?;
     let threads = rayon::current_num_threads();
-    let best = |pool: Option<&rayon::ThreadPool>, out: &mut [BatchOutput]| {
-        let mut t = f64::INFINITY;
-        for _ in 0..2 {
-            let t0 = Instant::now();
-            match pool {
-                Some(p) => p.install(|| black_box(solve_batch(&fric, &batch, out))),
-                None => black_box(solve_batch(&fric, &batch, out)),
-            };
-            t = t.min(t0.elapsed().as_secs_f64());
-        }
-        t
+    let run = |pool: Option<&rayon::ThreadPool>, out: &mut [BatchOutput]| {
+        let t0 = Instant::now();
+        match pool {
+            Some(p) => p.install(|| black_box(solve_batch(&fric, &batch, out))),
+            None => black_box(solve_batch(&fric, &batch, out)),
+        };
+        t0.elapsed().as_secs_f64()
     };
-    let t1 = best(Some(&one), &mut bout);
-    let tn = best(None, &mut bout);
+    // One-thread and all-core runs interleaved, best of BATCH_RUNS each, so that a burst of
+    // noise from the host (2 vCPUs under KVM here) hits both sides alike.
+    let (mut t1, mut tn) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..BATCH_RUNS {
+        t1 = t1.min(run(Some(&one), &mut bout));
+        tn = tn.min(run(None, &mut bout));
+    }
     Ok(BenchReport {
         ideal_ns,
         friction_ns,
