@@ -10,7 +10,7 @@ use crate::dynamics::lagrange;
 use crate::dynamics::newton_euler::joint_name;
 use crate::dynamics::solve::{solve_sample, SampleError, SampleSolution};
 use crate::friction::coupled::Failure;
-use crate::kinematics::State;
+use crate::kinematics::{ReachError, State};
 use crate::model::Robot;
 use crate::trajectory;
 use nalgebra::Vector3;
@@ -35,8 +35,8 @@ impl Status {
             Status::Ok => "ok",
             Status::Friction(Failure::NoFixedPoint { .. }) => "no_fixed_point",
             Status::Friction(Failure::NotFound { .. }) => "not_found",
-            Status::Infeasible(SampleError::LegLength { .. }) => "leg_length",
-            Status::Infeasible(SampleError::Stroke { .. }) => "stroke",
+            Status::Infeasible(SampleError::Reach(ReachError::LegLength { .. })) => "leg_length",
+            Status::Infeasible(SampleError::Reach(ReachError::Stroke { .. })) => "stroke",
             Status::Infeasible(SampleError::Singular(_)) => "singular",
         }
     }

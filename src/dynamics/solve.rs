@@ -13,7 +13,7 @@ use super::newton_euler::{DenseSystem, Normals, Reactions, SystemDiagnostics};
 use crate::friction::coupled::{Failure, FixedPoint, LinearResponse, NormalComponents, Response};
 use crate::friction::model::FrictionLaw;
 use crate::friction::FrictionLoads;
-use crate::kinematics::{inverse_kinematics, Kinematics, State};
+use crate::kinematics::{check_leg, inverse_kinematics, Kinematics, ReachError, State};
 use crate::model::{Coupling, Robot};
 use std::fmt;
 
@@ -22,22 +22,8 @@ pub use crate::kinematics::MIN_LEG_LENGTH_REL;
 /// Why a sample has no drive forces at all.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SampleError {
-    /// A leg at (or through) zero length: type-I singularity.
-    LegLength {
-        /// Leg index 0..3.
-        leg: usize,
-        /// ρ_n, m.
-        rho: f64,
-    },
-    /// A drive input outside the stroke limits.
-    Stroke {
-        /// Leg index 0..3.
-        leg: usize,
-        /// q_n, m.
-        q: f64,
-        /// The limits, m.
-        limits: [f64; 2],
-    },
+    /// Unreachable: a leg at zero length or outside its stroke (type I).
+    Reach(ReachError),
     /// The reaction system is rank deficient (parallel and/or constraint singularity).
     Singular(SystemDiagnostics),
 }
@@ -45,16 +31,7 @@ pub enum SampleError {
 impl fmt::Display for SampleError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            SampleError::LegLength { leg, rho } => {
-                write!(f, "leg {}: length ρ = {rho:.3e} m: type-I singularity", leg + 1)
-            }
-            SampleError::Stroke { leg, q, limits } => write!(
-                f,
-                "leg {}: drive input q = {q:.6} m outside the stroke [{}, {}] m",
-                leg + 1,
-                limits[0],
-                limits[1]
-            ),
+            SampleError::Reach(e) => write!(f, "{e}"),
             SampleError::Singular(d) => write!(
                 f,
                 "singular reaction system: rank {} of 42 (σ_min/σ_max = {:.2e}), {} self-stress, \
@@ -106,21 +83,10 @@ pub fn normal_components(r: &Reactions) -> NormalComponents {
 }
 
 /// Type-I checks: every ρ_n above `MIN_LEG_LENGTH_REL·L_c` and every q_n inside the stroke.
-pub fn check_reach(robot: &Robot, kin: &Kinematics) -> Result<(), SampleError> {
-    let lc = robot.geometry.characteristic_length();
+pub fn check_reach(robot: &Robot, kin: &Kinematics) -> Result<(), ReachError> {
+    let min_rho = MIN_LEG_LENGTH_REL * robot.geometry.characteristic_length();
     for (n, l) in kin.legs.iter().enumerate() {
-        if !(l.rho > MIN_LEG_LENGTH_REL * lc) {
-            return Err(SampleError::LegLength { leg: n, rho: l.rho });
-        }
-        if let Some(lim) = robot.geometry.stroke {
-            if l.q < lim[0] || l.q > lim[1] {
-                return Err(SampleError::Stroke {
-                    leg: n,
-                    q: l.q,
-                    limits: lim,
-                });
-            }
-        }
+        check_leg(n, l.rho, l.q, min_rho, robot.geometry.stroke)?;
     }
     Ok(())
 }
@@ -154,7 +120,7 @@ pub fn friction_response(
 /// `(robot, state) => sample` on the dense reference path (SVD, rank-revealing).
 pub fn solve_sample(robot: &Robot, state: &State) -> Result<SampleSolution, SampleError> {
     let kin = inverse_kinematics(robot, state);
-    check_reach(robot, &kin)?;
+    check_reach(robot, &kin).map_err(SampleError::Reach)?;
     let sys = DenseSystem::new(robot, &kin);
     if sys.rank() < super::newton_euler::N_UNKNOWNS {
         let b = super::newton_euler::right_hand_side(robot, &kin, &FrictionLoads::zero());

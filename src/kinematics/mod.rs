@@ -12,6 +12,67 @@ use nalgebra::{Matrix3, Vector3};
 /// defined direction u_n (the pose is unreachable). Dimensionless.
 pub const MIN_LEG_LENGTH_REL: f64 = 1e-9;
 
+/// Why a pose is unreachable for a leg (type I): shared by the dense and real-time paths.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ReachError {
+    /// A leg at (or through) zero length, or a non-finite length: type-I singularity.
+    LegLength {
+        /// Leg index 0..3.
+        leg: usize,
+        /// ρ_n, m.
+        rho: f64,
+    },
+    /// A drive input outside the stroke limits.
+    Stroke {
+        /// Leg index 0..3.
+        leg: usize,
+        /// q_n, m.
+        q: f64,
+        /// The limits, m.
+        limits: [f64; 2],
+    },
+}
+
+impl std::fmt::Display for ReachError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ReachError::LegLength { leg, rho } => {
+                write!(
+                    f,
+                    "leg {}: length ρ = {rho:.3e} m: type-I singularity",
+                    leg + 1
+                )
+            }
+            ReachError::Stroke { leg, q, limits } => write!(
+                f,
+                "leg {}: drive input q = {q:.6} m outside the stroke [{}, {}] m",
+                leg + 1,
+                limits[0],
+                limits[1]
+            ),
+        }
+    }
+}
+
+/// `(leg n, ρ_n, q_n) => ok or ReachError`: ρ_n > `min_rho` (m, finite) and q_n inside `stroke`.
+pub fn check_leg(
+    leg: usize,
+    rho: f64,
+    q: f64,
+    min_rho: f64,
+    stroke: Option<[f64; 2]>,
+) -> Result<(), ReachError> {
+    if !(rho > min_rho) || !rho.is_finite() {
+        return Err(ReachError::LegLength { leg, rho });
+    }
+    if let Some(limits) = stroke {
+        if !(q >= limits[0] && q <= limits[1]) {
+            return Err(ReachError::Stroke { leg, q, limits });
+        }
+    }
+    Ok(())
+}
+
 /// Generalised coordinates X = (x, z, θ): O2's x and z in the fixed frame (m) and the angle
 /// of the platform's outer normal from the fixed x axis (rad).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -53,7 +53,7 @@ use crate::friction::coupled::{
 use crate::friction::model::FrictionLaw;
 use crate::friction::model::JointVelocities;
 use crate::friction::FrictionLoads;
-use crate::kinematics::{axis, State};
+use crate::kinematics::{axis, check_leg, ReachError, State};
 use crate::model::{Coupling, Robot};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 use std::fmt;
@@ -144,22 +144,8 @@ pub struct Output {
 pub enum RtError {
     /// A component of X, Ẋ or Ẍ is not finite, or the result was not finite.
     NonFinite,
-    /// A leg at (or through) zero length: type-I singularity.
-    LegLength {
-        /// Leg index 0..3.
-        leg: usize,
-        /// ρ_n, m.
-        rho: f64,
-    },
-    /// A drive input outside the stroke limits.
-    Stroke {
-        /// Leg index 0..3.
-        leg: usize,
-        /// q_n, m.
-        q: f64,
-        /// The limits, m.
-        limits: [f64; 2],
-    },
+    /// Unreachable: a leg at zero length or outside its stroke (type I).
+    Reach(ReachError),
     /// A leg along its revolute axis (|w·a|/ρ below [`MIN_AXIS_LEVER`]).
     LegAlongAxis {
         /// Leg index 0..3.
@@ -184,16 +170,7 @@ impl fmt::Display for RtError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             RtError::NonFinite => write!(f, "non-finite state or result"),
-            RtError::LegLength { leg, rho } => {
-                write!(f, "leg {}: length ρ = {rho:.3e} m: type-I singularity", leg + 1)
-            }
-            RtError::Stroke { leg, q, limits } => write!(
-                f,
-                "leg {}: drive input q = {q:.6} m outside the stroke [{}, {}] m",
-                leg + 1,
-                limits[0],
-                limits[1]
-            ),
+            RtError::Reach(e) => write!(f, "{e}"),
             RtError::LegAlongAxis { leg } => {
                 write!(f, "leg {}: along its revolute axis", leg + 1)
             }
@@ -1032,18 +1009,8 @@ impl Solver {
         let mut kin = Lean::default();
         lean_kinematics_into(&self.robot, state, &mut kin);
         for (n, l) in kin.legs.iter().enumerate() {
-            if !(l.rho > self.min_rho) || !l.rho.is_finite() {
-                return Err(RtError::LegLength { leg: n, rho: l.rho });
-            }
-            if let Some(lim) = self.robot.geometry.stroke {
-                if l.q < lim[0] || l.q > lim[1] {
-                    return Err(RtError::Stroke {
-                        leg: n,
-                        q: l.q,
-                        limits: lim,
-                    });
-                }
-            }
+            check_leg(n, l.rho, l.q, self.min_rho, self.robot.geometry.stroke)
+                .map_err(RtError::Reach)?;
         }
         let fr = Frame::new(self, &kin)?;
         let zero = FrictionLoads::zero();
