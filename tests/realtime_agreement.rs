@@ -14,7 +14,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
-use rps3::dynamics::newton_euler::{right_hand_side, DenseSystem, Reactions};
+use rps3::dynamics::newton_euler::{right_hand_side, DenseSystem};
 use rps3::dynamics::solve::{solve_sample, SampleError};
 use rps3::friction::coupled::{Failure, SUBSTITUTION_MAX_ITER};
 use rps3::friction::FrictionLoads;
@@ -34,36 +34,8 @@ fn rel(a: &[f64], b: &[f64]) -> f64 {
         / scale
 }
 
-fn flat(r: &Reactions) -> Vec<f64> {
-    let mut v = Vec::new();
-    for l in &r.legs {
-        for x in [
-            l.revolute_force,
-            l.revolute_moment,
-            l.prismatic_force,
-            l.prismatic_moment,
-            l.ball_force,
-        ] {
-            v.extend_from_slice(x.as_slice());
-        }
-        v.push(l.drive);
-    }
-    v
-}
-
 fn traj_state(robot: &Robot, t: f64) -> State {
-    let spec = robot.trajectory.as_ref().unwrap();
-    match &spec.source {
-        rps3::model::TrajectorySource::Harmonic { x, z, theta } => {
-            let (a, b, c) = (x.eval(t), z.eval(t), theta.eval(t));
-            State {
-                pos: Vector3::new(a.0, b.0, c.0),
-                vel: Vector3::new(a.1, b.1, c.1),
-                acc: Vector3::new(a.2, b.2, c.2),
-            }
-        }
-        _ => unreachable!(),
-    }
+    rps3::trajectory::state_at(robot, t).expect("harmonic trajectory")
 }
 
 /// Compare both paths at one state; `None` when the state is outside the filter.
@@ -99,8 +71,10 @@ fn compare(robot: &Robot, st: &State) -> Option<(f64, f64, f64, f64)> {
     e_ideal = e_ideal.max(rel(fo.tau_ideal.as_slice(), dense.ideal.drive().as_slice()));
     e_tau = e_tau.max(rel(fo.tau.as_slice(), df.reactions.drive().as_slice()));
     e_n = e_n.max(rel(&fo.normals.to_array(), &df.normals.to_array()));
-    let e_r = rel(&flat(&out.reactions), &flat(&df.reactions))
-        .max(rel(&flat(&out.reactions_ideal), &flat(&dense.ideal)));
+    let e_r = rel(&out.reactions.components(), &df.reactions.components()).max(rel(
+        &out.reactions_ideal.components(),
+        &dense.ideal.components(),
+    ));
     Some((e_ideal, e_tau, e_n, e_r))
 }
 
@@ -230,8 +204,8 @@ fn robot_planar_only_to_the_config_tolerance_uses_the_general_path() {
         assert!(rel(out.tau_ideal.as_slice(), d.ideal.drive().as_slice()) <= TOL);
         assert!(rel(out.tau.as_slice(), df.reactions.drive().as_slice()) <= TOL);
         assert!(rel(&out.normals.to_array(), &df.normals.to_array()) <= TOL);
-        assert!(rel(&flat(&out.reactions), &flat(&df.reactions)) <= TOL);
-        assert!(rel(&flat(&out.reactions_ideal), &flat(&d.ideal)) <= TOL);
+        assert!(rel(&out.reactions.components(), &df.reactions.components()) <= TOL);
+        assert!(rel(&out.reactions_ideal.components(), &d.ideal.components()) <= TOL);
     }
 }
 

@@ -101,6 +101,30 @@ impl Reactions {
         Vector3::from_fn(|n, _| self.legs[n].drive)
     }
 
+    /// All reaction components as one array, per leg: F_R (3), M_R (3, y = 0), the lateral
+    /// prismatic force (3), M_P (3), F_S (3), τ (1); fixed-frame components, SI. For comparing
+    /// two solutions component by component.
+    pub fn components(&self) -> [f64; 48] {
+        let mut v = [0.0; 48];
+        for (n, l) in self.legs.iter().enumerate() {
+            let o = 16 * n;
+            for (k, x) in [
+                l.revolute_force,
+                l.revolute_moment,
+                l.prismatic_force,
+                l.prismatic_moment,
+                l.ball_force,
+            ]
+            .iter()
+            .enumerate()
+            {
+                v[o + 3 * k..o + 3 * k + 3].copy_from_slice(x.as_slice());
+            }
+            v[o + 15] = l.drive;
+        }
+        v
+    }
+
     /// Reactions => normal forces (MODEL §7).
     pub fn normals(&self) -> Normals {
         let y = axis();

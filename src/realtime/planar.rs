@@ -751,23 +751,6 @@ mod tests {
             / scale
     }
 
-    fn flat(r: &Reactions) -> Vec<f64> {
-        let mut v = Vec::new();
-        for l in &r.legs {
-            for x in [
-                l.revolute_force,
-                l.revolute_moment,
-                l.prismatic_force,
-                l.prismatic_moment,
-                l.ball_force,
-            ] {
-                v.extend_from_slice(x.as_slice());
-            }
-            v.push(l.drive);
-        }
-        v
-    }
-
     /// The planar path against the general path of the same solver (reactions on): τ_ideal, τ,
     /// normals, loads and both sets of 42 reactions to 1e-12 relative; same status, iterations
     /// and bound. Returns how many samples the fast path served itself.
@@ -804,8 +787,13 @@ mod tests {
                 v
             };
             assert!(rel(&fl(&a.loads), &fl(&b.loads)) < tol);
-            assert!(rel(&flat(&a.reactions), &flat(&b.reactions)) < tol);
-            assert!(rel(&flat(&a.reactions_ideal), &flat(&b.reactions_ideal)) < tol);
+            assert!(rel(&a.reactions.components(), &b.reactions.components()) < tol);
+            assert!(
+                rel(
+                    &a.reactions_ideal.components(),
+                    &b.reactions_ideal.components()
+                ) < tol
+            );
             assert_eq!(a.status, b.status);
             assert_eq!(a.iterations, b.iterations);
             assert!((a.loop_gain_bound - b.loop_gain_bound).abs() < 1e-9);

@@ -1145,17 +1145,7 @@ mod tests {
     use crate::model::presets::preset;
 
     fn traj_state(robot: &Robot, t: f64) -> State {
-        match &robot.trajectory.as_ref().unwrap().source {
-            crate::model::TrajectorySource::Harmonic { x, z, theta } => {
-                let (a, b, c) = (x.eval(t), z.eval(t), theta.eval(t));
-                State {
-                    pos: V3::new(a.0, b.0, c.0),
-                    vel: V3::new(a.1, b.1, c.1),
-                    acc: V3::new(a.2, b.2, c.2),
-                }
-            }
-            _ => unreachable!(),
-        }
+        crate::trajectory::state_at(robot, t).expect("harmonic trajectory")
     }
 
     #[test]
