@@ -40,7 +40,7 @@ use super::solver::{
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
 use crate::friction::coupled::FP_TOL;
 use crate::friction::FrictionLoads;
-use crate::kinematics::State;
+use crate::kinematics::{check_leg, State};
 use crate::model::{Coupling, Robot, SignModel};
 use nalgebra::{Matrix3, Vector3};
 
@@ -235,15 +235,7 @@ impl Planar {
             ];
             let d = [x[0] + r.x - self.base[n][0], x[1] + r.z - self.base[n][1]];
             let rho = (d[0] * d[0] + d[1] * d[1]).sqrt();
-            if !(rho > self.min_rho) || !rho.is_finite() {
-                return None;
-            }
-            if let Some(lim) = self.stroke {
-                let qn = rho - self.zero_len[n];
-                if qn < lim[0] || qn > lim[1] {
-                    return None;
-                }
-            }
+            check_leg(n, rho, rho - self.zero_len[n], self.min_rho, self.stroke).ok()?;
             let irho = 1.0 / rho;
             let u = [d[0] * irho, d[1] * irho];
             // a = (u_z, −u_x): a·v = u_z v_x − u_x v_z.
@@ -825,6 +817,38 @@ mod tests {
         r.rod.com_offset = 0.2;
         r.gravity = V3::new(0.5, 0.3, -9.7);
         assert!(compare(&r, Coupling::Coupled) > 250);
+    }
+
+    #[test]
+    fn stroke_limits_are_the_general_paths() {
+        // A stroke that cuts the spread of states: the fast path refuses exactly the samples the
+        // general path reports as stroke violations, and serves the others.
+        let mut robot = preset("zhang2018-regular").unwrap();
+        // Upper limit: the median over the samples of the longest leg's q.
+        let mut qmax: Vec<f64> = states(300)
+            .iter()
+            .map(|st| {
+                let k = super::super::kin::lean_kinematics(&robot, st);
+                k.legs.iter().map(|l| l.q).fold(f64::MIN, f64::max)
+            })
+            .collect();
+        qmax.sort_by(f64::total_cmp);
+        robot.geometry.stroke = Some([-1.0, qmax[150]]);
+        let sv = Solver::new(&robot);
+        let pl = sv.planar.as_ref().unwrap();
+        let (mut a, mut b) = (Output::default(), Output::default());
+        let (mut refused, mut served) = (0, 0);
+        for st in states(300) {
+            let general = sv.solve_general(&st, &mut b);
+            let fast = pl.solve(&st, &sv.options(), &mut a).is_some();
+            if matches!(general, Err(super::super::RtError::Reach(_))) {
+                assert!(!fast);
+                refused += 1;
+            } else if fast {
+                served += 1;
+            }
+        }
+        assert!(refused > 50 && served > 50, "{refused} {served}");
     }
 
     #[test]
