@@ -717,45 +717,6 @@ impl Reduced {
     }
 }
 
-/// Solve A x = b in place (Gaussian elimination with partial pivoting), N × N fixed arrays.
-/// Returns false for a zero or non-finite pivot. (A, b) => x in b.
-fn solve_in_place<const N: usize>(a: &mut [[f64; N]; N], b: &mut [f64; N]) -> bool {
-    for k in 0..N {
-        let mut p = k;
-        let mut mx = a[k][k].abs();
-        for (i, row) in a.iter().enumerate().skip(k + 1) {
-            if row[k].abs() > mx {
-                mx = row[k].abs();
-                p = i;
-            }
-        }
-        if !(mx > 0.0 && mx.is_finite()) {
-            return false;
-        }
-        a.swap(k, p);
-        b.swap(k, p);
-        let inv = 1.0 / a[k][k];
-        let pivot_row = a[k];
-        for i in k + 1..N {
-            let f = a[i][k] * inv;
-            if f != 0.0 {
-                for j in k + 1..N {
-                    a[i][j] -= f * pivot_row[j];
-                }
-                b[i] -= f * b[k];
-            }
-        }
-    }
-    for k in (0..N).rev() {
-        let mut v = b[k];
-        for j in k + 1..N {
-            v -= a[k][j] * b[j];
-        }
-        b[k] = v / a[k][k];
-    }
-    b.iter().all(|v| v.is_finite())
-}
-
 pub(super) fn amax6(v: &[f64; 6]) -> f64 {
     v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
 }
@@ -846,6 +807,19 @@ impl<const N: usize> Lu<N> {
     }
 }
 
+/// `∂g/∂x => I − ∂g/∂x`, the Jacobian of F(x) = x − g(z0 + Ya x).
+#[inline]
+fn identity_minus(m: &M6) -> M6 {
+    let mut j = [[0.0; 6]; 6];
+    for (i, row) in j.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            *v = -m[i][c];
+        }
+        row[i] += 1.0;
+    }
+    j
+}
+
 /// Iteration cap of the chord (simplified Newton) iteration before full Newton takes over.
 pub const CHORD_MAX_ITER: usize = 30;
 
@@ -860,14 +834,7 @@ fn chord(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
     let mut m = [[0.0; 6]; 6];
     red.eval(&x, &mut g, &mut m);
     let mut f: [f64; 6] = std::array::from_fn(|i| x[i] - g[i]);
-    let mut j = [[0.0; 6]; 6];
-    for (i, row) in j.iter_mut().enumerate() {
-        for (c, v) in row.iter_mut().enumerate() {
-            *v = -m[i][c];
-        }
-        row[i] += 1.0;
-    }
-    let lu = Lu::new(j)?;
+    let lu = Lu::new(identity_minus(&m))?;
     let mut fn_prev = f64::INFINITY;
     for k in 0..=CHORD_MAX_ITER {
         if amax6(&f) <= FP_TOL * amax6(&x).max(1.0) {
@@ -906,15 +873,8 @@ fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
         if amax6(&f) <= FP_TOL * amax6(&x).max(1.0) {
             return Some((x, k, m));
         }
-        let mut j = [[0.0; 6]; 6];
-        for (i, row) in j.iter_mut().enumerate() {
-            for (c, v) in row.iter_mut().enumerate() {
-                *v = -m[i][c];
-            }
-            row[i] += 1.0;
-        }
-        let mut step = f;
-        if !solve_in_place(&mut j, &mut step) {
+        let step = Lu::new(identity_minus(&m))?.solve(&f);
+        if !step.iter().all(|v| v.is_finite()) {
             return None;
         }
         let mut lambda = 1.0;
