@@ -45,8 +45,8 @@ pub struct LinearResponse {
     pub y: Response,
 }
 
-/// Indices into z of joint j's components (R: 2, P: 3, S: 3).
-fn group(j: usize) -> (usize, usize) {
+/// Indices into z of joint j's components (R: 2, P: 3, S: 3): `j => (offset, length)`.
+pub(crate) fn group(j: usize) -> (usize, usize) {
     let leg = j % 3;
     let o = 8 * leg;
     match j / 3 {

@@ -47,8 +47,8 @@ use super::kin::{lean_kinematics, lean_kinematics_into, Body, Lean};
 use super::planar::Planar;
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
 use crate::friction::coupled::{
-    spectral_radius, Failure, LinearResponse, Method, NormalComponents, NormalVector, Response,
-    FP_TOL, NEWTON_MAX_ITER,
+    group, norms, spectral_radius, Failure, LinearResponse, Method, NormalComponents, NormalVector,
+    Response, FP_TOL, NEWTON_MAX_ITER,
 };
 use crate::friction::model::FrictionLaw;
 use crate::friction::model::JointVelocities;
@@ -593,30 +593,6 @@ impl<'k> Frame<'k> {
         }
         LinearResponse { z0, y }
     }
-}
-
-/// Indices into z of joint j's components (R: 2, P: 3, S: 3), as in the reference.
-#[inline]
-fn group(j: usize) -> (usize, usize) {
-    let o = 8 * (j % 3);
-    match j / 3 {
-        0 => (o, 2),
-        1 => (o + 2, 3),
-        _ => (o + 5, 3),
-    }
-}
-
-/// `z => N`: the nine norms.
-#[inline]
-fn norms(z: &NormalComponents) -> NormalVector {
-    NormalVector::from_fn(|j, _| {
-        let (o, len) = group(j);
-        let mut s = 0.0;
-        for i in 0..len {
-            s += z[o + i] * z[o + i];
-        }
-        s.sqrt()
-    })
 }
 
 /// The joints that feed back (revolute and spherical, R1..R3, S1..S3 in the reference order);
