@@ -14,7 +14,7 @@
 use super::FrictionLoads;
 use crate::dynamics::newton_euler::Normals;
 use crate::kinematics::{axis, Kinematics};
-use crate::model::{Friction, SignModel};
+use crate::model::Friction;
 use nalgebra::Vector3;
 
 /// Relative velocities of the nine joints at one sample.
@@ -74,11 +74,6 @@ pub struct FrictionLaw {
     pub velocities: JointVelocities,
 }
 
-/// Sign of a sliding speed under a sign model (with sgn(0) = 0 for the exact model).
-fn sign(model: &SignModel, v: f64) -> f64 {
-    model.sign(v)
-}
-
 impl FrictionLaw {
     /// `(friction parameters, kinematics) => law` at one sample.
     pub fn new(p: &Friction, kin: &Kinematics) -> Self {
@@ -88,20 +83,18 @@ impl FrictionLaw {
     /// `(friction parameters, joint velocities) => law`.
     pub fn from_velocities(p: &Friction, v: JointVelocities) -> Self {
         let (mu, fv, rr, rs) = (p.coulomb, p.viscous, p.revolute_radius, p.spherical_radius);
-        let y = axis();
-        let _ = y;
         let viscous = FrictionLoads {
             revolute: std::array::from_fn(|n| -rr * fv * rr * v.revolute[n]),
             prismatic: std::array::from_fn(|n| -fv * v.prismatic[n]),
             spherical: std::array::from_fn(|n| -rs * fv * rs * v.spherical[n]),
         };
         let per_normal = FrictionLoads {
-            revolute: std::array::from_fn(|n| -rr * mu * sign(&p.sign, rr * v.revolute[n])),
-            prismatic: std::array::from_fn(|n| -mu * sign(&p.sign, v.prismatic[n])),
+            revolute: std::array::from_fn(|n| -rr * mu * p.sign.sign(rr * v.revolute[n])),
+            prismatic: std::array::from_fn(|n| -mu * p.sign.sign(v.prismatic[n])),
             spherical: std::array::from_fn(|n| {
                 let w = v.spherical[n];
                 let speed = rs * w.norm();
-                let s = sign(&p.sign, speed);
+                let s = p.sign.sign(speed);
                 if s == 0.0 {
                     Vector3::zeros()
                 } else {
@@ -152,7 +145,7 @@ impl FrictionLaw {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{Coupling, ZERO_VELOCITY};
+    use crate::model::{Coupling, SignModel, ZERO_VELOCITY};
 
     fn params(sign: SignModel) -> Friction {
         Friction {
