@@ -337,16 +337,23 @@ impl DenseSystem {
         self.rank
     }
 
-    /// `b => (minimum-norm least-squares y, residual norm)` in physical units; the residual is
-    /// in the non-dimensionalised rows (N).
-    pub fn solve_raw(&self, b: &DVector<f64>) -> (DVector<f64>, f64) {
+    /// `b => y`: the minimum-norm least-squares solution of A y = b in physical units
+    /// (y = col_scale ∘ Ã⁺ (row_scale ∘ b), singular values below RANK_TOL·σ_max dropped).
+    pub fn solve(&self, b: &DVector<f64>) -> DVector<f64> {
         let bs = b.component_mul(&self.row_scale);
         let smax = self.singular_values[0];
         let ys = self
             .svd
             .solve(&bs, RANK_TOL * smax)
             .unwrap_or_else(|_| DVector::zeros(N_UNKNOWNS));
-        // Residual: the part of b outside the range of A.
+        ys.component_mul(&self.col_scale)
+    }
+
+    /// `b => |b̃ − U_r U_rᵀ b̃|`: the norm of the part of the non-dimensionalised b̃ = row_scale ∘ b
+    /// outside the range of A (U_r: left singular vectors with σ > RANK_TOL·σ_max), N.
+    pub fn residual(&self, b: &DVector<f64>) -> f64 {
+        let bs = b.component_mul(&self.row_scale);
+        let smax = self.singular_values[0];
         let u = self.svd.u.as_ref().expect("u computed");
         let mut proj = DVector::zeros(N_UNKNOWNS);
         for (i, s) in self.svd.singular_values.iter().enumerate() {
@@ -355,13 +362,12 @@ impl DenseSystem {
                 proj += col * col.dot(&bs);
             }
         }
-        let resid = (&bs - proj).norm();
-        (ys.component_mul(&self.col_scale), resid)
+        (&bs - proj).norm()
     }
 
-    /// `b => (y, diagnostics)`.
+    /// `b => diagnostics`: rank, singular values and the unbalanced part of b.
     pub fn diagnose(&self, b: &DVector<f64>) -> SystemDiagnostics {
-        let (_, resid) = self.solve_raw(b);
+        let resid = self.residual(b);
         let bn = b.component_mul(&self.row_scale).norm();
         let sv = &self.singular_values;
         SystemDiagnostics {
@@ -378,8 +384,7 @@ impl DenseSystem {
     /// the system is regular; singular systems give the minimum-norm least-squares answer,
     /// which callers must not present as valid (see [`DenseSystem::rank`]).
     pub fn reactions(&self, robot: &Robot, kin: &Kinematics, fr: &FrictionLoads) -> Reactions {
-        let b = right_hand_side(robot, kin, fr);
-        let (y, _) = self.solve_raw(&b);
+        let y = self.solve(&right_hand_side(robot, kin, fr));
         Reactions::from_unknowns(kin, y.as_slice())
     }
 }
