@@ -119,17 +119,8 @@ mod tests {
 
     #[test]
     fn energy_rates_match_finite_differences() {
-        let mut robot = preset("zhang2018-regular").unwrap();
         // Full, non-diagonal inertias and an offset platform COM exercise every term.
-        robot.platform.inertia = Matrix3::new(
-            0.02, 0.001, -0.002, 0.001, 0.0142, 0.003, -0.002, 0.003, 0.03,
-        );
-        robot.platform.com = Vector3::new(0.01, -0.005, 0.02);
-        robot.base.inertia = Matrix3::new(
-            0.04, 0.002, 0.001, 0.002, 0.0502, -0.001, 0.001, -0.001, 0.01,
-        );
-        robot.rod.inertia =
-            Matrix3::new(0.015, -0.001, 0.0, -0.001, 0.0185, 0.002, 0.0, 0.002, 0.005);
+        let robot = crate::dynamics::lagrange::tests::full_robot();
         let h = 1e-5;
         for &t in &[0.0, 0.4, 1.3, 2.9] {
             let k = inverse_kinematics(&robot, &state(t));

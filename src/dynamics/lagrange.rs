@@ -344,8 +344,9 @@ pub fn drive_forces(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+    use crate::friction::model::JointVelocities;
     use crate::model::presets::preset;
     use crate::model::TrajectorySource;
 
@@ -378,7 +379,7 @@ mod tests {
     }
 
     /// A robot with full inertia tensors and an offset platform COM, so every term of T acts.
-    fn full_robot() -> Robot {
+    pub(crate) fn full_robot() -> Robot {
         let mut robot = preset("zhang2018-regular").unwrap();
         robot.platform.inertia = Matrix3::new(
             0.02, 0.001, -0.002, 0.001, 0.0142, 0.003, -0.002, 0.003, 0.03,
@@ -534,17 +535,12 @@ mod tests {
                 Vector3::new(1.0, 0.5, -0.6),
             ],
         };
-        let y = Vector3::y();
+        // Friction power from the joint velocities (f_P q̇ + T_R ω_R + T_S·ω_rel per leg).
+        let power_at = |k: &Kinematics| JointVelocities::from_kinematics(k).power(&f);
         for &t in &[0.0, 0.8, 2.6] {
             let k = inverse_kinematics(&robot, &state(t));
             let q = friction_generalized_force(&k, &f);
-            let mut power = 0.0;
-            for n in 0..3 {
-                let w_l = k.legs[n].base.omega;
-                power += f.prismatic[n] * k.legs[n].qd
-                    + f.revolute[n] * w_l.dot(&y)
-                    + f.spherical[n].dot(&(k.platform.omega - w_l));
-            }
+            let power = power_at(&k);
             assert!(power.abs() > 1e-3);
             assert!(
                 (q.dot(&k.state.vel) - power).abs() <= 1e-12 * power.abs(),
@@ -555,14 +551,7 @@ mod tests {
                 vel: Vector3::new(-0.03, 0.05, 0.4),
                 ..k.state
             };
-            let k2 = inverse_kinematics(&robot, &s2);
-            let mut p2 = 0.0;
-            for n in 0..3 {
-                let w_l = k2.legs[n].base.omega;
-                p2 += f.prismatic[n] * k2.legs[n].qd
-                    + f.revolute[n] * w_l.dot(&y)
-                    + f.spherical[n].dot(&(k2.platform.omega - w_l));
-            }
+            let p2 = power_at(&inverse_kinematics(&robot, &s2));
             assert!((q.dot(&s2.vel) - p2).abs() <= 1e-12 * p2.abs().max(1e-3));
             assert_eq!(
                 friction_generalized_force(&k, &FrictionLoads::zero()),
