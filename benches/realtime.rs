@@ -1,7 +1,7 @@
 //! Per-sample inverse dynamics over a paper-like trajectory (the `zhang2018-regular` preset's
 //! trajectory (29) at θ = 65°, 1001 samples): real-time frictionless, real-time coupled
-//! friction (reactions off), real-time coupled friction with all 42 reactions, dense reference (42 × 42 SVD, coupled), Lagrange automatic differentiation
-//! (frictionless). Each benchmark iteration is one pass over all samples; divide by 1001 for
+//! friction (reactions off), real-time coupled friction with all 42 reactions, dense reference
+//! (42 × 42 SVD, coupled), Lagrange automatic differentiation (frictionless). Each benchmark iteration is one pass over all samples; divide by 1001 for
 //! the per-sample time. `cargo bench --bench realtime`.
 
 use rps3::dynamics::lagrange::drive_forces;
@@ -25,16 +25,10 @@ fn setup() -> (Robot, Vec<State>) {
     (robot, states)
 }
 
-#[divan::bench]
-fn realtime_ideal(b: divan::Bencher) {
+/// One pass of [`Solver::solve`] with `options` over the trajectory's samples.
+fn realtime(b: divan::Bencher, options: Options) {
     let (robot, states) = setup();
-    let sv = Solver::with_options(
-        &robot,
-        Options {
-            friction: false,
-            reactions: false,
-        },
-    );
+    let sv = Solver::with_options(&robot, options);
     let mut out = Output::default();
     b.counter(divan::counter::ItemsCount::new(states.len()))
         .bench_local(|| {
@@ -42,38 +36,29 @@ fn realtime_ideal(b: divan::Bencher) {
                 let _ = black_box(sv.solve(black_box(s), &mut out));
             }
         });
+}
+
+#[divan::bench]
+fn realtime_ideal(b: divan::Bencher) {
+    let options = Options {
+        friction: false,
+        reactions: false,
+    };
+    realtime(b, options);
 }
 
 #[divan::bench]
 fn realtime_coupled(b: divan::Bencher) {
-    let (robot, states) = setup();
-    let sv = Solver::new(&robot);
-    let mut out = Output::default();
-    b.counter(divan::counter::ItemsCount::new(states.len()))
-        .bench_local(|| {
-            for s in &states {
-                let _ = black_box(sv.solve(black_box(s), &mut out));
-            }
-        });
+    realtime(b, Options::default());
 }
 
 #[divan::bench]
 fn realtime_coupled_reactions(b: divan::Bencher) {
-    let (robot, states) = setup();
-    let sv = Solver::with_options(
-        &robot,
-        Options {
-            friction: true,
-            reactions: true,
-        },
-    );
-    let mut out = Output::default();
-    b.counter(divan::counter::ItemsCount::new(states.len()))
-        .bench_local(|| {
-            for s in &states {
-                let _ = black_box(sv.solve(black_box(s), &mut out));
-            }
-        });
+    let options = Options {
+        friction: true,
+        reactions: true,
+    };
+    realtime(b, options);
 }
 
 #[divan::bench(sample_count = 10, sample_size = 1)]
