@@ -157,7 +157,6 @@ mod tests {
     use crate::friction::coupled::{Method, NormalVector, FP_TOL, SUBSTITUTION_MAX_ITER};
     use crate::model::presets::preset;
 
-    /// The paper's trajectory (29) at time t for a preset's θ.
     /// The robot's harmonic trajectory (the paper's eq. 29 for the presets) at time t.
     fn paper_state(robot: &Robot, t: f64) -> State {
         crate::trajectory::state_at(robot, t).expect("harmonic trajectory")
