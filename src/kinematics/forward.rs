@@ -23,7 +23,7 @@
 //! circle. Every candidate is polished by [`forward_newton`]'s iteration, verified by inverse
 //! kinematics (max |ρ_n(X) − ρ_n| ≤ [`VERIFY_TOL`]), deduplicated and sorted by θ.
 
-use super::{inverse_kinematics, leg_lengths, platform_rotation, Pose, State};
+use super::{check_stroke, inverse_kinematics, leg_lengths, platform_rotation, Pose, State};
 use crate::error::{Error, Result};
 use crate::model::Robot;
 use nalgebra::{Matrix3, Vector2, Vector3};
@@ -86,14 +86,8 @@ pub fn target_lengths(robot: &Robot, q: &Vector3<f64>) -> Result<Vector3<f64>> {
                 n + 1
             )));
         }
-        if let Some([lo, hi]) = g.stroke {
-            if qn < lo || qn > hi {
-                return Err(Error::Infeasible(format!(
-                    "forward kinematics: leg {}: drive input q = {qn:.6} m is outside the stroke [{lo}, {hi}] m",
-                    n + 1
-                )));
-            }
-        }
+        check_stroke(n, qn, g.stroke)
+            .map_err(|e| Error::Infeasible(format!("forward kinematics: {e}")))?;
         let r = qn + g.zero_lengths[n];
         let dy = (y0 + g.platform_joints[n].y - g.base_joints[n].y).abs();
         if r.is_nan() || r <= 0.0 || r < dy {

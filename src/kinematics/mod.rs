@@ -54,7 +54,26 @@ impl std::fmt::Display for ReachError {
     }
 }
 
-/// `(leg n, ρ_n, q_n) => ok or ReachError`: ρ_n > `min_rho` (m, finite) and q_n inside `stroke`.
+/// `(leg n, ρ_n) => ok or ReachError::LegLength`: ρ_n > `min_rho` (m) and finite (type I).
+pub fn check_length(leg: usize, rho: f64, min_rho: f64) -> Result<(), ReachError> {
+    if !(rho > min_rho) || !rho.is_finite() {
+        return Err(ReachError::LegLength { leg, rho });
+    }
+    Ok(())
+}
+
+/// `(leg n, q_n) => ok or ReachError::Stroke`: q_min ≤ q_n ≤ q_max (m) when `stroke` is set
+/// (a NaN q_n is outside).
+pub fn check_stroke(leg: usize, q: f64, stroke: Option<[f64; 2]>) -> Result<(), ReachError> {
+    if let Some(limits) = stroke {
+        if !(q >= limits[0] && q <= limits[1]) {
+            return Err(ReachError::Stroke { leg, q, limits });
+        }
+    }
+    Ok(())
+}
+
+/// `(leg n, ρ_n, q_n) => ok or ReachError`: [`check_length`] then [`check_stroke`].
 pub fn check_leg(
     leg: usize,
     rho: f64,
@@ -62,15 +81,8 @@ pub fn check_leg(
     min_rho: f64,
     stroke: Option<[f64; 2]>,
 ) -> Result<(), ReachError> {
-    if !(rho > min_rho) || !rho.is_finite() {
-        return Err(ReachError::LegLength { leg, rho });
-    }
-    if let Some(limits) = stroke {
-        if !(q >= limits[0] && q <= limits[1]) {
-            return Err(ReachError::Stroke { leg, q, limits });
-        }
-    }
-    Ok(())
+    check_length(leg, rho, min_rho)?;
+    check_stroke(leg, q, stroke)
 }
 
 /// Generalised coordinates X = (x, z, θ): O2's x and z in the fixed frame (m) and the angle

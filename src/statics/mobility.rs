@@ -12,7 +12,7 @@
 //! [`super::screw::RANK_RTOL`] on singular values relative to the largest.
 
 use super::screw::{reciprocal_twists, reciprocal_wrenches, Screw6, Twist, Wrench};
-use crate::kinematics::{inverse_kinematics, Kinematics, Pose, State};
+use crate::kinematics::{check_length, inverse_kinematics, Kinematics, Pose, State};
 use crate::model::Robot;
 use nalgebra::Vector3;
 
@@ -174,17 +174,14 @@ fn project_out(x: &Screw6, basis: &[Screw6]) -> Screw6 {
 
 /// `(robot, kinematics) => Mobility`: joint twists → per-leg reciprocal wrenches (free and
 /// locked) → union rank → platform twist space (reciprocal of the union) → freedoms; locked
-/// union → ξ*. `None` when a leg is shorter than [`MIN_LEG_LENGTH_REL`]·L_c or the pose is
-/// not finite (u_n undefined).
+/// union → ξ*. `None` when a leg is not longer than [`MIN_LEG_LENGTH_REL`]·L_c or its length
+/// is not finite ([`check_length`]: u_n undefined).
 pub fn mobility_at(robot: &Robot, kin: &Kinematics) -> Option<Mobility> {
     let lc = robot.geometry.characteristic_length();
     // Written so that NaN counts as degenerate.
     if lc.is_nan()
         || lc <= 0.0
-        || kin
-            .legs
-            .iter()
-            .any(|l| l.rho.is_nan() || l.rho <= MIN_LEG_LENGTH_REL * lc)
+        || (0..3).any(|n| check_length(n, kin.legs[n].rho, MIN_LEG_LENGTH_REL * lc).is_err())
     {
         return None;
     }

@@ -14,7 +14,7 @@ use super::mobility::{mobility_at, Mobility};
 use super::screw::{Twist, Wrench, RANK_RTOL};
 use crate::dynamics::lagrange::{euler_lagrange, load_generalized_force, JQ_COND_MAX};
 use crate::dynamics::newton_euler::{diagnose, inertial_wrench, SystemDiagnostics};
-use crate::kinematics::{inverse_kinematics, Kinematics, State};
+use crate::kinematics::{check_length, check_stroke, inverse_kinematics, Kinematics, State};
 use crate::model::Robot;
 use nalgebra::{Matrix2, Matrix3, SMatrix, Vector2, Vector3};
 use std::fmt::Write as _;
@@ -40,7 +40,8 @@ pub struct LegStatus {
     pub rho: f64,
     /// Drive input q_n = ρ_n − L_n, m.
     pub q: f64,
-    /// ρ_n ≤ [`RHO_MIN_REL`]·L_c or not finite.
+    /// ρ_n ≤ [`RHO_MIN_REL`]·L_c or not finite, or the state not finite
+    /// ([`crate::kinematics::check_length`]).
     pub degenerate: bool,
     /// q_n outside `geometry.stroke` (false when no stroke is configured).
     pub out_of_stroke: bool,
@@ -360,11 +361,8 @@ pub fn analyse_kinematics(robot: &Robot, kin: &Kinematics) -> SingularityReport 
         .all(|v| v.is_finite());
     let legs: [LegStatus; 3] = std::array::from_fn(|n| {
         let l = &kin.legs[n];
-        let degenerate = !finite || l.rho.is_nan() || l.rho <= RHO_MIN_REL * lc;
-        let out_of_stroke = match robot.geometry.stroke {
-            Some([lo, hi]) => !(l.q >= lo && l.q <= hi),
-            None => false,
-        };
+        let degenerate = !finite || check_length(n, l.rho, RHO_MIN_REL * lc).is_err();
+        let out_of_stroke = check_stroke(n, l.q, robot.geometry.stroke).is_err();
         LegStatus {
             rho: l.rho,
             q: l.q,
@@ -895,6 +893,25 @@ mod tests {
         );
         assert!(r.type_i && r.legs.iter().any(|l| l.out_of_stroke));
         assert!(r.render().contains("outside its stroke"));
+    }
+
+    #[test]
+    fn infinite_leg_length_is_type_i_as_in_the_solver() {
+        // A finite state whose leg lengths overflow to ∞: type I here exactly as in the
+        // dynamics' check_reach (both through kinematics::check_length), no mobility.
+        let robot = preset("zhang2018-regular").unwrap();
+        let st = State::at_rest(Pose::new(1e200, 0.5, 1.0));
+        let kin = inverse_kinematics(&robot, &st);
+        assert!(kin.legs.iter().all(|l| l.rho == f64::INFINITY));
+        assert!(crate::dynamics::solve::check_reach(&robot, &kin).is_err());
+        let r = analyse_kinematics(&robot, &kin);
+        assert!(
+            r.type_i && r.legs.iter().all(|l| l.degenerate),
+            "{:?}",
+            r.legs
+        );
+        assert!(r.mobility.is_none() && r.is_singular() && r.margin() < 0.0);
+        assert!(mobility_at(&robot, &kin).is_none());
     }
 
     #[test]
