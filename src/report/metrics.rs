@@ -32,10 +32,9 @@ pub fn friction_effect(tau0: &[f64], tau: &[f64]) -> Option<FrictionEffect> {
     if n == 0 {
         return None;
     }
-    let max0 = tau0[..n].iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let (max0, rms0) = peak_rms(&tau0[..n]);
     let d: Vec<f64> = (0..n).map(|i| tau[i] - tau0[i]).collect();
-    let maxd = d.iter().map(|v| v.abs()).fold(0.0, f64::max);
-    let ms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+    let (maxd, rmsd) = peak_rms(&d);
     let floor = POINTWISE_FLOOR * max0;
     let kept: Vec<f64> = (0..n)
         .filter(|&i| tau0[i].abs() >= floor && tau0[i] != 0.0)
@@ -44,7 +43,7 @@ pub fn friction_effect(tau0: &[f64], tau: &[f64]) -> Option<FrictionEffect> {
     let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { f64::NAN };
     Some(FrictionEffect {
         peak: ratio(maxd, max0),
-        rms: ratio(ms(&d), ms(&tau0[..n])),
+        rms: ratio(rmsd, rms0),
         mean_pointwise: if kept.is_empty() {
             f64::NAN
         } else {
@@ -56,7 +55,7 @@ pub fn friction_effect(tau0: &[f64], tau: &[f64]) -> Option<FrictionEffect> {
     })
 }
 
-/// Peak |v| and RMS of a series.
+/// Peak |v| and RMS √mean(v²) of a series (units of v); NaN for an empty series.
 pub fn peak_rms(v: &[f64]) -> (f64, f64) {
     if v.is_empty() {
         return (f64::NAN, f64::NAN);
