@@ -75,7 +75,10 @@ pub struct Summary {
     pub failures: Vec<FailedSample>,
 }
 
-fn method_name(m: Method) -> &'static str {
+/// The spelling of a friction fixed-point method in `summary.json` (`friction_methods`) and
+/// in `timeseries.csv` (`friction_method`): "one-pass" (as the config's coupling),
+/// "substitution", "newton", "continuation".
+pub fn method_name(m: Method) -> &'static str {
     match m {
         Method::OnePass => "one-pass",
         Method::Substitution => "substitution",

@@ -127,7 +127,7 @@ pub fn row(r: &Record) -> Vec<String> {
         Some(f) => {
             out.push(f.fixed_point.iterations.to_string());
             out.push(num(f.fixed_point.loop_gain));
-            out.push(format!("{:?}", f.fixed_point.method).to_lowercase());
+            out.push(super::summary::method_name(f.fixed_point.method).into());
         }
         None => blank(&mut out, 3),
     }
@@ -182,5 +182,24 @@ mod tests {
         assert_eq!(row0.len(), header().len());
         assert_eq!(row0[19], "singular");
         assert!(row0[13].is_empty());
+    }
+
+    #[test]
+    fn friction_method_spelled_as_in_summary() {
+        // One-pass coupling: the CSV column and summary.json's friction_methods both say
+        // "one-pass" (the config's spelling), not two spellings of one method.
+        let mut robot = preset("zhang2018-regular").unwrap();
+        robot.trajectory.as_mut().unwrap().samples = 3;
+        robot.friction.coupling = crate::model::Coupling::OnePass;
+        let recs = crate::simulate::run(&robot, &|| {}).unwrap();
+        let col = header()
+            .iter()
+            .position(|h| h == "friction_method")
+            .unwrap();
+        let s = crate::report::summary::Summary::new(&robot, &recs);
+        for r in &recs {
+            assert_eq!(row(r)[col], "one-pass");
+        }
+        assert_eq!(s.friction_methods.get("one-pass"), Some(&3));
     }
 }
