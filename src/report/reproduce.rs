@@ -12,7 +12,7 @@
 
 use super::summary::Summary;
 use crate::dynamics::energy::{kinetic_energy, paper_kinetic_energy};
-use crate::kinematics::{inverse_kinematics, leg_lengths, Pose};
+use crate::kinematics::{inverse_kinematics, Pose};
 use crate::model::presets::preset;
 use crate::model::{Coupling, Robot};
 use crate::statics::singularity::analyse;
@@ -32,9 +32,10 @@ pub struct SingularEvidence {
     pub samples: usize,
     /// Samples flagged singular.
     pub singular: usize,
-    /// Largest cond of the non-dimensional J_q (∞ when exactly singular).
+    /// Smallest cond of the non-dimensional J̃_q over the samples (∞ when every one is exactly
+    /// singular): the report's "cond ≥".
     pub cond_min: f64,
-    /// Range of |det J̃_q|.
+    /// Largest |det J̃_q| over the samples (dimensionless): the report's "|det| ≤".
     pub det_max: f64,
     /// Range of |G·ξ| (moment about the concurrency point), N·m.
     pub moment_range: (f64, f64),
@@ -158,8 +159,8 @@ fn zero_input_text(robot: &Robot) -> String {
         robot.geometry.zero_lengths[0],
         std::f64::consts::FRAC_PI_2,
     );
-    let rho = leg_lengths(robot, pose);
     let kin = inverse_kinematics(robot, &crate::State::at_rest(pose));
+    let rho = kin.legs.map(|l| l.rho);
     let phi: Vec<String> = kin
         .legs
         .iter()
@@ -228,7 +229,7 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
     let paper = preset("zhang2018").expect("preset");
     md += "## 2. Other inconsistencies of the paper's data\n\n";
     md += &zero_input_text(&paper);
-    let st0 = trajectory::samples(paper.trajectory.as_ref().expect("trajectory"))[250].state;
+    let st0 = trajectory::state_at(&paper, 0.25).expect("harmonic trajectory");
     let k0 = inverse_kinematics(&paper, &st0);
     let _ = write!(
         md,
