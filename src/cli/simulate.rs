@@ -40,19 +40,14 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
             bad.len() - 20
         );
     }
-    let singular = records.iter().any(|r| r.status.tag() == "singular");
-    let hint = if singular {
-        let first = records.iter().find(|r| r.status.tag() == "singular");
-        let why = first
-            .map(|r| rps3::statics::singularity::analyse(&robot, &r.state).summary())
-            .unwrap_or_default();
-        format!(
-            ": the reaction system is singular (MODEL §4); first singular sample {why}; \
+    let hint = match records.iter().find(|r| r.status.tag() == "singular") {
+        Some(first) => format!(
+            ": the reaction system is singular (MODEL §4); first singular sample {}; \
              `rps3 check --config {}` prints the full type-II and constraint-singularity report",
+            rps3::statics::singularity::analyse(&robot, &first.state).summary(),
             args.config
-        )
-    } else {
-        String::new()
+        ),
+        None => String::new(),
     };
     Err(Error::Infeasible(format!(
         "{} of {} samples failed{hint}",
