@@ -434,9 +434,7 @@ fn parse_geometry(ctx: &Ctx, t: &Table) -> Result<Geometry> {
     }
     let err = g.planarity_error();
     if err > PLANARITY_TOL * lc {
-        let y: Vec<String> = (0..3)
-            .map(|n| format!("{:?}", g.base_joints[n].y - g.platform_joints[n].y))
-            .collect();
+        let y = g.leg_plane_offsets().map(|v| format!("{v:?}"));
         return Err(ctx.err(
             "geometry.platform_joints",
             format!(

@@ -30,19 +30,23 @@ pub struct Geometry {
 }
 
 impl Geometry {
+    /// R_n,y − s_n,y for each leg, m: the y of O2 that puts leg n in a plane y = const
+    /// (MODEL §1). All three are equal on a valid geometry.
+    pub fn leg_plane_offsets(&self) -> [f64; 3] {
+        std::array::from_fn(|n| self.base_joints[n].y - self.platform_joints[n].y)
+    }
+
     /// The common y coordinate of O2 that keeps every leg in a plane y = const, m
     /// (MODEL §1: O2_y = R_n,y − s_n,y). Uses leg 1; [`Geometry::planarity_error`] checks the others.
     pub fn platform_y(&self) -> f64 {
         self.base_joints[0].y - self.platform_joints[0].y
     }
 
-    /// Largest difference of R_n,y − s_n,y between legs, m.
+    /// Largest difference of R_n,y − s_n,y ([`Geometry::leg_plane_offsets`]) between legs, m.
     pub fn planarity_error(&self) -> f64 {
-        let y: Vec<f64> = (0..3)
-            .map(|n| self.base_joints[n].y - self.platform_joints[n].y)
-            .collect();
-        let max = y.iter().cloned().fold(f64::MIN, f64::max);
-        let min = y.iter().cloned().fold(f64::MAX, f64::min);
+        let y = self.leg_plane_offsets();
+        let max = y.iter().copied().fold(f64::MIN, f64::max);
+        let min = y.iter().copied().fold(f64::MAX, f64::min);
         max - min
     }
 
@@ -260,4 +264,23 @@ pub struct Robot {
     pub load: Load,
     /// Trajectory, if the config has one.
     pub trajectory: Option<TrajectorySpec>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::presets::preset;
+
+    #[test]
+    fn plane_offsets_and_planarity_error() {
+        let mut g = preset("zhang2018-regular").unwrap().geometry;
+        let y0 = g.leg_plane_offsets();
+        assert_eq!(y0[0], g.platform_y());
+        // Planar up to the rounding of the preset's joint coordinates.
+        assert!(g.planarity_error() < 1e-15, "{}", g.planarity_error());
+        g.platform_joints[2].y -= 1e-3;
+        let y = g.leg_plane_offsets();
+        assert_eq!((y[0], y[1]), (y0[0], y0[1]));
+        assert!((y[2] - y0[2] - 1e-3).abs() < 1e-15);
+        assert!((g.planarity_error() - 1e-3).abs() < 1e-15);
+    }
 }
