@@ -84,7 +84,8 @@ fn point_motion(
 
 /// (X, Ẋ, Ẍ) => every leg's ρ, u, φ and rates, J_q, J̇_qẊ and every body's motion.
 ///
-/// Does not check reachability (ρ_n > 0); see [`crate::statics::singularity`] for type-I checks.
+/// Does not check reachability; [`super::check_leg`] is the type-I check (ρ_n, stroke) every
+/// path applies to the result.
 pub fn inverse_kinematics(robot: &Robot, state: &State) -> Kinematics {
     let g = &robot.geometry;
     let (x, xd, xdd) = (state.pos, state.vel, state.acc);
