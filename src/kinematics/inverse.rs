@@ -84,8 +84,8 @@ fn point_motion(
 
 /// (X, Ẋ, Ẍ) => every leg's ρ, u, φ and rates, J_q, J̇_qẊ and every body's motion.
 ///
-/// Does not check reachability; [`super::check_leg`] is the type-I check (ρ_n, stroke) every
-/// path applies to the result.
+/// Does not check reachability: the shared type-I check (ρ_n, stroke) is
+/// [`super::check_leg`] and its halves.
 pub fn inverse_kinematics(robot: &Robot, state: &State) -> Kinematics {
     let g = &robot.geometry;
     let (x, xd, xdd) = (state.pos, state.vel, state.acc);
