@@ -127,7 +127,7 @@ pub fn differentiate(t: &[f64], f: &[f64]) -> (Vec<f64>, Vec<f64>) {
 
 /// Finite-difference weights (Fornberg 1988) at `x0` for the derivatives of order 0, 1, 2 of
 /// the polynomial through the nodes `x` (distinct; at most [`STENCIL`] are used):
-/// f⁽ᵏ⁾(x0) ≈ Σ_j w[k][j]·f(x_j). x => w. Exact for polynomials of degree < len(x).
+/// f⁽ᵏ⁾(x0) ≈ Σ_j `w[k][j]`·f(x_j). x => w. Exact for polynomials of degree < len(x).
 pub fn fd_weights(x: &[f64], x0: f64) -> [[f64; STENCIL]; 3] {
     let x = &x[..x.len().min(STENCIL)];
     let n = x.len();
