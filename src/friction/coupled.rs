@@ -56,6 +56,18 @@ pub(crate) fn group(j: usize) -> (usize, usize) {
     }
 }
 
+/// ‖v‖∞ that propagates NaN (nalgebra's `amax` skips NaN, which would let a NaN residual
+/// pass a convergence test).
+pub fn max_abs<const N: usize>(v: &SVector<f64, N>) -> f64 {
+    v.iter().fold(0.0_f64, |m, x| {
+        if x.is_nan() || m.is_nan() {
+            f64::NAN
+        } else {
+            m.max(x.abs())
+        }
+    })
+}
+
 /// `z => N`: the nine norms.
 pub fn norms(z: &NormalComponents) -> NormalVector {
     NormalVector::from_fn(|j, _| {
@@ -144,7 +156,7 @@ impl LinearResponse {
 
     /// Relative residual ‖F‖∞ / max(1, ‖N‖∞).
     pub fn relative_residual(&self, n: &NormalVector, s: f64) -> f64 {
-        self.residual(n, s).amax() / n.amax().max(1.0)
+        max_abs(&self.residual(n, s)) / max_abs(n).max(1.0)
     }
 
     /// `N => ∂g/∂N = s·G·Y` (9 × 9).
@@ -164,10 +176,13 @@ impl LinearResponse {
 
     /// Plain substitution N ← g(z(N)) from the frictionless normals, at most `max_iter` steps.
     pub fn substitution(&self, max_iter: usize) -> Result<FixedPoint, Failure> {
+        if !self.is_finite() {
+            return Err(Self::non_finite());
+        }
         let mut n = self.start();
         for k in 1..=max_iter {
             let next = norms(&self.z(&n, 1.0));
-            let done = (next - n).amax() <= FP_TOL * next.amax().max(1.0);
+            let done = max_abs(&(next - n)) <= FP_TOL * max_abs(&next).max(1.0);
             n = next;
             if !n.iter().all(|v| v.is_finite()) {
                 break;
@@ -184,7 +199,30 @@ impl LinearResponse {
         Err(self.not_found(&n, 1.0, max_iter))
     }
 
+    /// True when z0, Y are finite (a NaN would make the eigenvalue and SVD routines spin).
+    fn is_finite(&self) -> bool {
+        self.z0.iter().chain(self.y.iter()).all(|v| v.is_finite())
+    }
+
+    /// The failure for non-finite input: nothing is iterated.
+    fn non_finite() -> Failure {
+        Failure::NotFound {
+            iterations: 0,
+            residual: f64::NAN,
+            joint: 0,
+            loop_gain: f64::NAN,
+        }
+    }
+
     fn not_found(&self, n: &NormalVector, s: f64, iterations: usize) -> Failure {
+        if !n.iter().all(|v| v.is_finite()) {
+            return Failure::NotFound {
+                iterations,
+                residual: f64::NAN,
+                joint: 0,
+                loop_gain: f64::NAN,
+            };
+        }
         let r = self.residual(n, s);
         Failure::NotFound {
             iterations,
@@ -200,7 +238,7 @@ impl LinearResponse {
         let mut n = *n0;
         let mut f = self.residual(&n, s);
         for k in 0..NEWTON_MAX_ITER {
-            if f.amax() <= FP_TOL * n.amax().max(1.0) {
+            if max_abs(&f) <= FP_TOL * max_abs(&n).max(1.0) {
                 return Some((n, k));
             }
             let j = SMatrix::<f64, 9, 9>::identity() - self.map_jacobian(&n, s);
@@ -211,7 +249,7 @@ impl LinearResponse {
                 let cand = n - step * lambda;
                 let fc = self.residual(&cand, s);
                 if fc.norm() < (1.0 - 1e-4 * lambda) * f0
-                    || fc.amax() <= FP_TOL * cand.amax().max(1.0)
+                    || max_abs(&fc) <= FP_TOL * max_abs(&cand).max(1.0)
                 {
                     n = cand;
                     f = fc;
@@ -223,12 +261,15 @@ impl LinearResponse {
                 }
             }
         }
-        (f.amax() <= FP_TOL * n.amax().max(1.0)).then_some((n, NEWTON_MAX_ITER))
+        (max_abs(&f) <= FP_TOL * max_abs(&n).max(1.0)).then_some((n, NEWTON_MAX_ITER))
     }
 
     /// Natural-parameter continuation in s ∈ [0, 1] from the frictionless solution, with a
     /// tangent predictor and step halving. Reaches s = 1 or reports a fold.
     pub fn continuation(&self) -> Result<FixedPoint, Failure> {
+        if !self.is_finite() {
+            return Err(Self::non_finite());
+        }
         let id = SMatrix::<f64, 9, 9>::identity();
         let mut s = 0.0;
         let mut n = self.start();
@@ -293,6 +334,9 @@ impl LinearResponse {
     /// continuation decides, so that a point on another branch is never returned as the
     /// solution and a fold is reported as "no fixed point".
     pub fn solve(&self) -> Result<FixedPoint, Failure> {
+        if !self.is_finite() {
+            return Err(Self::non_finite());
+        }
         if let Some((n, k)) = self.newton(&self.start(), 1.0) {
             let gain = self.loop_gain(&n, 1.0);
             if gain < 1.0 {
@@ -348,6 +392,23 @@ mod tests {
         assert!((a.normals - b.normals).amax() < 1e-9 * a.normals.amax());
         assert!(b.iterations < a.iterations);
         assert!(r.relative_residual(&b.normals, 1.0) <= FP_TOL);
+    }
+
+    #[test]
+    fn non_finite_input_is_not_found_never_converged() {
+        let mut r = synthetic(0.5);
+        r.z0[3] = f64::NAN;
+        assert!(
+            r.newton(&r.start(), 1.0).is_none(),
+            "a NaN residual must not pass the test"
+        );
+        assert!(matches!(
+            r.solve(),
+            Err(Failure::NotFound { iterations: 0, .. })
+        ));
+        assert!(r.substitution(10).is_err());
+        assert!(r.continuation().is_err());
+        assert!(max_abs(&NormalVector::from_element(f64::NAN)).is_nan());
     }
 
     #[test]

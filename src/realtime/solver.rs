@@ -693,8 +693,15 @@ impl Reduced {
     }
 }
 
+/// ‖v‖∞ that propagates NaN, so that a NaN residual never passes a convergence test.
 pub(super) fn amax6(v: &[f64; 6]) -> f64 {
-    v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+    v.iter().fold(0.0_f64, |m, x| {
+        if x.is_nan() || m.is_nan() {
+            f64::NAN
+        } else {
+            m.max(x.abs())
+        }
+    })
 }
 
 pub(super) fn norm6(v: &[f64; 6]) -> f64 {
