@@ -257,7 +257,7 @@ fn leg_omega_jacobian(kin: &Kinematics, n: usize) -> Matrix3<f64> {
 /// Generalised friction force by virtual power (MODEL §7): (kinematics, friction loads) =>
 /// Q_f = Σ_j (∂v_j/∂Ẋ)ᵀ f_j, N, N, N·m, with
 /// prismatic n: ∂q̇_n/∂Ẋ = J_q,n (force on the rod along +u_n, reaction on the base);
-/// revolute n: ∂(ŷ·ω_leg,n)/∂Ẋ = ŷᵀ [u_n]× J_S,n/ρ_n (torque on the base about +y);
+/// revolute n: ∂(ŷ·ω_leg,n)/∂Ẋ = ŷᵀ \[u_n\]× J_S,n/ρ_n (torque on the base about +y);
 /// spherical n: ∂(ω_p − ω_leg,n)/∂Ẋ (torque on the platform, reaction on the rod).
 pub fn friction_generalized_force(kin: &Kinematics, f: &FrictionLoads) -> Vector3<f64> {
     let (_, jw_p) = platform_twist_jacobians();
@@ -272,20 +272,7 @@ pub fn friction_generalized_force(kin: &Kinematics, f: &FrictionLoads) -> Vector
     q
 }
 
-/// Non-dimensionalised J̃_q = J_q·diag(1, 1, 1/L_c) (θ column divided by L_c, m) and its
-/// condition number σ_max/σ_min (∞ if σ_min = 0). J_q => (J̃_q, cond).
-pub fn jq_condition(jq: &Matrix3<f64>, lc: f64) -> (Matrix3<f64>, f64) {
-    let mut jn = *jq;
-    let c = jn.column(2) / lc;
-    jn.set_column(2, &c);
-    if !jn.iter().all(|a| a.is_finite()) {
-        return (jn, f64::INFINITY);
-    }
-    let sv = jn.singular_values();
-    let (mx, mn) = (sv.max(), sv.min());
-    let cond = if mn > 0.0 { mx / mn } else { f64::INFINITY };
-    (jn, cond)
-}
+pub use crate::kinematics::jq_condition;
 
 /// Drive forces: (X, Ẋ, Ẍ, friction loads) => τ = J_q⁻ᵀ (EL − Q_W − Q_f), N
 /// (paper eqs 21 and 28, MODEL §5).
@@ -309,18 +296,13 @@ pub fn drive_forces(
     let kin = inverse_kinematics(robot, state);
     let lc = robot.geometry.characteristic_length();
     for (n, leg) in kin.legs.iter().enumerate() {
-        if leg.rho.is_nan()
-            || leg.rho <= crate::kinematics::MIN_LEG_LENGTH_REL * lc
-            || !leg.rho.is_finite()
-        {
-            return Err(Error::Infeasible(format!(
-                "leg {} has zero length at X = ({}, {}, {})",
-                n + 1,
-                state.pos[0],
-                state.pos[1],
-                state.pos[2]
-            )));
-        }
+        crate::kinematics::check_length(n, leg.rho, crate::kinematics::MIN_LEG_LENGTH_REL * lc)
+            .map_err(|e| {
+                Error::Infeasible(format!(
+                    "{e} at X = ({}, {}, {})",
+                    state.pos[0], state.pos[1], state.pos[2]
+                ))
+            })?;
     }
     let (_, cond) = jq_condition(&kin.jq, lc);
     if cond.is_nan() || cond > JQ_COND_MAX {

@@ -157,7 +157,7 @@ impl Reactions {
     }
 }
 
-/// Skew matrix [r]× with [r]× v = r × v.
+/// Skew matrix \[r\]× with \[r\]× v = r × v.
 pub fn skew(r: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -r.z, r.y, r.z, 0.0, -r.x, -r.y, r.x, 0.0)
 }

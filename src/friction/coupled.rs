@@ -117,6 +117,18 @@ pub enum Method {
     Continuation,
 }
 
+impl Method {
+    /// The spelling used in `timeseries.csv` and `summary.json`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Method::OnePass => "one-pass",
+            Method::Substitution => "substitution",
+            Method::Newton => "newton",
+            Method::Continuation => "continuation",
+        }
+    }
+}
+
 /// Why no fixed point was returned.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Failure {

@@ -118,28 +118,9 @@ pub fn drive_residual(robot: &Robot, q: &Vector3<f64>, pose: Pose) -> Vector3<f6
     )
 }
 
-/// J_q => cond(J_q diag(1, 1, 1/L_c)): the non-dimensional 2-norm condition number
-/// (σ_max/σ_min; ∞ when singular or not finite).
+/// J_q => cond(J_q diag(1, 1, 1/L_c)): [`crate::kinematics::jq_condition`]'s condition number.
 pub fn jacobian_condition(jq: &Matrix3<f64>, lc: f64) -> f64 {
-    let mut j = *jq;
-    for n in 0..3 {
-        j[(n, 2)] /= lc;
-    }
-    if !j.iter().all(|v| v.is_finite()) {
-        return f64::INFINITY;
-    }
-    match j.try_svd(false, false, f64::EPSILON, 200) {
-        Some(svd) => {
-            let s = svd.singular_values;
-            let (mx, mn) = (s.max(), s.min());
-            if mn > 0.0 {
-                mx / mn
-            } else {
-                f64::INFINITY
-            }
-        }
-        None => f64::INFINITY,
-    }
+    crate::kinematics::jq_condition(jq, lc).1
 }
 
 /// Result of the damped Newton iteration.

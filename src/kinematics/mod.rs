@@ -85,6 +85,31 @@ pub fn check_leg(
     check_stroke(leg, q, stroke)
 }
 
+/// `J_q => (J̃_q, cond)`: the non-dimensionalised J̃_q = J_q·diag(1, 1, 1/L_c) (θ column divided
+/// by L_c, m) and its 2-norm condition number σ_max/σ_min (∞ when singular or not finite).
+/// The one measure of type-II closeness used by the Lagrange path, forward kinematics and the
+/// singularity report.
+pub fn jq_condition(jq: &Matrix3<f64>, lc: f64) -> (Matrix3<f64>, f64) {
+    let mut jn = *jq;
+    let c = jn.column(2) / lc;
+    jn.set_column(2, &c);
+    if !jn.iter().all(|a| a.is_finite()) {
+        return (jn, f64::INFINITY);
+    }
+    let cond = match jn.try_svd(false, false, f64::EPSILON, 200) {
+        Some(svd) => {
+            let (mx, mn) = (svd.singular_values.max(), svd.singular_values.min());
+            if mn > 0.0 {
+                mx / mn
+            } else {
+                f64::INFINITY
+            }
+        }
+        None => f64::INFINITY,
+    };
+    (jn, cond)
+}
+
 /// Generalised coordinates X = (x, z, θ): O2's x and z in the fixed frame (m) and the angle
 /// of the platform's outer normal from the fixed x axis (rad).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -6,7 +6,6 @@
 //! share of the friction dissipation, and the failed samples.
 
 use super::metrics::{friction_effect, peak_rms, FrictionEffect};
-use crate::friction::coupled::Method;
 use crate::model::Robot;
 use crate::simulate::{Record, Status};
 use serde::Serialize;
@@ -75,18 +74,6 @@ pub struct Summary {
     pub failures: Vec<FailedSample>,
 }
 
-/// The spelling of a friction fixed-point method in `summary.json` (`friction_methods`) and
-/// in `timeseries.csv` (`friction_method`): "one-pass" (as the config's coupling),
-/// "substitution", "newton", "continuation".
-pub fn method_name(m: Method) -> &'static str {
-    match m {
-        Method::OnePass => "one-pass",
-        Method::Substitution => "substitution",
-        Method::Newton => "newton",
-        Method::Continuation => "continuation",
-    }
-}
-
 impl Summary {
     /// `(robot, records) => summary`.
     pub fn new(robot: &Robot, records: &[Record]) -> Self {
@@ -146,7 +133,7 @@ impl Summary {
         let mut friction_methods = BTreeMap::new();
         for f in &fps {
             *friction_methods
-                .entry(method_name(f.method).to_string())
+                .entry(f.method.as_str().to_string())
                 .or_insert(0) += 1;
         }
         let failures = records

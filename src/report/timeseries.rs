@@ -127,7 +127,7 @@ pub fn row(r: &Record) -> Vec<String> {
         Some(f) => {
             out.push(f.fixed_point.iterations.to_string());
             out.push(num(f.fixed_point.loop_gain));
-            out.push(super::summary::method_name(f.fixed_point.method).into());
+            out.push(f.fixed_point.method.as_str().into());
         }
         None => blank(&mut out, 3),
     }
