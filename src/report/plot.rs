@@ -21,7 +21,8 @@ fn range(series: &[Series]) -> (f64, f64) {
         return (-1.0, 1.0);
     }
     let pad = ((hi - lo) * 0.08).max(1e-9 + 0.01 * hi.abs().max(lo.abs()));
-    (lo - pad, hi + pad)
+    // Extra head room so that the legend (upper right) sits above the curves.
+    (lo - pad, hi + pad + 0.3 * (hi - lo + 2.0 * pad))
 }
 
 fn panel<DB: DrawingBackend>(
@@ -61,6 +62,7 @@ fn panel<DB: DrawingBackend>(
     }
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
