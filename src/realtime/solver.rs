@@ -635,9 +635,9 @@ impl Reduced {
         g
     }
 
-    /// `x => g(z(x))` on the active joints (norms only).
+    /// `x => z = z0a + Ya·x`: the 15 active normal components.
     #[inline]
-    fn norms(&self, x: &[f64; 6], g: &mut [f64; 6]) {
+    fn z(&self, x: &[f64; 6]) -> [f64; 15] {
         let mut z = [0.0; 15];
         for r in 0..15 {
             let row = &self.ya[r];
@@ -647,6 +647,13 @@ impl Reduced {
             }
             z[r] = v;
         }
+        z
+    }
+
+    /// `x => g(z(x))` on the active joints (norms only).
+    #[inline]
+    fn norms(&self, x: &[f64; 6], g: &mut [f64; 6]) {
+        let z = self.z(x);
         for l in 0..3 {
             let b = 5 * l;
             g[l] = (z[b] * z[b] + z[b + 1] * z[b + 1]).sqrt();
@@ -659,15 +666,7 @@ impl Reduced {
     /// Active order (R1, R2, R3, S1, S2, S3); leg l's rows are 5l, 5l+1 (R) and 5l+2..5l+5 (S).
     #[inline]
     fn eval(&self, x: &[f64; 6], g: &mut [f64; 6], m: &mut M6) {
-        let mut z = [0.0; 15];
-        for r in 0..15 {
-            let row = &self.ya[r];
-            let mut v = self.z0a[r];
-            for c in 0..6 {
-                v += row[c] * x[c];
-            }
-            z[r] = v;
-        }
+        let z = self.z(x);
         for l in 0..3 {
             for (i, lo, len) in [(l, 5 * l, 2), (3 + l, 5 * l + 2, 3)] {
                 let mut s = 0.0;
