@@ -19,13 +19,13 @@ pub fn write_run(dir: &Path, robot: &Robot, records: &[Record]) -> Result<Summar
     std::fs::write(&json_path, summary.to_json() + "\n")
         .map_err(|e| Error::output(json_path.display(), e))?;
     let svg_path = dir.join("drive_forces.svg");
-    let title = format!(
-        "{}: drive forces with and without friction (μ_c = {}, {})",
-        robot.name,
+    let title = format!("{}: drive forces", robot.name);
+    let subtitle = format!(
+        "μc = {} (Coulomb), coupling: {}; τ > 0 pushes the rod out",
         robot.friction.coulomb,
         robot.friction.coupling.as_str()
     );
-    super::plot::drive_forces_svg(&svg_path, &title, records)
+    super::plot::drive_forces_svg(&svg_path, &title, &subtitle, records)
         .map_err(|e| Error::output(svg_path.display(), e))?;
     Ok(summary)
 }

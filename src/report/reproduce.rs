@@ -10,6 +10,11 @@
 //!    paper's 18.1 / 12.6 / 16.5 % beside the four metrics of MODEL §8, and their plots.
 //! 4. The near-singular variant, to show jamming (no friction fixed point) being reported.
 
+use super::plot::{
+    self,
+    paper_chart::{paper_chart_figure, BarSeries},
+    singular_pose::{singular_pose_figure, PoseSketch},
+};
 use super::summary::Summary;
 use crate::dynamics::energy::{kinetic_energy, paper_kinetic_energy};
 use crate::kinematics::{inverse_kinematics, Pose};
@@ -17,6 +22,7 @@ use crate::model::presets::preset;
 use crate::model::{Coupling, Robot};
 use crate::statics::singularity::analyse;
 use crate::{simulate, trajectory, Error, Result};
+use plotters::style::RGBColor;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -179,6 +185,70 @@ fn zero_input_text(robot: &Robot) -> String {
     )
 }
 
+fn write_file(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).map_err(|e| Error::output(path.display(), e))
+}
+
+/// The paper's pose and the regular variant's at t = 0, xz projection (singular_pose.svg).
+fn singular_pose_svg(paper: &Robot) -> Result<String> {
+    let regular = preset("zhang2018-regular").expect("preset");
+    let sketch = |robot: &Robot, title: &str| -> Result<PoseSketch> {
+        let st = trajectory::state_at(robot, 0.0)
+            .ok_or_else(|| Error::config(&robot.name, "trajectory", "no state at t = 0"))?;
+        Ok(PoseSketch::new(
+            title,
+            robot,
+            &inverse_kinematics(robot, &st),
+        ))
+    };
+    singular_pose_figure(&[
+        sketch(paper, "paper, θ = 90°: singular")?,
+        sketch(&regular, "regular variant, θ = 65°")?,
+    ])
+    .map_err(|e| Error::output("singular_pose.svg", e))
+}
+
+/// The paper's 18.1 / 12.6 / 16.5 % beside our rms and peak metrics of the coupled runs under
+/// both load readings (paper_vs_ours.svg).
+fn paper_chart_svg(runs: &[VariantRun]) -> Result<String> {
+    let mut series = vec![BarSeries {
+        label: "paper (metric not defined)".into(),
+        color: plot::PAPER,
+        values: PAPER_PERCENT,
+        legend_row: 0,
+    }];
+    let shades = [
+        (plot::WITH_FRICTION, RGBColor(140, 180, 225)),
+        (RGBColor(0, 120, 120), RGBColor(130, 200, 195)),
+    ];
+    for (row, (run, (dark, light))) in runs
+        .iter()
+        .filter(|r| r.coupling == Coupling::Coupled)
+        .zip(shades)
+        .enumerate()
+    {
+        let fe = &run.summary.friction_effect;
+        let get = |f: &dyn Fn(usize) -> f64| {
+            std::array::from_fn(|n| if n < fe.len() { f(n) } else { f64::NAN })
+        };
+        let short = run.robot.trim_start_matches("zhang2018-");
+        series.push(BarSeries {
+            label: format!("{short}: rms"),
+            color: dark,
+            values: get(&|n| 100.0 * fe[n].rms),
+            legend_row: row + 1,
+        });
+        series.push(BarSeries {
+            label: format!("{short}: peak"),
+            color: light,
+            values: get(&|n| 100.0 * fe[n].peak),
+            legend_row: row + 1,
+        });
+    }
+    paper_chart_figure("Friction's effect on the drive force, per leg", &series)
+        .map_err(|e| Error::output("paper_vs_ours.svg", e))
+}
+
 /// `out => report.md + one directory per regular run`. `progress(label)` is called at each stage.
 pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
     std::fs::create_dir_all(out).map_err(|e| Error::output(out.display(), e))?;
@@ -227,6 +297,11 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
     md += &evidence[0].first_report;
     md += "```\n\nNo drive forces are printed for the paper's case: any number would come from a singular solve.\n\n";
     let paper = preset("zhang2018").expect("preset");
+    let pose_svg = singular_pose_svg(&paper)?;
+    write_file(&out.join("singular_pose.svg"), &pose_svg)?;
+    md +=
+        "![The paper's pose at t = 0 in the xz projection: the three leg lines meet in one point \
+           (type-II singular); the regular variant's do not](singular_pose.svg)\n\n";
     md += "## 2. Other inconsistencies of the paper's data\n\n";
     md += &zero_input_text(&paper);
     let st0 = trajectory::state_at(&paper, 0.25).expect("harmonic trajectory");
@@ -280,6 +355,9 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
             });
         }
     }
+    let chart = paper_chart_svg(&runs)?;
+    write_file(&out.join("paper_vs_ours.svg"), &chart)?;
+    md += "![The paper's relative drive-force differences beside ours](paper_vs_ours.svg)\n\n";
     md += "## 4. Near a constraint singularity friction can jam\n\n";
     progress("simulating zhang2018-near-singular");
     let near = preset("zhang2018-near-singular").expect("preset");
