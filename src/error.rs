@@ -1,4 +1,4 @@
-//! Errors and exit codes (INTERFACE.md): 2 bad command line (clap), 3 invalid input file,
+//! Errors and exit codes (docs/interface.md): 2 bad command line (clap), 3 invalid input file,
 //! 4 infeasible request (unreachable pose, singular configuration, friction jamming).
 
 use thiserror::Error;
@@ -38,7 +38,7 @@ pub enum Error {
 }
 
 impl Error {
-    /// The process exit code for this error (INTERFACE.md).
+    /// The process exit code for this error (docs/interface.md).
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Config { .. } => EXIT_INPUT,

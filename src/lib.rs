@@ -1,6 +1,6 @@
 //! rps3: kinematics and dynamics of 3-RPS parallel robots with load-dependent friction in
 //! every joint (Zhang et al. 2018, "Dynamic modeling of 3-RPS parallel robot considering
-//! joint friction"). See `README.md` for a tour and `MODEL.md` for the equations.
+//! joint friction"). See `README.md` for a tour and `docs/model.md` for the equations.
 //!
 //! Data flow: [`model`] (robot and config) → [`trajectory`] → [`kinematics`] → [`statics`]
 //! (screws, mobility, singularities) → [`dynamics`] (Lagrange, Newton–Euler) → [`friction`]

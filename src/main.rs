@@ -1,5 +1,5 @@
 //! `rps3` binary: parses the command line ([`cli::run`]), prints `error: <message>` on stderr
-//! for a failure and exits with its code (INTERFACE.md: 0 ok, 2 usage, 3 input file,
+//! for a failure and exits with its code (docs/interface.md: 0 ok, 2 usage, 3 input file,
 //! 4 infeasible, 1 output).
 
 mod cli;

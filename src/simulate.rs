@@ -1,9 +1,9 @@
 //! Running a trajectory: `(robot, trajectory) => per-sample records + summary`.
 //!
 //! Per sample: the dense reference solve ([`crate::dynamics::solve`]), the Lagrange cross-check
-//! of the drive forces with the same friction loads (paper eq. 28 by virtual power, MODEL §7),
+//! of the drive forces with the same friction loads (paper eq. 28 by virtual power, docs/model.md §7),
 //! and the energy audit Σ τ_n q̇_n + P_load + P_friction − d(T + V)/dt with dT/dt from the body
-//! kinematics (MODEL §7). Samples are independent and run in parallel (rayon).
+//! kinematics (docs/model.md §7). Samples are independent and run in parallel (rayon).
 
 use crate::dynamics::energy::{kinetic_energy_rate, potential_energy_rate};
 use crate::dynamics::lagrange;
@@ -42,7 +42,7 @@ impl Status {
     }
 }
 
-/// Energy audit of one sample, W (MODEL §7).
+/// Energy audit of one sample, W (docs/model.md §7).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Audit {
     /// Σ τ_n q̇_n, drive power.

@@ -1,4 +1,4 @@
-//! Trajectory sampling (INTERFACE.md `[trajectory]`): `TrajectorySpec => [(t, X, Ẋ, Ẍ)]`.
+//! Trajectory sampling (docs/interface.md `[trajectory]`): `TrajectorySpec => [(t, X, Ẋ, Ẍ)]`.
 //!
 //! - **Harmonic** coordinates (`offset + amplitude·sin(2π·frequency·t + phase)`) are sampled at
 //!   t_i = i·duration/(samples − 1), i = 0 … samples − 1 (both ends included), with exact

@@ -1,4 +1,4 @@
-//! `rps3 check` end to end (INTERFACE.md, MODEL §4): the paper's case is singular (type II and
+//! `rps3 check` end to end (docs/interface.md, docs/model.md §4): the paper's case is singular (type II and
 //! constraint, with numbers; exit 4), the canonical regular variant is regular (exit 0).
 
 use std::process::Command;

@@ -1,4 +1,4 @@
-//! Forward kinematics (MODEL §3): IK → FK round trips, completeness of `assembly_modes`
+//! Forward kinematics (docs/model.md §3): IK → FK round trips, completeness of `assembly_modes`
 //! against multi-start Newton, mode counts (≤ 6; ≤ 4 for collinear joints), degenerate and
 //! singular cases, bad input.
 
@@ -254,7 +254,7 @@ fn isolated_degenerate_theta_is_handled() {
     }
 }
 
-/// The paper's own trajectory (θ = 90°) is a type-II singularity at every pose (MODEL §4a):
+/// The paper's own trajectory (θ = 90°) is a type-II singularity at every pose (docs/model.md §4a):
 /// the true pose is a double root; it is still found (to √ε-level accuracy) and every mode
 /// reproduces q; Newton near it converges or fails with a message naming cond(J_q).
 #[test]

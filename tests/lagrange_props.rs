@@ -1,5 +1,5 @@
 //! Property tests of Lagrange's equations (src/dynamics/lagrange.rs) against the body-kinematics
-//! energies (src/dynamics/energy.rs) at random states of `zhang2018-regular` (MODEL §5, §7).
+//! energies (src/dynamics/energy.rs) at random states of `zhang2018-regular` (docs/model.md §5, §7).
 
 use nalgebra::Vector3;
 use proptest::prelude::*;

@@ -1,4 +1,4 @@
-//! The real-time per-sample call allocates nothing on the heap (issue 4): a counting global
+//! The real-time per-sample call allocates nothing on the heap: a counting global
 //! allocator counts allocations made on this thread while `Solver::solve` runs, over a whole
 //! trajectory with coupled friction and reactions (planar fast path), the same without
 //! reactions, a robot that only the general path serves, the one-pass coupling, error samples

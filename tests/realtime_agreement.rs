@@ -247,7 +247,7 @@ fn near_singular_jamming_and_hard_samples_match_the_dense_path() {
         },
     );
     let mut out = Output::default();
-    // t = 0: no fixed point on the branch from μ = 0 (MODEL §7: μ* ≈ 0.062).
+    // t = 0: no fixed point on the branch from μ = 0 (docs/model.md §7: μ* ≈ 0.062).
     let st = traj_state(&robot, 0.0);
     let dense = solve_sample(&robot, &st).unwrap().friction.unwrap_err();
     match (sv.solve(&st, &mut out), dense) {

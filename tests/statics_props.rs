@@ -1,4 +1,4 @@
-//! Property tests of the screw-theory mobility and singularity diagnostics (MODEL §4).
+//! Property tests of the screw-theory mobility and singularity diagnostics (docs/model.md §4).
 
 use nalgebra::{Vector2, Vector3};
 use proptest::prelude::*;

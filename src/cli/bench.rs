@@ -1,4 +1,4 @@
-//! `rps3 bench [--config FILE] [--json]` (issue 4): times the per-sample paths over the robot's
+//! `rps3 bench [--config FILE] [--json]`: times the per-sample paths over the robot's
 //! trajectory (default robot `zhang2018-regular`) with [`rps3::realtime::bench::run`].
 //!
 //! With `--json` it prints exactly one JSON object with exactly the keys `ideal_ns`,
@@ -32,7 +32,7 @@ fn settings() -> BenchSettings {
     st
 }
 
-/// `report => JSON object` with exactly the seven keys of INTERFACE/issue 4.
+/// `report => JSON object` with exactly the seven keys of docs/interface.md.
 pub fn to_json(r: &BenchReport) -> String {
     let v = serde_json::json!({
         "ideal_ns": r.ideal_ns,

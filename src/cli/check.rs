@@ -1,4 +1,4 @@
-//! `rps3 check --config FILE [--pose x,z,theta_deg]` (INTERFACE.md; MODEL §4).
+//! `rps3 check --config FILE [--pose x,z,theta_deg]` (docs/interface.md; docs/model.md §4).
 //!
 //! Loads the robot (file or preset), then reports mobility (constraint rank, freedoms, ξ*) and
 //! singularities ([`rps3::statics::singularity::analyse`]) at the pose (at rest: Ẋ = Ẍ = 0;

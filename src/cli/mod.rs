@@ -1,4 +1,4 @@
-//! The `rps3` command line (INTERFACE.md), a thin layer over the library.
+//! The `rps3` command line (docs/interface.md), a thin layer over the library.
 //!
 //! Exit codes: 0 success; 2 bad command line (clap usage errors, and a malformed `--pose`
 //! value, rejected by clap's value parser before any command runs); 3 invalid input file or
@@ -41,7 +41,7 @@ pub enum Command {
     /// spacing): 4th order in velocity, 3rd order in acceleration at the ends and on
     /// non-uniform grids, 4th order inside a uniform grid. Write poses with full precision.
     Simulate(SimulateArgs),
-    /// Reproduce the paper's case (MODEL §8): evidence that it is singular, then the regular
+    /// Reproduce the paper's case (docs/model.md §8): evidence that it is singular, then the regular
     /// variants, with the paper's figures side by side.
     Reproduce(ReproduceArgs),
     /// List the built-in robots.

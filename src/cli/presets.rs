@@ -1,4 +1,4 @@
-//! `rps3 presets` and `rps3 preset NAME`: the built-in robots (MODEL §2, §4, §8).
+//! `rps3 presets` and `rps3 preset NAME`: the built-in robots (docs/model.md §2, §4, §8).
 
 use super::{print, PresetArgs};
 use rps3::model::config::to_toml;

@@ -1,4 +1,4 @@
-//! `rps3 reproduce --out DIR`: the paper's case end to end (MODEL §8); writes DIR/report.md and
+//! `rps3 reproduce --out DIR`: the paper's case end to end (docs/model.md §8); writes DIR/report.md and
 //! one directory per regular run; prints the evidence and the metrics tables. Exit 0 when the
 //! report was written.
 

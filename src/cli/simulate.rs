@@ -1,4 +1,4 @@
-//! `rps3 simulate --config FILE --out DIR` (INTERFACE.md): run the trajectory, write
+//! `rps3 simulate --config FILE --out DIR` (docs/interface.md): run the trajectory, write
 //! `timeseries.csv`, `summary.json`, `drive_forces.svg`, print the summary table. Exit 4 when
 //! some samples failed (all samples are still written; the failed ones are named on stderr).
 
@@ -42,7 +42,7 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
     }
     let hint = match records.iter().find(|r| r.status.tag() == "singular") {
         Some(first) => format!(
-            ": the reaction system is singular (MODEL §4); first singular sample {}; \
+            ": the reaction system is singular (docs/model.md §4); first singular sample {}; \
              `rps3 check --config {}` prints the full type-II and constraint-singularity report",
             rps3::statics::singularity::analyse(&robot, &first.state).summary(),
             args.config

@@ -1,8 +1,8 @@
-//! Energies and their rates from the body kinematics (paper §3.1–3.2, MODEL §5, §7).
+//! Energies and their rates from the body kinematics (paper §3.1–3.2, docs/model.md §5, §7).
 //!
 //! Everything here is f64 and reads the per-body [`BodyMotion`]s of a [`Kinematics`]
 //! (src/kinematics/inverse.rs). The rates dT/dt and dV/dt are computed from the body
-//! accelerations, not from Lagrange's equations, so that the energy audit of MODEL §7
+//! accelerations, not from Lagrange's equations, so that the energy audit of docs/model.md §7
 //! (Σ τ q̇ + load power + friction power = d(T + V)/dt) checks something.
 //! The generic (dual-number) energies used by Lagrange's equations are in
 //! [`crate::dynamics::lagrange`]; they are written independently and tested against these.
@@ -34,7 +34,7 @@ pub fn world_inertia(rot: &Matrix3<f64>, inertia: &Matrix3<f64>) -> Matrix3<f64>
 }
 
 /// Kinetic energy from the body kinematics: kin => T = Σ_7 bodies ½ m |v_G|² + ½ ωᵀ I_w ω, J
-/// (MODEL §5; I_w = R I Rᵀ with R = [`BodyMotion::rot`]).
+/// (docs/model.md §5; I_w = R I Rᵀ with R = [`BodyMotion::rot`]).
 pub fn kinetic_energy(robot: &Robot, kin: &Kinematics) -> f64 {
     bodies(robot, kin)
         .iter()
@@ -54,7 +54,7 @@ pub fn potential_energy(robot: &Robot, kin: &Kinematics) -> f64 {
         .sum()
 }
 
-/// Rate of the kinetic energy from the body kinematics (MODEL §7), W:
+/// Rate of the kinetic energy from the body kinematics (docs/model.md §7), W:
 /// kin => dT/dt = Σ_7 bodies m v·a + ω·(I_w α + ω × I_w ω).
 pub fn kinetic_energy_rate(robot: &Robot, kin: &Kinematics) -> f64 {
     bodies(robot, kin)
@@ -76,7 +76,7 @@ pub fn potential_energy_rate(robot: &Robot, kin: &Kinematics) -> f64 {
 }
 
 /// The paper's kinetic energy as printed, eqs (8), (16), (17), J — for a report showing how
-/// it differs from the correct [`kinetic_energy`] (MODEL §5). Not used by the dynamics.
+/// it differs from the correct [`kinetic_energy`] (docs/model.md §5). Not used by the dynamics.
 ///
 /// kin => T_paper = E_d + Σ E_n1 + Σ E_n2 with
 /// - (8) platform: E_d = ½ m_d (ẋ² + ż²) + ½ J'_d θ̇², J'_d = J_d + m_d (x² + z²)

@@ -1,4 +1,4 @@
-//! Lagrange's equations by automatic differentiation (paper §3, eq. 21; MODEL §5, §7).
+//! Lagrange's equations by automatic differentiation (paper §3, eq. 21; docs/model.md §5, §7).
 //!
 //! The kinetic energy T(X, Ẋ) and potential energy V(X) are written **once**, generic over a
 //! scalar type `D` ([`num_dual::DualNum`] with `Primitive = f64`, `Copy`), directly from the
@@ -12,7 +12,7 @@
 //! M = ∂²L/∂Ẋ², the mixed block ∂²L/∂Ẋ∂X (rows Ẋ, columns X) and ∂L/∂X, so
 //! EL = d/dt ∂L/∂Ẋ − ∂L/∂X = M·Ẍ + (∂²L/∂Ẋ∂X)·Ẋ − ∂L/∂X.
 //!
-//! Generalised forces by virtual power (MODEL §5, §7): the load wrench at O2 gives
+//! Generalised forces by virtual power (docs/model.md §5, §7): the load wrench at O2 gives
 //! Q_W = (F_x, F_z, −M_y); the friction loads give Q_f = Σ_j (∂v_j/∂Ẋ)ᵀ f_j.
 //! Drive forces: J_qᵀ τ = EL − Q_W − Q_f (paper eqs 21 and 28; the paper prints (21) without
 //! the load term).
@@ -26,7 +26,7 @@ use num_dual::{gradient, hessian, DualNum};
 
 /// Largest accepted condition number of the non-dimensionalised J̃_q = J_q·diag(1, 1, 1/L_c)
 /// (L_c = [`crate::model::Geometry::characteristic_length`]). Above it [`drive_forces`]
-/// reports a type-II (parallel) singularity (MODEL §4a) instead of forces. Dimensionless.
+/// reports a type-II (parallel) singularity (docs/model.md §4a) instead of forces. Dimensionless.
 pub const JQ_COND_MAX: f64 = 1e8;
 
 /// A scalar the generic energies accept: `f64` or a (hyper-)dual number over `f64`.
@@ -80,7 +80,7 @@ fn sub_f<D: Scalar>(a: &Vector3<D>, b: &Vector3<f64>) -> Vector3<D> {
 /// Energies of the whole robot, generic: (X, Ẋ) => (T, V), J.
 ///
 /// T = Σ_bodies ½ m |v_G|² + ½ ω_bᵀ I ω_b (ω_b = Rᵀ ω in the body frame, I about the COM in
-/// the body frame), V = Σ −m g·c_G (MODEL §5). Per leg n, from the geometry as data:
+/// the body frame), V = Σ −m g·c_G (docs/model.md §5). Per leg n, from the geometry as data:
 /// S_n = O2 + R_p s_n, Ṡ_n = v_O2 + ω_p × R_p s_n, d = S_n − R_n, ρ = |d|, u = d/ρ,
 /// u̇ = (ḋ − u (u·ḋ))/ρ, ω_leg = u × ḋ/ρ; base COM R_n + p u (velocity p u̇), rod COM
 /// S_n − m u (velocity Ṡ_n − m u̇); platform O2 = (x, O2_y, z), R_p = R_y(π/2 − θ),
@@ -165,7 +165,7 @@ fn stack(pos: &Vector3<f64>, vel: &Vector3<f64>) -> SVector<f64, 6> {
 /// Lagrange's equations, ideal (no load, no friction): (X, Ẋ, Ẍ) => EL, N, N, N·m.
 ///
 /// EL = d/dt ∂L/∂Ẋ − ∂L/∂X = M·Ẍ + (∂²L/∂Ẋ∂X)·Ẋ − ∂L/∂X with L = T − V, all from one
-/// hyper-dual Hessian of L over z = [X; Ẋ] (MODEL §5; paper eq. 21 before the J mapping).
+/// hyper-dual Hessian of L over z = [X; Ẋ] (docs/model.md §5; paper eq. 21 before the J mapping).
 /// Components: generalised forces along x (N), z (N) and θ (N·m).
 pub fn euler_lagrange(robot: &Robot, state: &State) -> Vector3<f64> {
     let z = stack(&state.pos, &state.vel);
@@ -234,7 +234,7 @@ pub fn lagrange_terms(robot: &Robot, pos: &Vector3<f64>, vel: &Vector3<f64>) -> 
 }
 
 /// Jacobians of the platform twist at O2 with respect to Ẋ: (∂v_O2/∂Ẋ, ∂ω_p/∂Ẋ).
-/// v_O2 = (ẋ, 0, ż), ω_p = −θ̇ ŷ (MODEL §1). Pose-independent.
+/// v_O2 = (ẋ, 0, ż), ω_p = −θ̇ ŷ (docs/model.md §1). Pose-independent.
 pub fn platform_twist_jacobians() -> (Matrix3<f64>, Matrix3<f64>) {
     let jv = Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0);
     let jw = Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0);
@@ -254,7 +254,7 @@ fn leg_omega_jacobian(kin: &Kinematics, n: usize) -> Matrix3<f64> {
     leg.u.cross_matrix() * leg.js / leg.rho
 }
 
-/// Generalised friction force by virtual power (MODEL §7): (kinematics, friction loads) =>
+/// Generalised friction force by virtual power (docs/model.md §7): (kinematics, friction loads) =>
 /// Q_f = Σ_j (∂v_j/∂Ẋ)ᵀ f_j, N, N, N·m, with
 /// prismatic n: ∂q̇_n/∂Ẋ = J_q,n (force on the rod along +u_n, reaction on the base);
 /// revolute n: ∂(ŷ·ω_leg,n)/∂Ẋ = ŷᵀ \[u_n\]× J_S,n/ρ_n (torque on the base about +y);
@@ -275,10 +275,10 @@ pub fn friction_generalized_force(kin: &Kinematics, f: &FrictionLoads) -> Vector
 pub use crate::kinematics::jq_condition;
 
 /// Drive forces: (X, Ẋ, Ẍ, friction loads) => τ = J_q⁻ᵀ (EL − Q_W − Q_f), N
-/// (paper eqs 21 and 28, MODEL §5).
+/// (paper eqs 21 and 28, docs/model.md §5).
 ///
 /// Errors ([`Error::Infeasible`]): a non-finite state; a leg of zero length; a condition number
-/// of J̃_q = J_q·diag(1, 1, 1/L_c) above [`JQ_COND_MAX`] (type-II singularity, MODEL §4a).
+/// of J̃_q = J_q·diag(1, 1, 1/L_c) above [`JQ_COND_MAX`] (type-II singularity, docs/model.md §4a).
 pub fn drive_forces(
     robot: &Robot,
     state: &State,
@@ -308,7 +308,7 @@ pub fn drive_forces(
     if cond.is_nan() || cond > JQ_COND_MAX {
         return Err(Error::Infeasible(format!(
             "type-II singularity at X = ({:.6} m, {:.6} m, {:.6} rad): condition number {:.3e} of \
-             the non-dimensionalised J_q (θ column divided by L_c = {} m) exceeds {:.0e} (MODEL §4a)",
+             the non-dimensionalised J_q (θ column divided by L_c = {} m) exceeds {:.0e} (docs/model.md §4a)",
             state.pos[0], state.pos[1], state.pos[2], cond, lc, JQ_COND_MAX
         )));
     }

@@ -1,4 +1,4 @@
-//! Dynamics (paper §3–4, MODEL §5–6): energies, Lagrange's equations by automatic
+//! Dynamics (paper §3–4, docs/model.md §5–6): energies, Lagrange's equations by automatic
 //! differentiation, and the 42-equation Newton–Euler reaction solve.
 
 pub mod energy;

@@ -1,4 +1,4 @@
-//! Newton–Euler joint reactions (paper §4, MODEL §6): 7 bodies × 6 equations = 42 equations
+//! Newton–Euler joint reactions (paper §4, docs/model.md §6): 7 bodies × 6 equations = 42 equations
 //! in the 42 reaction unknowns, solved by a rank-revealing SVD.
 //!
 //! `(robot, kinematics, friction loads) => reactions`:  A(X)·y = b(X, Ẋ, Ẍ, load, friction).
@@ -59,7 +59,7 @@ pub struct Reactions {
     pub legs: [LegReactions; 3],
 }
 
-/// Normal forces of the nine joints (MODEL §7), N.
+/// Normal forces of the nine joints (docs/model.md §7), N.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Normals {
     /// N_R,n = |F_R ⟂ axis| (radial).
@@ -125,7 +125,7 @@ impl Reactions {
         v
     }
 
-    /// Reactions => normal forces (MODEL §7).
+    /// Reactions => normal forces (docs/model.md §7).
     pub fn normals(&self) -> Normals {
         let y = axis();
         let perp = |f: &Vector3<f64>| (f - y * y.dot(f)).norm();
@@ -261,7 +261,7 @@ pub fn right_hand_side(robot: &Robot, kin: &Kinematics, fr: &FrictionLoads) -> D
     b
 }
 
-/// Rank and conditioning of the reaction system (MODEL §4: reported, never hidden).
+/// Rank and conditioning of the reaction system (docs/model.md §4: reported, never hidden).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SystemDiagnostics {
     /// Numerical rank of the non-dimensionalised A (σ_i > RANK_TOL·σ_max).
@@ -408,7 +408,7 @@ mod tests {
 
     #[test]
     fn canonical_variant_cross_check_values() {
-        // MODEL §4: τ_ideal at t = 0 and t = 0.3 s on zhang2018-regular.
+        // docs/model.md §4: τ_ideal at t = 0 and t = 0.3 s on zhang2018-regular.
         let robot = preset("zhang2018-regular").unwrap();
         for (t, want) in [
             (0.0, [-488.67, 474.70, 118.62]),
@@ -431,7 +431,7 @@ mod tests {
 
     #[test]
     fn paper_robot_rank_deficient() {
-        // MODEL §4: rank 41 at every pose (one uncontrolled twist ξ*, one self-stress);
+        // docs/model.md §4: rank 41 at every pose (one uncontrolled twist ξ*, one self-stress);
         // on the paper's case the total wrench does work on ξ*: an unbalanced residual.
         let robot = preset("zhang2018").unwrap();
         let kin = inverse_kinematics(&robot, &State::at_rest(crate::Pose::new(0.01, 0.5, 1.2)));

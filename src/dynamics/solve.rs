@@ -3,7 +3,7 @@
 //!
 //! 1. kinematics (paper eq. 7 and its derivatives); type-I check (ρ_n > 0, stroke);
 //! 2. the 42 × 42 Newton–Euler system (paper §4), factored once by SVD; refused when rank < 42
-//!    (MODEL §4: no forces from a singular solve);
+//!    (docs/model.md §4: no forces from a singular solve);
 //! 3. ideal reactions (no friction); the friction law at the joint velocities;
 //! 4. the normals: one-pass (frictionless reactions, the paper's procedure) or coupled (fixed
 //!    point, [`crate::friction::coupled`]); friction changes only the right-hand side;
@@ -170,7 +170,7 @@ mod tests {
 
     #[test]
     fn canonical_variant_coupled_cross_check() {
-        // MODEL §4: t = 0.3 s, coupled τ = (−476.08, 429.37, 92.70) N; loop gain ≤ 0.2.
+        // docs/model.md §4: t = 0.3 s, coupled τ = (−476.08, 429.37, 92.70) N; loop gain ≤ 0.2.
         let robot = preset("zhang2018-regular").unwrap();
         let s = solve_sample(&robot, &paper_state(&robot, 0.3)).unwrap();
         let fr = s.friction.unwrap();
@@ -236,7 +236,7 @@ mod tests {
 
     #[test]
     fn near_singular_variant_cases() {
-        // MODEL §7 checks on S1 dropped 0.05 m, θ = 65°, paper's load.
+        // docs/model.md §7 checks on S1 dropped 0.05 m, θ = 65°, paper's load.
         let robot = preset("zhang2018-near-singular").unwrap();
         // t = 0.3 s: gain ≈ 0.89, substitution converges slowly; coupled solve agrees.
         let s = solve_sample(&robot, &paper_state(&robot, 0.3)).unwrap();

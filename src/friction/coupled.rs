@@ -1,4 +1,4 @@
-//! The coupled friction problem (MODEL §7): normals ↔ friction to a fixed point.
+//! The coupled friction problem (docs/model.md §7): normals ↔ friction to a fixed point.
 //!
 //! Reactions are affine in the friction loads, and the loads are affine in the normals
 //! (`FrictionLaw`), so the normal-force components z of the reactions (per leg: F_R,x, F_R,z,
@@ -6,7 +6,7 @@
 //! reactions under the viscous part alone and column j of Y the response to joint j's
 //! Coulomb load per newton of normal force. The fixed point is
 //!
-//!   N = g(z0 + s·Y·N),   g = the nine norms (MODEL §7), s = 1 (s scales μ_c for continuation).
+//!   N = g(z0 + s·Y·N),   g = the nine norms (docs/model.md §7), s = 1 (s scales μ_c for continuation).
 //!
 //! Solvers: plain substitution (the paper's idea, iterated), Newton on F(N) = N − g(z(N)) with
 //! a backtracking line search, and natural-parameter continuation in s from the frictionless

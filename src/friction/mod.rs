@@ -1,4 +1,4 @@
-//! Friction in all nine joints (paper §5, MODEL §7): "Coulomb + viscous" with the normal
+//! Friction in all nine joints (paper §5, docs/model.md §7): "Coulomb + viscous" with the normal
 //! force taken from the joint reactions. [`model`] is the law, [`coupled`] the fixed point
 //! between normals and friction.
 

@@ -1,10 +1,10 @@
-//! The friction law of every joint (paper §5, MODEL §7):
+//! The friction law of every joint (paper §5, docs/model.md §7):
 //! `(kinematics, normals) => friction loads`,  f = −(f_v v + μ_c N sgn v) at the sliding surface.
 //!
 //! - P_n: v = q̇_n; force on the rod −(f_v q̇ + μ_c N_P sgn q̇)·u_n, opposite on the base.
 //! - R_n: ω = ω_leg·ŷ = −φ̇_n; torque on the base −r_R (f_v r_R ω + μ_c N_R sgn ω) about ŷ.
 //!   The paper writes f_v r_R φ̇ + μ_c N sgn(r_R φ̇), a force at the pin surface; we multiply
-//!   by r_R to get a torque (MODEL §7).
+//!   by r_R to get a torque (docs/model.md §7).
 //! - S_n: ω_rel = ω_platform − ω_leg; torque on the platform
 //!   −r_S (f_v r_S ω_rel + μ_c N_S ω_rel/|ω_rel|), opposite on the rod.
 //!

@@ -1,7 +1,7 @@
-//! Forward kinematics q => X (MODEL §3): Newton from a guess, and every real assembly mode.
+//! Forward kinematics q => X (docs/model.md §3): Newton from a guess, and every real assembly mode.
 //!
 //! The drive inputs q_n fix the leg lengths ρ_n = q_n + L_n (paper eq. 7 read backwards).
-//! Because every leg lies in a plane y = const (MODEL §1), the problem is the in-plane forward
+//! Because every leg lies in a plane y = const (docs/model.md §1), the problem is the in-plane forward
 //! kinematics of a planar 3-RPR in the xz projection: at most 6 real assembly modes
 //! (Gosselin–Merlet), at most 4 when base and platform joints are both collinear.
 //!

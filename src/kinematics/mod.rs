@@ -1,4 +1,4 @@
-//! Kinematics (paper §2, MODEL §3): poses, inverse kinematics, Jacobians, body motion,
+//! Kinematics (paper §2, docs/model.md §3): poses, inverse kinematics, Jacobians, body motion,
 //! forward kinematics.
 
 pub mod forward;
@@ -177,7 +177,7 @@ pub struct BodyMotion {
     pub alpha: Vector3<f64>,
 }
 
-/// R_y(a) = [[cos a, 0, sin a], [0, 1, 0], [−sin a, 0, cos a]] (MODEL §1).
+/// R_y(a) = [[cos a, 0, sin a], [0, 1, 0], [−sin a, 0, cos a]] (docs/model.md §1).
 pub fn rot_y(a: f64) -> Matrix3<f64> {
     let (s, c) = a.sin_cos();
     Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)

@@ -1,10 +1,10 @@
-//! TOML config files (INTERFACE.md "Config file"): parsing, validation, writing back.
+//! TOML config files (docs/interface.md "Config file"): parsing, validation, writing back.
 //!
 //! Data flow: `text => toml::Table => Robot` ([`parse_config`]), `path => Robot`
 //! ([`load_config`]), `file-or-preset-name => Robot` ([`load_robot`]) and
 //! `Robot => commented text` ([`to_toml`]), with `parse_config(to_toml(r)) == r`.
 //!
-//! The schema is exactly INTERFACE.md's, plus (all optional): `[geometry] stroke = [q_min, q_max]`
+//! The schema is exactly docs/interface.md's, plus (all optional): `[geometry] stroke = [q_min, q_max]`
 //! (m), `[friction] sign = "exact" | "tanh"`, `zero_velocity` (m/s, default 1e-12, exact sign
 //! only), `transition_velocity` (m/s, required with `sign = "tanh"`), inertias as three
 //! principal values or a 3×3 array (kg·m², about the COM, body frame), and a trajectory that is
@@ -257,7 +257,7 @@ pub fn check_inertia(m: &Matrix3<f64>) -> std::result::Result<(), String> {
 }
 
 /// Parse a config from its text. `file` names it in messages; `base_dir` resolves a relative
-/// `trajectory.file`. text => Robot (INTERFACE.md schema, validated as the module doc says).
+/// `trajectory.file`. text => Robot (docs/interface.md schema, validated as the module doc says).
 pub fn parse_config(text: &str, file: &str, base_dir: &Path) -> Result<Robot> {
     let ctx = Ctx { file };
     let root: Table = text.parse().map_err(|e: toml::de::Error| {
@@ -360,7 +360,7 @@ fn line_col(text: &str, pos: usize) -> (usize, usize) {
     (line, col)
 }
 
-/// `[geometry]` => Geometry, with the checks of MODEL §1 (planarity, coincident joints,
+/// `[geometry]` => Geometry, with the checks of docs/model.md §1 (planarity, coincident joints,
 /// positive zero lengths, a proper stroke interval).
 fn parse_geometry(ctx: &Ctx, t: &Table) -> Result<Geometry> {
     let p = "geometry";
@@ -439,7 +439,7 @@ fn parse_geometry(ctx: &Ctx, t: &Table) -> Result<Geometry> {
             "geometry.platform_joints",
             format!(
                 "legs not planar: R_n,y − s_n,y = ({}) m differ by {err:?} m > {PLANARITY_TOL:e}·L_c \
-                 (L_c = {lc:?} m); every leg must stay in a plane y = const (MODEL §1)",
+                 (L_c = {lc:?} m); every leg must stay in a plane y = const (docs/model.md §1)",
                 y.join(", ")
             ),
         ));
@@ -803,7 +803,7 @@ pub fn to_toml(robot: &Robot) -> String {
     let w = &mut s;
     let _ = writeln!(
         w,
-        "# rps3 robot config (SI units: m, kg, s, N, rad). See INTERFACE.md."
+        "# rps3 robot config (SI units: m, kg, s, N, rad). See docs/interface.md."
     );
     if let Some((name, desc)) = PRESETS.iter().find(|(n, _)| *n == robot.name) {
         if preset(name).as_ref() == Some(robot) {
@@ -817,7 +817,7 @@ pub fn to_toml(robot: &Robot) -> String {
         if name.starts_with("zhang2018") {
             let _ = writeln!(
                 w,
-                "# Source: Zhang, Jin, Gong, Liu 2018, Trans. CSAM 49(9):374-381, §6. Readings (MODEL.md §8):\n\
+                "# Source: Zhang, Jin, Gong, Liu 2018, Trans. CSAM 49(9):374-381, §6. Readings (docs/model.md §8):\n\
                  #   z of trajectory (29) measured from z0 = L1 = 0.505 m; the five load numbers read as a\n\
                  #   wrench at O2 in fixed-frame components; the paper's zero-input leg lengths are kept\n\
                  #   although inconsistent with its side lengths (they only offset q_n)."
@@ -899,7 +899,7 @@ pub fn to_toml(robot: &Robot) -> String {
     let f = &robot.friction;
     let _ = writeln!(
         w,
-        "\n[friction]   # the same in all nine joints (paper §5, MODEL §7)"
+        "\n[friction]   # the same in all nine joints (paper §5, docs/model.md §7)"
     );
     let _ = writeln!(w, "coulomb = {}   # μ_c", fmt_f64(f.coulomb));
     let _ = writeln!(

@@ -1,7 +1,7 @@
 //! Robot description: the constants of a 3-RPS robot (geometry, bodies, friction, load,
 //! trajectory). Pinocchio's `Model`: nothing here changes while a trajectory is evaluated.
 //!
-//! Frames and conventions are those of `MODEL.md` §1: fixed frame O1 with z up, every
+//! Frames and conventions are those of `docs/model.md` §1: fixed frame O1 with z up, every
 //! revolute axis parallel to the fixed y axis, platform frame O2 at the platform's
 //! geometric centre, generalised coordinates X = (x, z, θ) with O2 = (x, y0, z) and the
 //! platform rotation R_y(π/2 − θ). All quantities are SI.
@@ -11,7 +11,7 @@ pub mod presets;
 
 use nalgebra::{Matrix3, Vector3};
 
-/// Tolerance on leg planarity, relative to the robot's characteristic length (MODEL §1):
+/// Tolerance on leg planarity, relative to the robot's characteristic length (docs/model.md §1):
 /// the three legs must satisfy R_n,y − s_n,y = O2_y within `PLANARITY_TOL · L_c`.
 pub const PLANARITY_TOL: f64 = 1e-6;
 
@@ -31,13 +31,13 @@ pub struct Geometry {
 
 impl Geometry {
     /// R_n,y − s_n,y for each leg, m: the y of O2 that puts leg n in a plane y = const
-    /// (MODEL §1). All three are equal on a valid geometry.
+    /// (docs/model.md §1). All three are equal on a valid geometry.
     pub fn leg_plane_offsets(&self) -> [f64; 3] {
         std::array::from_fn(|n| self.base_joints[n].y - self.platform_joints[n].y)
     }
 
     /// The common y coordinate of O2 that keeps every leg in a plane y = const, m
-    /// (MODEL §1: O2_y = R_n,y − s_n,y). Uses leg 1; [`Geometry::planarity_error`] checks the others.
+    /// (docs/model.md §1: O2_y = R_n,y − s_n,y). Uses leg 1; [`Geometry::planarity_error`] checks the others.
     pub fn platform_y(&self) -> f64 {
         self.base_joints[0].y - self.platform_joints[0].y
     }
@@ -51,7 +51,7 @@ impl Geometry {
     }
 
     /// Characteristic length L_c, m: the platform's circumradius (largest |s_n|).
-    /// Used to non-dimensionalise Jacobians, wrenches and singular values (MODEL §4).
+    /// Used to non-dimensionalise Jacobians, wrenches and singular values (docs/model.md §4).
     pub fn characteristic_length(&self) -> f64 {
         self.platform_joints
             .iter()
@@ -72,7 +72,7 @@ pub struct PlatformBody {
 }
 
 /// One of the two bodies of a leg (the base cylinder or the rod), same for all three legs.
-/// Its body frame is z = u_n (along the leg, up), y = ŷ, x = ŷ × u_n (MODEL §1).
+/// Its body frame is z = u_n (along the leg, up), y = ŷ, x = ŷ × u_n (docs/model.md §1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LegBody {
     /// Mass, kg.
@@ -84,7 +84,7 @@ pub struct LegBody {
     pub inertia: Matrix3<f64>,
 }
 
-/// How the friction normal forces and the friction forces are made consistent (MODEL §7).
+/// How the friction normal forces and the friction forces are made consistent (docs/model.md §7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Coupling {
     /// The paper's procedure: normals from the frictionless reactions.
@@ -130,7 +130,7 @@ impl SignModel {
     }
 }
 
-/// Default threshold below which a sliding speed counts as zero, m/s (MODEL §7).
+/// Default threshold below which a sliding speed counts as zero, m/s (docs/model.md §7).
 pub const ZERO_VELOCITY: f64 = 1e-12;
 
 /// "Coulomb + viscous" friction parameters, the same in all nine joints (paper §5).

@@ -1,4 +1,4 @@
-//! Built-in robots (MODEL §2, §4, §8). Each preset is the paper's data with stated changes.
+//! Built-in robots (docs/model.md §2, §4, §8). Each preset is the paper's data with stated changes.
 //!
 //! | name | what |
 //! |---|---|
@@ -16,15 +16,15 @@ pub const PRESETS: &[(&str, &str)] = &[
     (
         "zhang2018",
         "the paper's robot and case (Zhang et al. 2018 §6), load F=(100,0,100) N, M=(80,80,80) N·m; \
-         singular: type II at θ=90° and constraint rank 2 (MODEL §4)",
+         singular: type II at θ=90° and constraint rank 2 (docs/model.md §4)",
     ),
     (
         "zhang2018-load-b",
-        "as zhang2018 with the other load reading F=(100,100,0) N (MODEL §8)",
+        "as zhang2018 with the other load reading F=(100,100,0) N (docs/model.md §8)",
     ),
     (
         "zhang2018-regular",
-        "canonical regular variant (MODEL §4): two changes to zhang2018 — S1 dropped 0.2 m below the \
+        "canonical regular variant (docs/model.md §4): two changes to zhang2018 — S1 dropped 0.2 m below the \
          platform plane (s1=(0, 2k/√3, −0.2)) and θ held at 65° instead of 90°",
     ),
     (
@@ -34,7 +34,7 @@ pub const PRESETS: &[(&str, &str)] = &[
     (
         "zhang2018-near-singular",
         "zhang2018 with S1 dropped only 0.05 m and θ=65°: near a constraint singularity, \
-         coupled friction hard (MODEL §7)",
+         coupled friction hard (docs/model.md §7)",
     ),
 ];
 
@@ -75,7 +75,7 @@ pub fn zhang2018(drop: f64, theta: f64, load_b: bool, name: &str) -> Robot {
                 Vector3::new(k, -k / s3, 0.0),
                 Vector3::new(-k, -k / s3, 0.0),
             ],
-            // Paper §6; inconsistent with the side lengths (MODEL §8), only offsets q_n.
+            // Paper §6; inconsistent with the side lengths (docs/model.md §8), only offsets q_n.
             zero_lengths: [0.505, 0.54316, 0.54316],
             stroke: None,
         },
@@ -116,7 +116,7 @@ pub fn zhang2018(drop: f64, theta: f64, load_b: bool, name: &str) -> Robot {
             duration: 1.0,
             samples: 1001,
             source: TrajectorySource::Harmonic {
-                // Paper eq. (29): x = 5 sin 2πt mm, z = 10 cos 2πt mm about z0 = L1 (MODEL §8).
+                // Paper eq. (29): x = 5 sin 2πt mm, z = 10 cos 2πt mm about z0 = L1 (docs/model.md §8).
                 x: Harmonic {
                     offset: 0.0,
                     amplitude: 0.005,

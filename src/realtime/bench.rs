@@ -1,4 +1,4 @@
-//! Timing harness behind `rps3 bench` (issue 4): `(robot, settings) => median ns per sample`
+//! Timing harness behind `rps3 bench`: `(robot, settings) => median ns per sample`
 //! of four per-sample paths over the robot's trajectory, and a rayon batch throughput.
 //!
 //! `ideal_ns` times `Options { friction: false, reactions: false }`, `friction_ns` the

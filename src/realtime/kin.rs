@@ -1,5 +1,5 @@
 //! Lean inverse kinematics for the real-time path: `(robot, X, Ẋ, Ẍ) => what the structured
-//! solve needs` — the same formulas as [`crate::kinematics::inverse`] (paper eqs 4–7, MODEL §3),
+//! solve needs` — the same formulas as [`crate::kinematics::inverse`] (paper eqs 4–7, docs/model.md §3),
 //! without the Jacobian, the COM velocities and the leg angles' atan2: the leg rotation
 //! R_y(π/2 − φ_n) is built from d_n directly (cos φ = d_x/h, sin φ = d_z/h, h = |d_xz|), so a
 //! sample costs one sin_cos and three square roots.

@@ -1,11 +1,11 @@
-//! Real-time inverse dynamics with coupled friction (issue 4): a [`Solver`] built once from a
+//! Real-time inverse dynamics with coupled friction: a [`Solver`] built once from a
 //! robot, then a per-sample call `(X, Ẋ, Ẍ) => τ_ideal, τ (friction), normals, reactions` that
 //! allocates nothing on the heap and returns errors (singular, jamming), never panics.
 //!
-//! - [`solver`]: the public API and the general structured solve of MODEL §6 (per-leg
+//! - [`solver`]: the public API and the general structured solve of docs/model.md §6 (per-leg
 //!   elimination, a block lower-triangular 6 × 6 platform system: in-plane 3 × 3, then
 //!   out-of-plane 3 × 3) with the chord/Newton fixed point on the six revolute and spherical
-//!   normals (MODEL §7), and the reference continuation ([`crate::friction::coupled`]) for hard
+//!   normals (docs/model.md §7), and the reference continuation ([`crate::friction::coupled`]) for hard
 //!   samples. It serves robots whose legs are planar only to the config tolerance, and every
 //!   sample the fast path hands over (errors, fallbacks).
 //! - [`planar`]: the fast path for planar legs (every body rotates about ŷ): the same solve in

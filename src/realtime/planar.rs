@@ -1,7 +1,7 @@
 //! The planar fast path of [`super::Solver`]: `(X, Ẋ, Ẍ) => τ_ideal, τ, normals, loads` for the
-//! robots of MODEL §1, where every leg lies in a plane y = const.
+//! robots of docs/model.md §1, where every leg lies in a plane y = const.
 //!
-//! # What planarity buys (MODEL §1, §6, §7)
+//! # What planarity buys (docs/model.md §1, §6, §7)
 //!
 //! Every revolute axis is ŷ and the legs are planar, so every body rotates about ŷ only:
 //! ω_platform = −θ̇ ŷ, ω_leg = −φ̇ ŷ, and the spherical joints' relative ω is along ŷ too. Then:
@@ -9,7 +9,7 @@
 //! - the Euler moment of a body with rotation R about ŷ is I_w α + ω × I_w ω =
 //!   α_y·R(I e_y) + ω_y²·ŷ × R(I e_y): one body-frame column I e_y, no R I Rᵀ; its ŷ component
 //!   is α_y I_yy (R keeps ŷ);
-//! - the leg's moment about its own axis (MODEL §6, `solver.rs`) is, with a_n = ŷ × u_n,
+//! - the leg's moment about its own axis (docs/model.md §6, `solver.rs`) is, with a_n = ŷ × u_n,
 //!   c_n = α_leg (I_b,yy + I_r,yy) + p a·f_b + (ρ − m) a·f_r, and w_n·a_n = ρ_n, so
 //!   β_n = −c_n/ρ_n;
 //! - each body's force is best written in the orthonormal leg basis (u_n, a_n, ŷ): base
@@ -198,7 +198,7 @@ fn euler_y(al: f64, w: f64, v: &V3) -> V3 {
 
 impl Planar {
     /// `(X, Ẋ, Ẍ) => sample`, or `None` when the general path must decide (short leg, stroke,
-    /// singular block). Kinematics as `kin.rs` in the plane (paper eqs 4–7, MODEL §3):
+    /// singular block). Kinematics as `kin.rs` in the plane (paper eqs 4–7, docs/model.md §3):
     /// S = O2 + R_p s, Ṡ = v + ω_p ŷ × r, S̈ = a + α_p ŷ × r − ω_p² r; q̇ = u·Ṡ,
     /// ω_leg = a·Ṡ/ρ, α_leg = (a·S̈ − 2 q̇ ω_leg)/ρ, q̈ = u·S̈ + ρ ω_leg²; then the body forces,
     /// c_n, the blocks and the frictionless solve (module comment).
@@ -292,7 +292,7 @@ impl Planar {
         Some(())
     }
 
-    /// `(β, in-plane rhs, out-of-plane rhs) => (α, β, γ)`, the block solve of MODEL §6:
+    /// `(β, in-plane rhs, out-of-plane rhs) => (α, β, γ)`, the block solve of docs/model.md §6:
     /// P̃ α = rin − Σ β_n (a_x, a_z, r·u/L_c); F_in,n = α_n u_n + β_n a_n;
     /// Q̃ γ = rout − (0, Σ r_y F_in,z, −Σ r_y F_in,x)/L_c. Linear in (β, rin, rout).
     #[inline(always)]
@@ -318,7 +318,7 @@ impl Planar {
     }
 }
 
-/// The planar friction law at one sample (MODEL §7, as [`crate::friction::model::FrictionLaw`]
+/// The planar friction law at one sample (docs/model.md §7, as [`crate::friction::model::FrictionLaw`]
 /// with every torque about ŷ): per joint a viscous part v and a Coulomb part k per newton of
 /// normal force, load = v + k N. Revolute: ω_R = ω_leg, T_R = −r_R(f_v r_R ω_R + μ N sgn(r_R ω_R));
 /// prismatic: f_P = −(f_v q̇ + μ N sgn q̇); spherical: ω_S = ω_p − ω_leg,
@@ -587,7 +587,7 @@ fn ucross(u: &[f64; 2], v: &V3) -> V3 {
 }
 
 impl Planar {
-    /// `(sample, s = (α, β, γ), friction loads) => all 42 reactions` (MODEL §6 layout, as
+    /// `(sample, s = (α, β, γ), friction loads) => all 42 reactions` (docs/model.md §6 layout, as
     /// `Frame::reactions` of the general path), per leg with u3 = (u_x, 0, u_z), a3 = ŷ × u3:
     /// F_S = α u3 + β a3 + γ ŷ; F_P = F_S + f_r − f_P u3, τ = α + f_r,u − f_P,
     /// lateral = F_P − τ u3; F_R = F_S + f_r + f_b; M_P = m_r + T_S + m u3 × F_S;

@@ -1,10 +1,10 @@
-//! The structured real-time solve (MODEL §6, §7): `(X, Ẋ, Ẍ) => τ_ideal, τ, normals, reactions`.
+//! The structured real-time solve (docs/model.md §6, §7): `(X, Ẋ, Ẍ) => τ_ideal, τ, normals, reactions`.
 //!
 //! [`Solver::solve`] first tries the planar fast path ([`super::planar`], same equations
 //! specialised to rotations about ŷ); this file is the general path it hands hard, singular and
 //! non-planar samples to, and the public types.
 //!
-//! # Elimination (MODEL §6, unknown layout of [`crate::dynamics::newton_euler`])
+//! # Elimination (docs/model.md §6, unknown layout of [`crate::dynamics::newton_euler`])
 //!
 //! Per leg n, with the body right-hand sides (inertial minus gravity, friction moved to the
 //! right) f_b, m_b (base) and f_r, m_r (rod), and the ball force F_S as the only unknown left:
@@ -23,14 +23,14 @@
 //! then block lower-triangular: the in-plane rows (F_x, F_z, M_y) contain only α (3 × 3 P), the
 //! out-of-plane rows (F_y, M_x, M_z) contain γ (3 × 3 Q) with the α and β terms on the right.
 //! Nothing here assumes zero COM offsets, diagonal inertia or exactly planar legs; only that every
-//! revolute axis is ŷ (MODEL §1).
+//! revolute axis is ŷ (docs/model.md §1).
 //!
-//! # Friction (MODEL §7)
+//! # Friction (docs/model.md §7)
 //!
 //! Friction loads change only the right-hand side: a revolute torque T_R changes c_n by −T_R; a
 //! spherical torque T_S changes c_n by ŷ·T_S and M_p by −T_S; a prismatic force f_P changes f_r by
 //! −f_P u and f_b by +f_P u (so c_n by f_P ŷ·((c_b − c_r) × u) = 0 exactly, since the model puts
-//! both leg COMs on the leg axis (MODEL §5), and τ_n by −f_P). The prismatic columns of Y are
+//! both leg COMs on the leg axis (docs/model.md §5), and τ_n by −f_P). The prismatic columns of Y are
 //! therefore exactly zero: the N_P do not feed back, and Newton runs on the six normals of the
 //! revolute and spherical joints (N_P follows from the converged z). The 24 normal components z (per leg F_R,x, F_R,z, lateral prismatic force, F_S)
 //! are affine in the nine normals, z = z0 + Y·N; the fast path builds only the 15 × 6 active
@@ -64,7 +64,7 @@ type M3 = Matrix3<f64>;
 /// Largest admissible 1-norm condition number κ₁ = ‖B‖₁‖B⁻¹‖₁ of each non-dimensionalised
 /// platform block (moment rows divided by L_c). Above it the in-plane block is reported as a
 /// type-II (parallel) singularity and the out-of-plane block as a constraint singularity
-/// (MODEL §4). The dense path's rank threshold 1e-9 corresponds to κ₂ ≈ 1e9 of the whole
+/// (docs/model.md §4). The dense path's rank threshold 1e-9 corresponds to κ₂ ≈ 1e9 of the whole
 /// 42 × 42 system; 1e8 on the 3 × 3 blocks (κ₁ ≤ 3 κ₂) refuses at least as early.
 pub const BLOCK_COND_MAX: f64 = 1e8;
 
@@ -176,11 +176,11 @@ impl fmt::Display for RtError {
             }
             RtError::TypeII { cond } => write!(
                 f,
-                "type-II (parallel) singularity: in-plane block condition κ₁ = {cond:.3e} > {BLOCK_COND_MAX:.0e} (MODEL §4a)"
+                "type-II (parallel) singularity: in-plane block condition κ₁ = {cond:.3e} > {BLOCK_COND_MAX:.0e} (docs/model.md §4a)"
             ),
             RtError::Constraint { cond } => write!(
                 f,
-                "constraint singularity: out-of-plane block condition κ₁ = {cond:.3e} > {BLOCK_COND_MAX:.0e} (MODEL §4b)"
+                "constraint singularity: out-of-plane block condition κ₁ = {cond:.3e} > {BLOCK_COND_MAX:.0e} (docs/model.md §4b)"
             ),
             RtError::Friction(Failure::NoFixedPoint {
                 s_star,
@@ -483,7 +483,7 @@ impl<'k> Frame<'k> {
         (tau, z, fs)
     }
 
-    /// `(F_S, friction loads) => all 42 reactions` (MODEL §6 layout, physical units).
+    /// `(F_S, friction loads) => all 42 reactions` (docs/model.md §6 layout, physical units).
     fn reactions(&self, sv: &Solver, fs: &[V3; 3], fl: &FrictionLoads) -> Reactions {
         let y = axis();
         Reactions {
@@ -925,7 +925,7 @@ impl Solver {
     }
 
     /// `(X, Ẋ, Ẍ) => out`: τ_ideal, τ with friction (configured coupling), normals, loads,
-    /// iterations, status and optionally all reactions; MODEL §6 structured solve and §7 fixed
+    /// iterations, status and optionally all reactions; docs/model.md §6 structured solve and §7 fixed
     /// point. Writes `out` only on success (fields are overwritten in place; the reactions only
     /// when requested). No heap allocation on the fast path (the reference
     /// fallback for hard friction samples is fixed-size too).
@@ -1102,7 +1102,7 @@ mod tests {
 
     #[test]
     fn cross_check_values_and_dense_agreement() {
-        // MODEL §4 cross-check: t = 0.3 s, τ_ideal = (−499.05, 487.12, 129.69) N and coupled
+        // docs/model.md §4 cross-check: t = 0.3 s, τ_ideal = (−499.05, 487.12, 129.69) N and coupled
         // τ = (−476.08, 429.37, 92.70) N on zhang2018-regular.
         let robot = preset("zhang2018-regular").unwrap();
         let sv = Solver::with_options(

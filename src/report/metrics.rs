@@ -1,4 +1,4 @@
-//! Friction-effect metrics (MODEL §8): `(τ0, τ) over samples => peak, rms, mean and max pointwise`.
+//! Friction-effect metrics (docs/model.md §8): `(τ0, τ) over samples => peak, rms, mean and max pointwise`.
 //!
 //! With Δ = τ − τ0 per leg over the samples t_i = i·T/(N−1):
 //! peak = max|Δ| / max|τ0|; rms = √mean(Δ²) / √mean(τ0²); mean pointwise = mean of |Δ|/|τ0| and

@@ -1,5 +1,5 @@
 //! Writing a run's files: `(robot, records, DIR) => DIR/timeseries.csv, DIR/summary.json,
-//! DIR/drive_forces.svg` (INTERFACE.md).
+//! DIR/drive_forces.svg` (docs/interface.md).
 
 use super::summary::Summary;
 use crate::model::Robot;

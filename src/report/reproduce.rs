@@ -1,13 +1,13 @@
-//! `rps3 reproduce`: the paper's case end to end (MODEL §8).
+//! `rps3 reproduce`: the paper's case end to end (docs/model.md §8).
 //!
 //! 1. Evidence that the paper's example cannot be computed: at every sample of its trajectory
 //!    (29) it is type-II singular (det J_q = 0 at θ = 90°, leg lines concurrent) with a
 //!    non-zero moment of the required generalised force about the concurrency point, and
 //!    constraint singular (the three constraint forces coplanar, rank 2; one uncontrolled
 //!    twist ξ*; the 42-equation system has rank 41 and one self-stress). No forces are printed.
-//! 2. The zero-input data inconsistency (MODEL §8).
+//! 2. The zero-input data inconsistency (docs/model.md §8).
 //! 3. The documented regular variants under both load readings and both couplings, with the
-//!    paper's 18.1 / 12.6 / 16.5 % beside the four metrics of MODEL §8, and their plots.
+//!    paper's 18.1 / 12.6 / 16.5 % beside the four metrics of docs/model.md §8, and their plots.
 //! 4. The near-singular variant, to show jamming (no friction fixed point) being reported.
 
 use super::summary::Summary;
@@ -152,7 +152,7 @@ pub fn metrics_table(s: &Summary) -> String {
     t
 }
 
-/// Zero-input inconsistency (MODEL §8): leg lengths and angles at x = 0, z = L1, θ = 90°.
+/// Zero-input inconsistency (docs/model.md §8): leg lengths and angles at x = 0, z = L1, θ = 90°.
 fn zero_input_text(robot: &Robot) -> String {
     let pose = Pose::new(
         0.0,
@@ -170,7 +170,7 @@ fn zero_input_text(robot: &Robot) -> String {
         "At the zero-input pose (x = 0, z = L1 = {:.1} mm, θ = 90°) the stated side lengths give leg \
          lengths {:.2}, {:.2}, {:.2} mm and leg angles {}, against the paper's L = 505, 543.16, 543.16 mm \
          and φ2, φ3 = 109.82°, 70.18°. No reading of the side lengths that keeps the legs planar makes \
-         them consistent; L_n only offsets q_n, so we keep the stated side lengths (MODEL §8).\n",
+         them consistent; L_n only offsets q_n, so we keep the stated side lengths (docs/model.md §8).\n",
         1e3 * robot.geometry.zero_lengths[0],
         1e3 * rho[0],
         1e3 * rho[1],
@@ -235,16 +235,16 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
         md,
         "\nThe paper's kinetic energy (eqs 8, 16, 17) adds m·d² to each inertia while also keeping ½ m v² \
          (double counting) and takes bases 2 and 3 about O1y1: at t = 0.25 s it gives T = {:.4} J where the \
-         correct T is {:.4} J. We use the correct T (MODEL §5).\n\n",
+         correct T is {:.4} J. We use the correct T (docs/model.md §5).\n\n",
         paper_kinetic_energy(&paper, &k0),
         kinetic_energy(&paper, &k0)
     );
     md += "## 3. The friction effect on regular variants\n\n";
-    md += "`zhang2018-regular` is the paper's robot with two changes (MODEL §4): S1 dropped 0.2 m below the \
+    md += "`zhang2018-regular` is the paper's robot with two changes (docs/model.md §4): S1 dropped 0.2 m below the \
            platform plane (constraint rank 3) and θ held at 65° (away from the type-II singularity); \
            everything else, including the trajectory's x and z, μ_c, f_v and the load, is the paper's. \
            `-load-b` takes the other reading of the five load numbers, F = (100, 100, 0) N. \
-           Metrics per leg over the samples t_i = i·T/(N−1), with Δ = τ − τ0 (MODEL §8): \
+           Metrics per leg over the samples t_i = i·T/(N−1), with Δ = τ − τ0 (docs/model.md §8): \
            peak = max|Δ|/max|τ0|, rms = √mean(Δ²)/√mean(τ0²), pointwise = |Δ|/|τ0| over the samples with \
            |τ0| ≥ 1 % of max|τ0| (the excluded count is shown). The paper does not define its metric.\n\n";
     let mut runs = Vec::new();

@@ -1,7 +1,7 @@
 //! `summary.json` and the printed summary table: `records => Summary`.
 //!
 //! Peak and RMS of each drive force (with and without friction), the friction effect by the
-//! four metrics of MODEL §8 ([`super::metrics`]), the worst energy-audit residual, the worst
+//! four metrics of docs/model.md §8 ([`super::metrics`]), the worst energy-audit residual, the worst
 //! Newton–Euler vs Lagrange difference, the friction iterations and loop gains, the viscous
 //! share of the friction dissipation, and the failed samples.
 
@@ -50,7 +50,7 @@ pub struct Summary {
     pub tau_ideal: PeakRms,
     /// Drive forces with friction over the ok samples.
     pub tau: PeakRms,
-    /// Friction effect per leg over the ok samples (MODEL §8).
+    /// Friction effect per leg over the ok samples (docs/model.md §8).
     pub friction_effect: Vec<FrictionEffect>,
     /// Worst |audit residual|, W.
     pub audit_worst_residual_w: f64,

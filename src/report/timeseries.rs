@@ -1,4 +1,4 @@
-//! `timeseries.csv` (INTERFACE.md): required columns first, then normals, friction per joint,
+//! `timeseries.csv` (docs/interface.md): required columns first, then normals, friction per joint,
 //! reactions (fixed frame, action of the lower body on the upper; prismatic moment about the
 //! rod's COM), energy audit, solver data and the per-sample status. Empty cells where a value
 //! does not exist (failed samples).

@@ -1,11 +1,11 @@
-//! Mobility by screw theory (paper §1, eqs 1–3; MODEL §4b).
+//! Mobility by screw theory (paper §1, eqs 1–3; docs/model.md §4b).
 //!
 //! At a pose, for each leg n: the five joint twists (R: rotation about ŷ through R_n; P:
 //! translation along u_n; S: rotations about x̂, ŷ, ẑ through S_n), the leg's constraint
 //! wrench(es) as their reciprocal null space (computed, not typed in), the union over the legs
 //! and its rank, and the platform's twist space as the reciprocal of that union, with each
 //! freedom classified. With the actuators locked (P dropped) each leg leaves two constraint
-//! wrenches; the twist reciprocal to all six, if any, is the uncontrolled twist ξ* (MODEL §4b).
+//! wrenches; the twist reciprocal to all six, if any, is the uncontrolled twist ξ* (docs/model.md §4b).
 //!
 //! Every screw is referred to O2 and non-dimensionalised with L_c
 //! (`geometry.characteristic_length()`), see [`super::screw`]. Rank threshold:
@@ -90,7 +90,7 @@ impl std::fmt::Display for Freedom {
     }
 }
 
-/// The mobility of the platform at a pose (paper §1; MODEL §4b).
+/// The mobility of the platform at a pose (paper §1; docs/model.md §4b).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mobility {
     /// The reference point of every screw: O2, fixed frame, m.
@@ -100,7 +100,7 @@ pub struct Mobility {
     /// Per-leg screw systems.
     pub legs: [LegScrews; 3],
     /// Rank of the union of the legs' constraint wrenches (actuators free). Paper: 3; the
-    /// paper's robot has 2 (MODEL §4b).
+    /// paper's robot has 2 (docs/model.md §4b).
     pub constraint_rank: usize,
     /// Singular values of the non-dimensional union matrix (rows (f; m/L_c)), N, descending.
     pub constraint_singular_values: Vec<f64>,
@@ -114,7 +114,7 @@ pub struct Mobility {
     pub locked_rank: usize,
     /// Singular values of the non-dimensional locked union matrix, N, descending.
     pub locked_singular_values: Vec<f64>,
-    /// The uncontrolled twist ξ* with the actuators locked (MODEL §4b), at O2, if the locked
+    /// The uncontrolled twist ξ* with the actuators locked (docs/model.md §4b), at O2, if the locked
     /// rank is below 6 (the first one if several). Normalised to |ω| = 1 rad/s when it
     /// rotates (then |v_O2| in m/s per rad/s), else to |v| = 1 m/s; sign: the largest
     /// component of ω (or v) positive.

@@ -1,4 +1,4 @@
-//! Statics and singularities (paper §1, MODEL §4): screws, mobility by screw theory,
+//! Statics and singularities (paper §1, docs/model.md §4): screws, mobility by screw theory,
 //! type I / type II / constraint singularity diagnostics.
 
 pub mod mobility;

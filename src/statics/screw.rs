@@ -1,4 +1,4 @@
-//! Screws in Plücker form (paper §1 eq. 1; MODEL §4): twists, wrenches, the reciprocal
+//! Screws in Plücker form (paper §1 eq. 1; docs/model.md §4): twists, wrenches, the reciprocal
 //! product, transport between reference points, and the reciprocal (null) space of a set of
 //! screws by SVD.
 //!
@@ -14,7 +14,7 @@
 //!
 //! In `statics` every screw is referred to O2 (the platform's geometric centre) unless stated.
 //!
-//! Non-dimensionalisation (MODEL §4): with the characteristic length L_c
+//! Non-dimensionalisation (docs/model.md §4): with the characteristic length L_c
 //! ([`crate::model::Geometry::characteristic_length`]) a twist becomes (ω; v/L_c) and a
 //! wrench (f; m/L_c), both in "per second" / newtons, so that ranks, singular values and
 //! thresholds do not mix m and rad or N and N·m. The non-dimensional reciprocal product is the

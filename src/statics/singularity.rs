@@ -1,11 +1,11 @@
-//! Singularity diagnostics at a state (MODEL §4; paper §1–2): type I (a leg of zero length or
+//! Singularity diagnostics at a state (docs/model.md §4; paper §1–2): type I (a leg of zero length or
 //! outside its stroke), type II (J_q singular: det and condition number of the
 //! non-dimensionalised J̃_q, the leg lines' concurrency point, and the moment of the total
 //! generalised force about it), constraint singularity (rank of the legs' constraint wrenches),
 //! the uncontrolled twist ξ* with the actuators locked and the power of the total wrench on it,
 //! the y-force self-stress, and the rank of the 42 × 42 Newton–Euler reaction system.
 //!
-//! Non-dimensionalisation (MODEL §4): L_c = `geometry.characteristic_length()` (platform
+//! Non-dimensionalisation (docs/model.md §4): L_c = `geometry.characteristic_length()` (platform
 //! circumradius). J̃_q = J_q·diag(1, 1, 1/L_c) (the θ column, m/rad, divided by L_c), so
 //! every entry is a dimensionless direction cosine. Screws: (ω; v/L_c) and (f; m/L_c), moments
 //! about O2 ([`super::screw`]). Every threshold below is stated in those terms.
@@ -56,7 +56,7 @@ pub struct Concurrency {
     pub max_distance: f64,
 }
 
-/// Type-II (parallel) diagnostics (MODEL §4a).
+/// Type-II (parallel) diagnostics (docs/model.md §4a).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TypeII {
     /// J̃_q = J_q·diag(1, 1, 1/L_c), dimensionless.
@@ -86,7 +86,7 @@ pub struct TypeII {
     pub singular: bool,
 }
 
-/// Constraint-singularity diagnostics (MODEL §4b).
+/// Constraint-singularity diagnostics (docs/model.md §4b).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConstraintCheck {
     /// Rank of the three legs' constraint wrenches (threshold [`RANK_RTOL`]).
@@ -113,7 +113,7 @@ pub struct Uncontrolled {
     pub residual: f64,
 }
 
-/// A self-stress of the legs' constraint forces with the drive forces zero (MODEL §4b).
+/// A self-stress of the legs' constraint forces with the drive forces zero (docs/model.md §4b).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SelfStress {
     /// Coefficients c_n of each leg's τ = 0 constraint force (a force through S_n with no
@@ -214,7 +214,7 @@ pub fn body_twists(
 /// `(robot, kinematics, platform twist ξ) => P`: the power (W) of the applied and inertial
 /// wrenches on the body twists of [`body_twists`]: P = Σ_b (m g − m a)·v_G + (−(Iα + ω × Iω))·ω
 /// plus the load (F at O2, M) on the platform: F·v_O2 + M·ω. For ξ the twist of Ẋ = e_i (legs
-/// free) this is −(EL − Q_W)_i (virtual power, MODEL §5).
+/// free) this is −(EL − Q_W)_i (virtual power, docs/model.md §5).
 pub fn wrench_power(robot: &Robot, kin: &Kinematics, xi: &Twist) -> f64 {
     let tw = body_twists(robot, kin, xi);
     let g = robot.gravity;
@@ -763,7 +763,7 @@ mod tests {
                 let t2 = r.type_ii.as_ref().unwrap();
                 assert!(t2.singular);
                 let m = t2.unbalanced.abs();
-                // MODEL §4a says "54–56 N·m"; measured 53.69–55.81 (the inertia/gravity part
+                // docs/model.md §4a says "54–56 N·m"; measured 53.69–55.81 (the inertia/gravity part
                 // is ±0.95 N·m on top of the load's 54.25–55.25 N·m).
                 assert!((53.5..=56.0).contains(&m), "{name} t={t}: moment {m}");
                 let c = r.constraint.as_ref().unwrap();
