@@ -8,17 +8,22 @@ use std::path::{Path, PathBuf};
 fn repo_files() -> Vec<PathBuf> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut out = vec![root.join("README.md"), root.join("Cargo.toml")];
-    let mut stack: Vec<PathBuf> = ["src", "tests", "docs", "benches", "examples", "python", ".ci"]
-        .iter()
-        .map(|d| root.join(d))
-        .filter(|d| d.is_dir())
-        .collect();
+    let mut stack: Vec<PathBuf> = [
+        "src", "tests", "docs", "benches", "examples", "python", ".ci",
+    ]
+    .iter()
+    .map(|d| root.join(d))
+    .filter(|d| d.is_dir())
+    .collect();
     while let Some(dir) = stack.pop() {
         for e in std::fs::read_dir(&dir).unwrap().flatten() {
             let p = e.path();
             let name = p.file_name().unwrap().to_string_lossy().to_string();
             if p.is_dir() {
-                if !matches!(name.as_str(), "target" | "node_modules" | ".venv" | "vendor") {
+                if !matches!(
+                    name.as_str(),
+                    "target" | "node_modules" | ".venv" | "vendor"
+                ) {
                     stack.push(p);
                 }
             } else if [".rs", ".md", ".toml", ".py", ".pyi", ".csv", ".txt", ""]
@@ -106,13 +111,22 @@ fn every_model_citation_names_an_existing_section() {
             }
         }
     }
-    assert!(count > 50, "expected the code to cite docs/model.md, found {count}");
-    assert!(bad.is_empty(), "citations of missing sections:\n{}", bad.join("\n"));
+    assert!(
+        count > 50,
+        "expected the code to cite docs/model.md, found {count}"
+    );
+    assert!(
+        bad.is_empty(),
+        "citations of missing sections:\n{}",
+        bad.join("\n")
+    );
 }
 
 #[test]
 fn relative_markdown_links_resolve() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).canonicalize().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .canonicalize()
+        .unwrap();
     let mut bad = Vec::new();
     for f in repo_files().into_iter().filter(|f| {
         f.extension().is_some_and(|e| e == "md") && !f.to_string_lossy().contains("/vendor/")
@@ -128,10 +142,17 @@ fn relative_markdown_links_resolve() {
             }
             match dir.join(target).canonicalize() {
                 Ok(p) if p.starts_with(&root) => {}
-                Ok(_) => bad.push(format!("{}: {target} (outside the repository)", f.display())),
+                Ok(_) => bad.push(format!(
+                    "{}: {target} (outside the repository)",
+                    f.display()
+                )),
                 Err(_) => bad.push(format!("{}: {target} (missing)", f.display())),
             }
         }
     }
-    assert!(bad.is_empty(), "broken or external links:\n{}", bad.join("\n"));
+    assert!(
+        bad.is_empty(),
+        "broken or external links:\n{}",
+        bad.join("\n")
+    );
 }
