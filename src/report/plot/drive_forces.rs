@@ -122,6 +122,9 @@ const LEG_PANEL: f64 = 186.0;
 const DIFF_PANEL: f64 = 196.0;
 const TITLE_ROW: f64 = 22.0;
 
+/// One line of a panel: its finite runs of (t, value), its style, dashed.
+type PanelLine = (Vec<Vec<(f64, f64)>>, ShapeStyle, bool);
+
 #[allow(clippy::too_many_arguments)]
 fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -130,7 +133,7 @@ fn panel<DB: DrawingBackend>(
     y_desc: &str,
     x_desc: bool,
     t_range: (f64, f64),
-    lines: &[(Vec<Vec<(f64, f64)>>, ShapeStyle, bool)],
+    lines: &[PanelLine],
     marks: &[(f64, String)],
 ) -> Result<(), String> {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();

@@ -1,6 +1,6 @@
 //! `singular_pose.svg` (reproduce): the xz projection of a pose — base joints R_n, platform
 //! joints S_n, the leg lines R_n S_n — with the leg lines' common point when they meet
-//! (MODEL §4a: at θ = 90° the three lines are concurrent, det J_q = 0). One panel per pose,
+//! (docs/model.md §4: at θ = 90° the three lines are concurrent, det J_q = 0). One panel per pose,
 //! drawn to scale (equal metres per pixel on both axes).
 
 use super::{font, px, render_svg, tick_label, GRID, INK, LEG};
@@ -218,7 +218,7 @@ mod tests {
         let st = crate::trajectory::state_at(&paper, 0.0).unwrap();
         let a = PoseSketch::new("paper", &paper, &inverse_kinematics(&paper, &st));
         let c = a.concurrency.expect("θ = 90°: concurrent");
-        // MODEL §4a: ((l/(l−k))·x, (l/(l−k))·z) with l = 0.45, k = 0.15, x = 0.
+        // docs/model.md §4: ((l/(l−k))·x, (l/(l−k))·z) with l = 0.45, k = 0.15, x = 0.
         assert!(c.0.abs() < 1e-9);
         assert!((c.1 - 1.5 * st.pos[1]).abs() < 1e-9, "{c:?}");
         let reg = preset("zhang2018-regular").unwrap();
