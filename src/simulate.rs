@@ -247,8 +247,7 @@ mod tests {
     #[test]
     fn ideal_audit_and_agreement() {
         let mut robot = preset("zhang2018-regular").unwrap();
-        robot.friction.coulomb = 0.0;
-        robot.friction.viscous = 0.0;
+        robot.friction = robot.friction.scaled(0.0);
         let st = crate::trajectory::samples(robot.trajectory.as_ref().unwrap());
         for s in st.iter().step_by(50) {
             let r = run_sample(&robot, s.t, &s.state);

@@ -400,3 +400,23 @@ fn csv_with_duration_is_rejected() {
         "not allowed with trajectory.file",
     );
 }
+
+#[test]
+fn zero_revolute_axis() {
+    expect_error(
+        "[geometry]   # every revolute axis is the fixed y axis\n",
+        "[geometry]\nrevolute_axes = [[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]]\n",
+        "geometry.revolute_axes[1]",
+        "not a usable direction",
+    );
+}
+
+#[test]
+fn unknown_key_in_a_friction_class() {
+    expect_error(
+        "\n[load]",
+        "\n[friction.prismatic]\nviscus = 40.0\n\n[load]",
+        "friction.prismatic.viscus",
+        "unknown key",
+    );
+}

@@ -102,7 +102,7 @@ fn spd(d: [f64; 3], off: [f64; 6]) -> Matrix3<f64> {
 }
 
 /// The regular robot with non-zero platform COM, full inertia tensors, other masses and COM
-/// offsets along the legs.
+/// offsets along the legs, and different friction coefficients per joint class.
 fn perturbed() -> impl Strategy<Value = Robot> {
     (
         (-0.04f64..0.04, -0.04f64..0.04, -0.04f64..0.04),
@@ -112,8 +112,12 @@ fn perturbed() -> impl Strategy<Value = Robot> {
         prop::array::uniform6(-0.1f64..0.1),
         (2.0f64..8.0, 1.0f64..4.0, 3.0f64..8.0),
         (0.05f64..0.3, 0.05f64..0.3),
+        (
+            prop::array::uniform3(0.02f64..0.15),
+            prop::array::uniform3(0.0f64..50.0),
+        ),
     )
-        .prop_map(|(com, d, op, ob, or, (mp, mr, mb), (pb, pr))| {
+        .prop_map(|(com, d, op, ob, or, (mp, mr, mb), (pb, pr), (mu, fv))| {
             let mut r = preset("zhang2018-regular").unwrap();
             r.platform.com = Vector3::new(com.0, com.1, com.2);
             r.platform.inertia = spd(d, op);
@@ -124,6 +128,10 @@ fn perturbed() -> impl Strategy<Value = Robot> {
             r.base.mass = mb;
             r.base.com_offset = pb;
             r.rod.com_offset = pr;
+            // Per-class friction coefficients (prismatic, revolute, spherical).
+            r.friction.prismatic = rps3::model::ClassFriction::new(mu[0], fv[0]);
+            r.friction.revolute = rps3::model::ClassFriction::new(mu[1], fv[1]);
+            r.friction.spherical = rps3::model::ClassFriction::new(mu[2], fv[2]);
             r
         })
 }
@@ -265,7 +273,7 @@ fn near_singular_jamming_and_hard_samples_match_the_dense_path() {
         ) => {
             assert!((a - b).abs() < 1e-6, "{a} vs {b}");
             assert_eq!(ja, jb);
-            assert!((a * robot.friction.coulomb - 0.062).abs() < 0.004);
+            assert!((a * robot.friction.reference_coulomb() - 0.062).abs() < 0.004);
         }
         other => panic!("expected the same fold, got {other:?}"),
     }

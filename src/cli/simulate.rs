@@ -29,7 +29,7 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
     }
     let bad: Vec<_> = records
         .iter()
-        .filter_map(|r| r.failure_message(robot.friction.coulomb))
+        .filter_map(|r| r.failure_message(robot.friction.reference_coulomb()))
         .collect();
     for m in bad.iter().take(20) {
         eprintln!("failed: {m}");

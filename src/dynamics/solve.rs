@@ -227,8 +227,7 @@ mod tests {
     #[test]
     fn zero_friction_gives_ideal_forces() {
         let mut robot = preset("zhang2018-regular").unwrap();
-        robot.friction.coulomb = 0.0;
-        robot.friction.viscous = 0.0;
+        robot.friction = robot.friction.scaled(0.0);
         let s = solve_sample(&robot, &paper_state(&robot, 0.42)).unwrap();
         let (a, b) = (s.ideal.drive(), s.friction.unwrap().reactions.drive());
         assert!((a - b).norm() <= 1e-12 * a.norm());
@@ -279,7 +278,7 @@ mod tests {
         let s = solve_sample(&robot, &paper_state(&robot, 0.0)).unwrap();
         match s.friction {
             Err(Failure::NoFixedPoint { s_star, .. }) => {
-                let mu_star = s_star * robot.friction.coulomb;
+                let mu_star = s_star * robot.friction.reference_coulomb();
                 assert!((mu_star - 0.062).abs() < 0.004, "μ* = {mu_star}");
             }
             other => panic!("expected no fixed point at t = 0, got {other:?}"),

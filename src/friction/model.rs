@@ -1,6 +1,9 @@
 //! The friction law of every joint (paper §5, MODEL §7):
 //! `(kinematics, normals) => friction loads`,  f = −(f_v v + μ_c N sgn v) at the sliding surface.
 //!
+//! Each joint class (prismatic, revolute, spherical) has its own μ_c and f_v
+//! ([`crate::model::ClassFriction`]); the paper's model has one pair for all nine joints.
+//!
 //! - P_n: v = q̇_n; force on the rod −(f_v q̇ + μ_c N_P sgn q̇)·u_n, opposite on the base.
 //! - R_n: ω = ω_leg·ŷ = −φ̇_n; torque on the base −r_R (f_v r_R ω + μ_c N_R sgn ω) about ŷ.
 //!   The paper writes f_v r_R φ̇ + μ_c N sgn(r_R φ̇), a force at the pin surface; we multiply
@@ -82,15 +85,16 @@ impl FrictionLaw {
 
     /// `(friction parameters, joint velocities) => law`.
     pub fn from_velocities(p: &Friction, v: JointVelocities) -> Self {
-        let (mu, fv, rr, rs) = (p.coulomb, p.viscous, p.revolute_radius, p.spherical_radius);
+        let (rr, rs) = (p.revolute_radius, p.spherical_radius);
+        let (fp, fr, fs) = (&p.prismatic, &p.revolute, &p.spherical);
         let viscous = FrictionLoads {
-            revolute: std::array::from_fn(|n| -rr * fv * rr * v.revolute[n]),
-            prismatic: std::array::from_fn(|n| -fv * v.prismatic[n]),
-            spherical: std::array::from_fn(|n| -rs * fv * rs * v.spherical[n]),
+            revolute: std::array::from_fn(|n| -rr * fr.viscous * rr * v.revolute[n]),
+            prismatic: std::array::from_fn(|n| -fp.viscous * v.prismatic[n]),
+            spherical: std::array::from_fn(|n| -rs * fs.viscous * rs * v.spherical[n]),
         };
         let per_normal = FrictionLoads {
-            revolute: std::array::from_fn(|n| -rr * mu * p.sign.sign(rr * v.revolute[n])),
-            prismatic: std::array::from_fn(|n| -mu * p.sign.sign(v.prismatic[n])),
+            revolute: std::array::from_fn(|n| -rr * fr.coulomb * p.sign.sign(rr * v.revolute[n])),
+            prismatic: std::array::from_fn(|n| -fp.coulomb * p.sign.sign(v.prismatic[n])),
             spherical: std::array::from_fn(|n| {
                 let w = v.spherical[n];
                 let speed = rs * w.norm();
@@ -98,7 +102,7 @@ impl FrictionLaw {
                 if s == 0.0 {
                     Vector3::zeros()
                 } else {
-                    -rs * mu * s * w / w.norm()
+                    -rs * fs.coulomb * s * w / w.norm()
                 }
             }),
         };
@@ -149,12 +153,9 @@ mod tests {
 
     fn params(sign: SignModel) -> Friction {
         Friction {
-            coulomb: 0.12,
-            viscous: 0.02,
-            revolute_radius: 0.0125,
-            spherical_radius: 0.025,
             coupling: Coupling::Coupled,
             sign,
+            ..Friction::uniform(0.12, 0.02, 0.0125, 0.025)
         }
     }
 
@@ -234,5 +235,33 @@ mod tests {
         assert!((f.revolute[0] + 0.0125 * (0.02 * 0.0125 * 0.5 + 0.12 * 100.0)).abs() < 1e-14);
         let ts = f.spherical[0];
         assert!((ts.y + 0.025 * (0.02 * 0.025 * 0.4 + 0.12 * 80.0)).abs() < 1e-14);
+    }
+
+    #[test]
+    fn each_class_uses_its_own_coefficients() {
+        let v = JointVelocities {
+            revolute: [0.5, 0.0, 0.0],
+            prismatic: [-0.02, 0.0, 0.0],
+            spherical: [
+                Vector3::new(0.0, 0.4, 0.0),
+                Vector3::zeros(),
+                Vector3::zeros(),
+            ],
+        };
+        let mut p = params(SignModel::Exact {
+            zero_velocity: ZERO_VELOCITY,
+        });
+        p.prismatic = crate::model::ClassFriction::new(0.1, 40.0);
+        p.revolute = crate::model::ClassFriction::new(0.2, 0.5);
+        p.spherical = crate::model::ClassFriction::new(0.05, 0.01);
+        let n = Normals {
+            revolute: [100.0, 0.0, 0.0],
+            prismatic: [50.0, 0.0, 0.0],
+            spherical: [80.0, 0.0, 0.0],
+        };
+        let f = FrictionLaw::from_velocities(&p, v).loads(&n);
+        assert!((f.prismatic[0] - (-(40.0 * -0.02) + 0.1 * 50.0)).abs() < 1e-13);
+        assert!((f.revolute[0] + 0.0125 * (0.5 * 0.0125 * 0.5 + 0.2 * 100.0)).abs() < 1e-14);
+        assert!((f.spherical[0].y + 0.025 * (0.01 * 0.025 * 0.4 + 0.05 * 80.0)).abs() < 1e-14);
     }
 }

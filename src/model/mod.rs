@@ -18,8 +18,11 @@ pub const PLANARITY_TOL: f64 = 1e-6;
 /// Fixed geometry of the three legs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Geometry {
-    /// Revolute joint centres R_n in the fixed frame, m. Axes are all along the fixed y.
+    /// Revolute joint centres R_n in the fixed frame, m.
     pub base_joints: [Vector3<f64>; 3],
+    /// Revolute axes a_n, unit vectors in the fixed frame (docs/model.md §10). Leg n moves in
+    /// the plane through R_n normal to a_n. Default: all ŷ (the paper's layout, Part I).
+    pub revolute_axes: [Vector3<f64>; 3],
     /// Spherical joint centres s_n in the platform frame, m.
     pub platform_joints: [Vector3<f64>; 3],
     /// Leg length ρ_n (revolute axis to ball centre) at zero drive input, m: q_n = ρ_n − L_n.
@@ -30,6 +33,17 @@ pub struct Geometry {
 }
 
 impl Geometry {
+    /// The paper's axes: every revolute axis along the fixed y (the default of `revolute_axes`).
+    pub fn parallel_y_axes() -> [Vector3<f64>; 3] {
+        [Vector3::y(); 3]
+    }
+
+    /// True when every revolute axis is exactly +ŷ (the paper's family, Part I): the layout the
+    /// planar formulas of Part I serve.
+    pub fn axes_are_y(&self) -> bool {
+        self.revolute_axes.iter().all(|a| *a == Vector3::y())
+    }
+
     /// R_n,y − s_n,y for each leg, m: the y of O2 that puts leg n in a plane y = const
     /// (MODEL §1). All three are equal on a valid geometry.
     pub fn leg_plane_offsets(&self) -> [f64; 3] {
@@ -133,16 +147,75 @@ impl SignModel {
 /// Default threshold below which a sliding speed counts as zero, m/s (MODEL §7).
 pub const ZERO_VELOCITY: f64 = 1e-12;
 
-/// "Coulomb + viscous" friction parameters, the same in all nine joints (paper §5).
+/// The friction coefficients of one joint class (prismatic, revolute or spherical),
+/// the same for the three joints of that class (docs/model.md §7, §11).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClassFriction {
+    /// Kinetic Coulomb coefficient μ_c, dimensionless. Config `coulomb`; default: the top-level
+    /// `[friction] coulomb`, itself default 0.
+    pub coulomb: f64,
+    /// Static coefficient μ_s ≥ μ_c, dimensionless, used by forward dynamics only. Config
+    /// `static`; default: the top-level `[friction] static` if given, else this class's μ_c.
+    pub stiction: f64,
+    /// Viscous coefficient f_v, N·s/m at the sliding surface. Config `viscous`; default: the
+    /// top-level `[friction] viscous`, itself default 0.
+    pub viscous: f64,
+}
+
+impl ClassFriction {
+    /// μ_c = μ_s = `coulomb`, f_v = `viscous`.
+    pub fn new(coulomb: f64, viscous: f64) -> Self {
+        ClassFriction {
+            coulomb,
+            stiction: coulomb,
+            viscous,
+        }
+    }
+}
+
+/// The three joint classes of a leg, in the order of the per-class friction tables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointClass {
+    /// The actuated prismatic joints P_n.
+    Prismatic,
+    /// The base revolute joints R_n.
+    Revolute,
+    /// The platform ball joints S_n.
+    Spherical,
+}
+
+impl JointClass {
+    /// All three, in config order.
+    pub const ALL: [JointClass; 3] = [
+        JointClass::Prismatic,
+        JointClass::Revolute,
+        JointClass::Spherical,
+    ];
+
+    /// The config-file spelling (`[friction.<name>]`).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            JointClass::Prismatic => "prismatic",
+            JointClass::Revolute => "revolute",
+            JointClass::Spherical => "spherical",
+        }
+    }
+}
+
+/// "Coulomb + viscous" friction parameters of the nine joints (paper §5, docs/model.md §7),
+/// per joint class. A Part I config (top-level `coulomb`, `viscous` only) gives all three
+/// classes the same coefficients.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Friction {
-    /// Coulomb coefficient μ_c, dimensionless. Default 0.
-    pub coulomb: f64,
-    /// Viscous coefficient f_v, N·s/m at the sliding surface. Default 0.
-    pub viscous: f64,
-    /// Contact radius of the revolute pins r_R, m.
+    /// The prismatic joints P_n: f = −(f_v q̇ + μ_c N_P sgn q̇).
+    pub prismatic: ClassFriction,
+    /// The revolute joints R_n: torque −r_R (f_v r_R ω + μ_c N_R sgn ω).
+    pub revolute: ClassFriction,
+    /// The ball joints S_n: torque −r_S (f_v r_S ω_rel + μ_c N_S ω_rel/|ω_rel|).
+    pub spherical: ClassFriction,
+    /// Contact radius of the revolute pins r_R, m. Default 0.
     pub revolute_radius: f64,
-    /// Contact radius of the balls r_S, m.
+    /// Contact radius of the balls r_S, m. Default 0.
     pub spherical_radius: f64,
     /// Coupling between normals and friction. Default [`Coupling::Coupled`].
     pub coupling: Coupling,
@@ -153,16 +226,74 @@ pub struct Friction {
 impl Friction {
     /// No friction at all.
     pub fn none() -> Self {
+        Self::uniform(0.0, 0.0, 0.0, 0.0)
+    }
+
+    /// The same μ_c (= μ_s) and f_v in all nine joints (the paper's model), radii r_R, r_S in m,
+    /// coupled, exact sign with [`ZERO_VELOCITY`].
+    pub fn uniform(
+        coulomb: f64,
+        viscous: f64,
+        revolute_radius: f64,
+        spherical_radius: f64,
+    ) -> Self {
+        let c = ClassFriction::new(coulomb, viscous);
         Friction {
-            coulomb: 0.0,
-            viscous: 0.0,
-            revolute_radius: 0.0,
-            spherical_radius: 0.0,
+            prismatic: c,
+            revolute: c,
+            spherical: c,
+            revolute_radius,
+            spherical_radius,
             coupling: Coupling::Coupled,
             sign: SignModel::Exact {
                 zero_velocity: ZERO_VELOCITY,
             },
         }
+    }
+
+    /// The coefficients of one class.
+    pub fn class(&self, c: JointClass) -> &ClassFriction {
+        match c {
+            JointClass::Prismatic => &self.prismatic,
+            JointClass::Revolute => &self.revolute,
+            JointClass::Spherical => &self.spherical,
+        }
+    }
+
+    /// Mutable access to the coefficients of one class.
+    pub fn class_mut(&mut self, c: JointClass) -> &mut ClassFriction {
+        match c {
+            JointClass::Prismatic => &mut self.prismatic,
+            JointClass::Revolute => &mut self.revolute,
+            JointClass::Spherical => &mut self.spherical,
+        }
+    }
+
+    /// True when the three classes have the same coefficients (a Part I config).
+    pub fn is_uniform(&self) -> bool {
+        self.prismatic == self.revolute && self.prismatic == self.spherical
+    }
+
+    /// The reference Coulomb coefficient, dimensionless: the largest μ_c of the three classes
+    /// (= the paper's single μ_c for a uniform config). The continuation in μ scales every
+    /// class by one factor s ∈ [0, 1]; a fold at s* is reported as μ* = s*·(this).
+    pub fn reference_coulomb(&self) -> f64 {
+        self.prismatic
+            .coulomb
+            .max(self.revolute.coulomb)
+            .max(self.spherical.coulomb)
+    }
+
+    /// Every class's μ_c (and μ_s) and f_v multiplied by `s` (s = 0: frictionless).
+    pub fn scaled(&self, s: f64) -> Self {
+        let mut f = self.clone();
+        for c in JointClass::ALL {
+            let k = f.class_mut(c);
+            k.coulomb *= s;
+            k.stiction *= s;
+            k.viscous *= s;
+        }
+        f
     }
 }
 

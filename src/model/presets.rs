@@ -70,6 +70,7 @@ pub fn zhang2018(drop: f64, theta: f64, load_b: bool, name: &str) -> Robot {
                 Vector3::new(l, 0.0, 0.0),
                 Vector3::new(-l, 0.0, 0.0),
             ],
+            revolute_axes: Geometry::parallel_y_axes(),
             platform_joints: [
                 Vector3::new(0.0, 2.0 * k / s3, -drop),
                 Vector3::new(k, -k / s3, 0.0),
@@ -94,16 +95,7 @@ pub fn zhang2018(drop: f64, theta: f64, load_b: bool, name: &str) -> Robot {
             com_offset: 0.12848,
             inertia: diag(0.0185),
         },
-        friction: Friction {
-            coulomb: 0.12,
-            viscous: 0.02,
-            revolute_radius: 0.0125,
-            spherical_radius: 0.025,
-            coupling: Coupling::Coupled,
-            sign: SignModel::Exact {
-                zero_velocity: ZERO_VELOCITY,
-            },
-        },
+        friction: Friction::uniform(0.12, 0.02, 0.0125, 0.025),
         load: Load {
             force: if load_b {
                 Vector3::new(100.0, 100.0, 0.0)

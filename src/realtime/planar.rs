@@ -83,9 +83,13 @@ pub(super) struct Planar {
     /// Load force and moment on the platform at O2, N and N·m.
     load_f: V3,
     load_m: V3,
-    /// μ_c, f_v, r_R, r_S.
-    mu: f64,
-    fv: f64,
+    /// μ_c and f_v of the prismatic, revolute and spherical joints; r_R, r_S.
+    mu_p: f64,
+    fv_p: f64,
+    mu_r: f64,
+    fv_r: f64,
+    mu_s: f64,
+    fv_s: f64,
     rr: f64,
     rs: f64,
     sign: SignModel,
@@ -129,8 +133,12 @@ impl Planar {
             g: robot.gravity,
             load_f: robot.load.force,
             load_m: robot.load.moment,
-            mu: fr.coulomb,
-            fv: fr.viscous,
+            mu_p: fr.prismatic.coulomb,
+            fv_p: fr.prismatic.viscous,
+            mu_r: fr.revolute.coulomb,
+            fv_r: fr.revolute.viscous,
+            mu_s: fr.spherical.coulomb,
+            fv_s: fr.spherical.viscous,
             rr: fr.revolute_radius,
             rs: fr.spherical_radius,
             sign: fr.sign,
@@ -337,22 +345,22 @@ impl Law {
     /// `(constants, sample) => law`.
     #[inline]
     fn new(c: &Planar, smp: &Sample) -> Self {
-        let (mu, fv, rr, rs) = (c.mu, c.fv, c.rr, c.rs);
+        let (rr, rs) = (c.rr, c.rs);
         let mut l = Law::default();
         for n in 0..3 {
             let wr = smp.w_leg[n];
-            l.v_r[n] = -rr * fv * rr * wr;
-            l.k_r[n] = -rr * mu * c.sign.sign(rr * wr);
+            l.v_r[n] = -rr * c.fv_r * rr * wr;
+            l.k_r[n] = -rr * c.mu_r * c.sign.sign(rr * wr);
             let qd = smp.qd[n];
-            l.v_p[n] = -fv * qd;
-            l.k_p[n] = -mu * c.sign.sign(qd);
+            l.v_p[n] = -c.fv_p * qd;
+            l.k_p[n] = -c.mu_p * c.sign.sign(qd);
             let ws = smp.w_p - wr;
-            l.v_s[n] = -rs * fv * rs * ws;
+            l.v_s[n] = -rs * c.fv_s * rs * ws;
             let s = c.sign.sign(rs * ws.abs());
             l.k_s[n] = if s == 0.0 {
                 0.0
             } else {
-                -rs * mu * s * ws.signum()
+                -rs * c.mu_s * s * ws.signum()
             };
         }
         l

@@ -22,7 +22,7 @@ pub fn write_run(dir: &Path, robot: &Robot, records: &[Record]) -> Result<Summar
     let title = format!(
         "{}: drive forces with and without friction (μ_c = {}, {})",
         robot.name,
-        robot.friction.coulomb,
+        robot.friction.reference_coulomb(),
         robot.friction.coupling.as_str()
     );
     super::plot::drive_forces_svg(&svg_path, &title, records)

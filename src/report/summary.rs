@@ -144,14 +144,14 @@ impl Summary {
                 t: r.t,
                 status: r.status.tag().into(),
                 message: r
-                    .failure_message(robot.friction.coulomb)
+                    .failure_message(robot.friction.reference_coulomb())
                     .unwrap_or_default(),
             })
             .collect();
         Summary {
             robot: robot.name.clone(),
             coupling: robot.friction.coupling.as_str().into(),
-            coulomb: robot.friction.coulomb,
+            coulomb: robot.friction.reference_coulomb(),
             samples: records.len(),
             failed: records.iter().filter(|r| r.status != Status::Ok).count(),
             status_counts,
