@@ -22,7 +22,7 @@ pub fn write_run(dir: &Path, robot: &Robot, records: &[Record]) -> Result<Summar
     let title = format!("{}: drive forces", robot.name);
     let subtitle = format!(
         "μc = {} (Coulomb), coupling: {}; τ > 0 pushes the rod out",
-        robot.friction.coulomb,
+        robot.friction.reference_coulomb(),
         robot.friction.coupling.as_str()
     );
     super::plot::drive_forces_svg(&svg_path, &title, &subtitle, records)
