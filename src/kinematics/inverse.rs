@@ -4,9 +4,11 @@
 //! S_n = O2 + R_p s_n, d_n = S_n − R_n, ρ_n = |d_n|, u_n = d_n/ρ_n, q_n = ρ_n − L_n.
 //! J_q row n = u_nᵀ ∂S_n/∂X; q̈ = J_q Ẍ + J̇_q Ẋ.
 
+use super::parasitic::{Parasitic, ParasiticError};
+use super::pose::{euler_rate_matrix, FullPose, TaskCoordinates};
 use super::{axis, platform_rotation, rot_y, BodyMotion, Pose, State};
-use crate::model::Robot;
-use nalgebra::{Matrix3, Vector3};
+use crate::model::{Geometry, Robot};
+use nalgebra::{Matrix3, SMatrix, Vector3};
 
 /// Kinematics of one leg at a state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -186,6 +188,149 @@ pub fn inverse_kinematics(robot: &Robot, state: &State) -> Kinematics {
         jq,
         jqd_xd,
     }
+}
+
+/// Full pose => ρ_n (m) for the three legs: ρ_n = |O2 + R s_n − R_n| with
+/// R = R_z(yaw)·R_y(pitch)·R_x(roll), for any revolute axes (docs/model.md §10). The pose need
+/// not satisfy the leg-plane constraints; [`super::parasitic::constraints`] measures them.
+pub fn leg_lengths_of_pose(g: &Geometry, pose: &FullPose) -> [f64; 3] {
+    let rot = pose.rotation();
+    std::array::from_fn(|n| (pose.position + rot * g.platform_joints[n] - g.base_joints[n]).norm())
+}
+
+/// Full pose => drive inputs q_n = ρ_n − L_n (m): the inverse kinematics of a full pose.
+pub fn drive_inputs_of_pose(g: &Geometry, pose: &FullPose) -> [f64; 3] {
+    let rho = leg_lengths_of_pose(g, pose);
+    std::array::from_fn(|n| rho[n] - g.zero_lengths[n])
+}
+
+/// In-plane reference directions (e1, e2) of leg n's plane (normal a): e1 = a × ẑ normalised
+/// (a × x̂ if a ∥ ẑ), e2 = e1 × a. For a = ŷ: e1 = x̂, e2 = ẑ, so φ = atan2(u·e2, u·e1) is the
+/// paper's leg angle, increasing for a rotation about −a.
+fn leg_plane_basis(a: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let mut e1 = a.cross(&Vector3::z());
+    if e1.norm() < 1e-6 {
+        e1 = a.cross(&Vector3::x());
+    }
+    let e1 = e1.normalize();
+    (e1, e1.cross(a))
+}
+
+/// (task X, Ẋ, Ẍ; guess of the parasitic coordinates) => every leg's ρ, u, φ and rates, J_q,
+/// J̇_qẊ and every body's motion, for any revolute axes (docs/model.md §10), and the solved full
+/// pose ([`super::parasitic::solve`]).
+///
+/// Equations: S_n = O2 + R s_n, Ṡ = v + ω × r, S̈ = a + α × r + ω × (ω × r) with (ω, α) from
+/// the ZYX rates; q̇ = u·Ṡ, q̈ = u·S̈ + (|Ṡ|² − q̇²)/ρ; J_q = [u_nᵀ ∂S_n/∂p]·∂p/∂X and
+/// J̇_qẊ = q̈ − J_q Ẍ; leg ω = u × Ṡ/ρ (along a_n), α = (u × S̈ − 2 q̇ ω)/ρ; leg frame
+/// x = a_n × u_n, y = a_n, z = u_n; φ̇_n = −ω·a_n.
+pub fn inverse_kinematics_general(
+    robot: &Robot,
+    task: TaskCoordinates,
+    state: &State,
+    guess: [f64; 3],
+) -> Result<(Kinematics, Parasitic), ParasiticError> {
+    let g = &robot.geometry;
+    let sol = super::parasitic::solve(g, task, state, guess)?;
+    let full = sol.full;
+    let pose = full.pose();
+    let rp = pose.rotation();
+    let o2 = pose.position;
+    let (v_o2, a_o2) = full.linear();
+    let (w_p, al_p) = full.angular();
+    let e = euler_rate_matrix(pose.pitch, pose.yaw);
+    let rc = rp * robot.platform.com;
+    let (pv, pa) = point_motion(&v_o2, &a_o2, &w_p, &al_p, &rc);
+    let platform = BodyMotion {
+        pos: o2 + rc,
+        vel: pv,
+        acc: pa,
+        rot: rp,
+        omega: w_p,
+        alpha: al_p,
+    };
+    let mut jq = Matrix3::zeros();
+    let mut jqd_xd = Vector3::zeros();
+    let legs = std::array::from_fn(|n| {
+        let an = g.revolute_axes[n];
+        let r = rp * g.platform_joints[n];
+        let s = o2 + r;
+        // ∂S/∂p (3 × 6) = [I, e_k × r], then ∂S/∂X = ∂S/∂p · ∂p/∂X.
+        let mut ds_dp = SMatrix::<f64, 3, 6>::zeros();
+        for k in 0..3 {
+            ds_dp[(k, k)] = 1.0;
+            ds_dp.set_column(3 + k, &e.column(k).cross(&r));
+        }
+        let js: Matrix3<f64> = ds_dp * sol.dp_dx;
+        let (s_vel, s_acc) = point_motion(&v_o2, &a_o2, &w_p, &al_p, &r);
+        let d = s - g.base_joints[n];
+        let rho = d.norm();
+        let u = d / rho;
+        let (e1, e2) = leg_plane_basis(&an);
+        let phi = u.dot(&e2).atan2(u.dot(&e1));
+        let qd = u.dot(&s_vel);
+        let transverse = (s_vel.norm_squared() - qd * qd) / rho;
+        let qdd = u.dot(&s_acc) + transverse;
+        let row = u.transpose() * js;
+        jq.set_row(n, &row);
+        jqd_xd[n] = qdd - row.dot(&state.acc.transpose());
+        let w_l = u.cross(&s_vel) / rho;
+        let al_l = (u.cross(&s_acc) - 2.0 * qd * w_l) / rho;
+        let phid = -w_l.dot(&an);
+        let phidd = -al_l.dot(&an);
+        let rot = Matrix3::from_columns(&[an.cross(&u), an, u]);
+        let p = robot.base.com_offset;
+        let zero = Vector3::zeros();
+        let (bv, ba) = point_motion(&zero, &zero, &w_l, &al_l, &(p * u));
+        let base = BodyMotion {
+            pos: g.base_joints[n] + p * u,
+            vel: bv,
+            acc: ba,
+            rot,
+            omega: w_l,
+            alpha: al_l,
+        };
+        let m = robot.rod.com_offset;
+        let arm = (rho - m) * u;
+        let (rv0, ra0) = point_motion(&zero, &zero, &w_l, &al_l, &arm);
+        let rod = BodyMotion {
+            pos: s - m * u,
+            vel: rv0 + qd * u,
+            acc: ra0 + qdd * u + 2.0 * qd * w_l.cross(&u),
+            rot,
+            omega: w_l,
+            alpha: al_l,
+        };
+        LegKinematics {
+            s,
+            r,
+            js,
+            s_vel,
+            s_acc,
+            d,
+            rho,
+            u,
+            phi,
+            q: rho - g.zero_lengths[n],
+            qd,
+            qdd,
+            phid,
+            phidd,
+            base,
+            rod,
+        }
+    });
+    Ok((
+        Kinematics {
+            state: *state,
+            o2,
+            platform,
+            legs,
+            jq,
+            jqd_xd,
+        },
+        sol,
+    ))
 }
 
 #[cfg(test)]

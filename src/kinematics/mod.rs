@@ -3,8 +3,14 @@
 
 pub mod forward;
 pub mod inverse;
+pub mod parasitic;
+pub mod pose;
 
-pub use inverse::{inverse_kinematics, leg_lengths, Kinematics, LegKinematics};
+pub use inverse::{
+    drive_inputs_of_pose, inverse_kinematics, inverse_kinematics_general, leg_lengths,
+    leg_lengths_of_pose, Kinematics, LegKinematics,
+};
+pub use pose::{Coordinate, FullPose, FullState, TaskCoordinates};
 
 use nalgebra::{Matrix3, Vector3};
 

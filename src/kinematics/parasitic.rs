@@ -1,0 +1,239 @@
+//! The parasitic coordinates (docs/model.md §10): given the three task coordinates and their
+//! rates, the other three pose coordinates from the leg-plane constraints
+//! c_n = (O2 + R s_n − R_n)·a_n = 0, their rates from C ṗ = 0 and accelerations from
+//! C p̈ + b = 0 (C = ∂c/∂p, b the velocity-product terms).
+//!
+//! Data flow: `(geometry, task coordinates, X, Ẋ, Ẍ, guess) => (p, ṗ, p̈, ∂p/∂X)`.
+
+use super::pose::{angular_motion, euler_rate_matrix, FullState, TaskCoordinates};
+use super::State;
+use crate::dynamics::lagrange::JQ_COND_MAX;
+use crate::model::Geometry;
+use nalgebra::{Matrix3, SMatrix, Vector3};
+
+/// Largest number of Newton steps of the parasitic solve.
+pub const PARASITIC_MAX_ITER: usize = 50;
+
+/// Largest accepted constraint residual max_n |c_n| after the solve, m.
+pub const CONSTRAINT_TOL: f64 = 1e-12;
+
+/// Why the parasitic coordinates could not be found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ParasiticError {
+    /// ∂c/∂(parasitic), non-dimensionalised (angle columns divided by L_c), has condition
+    /// number `cond` > [`JQ_COND_MAX`]: the task coordinates do not fix the pose here
+    /// (a singularity of the parametrisation).
+    Singular {
+        /// The condition number (∞ if exactly singular or not finite).
+        cond: f64,
+    },
+    /// Newton did not bring max |c_n| below [`CONSTRAINT_TOL`] in [`PARASITIC_MAX_ITER`] steps.
+    NotConverged {
+        /// The last residual, m.
+        residual: f64,
+    },
+    /// A non-finite input or intermediate value.
+    NonFinite,
+}
+
+impl std::fmt::Display for ParasiticError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ParasiticError::Singular { cond } => write!(
+                f,
+                "singular parametrisation: the task coordinates do not fix the pose \
+                 (cond of ∂c/∂(parasitic) = {cond:.3e} > {JQ_COND_MAX:.0e}, angle columns / L_c)"
+            ),
+            ParasiticError::NotConverged { residual } => write!(
+                f,
+                "the parasitic coordinates did not converge: leg-plane residual {residual:.3e} m \
+                 after {PARASITIC_MAX_ITER} Newton steps"
+            ),
+            ParasiticError::NonFinite => write!(f, "non-finite pose in the parasitic solve"),
+        }
+    }
+}
+
+/// The solved full pose and its sensitivity to the task coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Parasitic {
+    /// p, ṗ, p̈.
+    pub full: FullState,
+    /// ∂p/∂X (6 × 3): rows x, y, z, roll, pitch, yaw; columns the task coordinates.
+    pub dp_dx: SMatrix<f64, 6, 3>,
+    /// Condition number of the non-dimensionalised ∂c/∂(parasitic) at the solution.
+    pub cond: f64,
+    /// Newton steps taken.
+    pub iterations: usize,
+}
+
+/// `(geometry, p) => (c, C)`: the constraints c_n = (O2 + R s_n − R_n)·a_n (m) and their
+/// Jacobian C = ∂c/∂p, row n = [a_nᵀ, ((R s_n) × a_n)·e_k for k = roll, pitch, yaw].
+pub fn constraints(g: &Geometry, p: &[f64; 6]) -> (Vector3<f64>, SMatrix<f64, 3, 6>) {
+    let rot = super::pose::rotation(p[3], p[4], p[5]);
+    let e = euler_rate_matrix(p[4], p[5]);
+    let o2 = Vector3::new(p[0], p[1], p[2]);
+    let mut c = Vector3::zeros();
+    let mut jac = SMatrix::<f64, 3, 6>::zeros();
+    for n in 0..3 {
+        let a = g.revolute_axes[n];
+        let r = rot * g.platform_joints[n];
+        c[n] = (o2 + r - g.base_joints[n]).dot(&a);
+        let ra = r.cross(&a);
+        for k in 0..3 {
+            jac[(n, k)] = a[k];
+            jac[(n, 3 + k)] = ra.dot(&e.column(k));
+        }
+    }
+    (c, jac)
+}
+
+/// 2-norm condition number of a 3×3 matrix (∞ when singular or not finite).
+fn cond3(m: &Matrix3<f64>) -> f64 {
+    if !m.iter().all(|v| v.is_finite()) {
+        return f64::INFINITY;
+    }
+    match m.try_svd(false, false, f64::EPSILON, 200) {
+        Some(svd) => {
+            let (mx, mn) = (svd.singular_values.max(), svd.singular_values.min());
+            if mn > 0.0 {
+                mx / mn
+            } else {
+                f64::INFINITY
+            }
+        }
+        None => f64::INFINITY,
+    }
+}
+
+/// The parasitic columns of C, non-dimensionalised (angle columns / L_c), and their condition.
+fn parasitic_block(jac: &SMatrix<f64, 3, 6>, par: &[usize; 3], lc: f64) -> (Matrix3<f64>, f64) {
+    let cp = Matrix3::from_fn(|i, j| jac[(i, par[j])]);
+    let nd = Matrix3::from_fn(|i, j| cp[(i, j)] / if par[j] >= 3 { lc } else { 1.0 });
+    (cp, cond3(&nd))
+}
+
+/// `(geometry, task coordinates, X, Ẋ, Ẍ, guess of the parasitic coordinates) => Parasitic`:
+/// Newton on c(p) = 0 over the parasitic coordinates (at most [`PARASITIC_MAX_ITER`] steps, from
+/// `guess`, in the order of [`TaskCoordinates::parasitic_indices`]), then
+/// ṗ_par = −C_p⁻¹ C_t ṗ_t and p̈_par = −C_p⁻¹ (C_t p̈_t + b) with
+/// b_n = a_n·((Ė ȧ) × r_n + ω × (ω × r_n)) (docs/model.md §10).
+pub fn solve(
+    g: &Geometry,
+    task: TaskCoordinates,
+    state: &State,
+    guess: [f64; 3],
+) -> Result<Parasitic, ParasiticError> {
+    let lc = g.characteristic_length();
+    let par = task.parasitic_indices();
+    let mut p = [0.0; 6];
+    let mut v = [0.0; 6];
+    let mut a = [0.0; 6];
+    for (i, c) in task.0.iter().enumerate() {
+        let (k, s, o) = c.map();
+        p[k] = o + s * state.pos[i];
+        v[k] = s * state.vel[i];
+        a[k] = s * state.acc[i];
+    }
+    for j in 0..3 {
+        p[par[j]] = guess[j];
+    }
+    if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
+        return Err(ParasiticError::NonFinite);
+    }
+    let mut iterations = 0;
+    let (mut c, mut jac) = constraints(g, &p);
+    loop {
+        let res = c.amax();
+        if !res.is_finite() {
+            return Err(ParasiticError::NonFinite);
+        }
+        // Stop at round-off: the residual is below a few ulps of the robot's size, or Newton
+        // has stopped improving after converging below the tolerance.
+        if res <= 1e-15 * lc.max(1.0) {
+            break;
+        }
+        if iterations >= PARASITIC_MAX_ITER {
+            if res <= CONSTRAINT_TOL {
+                break;
+            }
+            return Err(ParasiticError::NotConverged { residual: res });
+        }
+        let (cp, cond) = parasitic_block(&jac, &par, lc);
+        if cond > JQ_COND_MAX {
+            return Err(ParasiticError::Singular { cond });
+        }
+        let Some(dx) = cp.lu().solve(&c) else {
+            return Err(ParasiticError::Singular {
+                cond: f64::INFINITY,
+            });
+        };
+        for j in 0..3 {
+            p[par[j]] -= dx[j];
+        }
+        iterations += 1;
+        let prev = res;
+        (c, jac) = constraints(g, &p);
+        if c.amax() >= prev && c.amax() <= CONSTRAINT_TOL {
+            break;
+        }
+    }
+    let (cp, cond) = parasitic_block(&jac, &par, lc);
+    if cond > JQ_COND_MAX {
+        return Err(ParasiticError::Singular { cond });
+    }
+    let lu = cp.lu();
+    // ∂p/∂X: task rows ±1, parasitic rows −C_p⁻¹ (C_k s).
+    let mut dp_dx = SMatrix::<f64, 6, 3>::zeros();
+    for (i, cc) in task.0.iter().enumerate() {
+        let (k, s, _) = cc.map();
+        dp_dx[(k, i)] = s;
+        let rhs = jac.column(k) * s;
+        let sol = lu.solve(&rhs).ok_or(ParasiticError::Singular {
+            cond: f64::INFINITY,
+        })?;
+        for j in 0..3 {
+            dp_dx[(par[j], i)] = -sol[j];
+        }
+    }
+    // Rates.
+    let xd = state.vel;
+    for j in 0..3 {
+        v[par[j]] = (0..3).map(|i| dp_dx[(par[j], i)] * xd[i]).sum();
+    }
+    // Accelerations: C p̈ = −b; with the task part of p̈ known.
+    let rates = Vector3::new(v[3], v[4], v[5]);
+    let (omega, edot) = angular_motion(p[4], p[5], &rates, &Vector3::zeros());
+    let rot = super::pose::rotation(p[3], p[4], p[5]);
+    let mut rhs = Vector3::zeros();
+    for n in 0..3 {
+        let an = g.revolute_axes[n];
+        let r = rot * g.platform_joints[n];
+        let b = an.dot(&(edot.cross(&r) + omega.cross(&omega.cross(&r))));
+        let ct: f64 = task
+            .task_indices()
+            .iter()
+            .map(|&k| jac[(n, k)] * a[k])
+            .sum();
+        rhs[n] = -(b + ct);
+    }
+    let ap = lu.solve(&rhs).ok_or(ParasiticError::Singular {
+        cond: f64::INFINITY,
+    })?;
+    for j in 0..3 {
+        a[par[j]] = ap[j];
+    }
+    if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
+        return Err(ParasiticError::NonFinite);
+    }
+    Ok(Parasitic {
+        full: FullState {
+            pos: p,
+            vel: v,
+            acc: a,
+        },
+        dp_dx,
+        cond,
+        iterations,
+    })
+}

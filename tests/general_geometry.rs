@@ -1,0 +1,288 @@
+//! General geometry (docs/model.md §10): the full pose, the parasitic solve and the general
+//! inverse kinematics.
+//!
+//! - On the paper's family with task (x, z, θ) the general kinematics equals the Part I one
+//!   (every field, 1e-12).
+//! - The paper's own layout is a singular parametrisation for (x, z, θ) (its constraint
+//!   singularity): reported, not solved.
+//! - Tangent layout (joints at 0°/120°/240°, axes tangent to the base circle), task
+//!   (z, roll, pitch): the classic parasitic motion γ = −α, x_c = −(h/2)(1 − cos β) cos 2α,
+//!   y_c = (h/2)(1 − cos β) sin 2α (ZYZ angles) to 1e-12; leg-plane residual ≤ 1e-12 m.
+//! - Random general robots (random axes, non-equilateral triangles, off-centre COM): residual
+//!   ≤ 1e-12 m, J_q against finite differences of the IK, parasitic rates and accelerations,
+//!   leg rates and every body's motion against finite differences along a smooth motion.
+
+use nalgebra::{Matrix3, Vector3};
+use proptest::prelude::*;
+use rps3::kinematics::parasitic::{constraints, solve, ParasiticError};
+use rps3::kinematics::{
+    drive_inputs_of_pose, inverse_kinematics, inverse_kinematics_general, BodyMotion, Coordinate,
+    FullPose, Kinematics, TaskCoordinates,
+};
+use rps3::model::presets::preset;
+use rps3::{Robot, State};
+
+fn close(a: f64, b: f64, tol: f64, what: &str) {
+    assert!((a - b).abs() <= tol, "{what}: {a} vs {b}");
+}
+
+fn close_m(a: &Matrix3<f64>, b: &Matrix3<f64>, tol: f64, what: &str) {
+    assert!((a - b).amax() <= tol, "{what}: {a} vs {b}");
+}
+
+fn close_body(a: &BodyMotion, b: &BodyMotion, tol: f64, what: &str) {
+    for (x, y, k) in [
+        (a.pos, b.pos, "pos"),
+        (a.vel, b.vel, "vel"),
+        (a.acc, b.acc, "acc"),
+        (a.omega, b.omega, "omega"),
+        (a.alpha, b.alpha, "alpha"),
+    ] {
+        assert!((x - y).amax() <= tol, "{what}.{k}: {x} vs {y}");
+    }
+    close_m(&a.rot, &b.rot, tol, what);
+}
+
+/// A smooth motion of three task coordinates about `x0` with exact derivatives.
+fn motion(x0: Vector3<f64>, amp: Vector3<f64>, t: f64) -> State {
+    let w = Vector3::new(1.0, 1.7, 2.3);
+    State {
+        pos: x0 + Vector3::from_fn(|i, _| amp[i] * (w[i] * t).sin()),
+        vel: Vector3::from_fn(|i, _| amp[i] * w[i] * (w[i] * t).cos()),
+        acc: Vector3::from_fn(|i, _| -amp[i] * w[i] * w[i] * (w[i] * t).sin()),
+    }
+}
+
+#[test]
+fn paper_family_general_equals_part_one() {
+    let robot = preset("zhang2018-regular").unwrap();
+    for i in 0..8 {
+        let st = motion(
+            Vector3::new(0.0, 0.51, 65f64.to_radians()),
+            Vector3::new(0.01, 0.01, 0.1),
+            0.4 * i as f64,
+        );
+        let k1 = inverse_kinematics(&robot, &st);
+        let (k2, sol) =
+            inverse_kinematics_general(&robot, TaskCoordinates::PAPER, &st, [0.0; 3]).unwrap();
+        let p = sol.full.pos;
+        close(p[1], robot.geometry.platform_y(), 1e-12, "y");
+        close(p[3], 0.0, 1e-12, "roll");
+        close(p[5], 0.0, 1e-12, "yaw");
+        compare_kinematics(&k1, &k2, 1e-11);
+    }
+}
+
+fn compare_kinematics(k1: &Kinematics, k2: &Kinematics, tol: f64) {
+    assert!((k1.o2 - k2.o2).amax() <= tol);
+    close_body(&k1.platform, &k2.platform, tol, "platform");
+    close_m(&k1.jq, &k2.jq, tol, "jq");
+    assert!((k1.jqd_xd - k2.jqd_xd).amax() <= tol, "jqd_xd");
+    for n in 0..3 {
+        let (a, b) = (&k1.legs[n], &k2.legs[n]);
+        for (x, y, w) in [
+            (a.q, b.q, "q"),
+            (a.qd, b.qd, "qd"),
+            (a.qdd, b.qdd, "qdd"),
+            (a.rho, b.rho, "rho"),
+            (a.phi, b.phi, "phi"),
+            (a.phid, b.phid, "phid"),
+            (a.phidd, b.phidd, "phidd"),
+        ] {
+            close(x, y, tol, w);
+        }
+        close_m(&a.js, &b.js, tol, "js");
+        assert!((a.u - b.u).amax() <= tol);
+        close_body(&a.base, &b.base, tol, "base");
+        close_body(&a.rod, &b.rod, tol, "rod");
+    }
+}
+
+#[test]
+fn paper_layout_is_a_singular_parametrisation() {
+    let robot = preset("zhang2018").unwrap();
+    let st = motion(Vector3::new(0.0, 0.505, 1.3), Vector3::zeros(), 0.0);
+    match solve(&robot.geometry, TaskCoordinates::PAPER, &st, [0.0; 3]) {
+        Err(ParasiticError::Singular { cond }) => assert!(cond > 1e8),
+        other => panic!("expected a singular parametrisation, got {other:?}"),
+    }
+}
+
+/// Joints at 0°, 120°, 240° (joint 1 on +x) on circles of radius `rb` (base) and `h`
+/// (platform), axes tangent to the base circle.
+fn tangent_robot(rb: f64, h: f64) -> Robot {
+    let mut r = preset("zhang2018-regular").unwrap();
+    let ang = |n: usize| (120.0 * n as f64).to_radians();
+    let g = &mut r.geometry;
+    g.base_joints =
+        std::array::from_fn(|n| Vector3::new(rb * ang(n).cos(), rb * ang(n).sin(), 0.0));
+    g.platform_joints =
+        std::array::from_fn(|n| Vector3::new(h * ang(n).cos(), h * ang(n).sin(), 0.0));
+    g.revolute_axes = std::array::from_fn(|n| Vector3::new(-ang(n).sin(), ang(n).cos(), 0.0));
+    g.zero_lengths = [0.4; 3];
+    r.trajectory = None;
+    r
+}
+
+/// ZYZ angles (α, β, γ) of R = R_z(α) R_y(β) R_z(γ), β ∈ (0, π).
+fn zyz(r: &Matrix3<f64>) -> (f64, f64, f64) {
+    let beta = r[(2, 2)].clamp(-1.0, 1.0).acos();
+    let alpha = r[(1, 2)].atan2(r[(0, 2)]);
+    let gamma = r[(2, 1)].atan2(-r[(2, 0)]);
+    (alpha, beta, gamma)
+}
+
+fn wrap(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    a - t * (a / t).round()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn tangent_layout_parasitic_motion(
+        z in 0.3f64..0.6, roll in -0.3f64..0.3, pitch in -0.3f64..0.3,
+        rb in 0.2f64..0.4, h in 0.08f64..0.18,
+    ) {
+        prop_assume!(roll.abs() + pitch.abs() > 1e-3);
+        let robot = tangent_robot(rb, h);
+        let st = State { pos: Vector3::new(z, roll, pitch), vel: Vector3::zeros(), acc: Vector3::zeros() };
+        let sol = solve(&robot.geometry, TaskCoordinates::HEAVE_ROLL_PITCH, &st, [0.0; 3]).unwrap();
+        let (c, _) = constraints(&robot.geometry, &sol.full.pos);
+        prop_assert!(c.amax() <= 1e-12, "residual {}", c.amax());
+        let pose = sol.full.pose();
+        let (a, b, g) = zyz(&pose.rotation());
+        prop_assert!(wrap(g + a).abs() <= 1e-12, "γ + α = {}", wrap(g + a));
+        let k = 0.5 * h * (1.0 - b.cos());
+        prop_assert!((pose.position.x + k * (2.0 * a).cos()).abs() <= 1e-12, "x_c");
+        prop_assert!((pose.position.y - k * (2.0 * a).sin()).abs() <= 1e-12, "y_c");
+        prop_assert!((pose.position.z - z).abs() == 0.0);
+    }
+
+    #[test]
+    fn random_general_robots(
+        base in prop::array::uniform3((0.15f64..0.45, -0.3f64..0.3)),
+        plat in prop::array::uniform3((0.06f64..0.2, -0.3f64..0.3, -0.05f64..0.05)),
+        p0 in (-0.03f64..0.03, -0.03f64..0.03, 0.35f64..0.6, -0.2f64..0.2, -0.2f64..0.2, -0.2f64..0.2),
+        dirs in prop::array::uniform3((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0)),
+        com in (-0.02f64..0.02, -0.02f64..0.02, -0.02f64..0.02),
+        which in 0usize..4,
+    ) {
+        let mut robot = preset("zhang2018-regular").unwrap();
+        robot.trajectory = None;
+        robot.platform.com = Vector3::new(com.0, com.1, com.2);
+        let ang = |n: usize, d: f64| (120.0 * n as f64).to_radians() + d;
+        let g = &mut robot.geometry;
+        g.base_joints = std::array::from_fn(|n| {
+            let (r, d) = base[n];
+            Vector3::new(r * ang(n, d).cos(), r * ang(n, d).sin(), 0.0)
+        });
+        g.platform_joints = std::array::from_fn(|n| {
+            let (r, d, zz) = plat[n];
+            Vector3::new(r * ang(n, d).cos(), r * ang(n, d).sin(), zz)
+        });
+        let pose0 = FullPose::from_array([p0.0, p0.1, p0.2, p0.3, p0.4, p0.5]);
+        // Axes normal to each leg at the pose p0 (so that p0 is assembled), otherwise random.
+        for n in 0..3 {
+            let d = pose0.position + pose0.rotation() * g.platform_joints[n] - g.base_joints[n];
+            let v = Vector3::new(dirs[n].0, dirs[n].1, dirs[n].2);
+            let a = v - d * (v.dot(&d) / d.norm_squared());
+            prop_assume!(a.norm() > 0.1 * v.norm() && v.norm() > 0.1);
+            g.revolute_axes[n] = a.normalize();
+        }
+        g.zero_lengths = std::array::from_fn(|n| {
+            (pose0.position + pose0.rotation() * g.platform_joints[n] - g.base_joints[n]).norm()
+        });
+        use Coordinate::*;
+        let task = [
+            TaskCoordinates::HEAVE_ROLL_PITCH,
+            TaskCoordinates::PAPER,
+            TaskCoordinates::new([X, Y, Yaw]).unwrap(),
+            TaskCoordinates::new([Z, Pitch, Yaw]).unwrap(),
+        ][which];
+        let p0a = pose0.to_array();
+        let x0 = Vector3::from_fn(|i, _| pose0.get(task.0[i]));
+        let guess0 = task.parasitic_indices().map(|k| p0a[k]);
+        let amp = Vector3::from_fn(|i, _| if task.0[i].is_angle() { 0.02 } else { 0.005 });
+        let t0 = 0.3;
+        // Continue from p0 at t = 0 to t0 (the guess follows the solution).
+        let mut guess = guess0;
+        let mut ok = true;
+        for i in 0..=10 {
+            let st = motion(x0, amp, t0 * i as f64 / 10.0);
+            match solve(&robot.geometry, task, &st, guess) {
+                Ok(s) => guess = task.parasitic_indices().map(|k| s.full.pos[k]),
+                Err(_) => { ok = false; break; }
+            }
+        }
+        prop_assume!(ok);
+        let at = |t: f64, guess: [f64; 3]| {
+            inverse_kinematics_general(&robot, task, &motion(x0, amp, t), guess)
+        };
+        let Ok((k, sol)) = at(t0, guess) else { return Ok(()) };
+        prop_assume!(sol.cond < 1e3);
+        // Keep well-parametrised poses (|∂p/∂X| ≤ 10): near a singular parametrisation the
+        // derivatives grow without bound and finite differences need ever smaller steps.
+        prop_assume!(sol.dp_dx.amax() <= 10.0);
+        let (c, _) = constraints(&robot.geometry, &sol.full.pos);
+        prop_assert!(c.amax() <= 1e-12, "residual {}", c.amax());
+        let h = 1e-5;
+        let (kp, sp) = at(t0 + h, guess).unwrap();
+        let (km, sm) = at(t0 - h, guess).unwrap();
+        // Parasitic rates and accelerations.
+        for j in 0..6 {
+            let fdv = (sp.full.pos[j] - sm.full.pos[j]) / (2.0 * h);
+            let fda = (sp.full.vel[j] - sm.full.vel[j]) / (2.0 * h);
+            prop_assert!((fdv - sol.full.vel[j]).abs() < 1e-8, "ṗ[{j}] {fdv} {}", sol.full.vel[j]);
+            prop_assert!((fda - sol.full.acc[j]).abs() < 1e-6, "p̈[{j}] {fda} {}", sol.full.acc[j]);
+        }
+        // Leg rates, J_q, J̇_qẊ and every body's motion.
+        for n in 0..3 {
+            let l = &k.legs[n];
+            prop_assert!(((kp.legs[n].q - km.legs[n].q) / (2.0 * h) - l.qd).abs() < 1e-8);
+            prop_assert!(((kp.legs[n].qd - km.legs[n].qd) / (2.0 * h) - l.qdd).abs() < 1e-6);
+            prop_assert!(((kp.legs[n].phi - km.legs[n].phi) / (2.0 * h) - l.phid).abs() < 1e-8);
+            // Leg frame: orthonormal, y = a_n, z = u_n; ω along a_n.
+            let rot = l.base.rot;
+            prop_assert!((rot.transpose() * rot - Matrix3::identity()).amax() < 1e-12);
+            prop_assert!((rot.column(1) - robot.geometry.revolute_axes[n]).amax() < 1e-15);
+            prop_assert!(l.base.omega.cross(&robot.geometry.revolute_axes[n]).amax() < 1e-12);
+        }
+        prop_assert!((k.jq * k.state.vel - Vector3::from_fn(|n, _| k.legs[n].qd)).amax() < 1e-12);
+        prop_assert!((k.jq * k.state.acc + k.jqd_xd - Vector3::from_fn(|n, _| k.legs[n].qdd)).amax() < 1e-12);
+        let st = motion(x0, amp, t0);
+        // Fourth-order central differences.
+        let hh = 1e-5;
+        for c in 0..3 {
+            let mut e = Vector3::zeros();
+            e[c] = hh;
+            let q = |d: Vector3<f64>| {
+                let s = State { pos: st.pos + d, vel: Vector3::zeros(), acc: Vector3::zeros() };
+                let p = solve(&robot.geometry, task, &s, guess).unwrap();
+                drive_inputs_of_pose(&robot.geometry, &p.full.pose())
+            };
+            let (qp, qm, qp2, qm2) = (q(e), q(-e), q(2.0 * e), q(-2.0 * e));
+            for n in 0..3 {
+                let fd = (-qp2[n] + 8.0 * qp[n] - 8.0 * qm[n] + qm2[n]) / (12.0 * hh);
+                let j = k.jq[(n, c)];
+                prop_assert!((fd - j).abs() < 1e-7 * j.abs().max(1.0), "J_q[{n}][{c}] {fd} {j} task {} cond {} jq {}", task.names(), sol.cond, k.jq);
+            }
+        }
+        type Pick = fn(&Kinematics) -> BodyMotion;
+        let picks: [Pick; 7] = [
+            |k| k.platform,
+            |k| k.legs[0].base, |k| k.legs[1].base, |k| k.legs[2].base,
+            |k| k.legs[0].rod, |k| k.legs[1].rod, |k| k.legs[2].rod,
+        ];
+        for pick in picks {
+            let (b, bp, bm) = (pick(&k), pick(&kp), pick(&km));
+            prop_assert!(((bp.pos - bm.pos) / (2.0 * h) - b.vel).amax() < 1e-8);
+            prop_assert!(((bp.vel - bm.vel) / (2.0 * h) - b.acc).amax() < 1e-6);
+            prop_assert!(((bp.omega - bm.omega) / (2.0 * h) - b.alpha).amax() < 1e-6);
+            let w = (bp.rot - bm.rot) / (2.0 * h) * b.rot.transpose();
+            let w = Vector3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)]);
+            prop_assert!((w - b.omega).amax() < 1e-8);
+        }
+    }
+}
