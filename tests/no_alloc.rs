@@ -127,3 +127,28 @@ fn solve_allocates_nothing() {
     });
     assert_eq!(n, 0, "inverse_kinematics allocated {n} times");
 }
+
+#[test]
+fn solve_with_a_per_sample_wrench_allocates_nothing() {
+    // The controller's call with the load changing every sample (fast and general paths).
+    let robot = preset("zhang2018-regular").unwrap();
+    let sts = states(&robot, 2001);
+    let mut tilted = robot.clone();
+    tilted.geometry.platform_joints[2].y += 1e-7;
+    let mut out = Output::default();
+    for sv in [Solver::new(&robot), Solver::new(&tilted)] {
+        let mut ok = 0;
+        let n = count(|| {
+            for (i, s) in sts.iter().enumerate() {
+                let k = i as f64 / sts.len() as f64;
+                let load = rps3::model::Load {
+                    force: robot.load.force * (1.0 + k),
+                    moment: robot.load.moment * (1.0 - k),
+                };
+                ok += sv.solve_with_load(s, &load, &mut out).is_ok() as usize;
+            }
+        });
+        assert_eq!(n, 0, "{n} allocations");
+        assert_eq!(ok, sts.len());
+    }
+}

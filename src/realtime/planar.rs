@@ -202,8 +202,15 @@ impl Planar {
     /// S = O2 + R_p s, Ṡ = v + ω_p ŷ × r, S̈ = a + α_p ŷ × r − ω_p² r; q̇ = u·Ṡ,
     /// ω_leg = a·Ṡ/ρ, α_leg = (a·S̈ − 2 q̇ ω_leg)/ρ, q̈ = u·S̈ + ρ ω_leg²; then the body forces,
     /// c_n, the blocks and the frictionless solve (module comment).
-    #[inline]
+    #[cfg(test)]
     fn sample(&self, st: &State, smp: &mut Sample) -> Option<()> {
+        self.sample_with_load(st, &self.load_f, &self.load_m, smp)
+    }
+
+    /// [`Planar::sample`] with the load wrench (F, M) at O2 given per sample (N, N·m, fixed
+    /// frame) instead of the robot's.
+    #[inline]
+    fn sample_with_load(&self, st: &State, load_f: &V3, load_m: &V3, smp: &mut Sample) -> Option<()> {
         let (x, xd, xdd) = (&st.pos, &st.vel, &st.acc);
         let (sb, cb) = (std::f64::consts::FRAC_PI_2 - x[2]).sin_cos();
         let (wp, alp) = (-xd[2], -xdd[2]);
@@ -217,12 +224,12 @@ impl Planar {
         ];
         let g = &self.g;
         let fp = V3::new(
-            self.m_p * (acc_c[0] - g.x) - self.load_f.x,
-            -self.m_p * g.y - self.load_f.y,
-            self.m_p * (acc_c[1] - g.z) - self.load_f.z,
+            self.m_p * (acc_c[0] - g.x) - load_f.x,
+            -self.m_p * g.y - load_f.y,
+            self.m_p * (acc_c[1] - g.z) - load_f.z,
         );
         // M_p = Euler − M_load − (O2 − c) × F_load, with O2 − c = −rc.
-        let mp = euler_y(alp, wp, &rot(cb, sb, &self.ip_y)) - self.load_m + rc.cross(&self.load_f);
+        let mp = euler_y(alp, wp, &rot(cb, sb, &self.ip_y)) - load_m + rc.cross(load_f);
         let mut p = M3::zeros();
         let mut q = M3::zeros();
         let mut c0 = [0.0; 3];
@@ -631,8 +638,21 @@ impl Planar {
     /// comment). Writes τ_ideal, τ, normals, loads, iterations, status, the loop-gain bound and,
     /// when asked, the reactions.
     pub(super) fn solve(&self, st: &State, opt: &Options, out: &mut Output) -> Option<()> {
+        self.solve_with_load(st, &self.load_f, &self.load_m, opt, out)
+    }
+
+    /// [`Planar::solve`] with the load wrench (F, M) at O2 given for this sample (N, N·m,
+    /// fixed frame) instead of the robot's.
+    pub(super) fn solve_with_load(
+        &self,
+        st: &State,
+        load_f: &V3,
+        load_m: &V3,
+        opt: &Options,
+        out: &mut Output,
+    ) -> Option<()> {
         let mut smp = Sample::default();
-        self.sample(st, &mut smp)?;
+        self.sample_with_load(st, load_f, load_m, &mut smp)?;
         let ideal = &smp.ideal;
         let tau_ideal = V3::from_fn(|n, _| ideal.al[n] + smp.fr_u[n]);
         if !tau_ideal.iter().all(|v| v.is_finite()) {

@@ -54,7 +54,7 @@ use crate::friction::model::FrictionLaw;
 use crate::friction::model::JointVelocities;
 use crate::friction::FrictionLoads;
 use crate::kinematics::{axis, check_leg, ReachError, State};
-use crate::model::{Coupling, Robot};
+use crate::model::{Coupling, Load, Robot};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 use std::fmt;
 
@@ -314,6 +314,11 @@ impl<'k> Frame<'k> {
     /// `(solver, kinematics) => frame`: ideal right-hand sides, per-leg vectors, block inverses.
     /// Errors: leg along its axis, singular blocks (thresholds [`MIN_AXIS_LEVER`], [`BLOCK_COND_MAX`]).
     fn new(sv: &Solver, kin: &'k Lean) -> Result<Frame<'k>, RtError> {
+        Self::with_load(sv, kin, &sv.robot.load)
+    }
+
+    /// [`Frame::new`] with the load wrench at O2 given for this sample instead of the robot's.
+    fn with_load(sv: &Solver, kin: &'k Lean, load: &Load) -> Result<Frame<'k>, RtError> {
         let robot = &sv.robot;
         let y = axis();
         let g = robot.gravity;
@@ -324,7 +329,6 @@ impl<'k> Frame<'k> {
             &kin.platform,
             &g,
         );
-        let load = &robot.load;
         pm -= load.moment + (kin.o2 - cp).cross(&load.force);
         let fp = pf - load.force;
         let z3 = [V3::zeros(); 3];
@@ -930,23 +934,80 @@ impl Solver {
     /// when requested). No heap allocation on the fast path (the reference
     /// fallback for hard friction samples is fixed-size too).
     pub fn solve(&self, state: &State, out: &mut Output) -> Result<(), RtError> {
+        self.dispatch(state, None, out)
+    }
+
+    /// `(X, Ẋ, Ẍ, W) => out`: as [`Solver::solve`], with the external wrench W = (F, M) on the
+    /// platform at O2 (fixed-frame components, N and N·m; it enters as Q_W in paper eq. 28,
+    /// docs/model.md §5) given for this sample instead of the robot's fixed `load`. For a
+    /// controller whose payload or contact force changes from one period to the next; the same
+    /// allocation-free path. A non-finite wrench is [`RtError::NonFinite`].
+    ///
+    /// ```
+    /// use rps3::model::{presets::preset, Load};
+    /// use rps3::nalgebra::Vector3;
+    /// use rps3::{Output, Pose, Solver, State};
+    ///
+    /// let robot = preset("zhang2018-regular").unwrap();
+    /// let solver = Solver::new(&robot);
+    /// let state = State::at_rest(Pose::new(0.0, 0.515, 65f64.to_radians()));
+    /// let mut out = Output::default();
+    /// // 50 N more downward force on the platform than the preset's load:
+    /// let load = Load {
+    ///     force: robot.load.force + Vector3::new(0.0, 0.0, -50.0),
+    ///     moment: robot.load.moment,
+    /// };
+    /// solver.solve_with_load(&state, &load, &mut out).unwrap();
+    /// assert!(out.tau.iter().all(|t| t.is_finite()));
+    /// ```
+    pub fn solve_with_load(
+        &self,
+        state: &State,
+        load: &Load,
+        out: &mut Output,
+    ) -> Result<(), RtError> {
+        self.dispatch(state, Some(load), out)
+    }
+
+    /// `(state, this sample's wrench or the robot's) => out`: checks the input, then the fast
+    /// path, then the general path.
+    fn dispatch(&self, state: &State, load: Option<&Load>, out: &mut Output) -> Result<(), RtError> {
         let fin = |v: &V3| v.iter().all(|a| a.is_finite());
-        if !(fin(&state.pos) && fin(&state.vel) && fin(&state.acc)) {
+        if !(fin(&state.pos) && fin(&state.vel) && fin(&state.acc))
+            || load.is_some_and(|l| !(fin(&l.force) && fin(&l.moment)))
+        {
             return Err(RtError::NonFinite);
         }
         // The planar fast path (planar.rs) serves the regular samples of planar robots; it
         // hands everything else (hard or singular samples, non-planar robots) to the general path.
         if let Some(pl) = &self.planar {
-            if pl.solve(state, &self.options, out).is_some() {
+            let served = match load {
+                None => pl.solve(state, &self.options, out),
+                Some(l) => pl.solve_with_load(state, &l.force, &l.moment, &self.options, out),
+            };
+            if served.is_some() {
                 return Ok(());
             }
         }
-        self.solve_general(state, out)
+        match load {
+            None => self.solve_general(state, out),
+            Some(l) => self.solve_general_with_load(state, l, out),
+        }
     }
 
     /// The general structured path of [`Solver::solve`] (module comment): any robot with ŷ
     /// revolute axes, the spectral and reference fallbacks, and every error.
     pub(super) fn solve_general(&self, state: &State, out: &mut Output) -> Result<(), RtError> {
+        self.solve_general_with_load(state, &self.robot.load, out)
+    }
+
+    /// [`Solver::solve_general`] with the load wrench given for this sample.
+    fn solve_general_with_load(
+        &self,
+        state: &State,
+        load: &Load,
+        out: &mut Output,
+    ) -> Result<(), RtError> {
         let fin = |v: &V3| v.iter().all(|a| a.is_finite());
         let mut kin = Lean::default();
         lean_kinematics_into(&self.robot, state, &mut kin);
@@ -954,7 +1015,7 @@ impl Solver {
             check_leg(n, l.rho, l.q, self.min_rho, self.robot.geometry.stroke)
                 .map_err(RtError::Reach)?;
         }
-        let fr = Frame::new(self, &kin)?;
+        let fr = Frame::with_load(self, &kin, load)?;
         let zero = FrictionLoads::zero();
         let (tau_ideal, z_ideal, fs_ideal) = fr.solve_loads(&zero);
         if !fin(&tau_ideal) {
@@ -1171,5 +1232,61 @@ mod tests {
         assert_eq!(sv.solve(&st, &mut out), Err(RtError::NonFinite));
         let st = State::at_rest(crate::Pose::new(1e300, 0.5, 1.0));
         assert!(sv.solve(&st, &mut out).is_err());
+    }
+
+    #[test]
+    fn per_sample_wrench_equals_the_robot_built_with_it() {
+        // solve_with_load(W) must give what a solver built from a robot whose fixed load is W
+        // gives, on the fast path and on the general path, coupled and one-pass.
+        let robot = preset("zhang2018-regular").unwrap();
+        let mut tilted = robot.clone();
+        tilted.geometry.platform_joints[2].y += 1e-7;
+        let mut one = robot.clone();
+        one.friction.coupling = Coupling::OnePass;
+        let all = Options {
+            friction: true,
+            reactions: true,
+        };
+        let loads = [
+            Load {
+                force: Vector3::new(0.0, 0.0, 0.0),
+                moment: Vector3::new(0.0, 0.0, 0.0),
+            },
+            Load {
+                force: Vector3::new(-40.0, 25.0, -150.0),
+                moment: Vector3::new(10.0, -30.0, 60.0),
+            },
+        ];
+        let (mut a, mut b) = (Output::default(), Output::default());
+        for base in [&robot, &tilted, &one] {
+            let sv = Solver::with_options(base, all);
+            for load in &loads {
+                let mut fixed = base.clone();
+                fixed.load = load.clone();
+                let sf = Solver::with_options(&fixed, all);
+                for t in [0.0, 0.13, 0.3, 0.77] {
+                    let st = traj_state(base, t);
+                    sv.solve_with_load(&st, load, &mut a).unwrap();
+                    sf.solve(&st, &mut b).unwrap();
+                    let scale = b.tau.amax().max(1.0);
+                    assert!((a.tau - b.tau).amax() <= 1e-12 * scale, "{t}");
+                    assert!((a.tau_ideal - b.tau_ideal).amax() <= 1e-12 * scale, "{t}");
+                    let (na, nb) = (a.normals.to_array(), b.normals.to_array());
+                    for j in 0..9 {
+                        assert!((na[j] - nb[j]).abs() <= 1e-12 * scale, "{t} {j}");
+                    }
+                    // And the load really matters: a different wrench, a different τ.
+                    sv.solve(&st, &mut b).unwrap();
+                    assert!((a.tau - b.tau).amax() > 1e-3, "{t}");
+                }
+            }
+        }
+        let st = traj_state(&robot, 0.3);
+        let bad = Load {
+            force: Vector3::new(f64::INFINITY, 0.0, 0.0),
+            moment: Vector3::zeros(),
+        };
+        let sv = Solver::new(&robot);
+        assert_eq!(sv.solve_with_load(&st, &bad, &mut a), Err(RtError::NonFinite));
     }
 }

@@ -1,9 +1,13 @@
 //! Reports: the friction-effect metrics, `timeseries.csv`, `summary.json`, `drive_forces.svg`
-//! and the reproduction report of the paper's case.
+//! and the reproduction report of the paper's case. The plots and the modules that write them
+//! ([`plot`], [`outputs`], [`reproduce`]) need the default `cli` feature.
 
 pub mod metrics;
+#[cfg(feature = "cli")]
 pub mod outputs;
+#[cfg(feature = "cli")]
 pub mod plot;
+#[cfg(feature = "cli")]
 pub mod reproduce;
 pub mod summary;
 pub mod timeseries;
