@@ -37,7 +37,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let t = k as f64 / rate;
         // The reference at t (exact derivatives of the config's harmonic trajectory).
         let Some(state) = rps3::trajectory::state_at(&robot, t) else {
-            return Err("the config's trajectory is a CSV file; this example needs a harmonic one".into());
+            return Err(
+                "the config's trajectory is a CSV file; this example needs a harmonic one".into(),
+            );
         };
         // This period's wrench: the configured load plus a contact force of up to 40 N
         // pressing down on the tool, ramped in over 0.5 s.

@@ -25,8 +25,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         g.stroke
     );
     println!(
-        "friction μ_c = {}, coupling {}; load F = {:?} N, M = {:?} N·m",
-        robot.friction.coulomb,
+        "friction μ_c = {} (prismatic), {} (revolute), {} (spherical), coupling {}; \
+         load F = {:?} N, M = {:?} N·m",
+        robot.friction.prismatic.coulomb,
+        robot.friction.revolute.coulomb,
+        robot.friction.spherical.coulomb,
         robot.friction.coupling.as_str(),
         robot.load.force.as_slice(),
         robot.load.moment.as_slice()
@@ -36,7 +39,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let text = rps3::model::config::to_toml(&robot);
     let again = rps3::model::config::parse_config(&text, "round trip", Path::new("."))?;
     assert_eq!(again, robot);
-    println!("TOML round trip: identical ({} lines)", text.lines().count());
+    println!(
+        "TOML round trip: identical ({} lines)",
+        text.lines().count()
+    );
 
     // 3. A mistake in the text: the error names the key and the reason.
     let bad = text.replacen("mass = 5.83", "mass = -5.83", 1);

@@ -15,7 +15,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let spec = args.next().unwrap_or_else(|| "zhang2018-regular".into());
     let mut robot = rps3::model::config::load_robot(&spec)?;
     if let Some(n) = args.next() {
-        let n: usize = n.parse().map_err(|_| format!("SAMPLES: not a count: {n:?}"))?;
+        let n: usize = n
+            .parse()
+            .map_err(|_| format!("SAMPLES: not a count: {n:?}"))?;
         match robot.trajectory.as_mut() {
             Some(t) if matches!(t.source, rps3::model::TrajectorySource::Harmonic { .. }) => {
                 t.samples = n.max(2)

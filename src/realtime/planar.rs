@@ -218,7 +218,13 @@ impl Planar {
     /// [`Planar::sample`] with the load wrench (F, M) at O2 given per sample (N, N·m, fixed
     /// frame) instead of the robot's.
     #[inline]
-    fn sample_with_load(&self, st: &State, load_f: &V3, load_m: &V3, smp: &mut Sample) -> Option<()> {
+    fn sample_with_load(
+        &self,
+        st: &State,
+        load_f: &V3,
+        load_m: &V3,
+        smp: &mut Sample,
+    ) -> Option<()> {
         let (x, xd, xdd) = (&st.pos, &st.vel, &st.acc);
         let (sb, cb) = (std::f64::consts::FRAC_PI_2 - x[2]).sin_cos();
         let (wp, alp) = (-xd[2], -xdd[2]);

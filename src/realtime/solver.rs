@@ -971,7 +971,12 @@ impl Solver {
 
     /// `(state, this sample's wrench or the robot's) => out`: checks the input, then the fast
     /// path, then the general path.
-    fn dispatch(&self, state: &State, load: Option<&Load>, out: &mut Output) -> Result<(), RtError> {
+    fn dispatch(
+        &self,
+        state: &State,
+        load: Option<&Load>,
+        out: &mut Output,
+    ) -> Result<(), RtError> {
         let fin = |v: &V3| v.iter().all(|a| a.is_finite());
         if !(fin(&state.pos) && fin(&state.vel) && fin(&state.acc))
             || load.is_some_and(|l| !(fin(&l.force) && fin(&l.moment)))
@@ -1287,6 +1292,9 @@ mod tests {
             moment: Vector3::zeros(),
         };
         let sv = Solver::new(&robot);
-        assert_eq!(sv.solve_with_load(&st, &bad, &mut a), Err(RtError::NonFinite));
+        assert_eq!(
+            sv.solve_with_load(&st, &bad, &mut a),
+            Err(RtError::NonFinite)
+        );
     }
 }
