@@ -38,6 +38,7 @@ impl Status {
             Status::Infeasible(SampleError::Reach(ReachError::LegLength { .. })) => "leg_length",
             Status::Infeasible(SampleError::Reach(ReachError::Stroke { .. })) => "stroke",
             Status::Infeasible(SampleError::Singular(_)) => "singular",
+            Status::Infeasible(SampleError::Parametrisation(_)) => "parametrisation",
         }
     }
 }
@@ -137,6 +138,30 @@ impl Record {
     }
 }
 
+/// `(robot, solved sample) => energy audit` (docs/model.md §7): drive power Σ τ_n q̇_n (τ with
+/// friction, or τ_ideal when the friction problem failed), load power F·v_O2 + M·ω, friction
+/// power of the applied loads, against d(T + V)/dt from the body kinematics. Any geometry.
+pub fn audit_sample(robot: &Robot, sol: &SampleSolution) -> Audit {
+    let kin = &sol.kin;
+    let (tau, loads) = match &sol.friction {
+        Ok(f) => (f.reactions.drive(), f.loads),
+        Err(_) => (sol.ideal.drive(), Default::default()),
+    };
+    let v = &sol.law.velocities;
+    let drive: f64 = (0..3).map(|n| tau[n] * kin.legs[n].qd).sum();
+    // v_O2 = v_COM − ω × (COM − O2).
+    let p = &kin.platform;
+    let v_o2 = p.vel - p.omega.cross(&(p.pos - kin.o2));
+    let load = robot.load.force.dot(&v_o2) + robot.load.moment.dot(&p.omega);
+    let friction = v.power(&loads);
+    let viscous = match &sol.friction {
+        Ok(_) => v.power(&sol.law.viscous),
+        Err(_) => 0.0,
+    };
+    let erate = kinetic_energy_rate(robot, kin) + potential_energy_rate(robot, kin);
+    Audit::new(drive, load, friction, viscous, erate)
+}
+
 /// `(robot, sample) => record`.
 pub fn run_sample(robot: &Robot, t: f64, state: &State) -> Record {
     match solve_sample(robot, state) {
@@ -149,7 +174,6 @@ pub fn run_sample(robot: &Robot, t: f64, state: &State) -> Record {
             ne_vs_lagrange: None,
         },
         Ok(sol) => {
-            let kin = &sol.kin;
             let (tau, loads, status) = match &sol.friction {
                 Ok(f) => (f.reactions.drive(), f.loads, Status::Ok),
                 Err(fail) => (
@@ -158,20 +182,7 @@ pub fn run_sample(robot: &Robot, t: f64, state: &State) -> Record {
                     Status::Friction(*fail),
                 ),
             };
-            let v = &sol.law.velocities;
-            let drive: f64 = (0..3).map(|n| tau[n] * kin.legs[n].qd).sum();
-            let load = robot
-                .load
-                .force
-                .dot(&Vector3::new(state.vel[0], 0.0, state.vel[1]))
-                + robot.load.moment.dot(&kin.platform.omega);
-            let friction = v.power(&loads);
-            let viscous = match &sol.friction {
-                Ok(_) => v.power(&sol.law.viscous),
-                Err(_) => 0.0,
-            };
-            let erate = kinetic_energy_rate(robot, kin) + potential_energy_rate(robot, kin);
-            let audit = Audit::new(drive, load, friction, viscous, erate);
+            let audit = audit_sample(robot, &sol);
             let ne_vs_lagrange = lagrange::drive_forces(robot, state, &loads)
                 .ok()
                 .map(|tl| (tl - tau).amax() / tau.amax().max(f64::MIN_POSITIVE));

@@ -14,12 +14,14 @@
 
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
+use rps3::dynamics::solve::solve_sample_general;
 use rps3::kinematics::parasitic::{constraints, solve, ParasiticError};
 use rps3::kinematics::{
     drive_inputs_of_pose, inverse_kinematics, inverse_kinematics_general, BodyMotion, Coordinate,
     FullPose, Kinematics, TaskCoordinates,
 };
 use rps3::model::presets::preset;
+use rps3::simulate::audit_sample;
 use rps3::{Robot, State};
 
 fn close(a: f64, b: f64, tol: f64, what: &str) {
@@ -220,7 +222,9 @@ proptest! {
         let at = |t: f64, guess: [f64; 3]| {
             inverse_kinematics_general(&robot, task, &motion(x0, amp, t), guess)
         };
-        let Ok((k, sol)) = at(t0, guess) else { return Ok(()) };
+        let solved = at(t0, guess);
+        prop_assume!(solved.is_ok());
+        let (k, sol) = solved.unwrap();
         prop_assume!(sol.cond < 1e3);
         // Keep well-parametrised poses (|∂p/∂X| ≤ 10): near a singular parametrisation the
         // derivatives grow without bound and finite differences need ever smaller steps.
@@ -285,4 +289,113 @@ proptest! {
             prop_assert!((w - b.omega).amax() < 1e-8);
         }
     }
+
+    /// Newton–Euler (dense, 42 × 42) on random general robots with full inertia tensors,
+    /// off-centre COMs, per-class friction and a load: the energy audit closes to 1e-9 of the
+    /// largest power term, ideal and with coupled friction; friction power ≤ 0 in every joint.
+    #[test]
+    fn general_robots_energy_audit(
+        base in prop::array::uniform3((0.25f64..0.4, -0.2f64..0.2)),
+        plat in prop::array::uniform3((0.1f64..0.18, -0.2f64..0.2, -0.03f64..0.03)),
+        p0 in (-0.02f64..0.02, -0.02f64..0.02, 0.4f64..0.55, -0.15f64..0.15, -0.15f64..0.15, -0.15f64..0.15),
+        dirs in prop::array::uniform3((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0)),
+        inertia in prop::array::uniform6(-0.3f64..0.3),
+        mu in prop::array::uniform3(0.02f64..0.15),
+        t0 in 0.0f64..3.0,
+    ) {
+        let built = general_robot(base, plat, p0, dirs, 0, t0);
+        prop_assume!(built.is_some());
+        let (mut robot, task, x0, amp, guess) = built.unwrap();
+        let a = Matrix3::new(inertia[0], inertia[1], inertia[2], 0.0, inertia[3], inertia[4], 0.0, 0.0, inertia[5]);
+        robot.platform.inertia = Matrix3::from_diagonal(&Vector3::new(0.03, 0.02, 0.04)) + 0.01 * a.transpose() * a;
+        robot.platform.com = Vector3::new(0.01, -0.015, 0.02);
+        robot.friction.prismatic = rps3::model::ClassFriction::new(mu[0], 20.0);
+        robot.friction.revolute = rps3::model::ClassFriction::new(mu[1], 0.5);
+        robot.friction.spherical = rps3::model::ClassFriction::new(mu[2], 0.1);
+        robot.load.force = Vector3::new(20.0, -10.0, 30.0);
+        robot.load.moment = Vector3::new(2.0, 3.0, -1.0);
+        let st = motion(x0, amp, t0);
+        let solved = solve_sample_general(&robot, task, &st, guess);
+        prop_assume!(solved.is_ok());
+        let (sol, _) = solved.unwrap();
+        // Ideal: the frictionless audit.
+        let mut ideal = robot.clone();
+        ideal.friction = robot.friction.scaled(0.0);
+        let (sol0, _) = solve_sample_general(&ideal, task, &st, guess).unwrap();
+        let a0 = audit_sample(&ideal, &sol0);
+        prop_assert!(a0.relative <= 1e-9, "ideal audit {a0:?}");
+        prop_assert!(a0.energy_rate.abs() > 1e-6, "{a0:?}");
+        if let Ok(f) = &sol.friction {
+            let au = audit_sample(&robot, &sol);
+            prop_assert!(au.relative <= 1e-9, "friction audit {au:?}");
+            for p in sol.law.velocities.joint_powers(&f.loads) {
+                prop_assert!(p <= 1e-15, "{p}");
+            }
+            // The normals used are those of the reactions they produce (fixed point).
+            let n2 = f.reactions.normals().to_array();
+            let n1 = f.normals.to_array();
+            for j in 0..9 {
+                prop_assert!((n1[j] - n2[j]).abs() <= 1e-9 * n2.iter().fold(1.0f64, |m, v| m.max(v.abs())));
+            }
+        }
+    }
+}
+
+/// A random general robot assembled at the full pose p0 (axes normal to each leg there,
+/// otherwise in the random directions `dirs`), task coordinates number `which`, a smooth
+/// motion about p0 continued to t0: (robot, task, x0, amplitudes, parasitic guess at t0).
+#[allow(clippy::type_complexity)]
+fn general_robot(
+    base: [(f64, f64); 3],
+    plat: [(f64, f64, f64); 3],
+    p0: (f64, f64, f64, f64, f64, f64),
+    dirs: [(f64, f64, f64); 3],
+    which: usize,
+    t0: f64,
+) -> Option<(Robot, TaskCoordinates, Vector3<f64>, Vector3<f64>, [f64; 3])> {
+    let mut robot = preset("zhang2018-regular").unwrap();
+    robot.trajectory = None;
+    let ang = |n: usize, d: f64| (120.0 * n as f64).to_radians() + d;
+    let g = &mut robot.geometry;
+    g.base_joints = std::array::from_fn(|n| {
+        let (r, d) = base[n];
+        Vector3::new(r * ang(n, d).cos(), r * ang(n, d).sin(), 0.0)
+    });
+    g.platform_joints = std::array::from_fn(|n| {
+        let (r, d, zz) = plat[n];
+        Vector3::new(r * ang(n, d).cos(), r * ang(n, d).sin(), zz)
+    });
+    let pose0 = FullPose::from_array([p0.0, p0.1, p0.2, p0.3, p0.4, p0.5]);
+    for n in 0..3 {
+        let d = pose0.position + pose0.rotation() * g.platform_joints[n] - g.base_joints[n];
+        let v = Vector3::new(dirs[n].0, dirs[n].1, dirs[n].2);
+        let a = v - d * (v.dot(&d) / d.norm_squared());
+        if !(a.norm() > 0.1 * v.norm() && v.norm() > 0.1) {
+            return None;
+        }
+        g.revolute_axes[n] = a.normalize();
+    }
+    g.zero_lengths = std::array::from_fn(|n| {
+        (pose0.position + pose0.rotation() * g.platform_joints[n] - g.base_joints[n]).norm()
+    });
+    use Coordinate::*;
+    let task = [
+        TaskCoordinates::HEAVE_ROLL_PITCH,
+        TaskCoordinates::PAPER,
+        TaskCoordinates::new([X, Y, Yaw]).unwrap(),
+        TaskCoordinates::new([Z, Pitch, Yaw]).unwrap(),
+    ][which];
+    let p0a = pose0.to_array();
+    let x0 = Vector3::from_fn(|i, _| pose0.get(task.0[i]));
+    let mut guess = task.parasitic_indices().map(|k| p0a[k]);
+    let amp = Vector3::from_fn(|i, _| if task.0[i].is_angle() { 0.02 } else { 0.005 });
+    for i in 0..=10 {
+        let st = motion(x0, amp, t0 * i as f64 / 10.0);
+        let s = solve(&robot.geometry, task, &st, guess).ok()?;
+        if s.cond > 1e3 {
+            return None;
+        }
+        guess = task.parasitic_indices().map(|k| s.full.pos[k]);
+    }
+    Some((robot, task, x0, amp, guess))
 }

@@ -9,7 +9,7 @@
 //! | index | unknown | unit |
 //! |---|---|---|
 //! | 0..3 | F_R: ground → base at R_n | N |
-//! | 3, 4 | M_R: moment ⟂ the axis (x, z components) | N·m |
+//! | 3, 4 | M_R: moment ⟂ the axis a_n (components along e1 = a_n × ẑ/|…|, e2 = e1 × a_n: x, z for a_n = ŷ) | N·m |
 //! | 5, 6 | prismatic lateral force base → rod along a_n = ŷ × u_n and along ŷ | N |
 //! | 7 | τ_n: drive force on the rod along u_n | N |
 //! | 8..11 | M_P: prismatic moment base → rod, about the rod's COM | N·m |
@@ -24,7 +24,7 @@
 //! unknowns multiplied by L_c, so every singular value is in N per N.
 
 use crate::friction::FrictionLoads;
-use crate::kinematics::{axis, BodyMotion, Kinematics};
+use crate::kinematics::{leg_plane_basis, BodyMotion, Kinematics};
 use crate::model::Robot;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -40,7 +40,7 @@ pub const RANK_TOL: f64 = 1e-9;
 pub struct LegReactions {
     /// Revolute force F_R, ground → base, at R_n, N.
     pub revolute_force: Vector3<f64>,
-    /// Revolute moment ⟂ the axis (y component 0), ground → base, N·m.
+    /// Revolute moment ⟂ the axis a_n (no component along a_n), ground → base, N·m.
     pub revolute_moment: Vector3<f64>,
     /// Prismatic force ⟂ u_n, base → rod (excludes the drive and the friction along u_n), N.
     pub prismatic_force: Vector3<f64>,
@@ -50,6 +50,9 @@ pub struct LegReactions {
     pub prismatic_moment: Vector3<f64>,
     /// Ball force F_S, rod → platform, at S_n, N.
     pub ball_force: Vector3<f64>,
+    /// The revolute axis a_n of this leg (unit, fixed frame), for the normal force
+    /// N_R = |F_R ⟂ a_n|. Zero in a `Default` placeholder.
+    pub revolute_axis: Vector3<f64>,
 }
 
 /// All joint reactions at one sample.
@@ -127,10 +130,12 @@ impl Reactions {
 
     /// Reactions => normal forces (docs/model.md §7).
     pub fn normals(&self) -> Normals {
-        let y = axis();
-        let perp = |f: &Vector3<f64>| (f - y * y.dot(f)).norm();
+        let perp = |l: &LegReactions| {
+            let (f, a) = (l.revolute_force, l.revolute_axis);
+            (f - a * a.dot(&f)).norm()
+        };
         Normals {
-            revolute: std::array::from_fn(|n| perp(&self.legs[n].revolute_force)),
+            revolute: std::array::from_fn(|n| perp(&self.legs[n])),
             prismatic: std::array::from_fn(|n| self.legs[n].prismatic_force.norm()),
             spherical: std::array::from_fn(|n| self.legs[n].ball_force.norm()),
         }
@@ -138,15 +143,17 @@ impl Reactions {
 
     /// The reactions from the 42-vector of unknowns (in physical units).
     pub fn from_unknowns(kin: &Kinematics, y: &[f64]) -> Self {
-        let ay = axis();
         Reactions {
             legs: std::array::from_fn(|n| {
                 let o = 14 * n;
                 let u = kin.legs[n].u;
+                let ay = kin.axes[n];
                 let a = ay.cross(&u);
+                let (e1, e2) = leg_plane_basis(&ay);
                 LegReactions {
+                    revolute_axis: ay,
                     revolute_force: Vector3::new(y[o], y[o + 1], y[o + 2]),
-                    revolute_moment: Vector3::new(y[o + 3], 0.0, y[o + 4]),
+                    revolute_moment: e1 * y[o + 3] + e2 * y[o + 4],
                     prismatic_force: a * y[o + 5] + ay * y[o + 6],
                     drive: y[o + 7],
                     prismatic_moment: Vector3::new(y[o + 8], y[o + 9], y[o + 10]),
@@ -181,7 +188,6 @@ pub fn inertial_wrench(
 /// reaction unknowns. Depends on the pose only.
 pub fn coefficient_matrix(robot: &Robot, kin: &Kinematics) -> DMatrix<f64> {
     let mut a = DMatrix::zeros(N_UNKNOWNS, N_UNKNOWNS);
-    let ay = axis();
     let cp = kin.platform.pos;
     let put = |a: &mut DMatrix<f64>, r: usize, c: usize, m: &Matrix3<f64>| {
         a.fixed_view_mut::<3, 3>(r, c).copy_from(m);
@@ -192,7 +198,9 @@ pub fn coefficient_matrix(robot: &Robot, kin: &Kinematics) -> DMatrix<f64> {
         let o = 14 * n;
         let (rb, rr) = (6 * (1 + 2 * n), 6 * (2 + 2 * n));
         let u = lk.u;
+        let ay = kin.axes[n];
         let an = ay.cross(&u);
+        let (e1, e2) = leg_plane_basis(&ay);
         let rn = robot.geometry.base_joints[n];
         let (cb, cr) = (lk.base.pos, lk.rod.pos);
         // Columns of F_P = a F_a + ŷ F_y + u τ.
@@ -200,8 +208,11 @@ pub fn coefficient_matrix(robot: &Robot, kin: &Kinematics) -> DMatrix<f64> {
         // Base: F_R − F_P = …;  M_R + (R − c_b) × F_R − M_P − (c_r − c_b) × F_P = …
         put(&mut a, rb, o, &id);
         put(&mut a, rb + 3, o, &skew(&(rn - cb)));
-        a[(rb + 3, o + 3)] = 1.0;
-        a[(rb + 5, o + 4)] = 1.0;
+        // M_R = e1 M_1 + e2 M_2 (⟂ a_n; e1 = x̂, e2 = ẑ for a_n = ŷ).
+        for i in 0..3 {
+            a[(rb + 3 + i, o + 3)] = e1[i];
+            a[(rb + 3 + i, o + 4)] = e2[i];
+        }
         put(&mut a, rb + 3, o + 8, &(-id));
         for &(c, dir) in &fp_cols {
             for i in 0..3 {
@@ -232,7 +243,6 @@ pub fn coefficient_matrix(robot: &Robot, kin: &Kinematics) -> DMatrix<f64> {
 pub fn right_hand_side(robot: &Robot, kin: &Kinematics, fr: &FrictionLoads) -> DVector<f64> {
     let mut b = DVector::zeros(N_UNKNOWNS);
     let g = robot.gravity;
-    let ay = axis();
     let set = |b: &mut DVector<f64>, r: usize, f: Vector3<f64>, m: Vector3<f64>| {
         b.fixed_rows_mut::<3>(r).copy_from(&f);
         b.fixed_rows_mut::<3>(r + 3).copy_from(&m);
@@ -254,7 +264,12 @@ pub fn right_hand_side(robot: &Robot, kin: &Kinematics, fr: &FrictionLoads) -> D
         let lk = &kin.legs[n];
         let fp = fr.prismatic[n] * lk.u;
         let (f, m) = inertial_wrench(robot.base.mass, &robot.base.inertia, &lk.base, &g);
-        set(&mut b, 6 * (1 + 2 * n), f + fp, m - fr.revolute[n] * ay);
+        set(
+            &mut b,
+            6 * (1 + 2 * n),
+            f + fp,
+            m - fr.revolute[n] * kin.axes[n],
+        );
         let (f, m) = inertial_wrench(robot.rod.mass, &robot.rod.inertia, &lk.rod, &g);
         set(&mut b, 6 * (2 + 2 * n), f - fp, m + fr.spherical[n]);
     }
@@ -466,7 +481,7 @@ mod tests {
         };
         let r = DenseSystem::new(&robot, &kin).reactions(&robot, &kin, &fr);
         let g = robot.gravity;
-        let ay = axis();
+        let ay = crate::kinematics::axis();
         let mut fsum = robot.load.force;
         let mut msum = robot.load.moment;
         for n in 0..3 {

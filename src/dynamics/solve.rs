@@ -13,7 +13,11 @@ use super::newton_euler::{DenseSystem, Normals, Reactions, SystemDiagnostics};
 use crate::friction::coupled::{Failure, FixedPoint, LinearResponse, NormalComponents, Response};
 use crate::friction::model::FrictionLaw;
 use crate::friction::FrictionLoads;
-use crate::kinematics::{check_leg, inverse_kinematics, Kinematics, ReachError, State};
+use crate::kinematics::parasitic::{Parasitic, ParasiticError};
+use crate::kinematics::{
+    check_leg, inverse_kinematics, inverse_kinematics_general, Kinematics, ReachError, State,
+    TaskCoordinates,
+};
 use crate::model::{Coupling, Robot};
 use std::fmt;
 
@@ -26,12 +30,16 @@ pub enum SampleError {
     Reach(ReachError),
     /// The reaction system is rank deficient (parallel and/or constraint singularity).
     Singular(SystemDiagnostics),
+    /// General geometry: the task coordinates do not fix the pose (singular parametrisation),
+    /// or the parasitic solve failed (docs/model.md §10).
+    Parametrisation(ParasiticError),
 }
 
 impl fmt::Display for SampleError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             SampleError::Reach(e) => write!(f, "{e}"),
+            SampleError::Parametrisation(e) => write!(f, "{e}"),
             SampleError::Singular(d) => write!(
                 f,
                 "singular reaction system: rank {} of 42 (σ_min/σ_max = {:.2e}), {} self-stress, \
@@ -68,14 +76,17 @@ pub struct SampleSolution {
     pub friction: Result<FrictionSolution, Failure>,
 }
 
-/// `reactions => z`: the components that enter the normals (per leg F_R,x, F_R,z, the lateral
+/// `reactions => z`: the components that enter the normals (per leg F_R ⟂ a_n in the basis of
+/// [`crate::kinematics::leg_plane_basis`] — F_R,x, F_R,z for a_n = ŷ —, the lateral
 /// prismatic force, F_S).
 pub fn normal_components(r: &Reactions) -> NormalComponents {
     let mut z = NormalComponents::zeros();
     for (n, l) in r.legs.iter().enumerate() {
         let o = 8 * n;
-        z[o] = l.revolute_force.x;
-        z[o + 1] = l.revolute_force.z;
+        // F_R in the plane ⟂ a_n (x, z for a_n = ŷ).
+        let (e1, e2) = crate::kinematics::leg_plane_basis(&l.revolute_axis);
+        z[o] = l.revolute_force.dot(&e1);
+        z[o + 1] = l.revolute_force.dot(&e2);
         z.fixed_rows_mut::<3>(o + 2).copy_from(&l.prismatic_force);
         z.fixed_rows_mut::<3>(o + 5).copy_from(&l.ball_force);
     }
@@ -117,9 +128,28 @@ pub fn friction_response(
     LinearResponse { z0, y }
 }
 
-/// `(robot, state) => sample` on the dense reference path (SVD, rank-revealing).
+/// `(robot, state) => sample` on the dense reference path (SVD, rank-revealing), for the
+/// paper's family (axes ŷ, task coordinates (x, z, θ)).
 pub fn solve_sample(robot: &Robot, state: &State) -> Result<SampleSolution, SampleError> {
-    let kin = inverse_kinematics(robot, state);
+    solve_kinematics(robot, inverse_kinematics(robot, state))
+}
+
+/// `(robot, task coordinates, state, guess of the parasitic coordinates) => (sample, full pose)`
+/// on the dense reference path, for any revolute axes (docs/model.md §10): the parasitic solve
+/// ([`inverse_kinematics_general`]) then [`solve_kinematics`].
+pub fn solve_sample_general(
+    robot: &Robot,
+    task: TaskCoordinates,
+    state: &State,
+    guess: [f64; 3],
+) -> Result<(SampleSolution, Parasitic), SampleError> {
+    let (kin, par) = inverse_kinematics_general(robot, task, state, guess)
+        .map_err(SampleError::Parametrisation)?;
+    Ok((solve_kinematics(robot, kin)?, par))
+}
+
+/// `(robot, kinematics) => sample`: steps 1–5 of the module doc from given kinematics.
+pub fn solve_kinematics(robot: &Robot, kin: Kinematics) -> Result<SampleSolution, SampleError> {
     check_reach(robot, &kin).map_err(SampleError::Reach)?;
     let sys = DenseSystem::new(robot, &kin);
     if sys.rank() < super::newton_euler::N_UNKNOWNS {

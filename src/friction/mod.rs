@@ -11,7 +11,8 @@ use nalgebra::Vector3;
 /// Signs: each is the load on the *upper* body of the joint; the lower body gets the opposite.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FrictionLoads {
-    /// Revolute n: torque on the base n about +y (fixed frame), N·m. Ground gets −.
+    /// Revolute n: torque on the base n about +a_n (the revolute axis; +y for the paper's
+    /// layout), N·m. Ground gets −.
     pub revolute: [f64; 3],
     /// Prismatic n: force on the rod n along +u_n, N. Base n gets −.
     pub prismatic: [f64; 3],

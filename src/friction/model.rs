@@ -16,14 +16,14 @@
 
 use super::FrictionLoads;
 use crate::dynamics::newton_euler::Normals;
-use crate::kinematics::{axis, Kinematics};
+use crate::kinematics::Kinematics;
 use crate::model::Friction;
 use nalgebra::Vector3;
 
 /// Relative velocities of the nine joints at one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointVelocities {
-    /// Revolute n: base angular velocity about +ŷ, rad/s (= −φ̇_n).
+    /// Revolute n: base angular velocity about +a_n (the revolute axis), rad/s (= −φ̇_n).
     pub revolute: [f64; 3],
     /// Prismatic n: q̇_n, m/s.
     pub prismatic: [f64; 3],
@@ -34,9 +34,8 @@ pub struct JointVelocities {
 impl JointVelocities {
     /// `kinematics => joint velocities`.
     pub fn from_kinematics(kin: &Kinematics) -> Self {
-        let y = axis();
         JointVelocities {
-            revolute: std::array::from_fn(|n| kin.legs[n].base.omega.dot(&y)),
+            revolute: std::array::from_fn(|n| kin.legs[n].base.omega.dot(&kin.axes[n])),
             prismatic: std::array::from_fn(|n| kin.legs[n].qd),
             spherical: std::array::from_fn(|n| kin.platform.omega - kin.legs[n].base.omega),
         }

@@ -62,6 +62,9 @@ pub struct Kinematics {
     pub jq: Matrix3<f64>,
     /// J̇_q Ẋ, m/s².
     pub jqd_xd: Vector3<f64>,
+    /// The revolute axes a_n (unit, fixed frame; the robot's `geometry.revolute_axes`): the
+    /// leg frames' y axes and the axes of the revolute friction torques and reactions.
+    pub axes: [Vector3<f64>; 3],
 }
 
 /// X => ρ_n (m) for the three legs, paper eq. (7) before subtracting L_n.
@@ -187,6 +190,7 @@ pub fn inverse_kinematics(robot: &Robot, state: &State) -> Kinematics {
         legs,
         jq,
         jqd_xd,
+        axes: g.revolute_axes,
     }
 }
 
@@ -207,7 +211,7 @@ pub fn drive_inputs_of_pose(g: &Geometry, pose: &FullPose) -> [f64; 3] {
 /// In-plane reference directions (e1, e2) of leg n's plane (normal a): e1 = a × ẑ normalised
 /// (a × x̂ if a ∥ ẑ), e2 = e1 × a. For a = ŷ: e1 = x̂, e2 = ẑ, so φ = atan2(u·e2, u·e1) is the
 /// paper's leg angle, increasing for a rotation about −a.
-fn leg_plane_basis(a: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+pub fn leg_plane_basis(a: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let mut e1 = a.cross(&Vector3::z());
     if e1.norm() < 1e-6 {
         e1 = a.cross(&Vector3::x());
@@ -328,6 +332,7 @@ pub fn inverse_kinematics_general(
             legs,
             jq,
             jqd_xd,
+            axes: g.revolute_axes,
         },
         sol,
     ))

@@ -8,7 +8,7 @@ pub mod pose;
 
 pub use inverse::{
     drive_inputs_of_pose, inverse_kinematics, inverse_kinematics_general, leg_lengths,
-    leg_lengths_of_pose, Kinematics, LegKinematics,
+    leg_lengths_of_pose, leg_plane_basis, Kinematics, LegKinematics,
 };
 pub use pose::{Coordinate, FullPose, FullState, TaskCoordinates};
 

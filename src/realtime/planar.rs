@@ -637,6 +637,7 @@ impl Planar {
             let mut mrv = mb + self.p * ucross(u, &frv) + mpm + lever * ucross(u, &fpv);
             mrv.y = 0.0;
             *leg = LegReactions {
+                revolute_axis: V3::y(),
                 revolute_force: frv,
                 revolute_moment: mrv,
                 prismatic_force: fpv - tau * u3,

@@ -504,6 +504,7 @@ impl<'k> Frame<'k> {
                     + (lk.rod.pos - lk.base.pos).cross(&fpv);
                 mrv.y = 0.0;
                 LegReactions {
+                    revolute_axis: y,
                     revolute_force: fr,
                     revolute_moment: mrv,
                     prismatic_force: lat,
