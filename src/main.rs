@@ -8,7 +8,7 @@ fn main() {
     let code = match cli::run() {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e}");
+            cli::eprint(&format!("error: {e}\n"));
             e.exit_code()
         }
     };

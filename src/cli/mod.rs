@@ -177,6 +177,13 @@ fn pose_value(s: &str) -> std::result::Result<String, String> {
     }
 }
 
+/// Write `text` to stderr, ignoring every failure (a closed or full stderr must not turn a
+/// result into a panic or change the exit code).
+pub fn eprint(text: &str) {
+    let mut err = std::io::stderr().lock();
+    let _ = err.write_all(text.as_bytes()).and_then(|_| err.flush());
+}
+
 /// Write `text` to stdout. A closed pipe (e.g. `| head`) is not an error; other write
 /// failures are [`Error::Output`] (exit 1).
 pub fn print(text: &str) -> Result<()> {

@@ -2,7 +2,8 @@
 //! one directory per regular run; prints the evidence and the metrics tables. Exit 0 when the
 //! report was written.
 
-use super::ReproduceArgs;
+use super::{eprint, print, ReproduceArgs};
+use std::fmt::Write as _;
 use rps3::report::reproduce::{metrics_table, reproduce};
 use rps3::Result;
 use std::io::IsTerminal;
@@ -12,12 +13,14 @@ pub fn run(args: &ReproduceArgs) -> Result<i32> {
     let tty = std::io::stderr().is_terminal();
     let r = reproduce(&args.out, &|stage| {
         if tty {
-            eprintln!("… {stage}");
+            eprint(&format!("… {stage}\n"));
         }
     })?;
-    println!("Zhang et al. 2018: the paper's case (θ = 90°) is singular at every sample:");
+    let mut out = String::new();
+    let _ = writeln!(out, "Zhang et al. 2018: the paper's case (θ = 90°) is singular at every sample:");
     for e in &r.evidence {
-        println!(
+        let _ = writeln!(
+            out,
             "  {:<18} type II: cond ≥ {:.1e}, moment about the leg-line concurrency point {:.2}–{:.2} N·m; \
              constraint rank {}–{} (not 3); reaction system rank {}–{} of 42",
             e.robot,
@@ -30,16 +33,18 @@ pub fn run(args: &ReproduceArgs) -> Result<i32> {
             e.reaction_rank.1
         );
     }
-    println!("  → no drive forces exist for it; none are printed.\n");
-    println!("Regular variants (paper's figures beside ours):\n");
+    let _ = writeln!(out, "  → no drive forces exist for it; none are printed.\n");
+    let _ = writeln!(out, "Regular variants (paper's figures beside ours):\n");
     for run in &r.runs {
-        println!(
+        let _ = writeln!(
+            out,
             "{} — friction coupling: {}",
             run.robot,
             run.coupling.as_str()
         );
-        println!("{}", metrics_table(&run.summary));
+        let _ = writeln!(out, "{}", metrics_table(&run.summary));
     }
-    println!("wrote {}/report.md", args.out.display());
+    let _ = writeln!(out, "wrote {}/report.md", args.out.display());
+    print(&out)?;
     Ok(0)
 }

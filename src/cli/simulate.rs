@@ -19,11 +19,11 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
     let records = simulate::run(&robot, &|| bar.inc(1))?;
     bar.finish_and_clear();
     let summary = report::outputs::write_run(&args.out, &robot, &records)?;
-    print!("{}", summary.table());
-    println!(
-        "wrote {0}/timeseries.csv, {0}/summary.json, {0}/drive_forces.svg",
+    super::print(&format!(
+        "{}wrote {1}/timeseries.csv, {1}/summary.json, {1}/drive_forces.svg\n",
+        summary.table(),
         args.out.display()
-    );
+    ))?;
     if summary.failed == 0 {
         return Ok(0);
     }
@@ -32,13 +32,13 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
         .filter_map(|r| r.failure_message(robot.friction.reference_coulomb()))
         .collect();
     for m in bad.iter().take(20) {
-        eprintln!("failed: {m}");
+        super::eprint(&format!("failed: {m}\n"));
     }
     if bad.len() > 20 {
-        eprintln!(
-            "... and {} more failed samples (see the status column)",
+        super::eprint(&format!(
+            "... and {} more failed samples (see the status column)\n",
             bad.len() - 20
-        );
+        ));
     }
     let hint = match records.iter().find(|r| r.status.tag() == "singular") {
         Some(first) => format!(
