@@ -11,6 +11,8 @@ use std::io::IsTerminal;
 /// args => exit code.
 pub fn run(args: &SimulateArgs) -> Result<i32> {
     let robot = load_robot(&args.config)?;
+    // The output directory is checked, created, locked and cleaned before any computation.
+    let out = report::out_dir::OutDir::open(&args.out)?;
     let n = robot
         .trajectory
         .as_ref()
@@ -18,7 +20,7 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
     let bar = progress_bar(n as u64, "simulating");
     let records = simulate::run(&robot, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let summary = report::outputs::write_run(&args.out, &robot, &records)?;
+    let summary = report::outputs::write_run(&out, &robot, &records)?;
     super::print(&format!(
         "{}wrote {1}/timeseries.csv, {1}/summary.json, {1}/drive_forces.svg\n",
         summary.table(),

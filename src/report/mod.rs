@@ -3,6 +3,7 @@
 //! ([`plot`], [`outputs`], [`reproduce`]) need the default `cli` feature.
 
 pub mod metrics;
+pub mod out_dir;
 #[cfg(feature = "cli")]
 pub mod outputs;
 #[cfg(feature = "cli")]

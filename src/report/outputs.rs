@@ -1,32 +1,32 @@
 //! Writing a run's files: `(robot, records, DIR) => DIR/timeseries.csv, DIR/summary.json,
-//! DIR/drive_forces.svg` (docs/interface.md).
+//! DIR/drive_forces.svg` (docs/interface.md), never half-written ([`super::out_dir`]).
 
+use super::out_dir::OutDir;
 use super::summary::Summary;
 use crate::model::Robot;
 use crate::simulate::Record;
 use crate::{Error, Result};
-use std::path::Path;
 
-/// Create `dir` and write the three files; returns the summary.
-pub fn write_run(dir: &Path, robot: &Robot, records: &[Record]) -> Result<Summary> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::output(dir.display(), e))?;
-    let csv_path = dir.join("timeseries.csv");
-    let f = std::fs::File::create(&csv_path).map_err(|e| Error::output(csv_path.display(), e))?;
+/// Write the three files into the opened (checked, locked, cleaned) directory: each under a
+/// temporary name, renamed when complete; `summary.json`, the run marker, last. Returns the
+/// summary.
+pub fn write_run(out: &OutDir, robot: &Robot, records: &[Record]) -> Result<Summary> {
+    let csv_name = "timeseries.csv";
+    let f = out.create(csv_name)?;
     super::timeseries::write(std::io::BufWriter::new(f), records)
-        .map_err(|e| Error::output(csv_path.display(), e))?;
+        .map_err(|e| Error::output(out.temp_path(csv_name).display(), e))?;
+    out.commit(csv_name)?;
     let summary = Summary::new(robot, records);
-    let json_path = dir.join("summary.json");
-    std::fs::write(&json_path, summary.to_json() + "\n")
-        .map_err(|e| Error::output(json_path.display(), e))?;
-    let svg_path = dir.join("drive_forces.svg");
     let title = format!(
         "{}: drive forces with and without friction (μ_c = {}, {})",
         robot.name,
         robot.friction.reference_coulomb(),
         robot.friction.coupling.as_str()
     );
-    super::plot::drive_forces_svg(&svg_path, &title, records)
-        .map_err(|e| Error::output(svg_path.display(), e))?;
+    out.write_with("drive_forces.svg", |p| {
+        super::plot::drive_forces_svg(p, &title, records)
+    })?;
+    out.write("summary.json", (summary.to_json() + "\n").as_bytes())?;
     Ok(summary)
 }
 
@@ -41,7 +41,7 @@ mod tests {
         robot.trajectory.as_mut().unwrap().samples = 41;
         let recs = crate::simulate::run(&robot, &|| {}).unwrap();
         let dir = tempfile::tempdir().unwrap();
-        let s = write_run(dir.path(), &robot, &recs).unwrap();
+        let s = write_run(&OutDir::open(dir.path()).unwrap(), &robot, &recs).unwrap();
         let json: serde_json::Value = serde_json::from_str(
             &std::fs::read_to_string(dir.path().join("summary.json")).unwrap(),
         )

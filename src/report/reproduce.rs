@@ -181,7 +181,7 @@ fn zero_input_text(robot: &Robot) -> String {
 
 /// `out => report.md + one directory per regular run`. `progress(label)` is called at each stage.
 pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
-    std::fs::create_dir_all(out).map_err(|e| Error::output(out.display(), e))?;
+    let top = super::out_dir::OutDir::open(out)?;
     let mut md = String::new();
     md += "# Reproducing Zhang et al. 2018, \"Dynamic modeling of 3-RPS parallel robot considering joint friction\"\n\n";
     md += "The paper reports that friction changes the drive forces of legs 1, 2, 3 by **18.1 %, 12.6 %, 16.5 %** \
@@ -255,7 +255,8 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
             let dir = format!("{name}-{}", coupling.as_str());
             progress(&format!("simulating {dir}"));
             let recs = simulate::run(&robot, &|| {})?;
-            let summary = super::outputs::write_run(&out.join(&dir), &robot, &recs)?;
+            let run_dir = super::out_dir::OutDir::open(&out.join(&dir))?;
+            let summary = super::outputs::write_run(&run_dir, &robot, &recs)?;
             let _ = write!(
                 md,
                 "### {name}, friction coupling `{}`\n\n{}\n{} samples, {} failed; energy audit worst {:.1e} of the largest \
@@ -297,8 +298,7 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
         let _ = writeln!(md, "- {}", f.message);
     }
     md += "\n";
-    let path = out.join("report.md");
-    std::fs::write(&path, &md).map_err(|e| Error::output(path.display(), e))?;
+    top.write("report.md", md.as_bytes())?;
     Ok(Reproduction {
         evidence,
         runs,

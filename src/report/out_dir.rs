@@ -1,0 +1,270 @@
+//! An output directory that is never left half-written: `path => OutDir` (checked, created,
+//! locked, cleaned) before any computation, then every file written to a temporary name in it
+//! and renamed into place, with the run marker `summary.json` last.
+//!
+//! - [`OutDir::open`] checks the path first and names the real cause: a regular file, a
+//!   dangling symbolic link, a parent that is not a directory, a directory that cannot be
+//!   written. All are [`Error::Output`] (exit 1).
+//! - It takes an exclusive lock on `DIR/.rps3.lock` (an advisory `flock`, released by the
+//!   operating system when the process ends, also on SIGKILL): a second concurrent writer to the
+//!   same directory fails at once with a clear message instead of interleaving rows.
+//! - It removes the previous run's files ([`RUN_FILES`]), the run marker `summary.json`
+//!   first, so that a run that dies part-way never leaves a complete-looking previous summary
+//!   beside its own partial files.
+//! - [`OutDir::create`] gives a file at a temporary name (`.NAME.tmp`); [`OutDir::commit`]
+//!   flushes it to disk and renames it to `NAME` (atomic on one file system).
+
+use crate::{Error, Result};
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The lock file's name inside the output directory.
+pub const LOCK_FILE: &str = ".rps3.lock";
+
+/// Every file a run of rps3 may write into its output directory; removed before a new run
+/// writes anything (`summary.json`, the run marker, first).
+pub const RUN_FILES: &[&str] = &[
+    "summary.json",
+    "timeseries.csv",
+    "drive_forces.svg",
+    "drive_forces.png",
+    "report.html",
+    "report.md",
+];
+
+/// A checked, locked output directory.
+#[derive(Debug)]
+pub struct OutDir {
+    dir: PathBuf,
+    /// Held for the life of the value; the lock goes with the file descriptor.
+    _lock: File,
+}
+
+/// `(path, what the OS said) => Error::Output` with the cause in words.
+fn cause(path: &Path, e: &std::io::Error) -> Error {
+    let what = match e.kind() {
+        std::io::ErrorKind::PermissionDenied => "permission denied (the directory is not writable)".to_string(),
+        std::io::ErrorKind::NotADirectory => "a component of the path is not a directory".to_string(),
+        std::io::ErrorKind::StorageFull => "no space left on the device".to_string(),
+        std::io::ErrorKind::ReadOnlyFilesystem => "read-only file system".to_string(),
+        _ => e.to_string(),
+    };
+    Error::output(path.display(), what)
+}
+
+impl OutDir {
+    /// `path => OutDir`: check that `path` is (or can be created as) a writable directory,
+    /// create it, lock it, remove the previous run's [`RUN_FILES`]. Call it before computing.
+    pub fn open(path: &Path) -> Result<OutDir> {
+        let bad = |why: String| Error::output(path.display(), why);
+        match std::fs::symlink_metadata(path) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let target = std::fs::read_link(path)
+                    .map(|t| t.display().to_string())
+                    .unwrap_or_default();
+                match std::fs::metadata(path) {
+                    Err(_) => {
+                        return Err(bad(format!(
+                            "the output directory is a dangling symbolic link (to {target:?}, which does not exist)"
+                        )))
+                    }
+                    Ok(t) if !t.is_dir() => {
+                        return Err(bad(format!(
+                            "the output directory is a symbolic link to {target:?}, which is not a directory"
+                        )))
+                    }
+                    Ok(_) => {}
+                }
+            }
+            Ok(m) if !m.is_dir() => {
+                return Err(bad(
+                    "exists and is not a directory (a regular file or a device); give a directory"
+                        .into(),
+                ))
+            }
+            Ok(_) => {}
+            Err(_) => {
+                // Find the nearest existing ancestor for a precise cause.
+                let mut anc = path.parent();
+                while let Some(a) = anc {
+                    if a.as_os_str().is_empty() || a.exists() {
+                        break;
+                    }
+                    anc = a.parent();
+                }
+                if let Some(a) = anc.filter(|a| !a.as_os_str().is_empty()) {
+                    if !a.is_dir() {
+                        return Err(bad(format!(
+                            "cannot create it: {} is not a directory",
+                            a.display()
+                        )));
+                    }
+                }
+                std::fs::create_dir_all(path).map_err(|e| cause(path, &e))?;
+            }
+        }
+        let lock_path = path.join(LOCK_FILE);
+        let lock = OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)
+            .map_err(|e| cause(path, &e))?;
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(bad(format!(
+                    "another rps3 run is writing to this directory (it holds {}); wait for it or choose another --out",
+                    lock_path.display()
+                )))
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(cause(&lock_path, &e)),
+        }
+        for name in RUN_FILES {
+            let p = path.join(name);
+            match std::fs::remove_file(&p) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => return Err(cause(&p, &e)),
+            }
+        }
+        Ok(OutDir {
+            dir: path.to_path_buf(),
+            _lock: lock,
+        })
+    }
+
+    /// The directory.
+    pub fn path(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The final path of `name`.
+    pub fn join(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+
+    /// The temporary path `name` is written under until [`OutDir::commit`].
+    pub fn temp_path(&self, name: &str) -> PathBuf {
+        self.dir.join(format!(".{name}.tmp"))
+    }
+
+    /// `name => a new file at its temporary path` (truncated).
+    pub fn create(&self, name: &str) -> Result<File> {
+        let p = self.temp_path(name);
+        File::create(&p).map_err(|e| cause(&p, &e))
+    }
+
+    /// Flush `name`'s temporary file to disk and rename it to `name`.
+    pub fn commit(&self, name: &str) -> Result<()> {
+        let tmp = self.temp_path(name);
+        let fin = self.join(name);
+        if let Ok(f) = File::open(&tmp) {
+            f.sync_all().map_err(|e| cause(&tmp, &e))?;
+        }
+        std::fs::rename(&tmp, &fin).map_err(|e| cause(&fin, &e))
+    }
+
+    /// Write `bytes` as `name` (temporary name, then rename).
+    pub fn write(&self, name: &str, bytes: &[u8]) -> Result<()> {
+        let mut f = self.create(name)?;
+        f.write_all(bytes)
+            .and_then(|_| f.flush())
+            .map_err(|e| cause(&self.temp_path(name), &e))?;
+        drop(f);
+        self.commit(name)
+    }
+
+    /// Write `name` with `f`, which writes to the path it is given (e.g. a plotting backend),
+    /// then rename. A failure of `f` (its message) is an [`Error::Output`] naming `name`; the
+    /// temporary file is removed.
+    pub fn write_with(
+        &self,
+        name: &str,
+        f: impl FnOnce(&Path) -> std::result::Result<(), String>,
+    ) -> Result<()> {
+        let tmp = self.temp_path(name);
+        if let Err(why) = f(&tmp) {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(Error::output(self.join(name).display(), why));
+        }
+        self.commit(name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn msg(e: Error) -> String {
+        assert_eq!(e.exit_code(), 1);
+        e.to_string()
+    }
+
+    #[test]
+    fn real_causes_are_named() {
+        let d = tempfile::tempdir().unwrap();
+        let file = d.path().join("file");
+        std::fs::write(&file, "x").unwrap();
+        assert!(msg(OutDir::open(&file).unwrap_err()).contains("not a directory"));
+        assert!(msg(OutDir::open(&file.join("sub")).unwrap_err()).contains("is not a directory"));
+        let link = d.path().join("link");
+        std::os::unix::fs::symlink(d.path().join("nowhere"), &link).unwrap();
+        assert!(msg(OutDir::open(&link).unwrap_err()).contains("dangling symbolic link"));
+        let flink = d.path().join("flink");
+        std::os::unix::fs::symlink(&file, &flink).unwrap();
+        assert!(msg(OutDir::open(&flink).unwrap_err()).contains("not a directory"));
+        // A directory created on the way.
+        let deep = d.path().join("a/b/c");
+        assert!(OutDir::open(&deep).unwrap().path().is_dir());
+    }
+
+    #[test]
+    fn second_writer_is_refused_while_the_first_holds_the_lock() {
+        let d = tempfile::tempdir().unwrap();
+        let first = OutDir::open(d.path()).unwrap();
+        let e = msg(OutDir::open(d.path()).unwrap_err());
+        assert!(e.contains("another rps3 run"), "{e}");
+        drop(first);
+        OutDir::open(d.path()).unwrap();
+    }
+
+    #[test]
+    fn previous_run_removed_and_files_appear_only_when_complete() {
+        let d = tempfile::tempdir().unwrap();
+        for n in RUN_FILES {
+            std::fs::write(d.path().join(n), "old").unwrap();
+        }
+        std::fs::write(d.path().join("mine.txt"), "user's").unwrap();
+        let out = OutDir::open(d.path()).unwrap();
+        for n in RUN_FILES {
+            assert!(!d.path().join(n).exists(), "{n} left from the previous run");
+        }
+        assert!(d.path().join("mine.txt").exists(), "other files are not touched");
+        let mut f = out.create("timeseries.csv").unwrap();
+        f.write_all(b"t\n0\n").unwrap();
+        assert!(!out.join("timeseries.csv").exists(), "visible before commit");
+        drop(f);
+        out.commit("timeseries.csv").unwrap();
+        assert_eq!(std::fs::read_to_string(out.join("timeseries.csv")).unwrap(), "t\n0\n");
+        assert!(!out.temp_path("timeseries.csv").exists());
+        let e = out.write_with("drive_forces.svg", |_| Err("no".into())).unwrap_err();
+        assert!(msg(e).contains("drive_forces.svg"));
+        assert!(!out.temp_path("drive_forces.svg").exists());
+    }
+
+    #[test]
+    fn unwritable_directory_is_named() {
+        let d = tempfile::tempdir().unwrap();
+        let ro = d.path().join("ro");
+        std::fs::create_dir(&ro).unwrap();
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+        // Root ignores directory permissions; then the check cannot fail and is skipped.
+        if std::fs::write(ro.join("probe"), "x").is_ok() {
+            return;
+        }
+        assert!(msg(OutDir::open(&ro).unwrap_err()).contains("permission denied"));
+    }
+}
