@@ -48,7 +48,16 @@ fn closed_stdout_and_stderr_never_panic() {
         (&["preset", "zhang2018"], 0),
         (&["validate", "--config", "zhang2018"], 0),
         (&["check", "--config", "zhang2018"], 4),
-        (&["check", "--config", "zhang2018-regular", "--pose", "0,0.515,65"], 0),
+        (
+            &[
+                "check",
+                "--config",
+                "zhang2018-regular",
+                "--pose",
+                "0,0.515,65",
+            ],
+            0,
+        ),
         (&["check", "--config", "no-such-robot"], 3),
         (&["simulate", "--config", sim, "--out", "run"], 0),
         (&["simulate", "--config", "zhang2018", "--out", "sing"], 4),
@@ -57,7 +66,11 @@ fn closed_stdout_and_stderr_never_panic() {
     ];
     for stderr_too in [false, true] {
         for (args, want) in cases {
-            assert_eq!(run_closed(args, stderr_too), *want, "{args:?}, stderr closed: {stderr_too}");
+            assert_eq!(
+                run_closed(args, stderr_too),
+                *want,
+                "{args:?}, stderr closed: {stderr_too}"
+            );
         }
     }
     let _ = std::fs::remove_file(&sim_toml);

@@ -55,7 +55,10 @@ fn bad_out_is_refused_before_computing_with_the_real_cause() {
         let (code, err) = simulate(&big, &out);
         assert_eq!(code, 1, "{err}");
         assert!(err.contains(want), "{out:?}: {err}");
-        assert!(t0.elapsed() < Duration::from_secs(20), "checked only after computing");
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "checked only after computing"
+        );
     }
 }
 

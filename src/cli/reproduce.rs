@@ -3,9 +3,9 @@
 //! report was written.
 
 use super::{eprint, print, ReproduceArgs};
-use std::fmt::Write as _;
 use rps3::report::reproduce::{metrics_table, reproduce};
 use rps3::Result;
+use std::fmt::Write as _;
 use std::io::IsTerminal;
 
 /// args => exit code.
@@ -17,7 +17,10 @@ pub fn run(args: &ReproduceArgs) -> Result<i32> {
         }
     })?;
     let mut out = String::new();
-    let _ = writeln!(out, "Zhang et al. 2018: the paper's case (θ = 90°) is singular at every sample:");
+    let _ = writeln!(
+        out,
+        "Zhang et al. 2018: the paper's case (θ = 90°) is singular at every sample:"
+    );
     for e in &r.evidence {
         let _ = writeln!(
             out,

@@ -44,8 +44,12 @@ pub struct OutDir {
 /// `(path, what the OS said) => Error::Output` with the cause in words.
 fn cause(path: &Path, e: &std::io::Error) -> Error {
     let what = match e.kind() {
-        std::io::ErrorKind::PermissionDenied => "permission denied (the directory is not writable)".to_string(),
-        std::io::ErrorKind::NotADirectory => "a component of the path is not a directory".to_string(),
+        std::io::ErrorKind::PermissionDenied => {
+            "permission denied (the directory is not writable)".to_string()
+        }
+        std::io::ErrorKind::NotADirectory => {
+            "a component of the path is not a directory".to_string()
+        }
         std::io::ErrorKind::StorageFull => "no space left on the device".to_string(),
         std::io::ErrorKind::ReadOnlyFilesystem => "read-only file system".to_string(),
         _ => e.to_string(),
@@ -241,15 +245,26 @@ mod tests {
         for n in RUN_FILES {
             assert!(!d.path().join(n).exists(), "{n} left from the previous run");
         }
-        assert!(d.path().join("mine.txt").exists(), "other files are not touched");
+        assert!(
+            d.path().join("mine.txt").exists(),
+            "other files are not touched"
+        );
         let mut f = out.create("timeseries.csv").unwrap();
         f.write_all(b"t\n0\n").unwrap();
-        assert!(!out.join("timeseries.csv").exists(), "visible before commit");
+        assert!(
+            !out.join("timeseries.csv").exists(),
+            "visible before commit"
+        );
         drop(f);
         out.commit("timeseries.csv").unwrap();
-        assert_eq!(std::fs::read_to_string(out.join("timeseries.csv")).unwrap(), "t\n0\n");
+        assert_eq!(
+            std::fs::read_to_string(out.join("timeseries.csv")).unwrap(),
+            "t\n0\n"
+        );
         assert!(!out.temp_path("timeseries.csv").exists());
-        let e = out.write_with("drive_forces.svg", |_| Err("no".into())).unwrap_err();
+        let e = out
+            .write_with("drive_forces.svg", |_| Err("no".into()))
+            .unwrap_err();
         assert!(msg(e).contains("drive_forces.svg"));
         assert!(!out.temp_path("drive_forces.svg").exists());
     }
