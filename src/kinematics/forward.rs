@@ -23,6 +23,9 @@
 //! circle. Every candidate is polished by [`forward_newton`]'s iteration, verified by inverse
 //! kinematics (max |ρ_n(X) − ρ_n| ≤ [`VERIFY_TOL`]), deduplicated and sorted by θ.
 
+pub mod general;
+pub mod track;
+
 use super::{check_stroke, inverse_kinematics, leg_lengths, platform_rotation, Pose, State};
 use crate::error::{Error, Result};
 use crate::model::Robot;

@@ -3,6 +3,7 @@
 
 pub mod forward;
 pub mod inverse;
+pub mod rpy;
 
 pub use inverse::{inverse_kinematics, leg_lengths, Kinematics, LegKinematics};
 

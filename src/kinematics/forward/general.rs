@@ -1,0 +1,1076 @@
+//! Forward kinematics of any 3-RPS (docs/model.md §10): ρ => every real assembly mode.
+//!
+//! # The problem
+//! Leg n turns about the revolute axis a_n through R_n, so its ball centre lies on the circle
+//! S_n(φ_n) = R_n + ρ_n (cos φ_n e1_n + sin φ_n e2_n), with e1_n = a_n × n_b / |a_n × n_b|
+//! (n_b: the base plane's normal, [`LegData::base_normal`]) and e2_n = e1_n × a_n (so φ_n = π/2
+//! points "up" in the leg plane). The platform fixes the three distances
+//! F_ij(φ_i, φ_j) = |S_i − S_j|² − |s_i − s_j|² = 0, (ij) = (12), (23), (13).
+//! Each F_ij = u_iᵀ M_ij u_j with u = (cos φ, sin φ, 1) and
+//! M_ij = [[−2ρ_iρ_j E_i·E_j, 2ρ_i E_i·D], [−2ρ_j Dᵀ E_j, |D|² + ρ_i² + ρ_j² − d_ij²]],
+//! D = R_i − R_j, E_n = [e1_n e2_n]. With t = tan(φ/2), (1 + t²) u = P (1, t, t²) and each
+//! equation becomes a biquadratic: at most 2·2·2·2 = 16 complex solutions (the multihomogeneous
+//! Bézout number of three (2,2)-forms on P¹ × P¹ × P¹).
+//!
+//! # Method (misses no real solution up to round-off)
+//! 1. Hide φ_2. For a real φ_2, F_12 = 0 is a quadratic in t_1, F_13 = 0 a biquadratic in
+//!    (t_1, t_3), F_23 = 0 a quadratic in t_3. The resultant in t_1 of the first two,
+//!    r(t_3) = (α₂γ₀ − α₀γ₂)² − (α₂γ₁ − α₁γ₂)(α₁γ₀ − α₀γ₁) (quartic in t_3), and the 6 × 6
+//!    Sylvester resultant of r and F_23 in t_3 give f(φ_2). These are the homogeneous resultants
+//!    (formal degrees 2, 4 and 2), so f(φ_2) = 0 exactly when the system has a solution in
+//!    (P¹)³ with that φ_2 (roots at t = ∞, i.e. φ = π, included). The coefficients of F_12 and
+//!    F_23 are linear in (cos φ_2, sin φ_2), so f is a real trigonometric polynomial of degree 8
+//!    in φ_2: 17 real coefficients, up to 16 roots per turn.
+//! 2. f is sampled at [`SAMPLES`] equally spaced angles and its Fourier coefficients c_0 … c_8
+//!    computed by a DFT (exact for a degree-8 polynomial; the coefficients 9 … [`SAMPLES`]/2 must
+//!    vanish, which is checked: [`Elimination::alias`]).
+//! 3. With ψ = φ_2 − φ₀, t = tan(ψ/2) and φ₀ + π the sample where |f| is largest,
+//!    p(t) = (1 + t²)⁸ f = Σ_k d_k (1 + it)^{8+k} (1 − it)^{8−k} (d_k = c_k e^{ikφ₀}) is a real
+//!    polynomial of degree exactly 16 with leading coefficient f(φ₀ + π) ≠ 0: no root at
+//!    infinity. All 16 roots are the eigenvalues of its balanced companion matrix (real Schur
+//!    form, bounded iterations).
+//! 4. A root t is a candidate when the angle ψ = 2 atan t is real to [`NEAR_REAL`]
+//!    (|ln |(1 + it)/(1 − it)|| ≤ [`NEAR_REAL`]; double roots of singular poses split into complex
+//!    pairs of imaginary part ~√ε, far inside this). For each candidate φ_2, F_12 and F_23 are
+//!    A cos φ + B sin φ + C = 0 in φ_1 and φ_3, solved in closed form (two angles each, no
+//!    tan-half infinity); the ≤ 4 combinations that nearly satisfy F_13 are polished by Newton
+//!    on the three original equations in (φ_1, φ_2, φ_3).
+//! 5. Each solution gives S_1, S_2, S_3; the pose is the unique proper rigid motion taking
+//!    (s_1, s_2, s_3) to them ([`pose_from_points`]); it is kept when its residual
+//!    ([`residual`]: leg lengths, leg planes, platform distances) is ≤ [`ACCEPT_TOL`], once
+//!    (two solutions are the same when their ball centres agree to [`DEDUP_TOL`]·L).
+//!
+//! A root that the eigenvalue solve returns is found whatever its position on the circle; the
+//! only way to lose a real solution is a real root displaced by round-off by more than
+//! [`NEAR_REAL`] in imaginary angle, which would need a conditioning of ~1e20 for this degree.
+//! The random-restart tests in `tests/fk_general.rs` count against an independent method.
+//!
+//! If f vanishes identically (to [`DEGENERATE_TOL`] of its Hadamard bound) the elimination says
+//! nothing (a continuum of complex solutions for this hidden leg); the other two legs are tried
+//! as the hidden one before giving up with [`FkError::Degenerate`].
+
+use super::super::rpy::rpy_from_rotation;
+use super::super::{check_length, check_stroke};
+use crate::error::{Error, Result};
+use crate::model::Robot;
+use nalgebra::{Matrix3, SMatrix, Vector3};
+use std::f64::consts::PI;
+use std::sync::OnceLock;
+
+/// Samples of f(φ_2) on one turn (≥ 17 for a degree-8 trigonometric polynomial; the extra ones
+/// check the degree).
+pub const SAMPLES: usize = 20;
+/// A root is a candidate when its angle's imaginary part is at most this, rad.
+pub const NEAR_REAL: f64 = 1e-2;
+/// A combination (φ_1, φ_3) is polished when |F_13| ≤ this × the size of M_13's entries.
+pub const COMBINE_TOL: f64 = 1e-2;
+/// Newton polish: at most this many iterations.
+pub const POLISH_ITER: usize = 40;
+/// A polished solution is kept when its residual is at most this, m.
+pub const ACCEPT_TOL: f64 = 1e-10;
+/// Two solutions are one mode when their ball centres agree to this × L (L: [`LegData::scale`]).
+pub const DEDUP_TOL: f64 = 1e-7;
+/// f counts as identically zero when max |f| ≤ this × its Hadamard bound.
+pub const DEGENERATE_TOL: f64 = 1e-11;
+/// Schur iteration cap (total) for the 16 × 16 companion matrix.
+pub const SCHUR_ITER: usize = 16 * 60;
+
+/// A 3-RPS as plain data, fixed frame (m): everything the forward kinematics needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegData {
+    /// Revolute joint centres R_n, fixed frame, m.
+    pub base: [Vector3<f64>; 3],
+    /// Revolute axes a_n, fixed frame (any non-zero length; normalised here).
+    pub axes: [Vector3<f64>; 3],
+    /// Ball centres s_n in the platform frame, m.
+    pub platform: [Vector3<f64>; 3],
+}
+
+/// Why the forward kinematics could not be posed or solved (not "no real mode": that is an empty
+/// list).
+#[derive(Debug, Clone, PartialEq)]
+pub enum FkError {
+    /// A leg length is not finite or not positive (type I: ρ_n ≤ 0), m.
+    LegLength {
+        /// Leg index 0..3.
+        leg: usize,
+        /// ρ_n, m.
+        rho: f64,
+    },
+    /// The robot's data cannot define the problem: a zero or non-finite axis, non-finite joints,
+    /// a degenerate platform triangle.
+    Geometry(String),
+    /// The elimination vanishes identically for every choice of hidden leg (infinitely many
+    /// solutions, or a special geometry this method does not handle).
+    Degenerate(String),
+}
+
+impl std::fmt::Display for FkError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FkError::LegLength { leg, rho } => write!(
+                f,
+                "leg {}: leg length ρ = {rho:.6e} m is not positive and finite (type-I singular)",
+                leg + 1
+            ),
+            FkError::Geometry(s) => write!(f, "{s}"),
+            FkError::Degenerate(s) => write!(f, "{s}"),
+        }
+    }
+}
+
+/// Which side of the base plane O2 is on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// (O2 − R̄)·n_b > 0 (R̄: centroid of the base joints).
+    Above,
+    /// (O2 − R̄)·n_b < 0.
+    Below,
+    /// |(O2 − R̄)·n_b| ≤ 1e-9·L.
+    OnPlane,
+}
+
+/// The operation / assembly mode of a solution, as signs (docs/model.md §10).
+///
+/// Printed as `above/upright/u+u+u-/J+`: the side of the base plane of O2; `upright` when the
+/// platform frame's z axis R ẑ points to the same side as n_b, else `inverted`;
+/// per leg `u`/`d` when the ball centre is above/below the plane through R_n parallel to the
+/// base (sin φ_n ≥ 0 / < 0) and `+`/`-` for the sign of cos φ_n (the leg leans along
+/// e1_n = a_n × n_b or against it: this one depends on the sign of a_n); `J+`/`J-` the sign of
+/// det ∂(F_12, F_23, F_13)/∂(φ_1, φ_2, φ_3), which changes only where two modes meet
+/// (a singularity of the forward problem).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ModeLabel {
+    /// Side of the base plane of O2.
+    pub side: Side,
+    /// R ẑ·n_b ≥ 0: the platform frame's z axis on the side of n_b.
+    pub upright: bool,
+    /// Per leg: (sin φ_n ≥ 0, cos φ_n ≥ 0).
+    pub legs: [(bool, bool); 3],
+    /// Sign of det ∂F/∂φ: +1, −1, or 0 when it is exactly zero.
+    pub jacobian_sign: i8,
+}
+
+impl std::fmt::Display for ModeLabel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let side = match self.side {
+            Side::Above => "above",
+            Side::Below => "below",
+            Side::OnPlane => "on-plane",
+        };
+        let up = if self.upright { "upright" } else { "inverted" };
+        write!(f, "{side}/{up}/")?;
+        for (u, c) in self.legs {
+            write!(f, "{}{}", if u { 'u' } else { 'd' }, if c { '+' } else { '-' })?;
+        }
+        let j = match self.jacobian_sign {
+            1 => "+",
+            -1 => "-",
+            _ => "0",
+        };
+        write!(f, "/J{j}")
+    }
+}
+
+/// One real assembly mode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AssemblyMode {
+    /// O2 in the fixed frame, m.
+    pub position: Vector3<f64>,
+    /// Platform rotation, platform frame → fixed frame.
+    pub rotation: Matrix3<f64>,
+    /// (x, y, z, roll, pitch, yaw): O2 (m) and R = R_z(yaw)·R_y(pitch)·R_x(roll) (rad).
+    pub coordinates: [f64; 6],
+    /// Leg angles φ_n in their planes (rad, (−π, π]), from e1_n towards e2_n (module notes).
+    pub leg_angles: [f64; 3],
+    /// Ball centres S_n = O2 + R s_n, fixed frame, m.
+    pub joints: [Vector3<f64>; 3],
+    /// Largest violation of leg length, leg plane and platform distance at this pose, m.
+    pub residual: f64,
+    /// Operation / assembly mode.
+    pub label: ModeLabel,
+}
+
+/// Diagnostics of the elimination of one call.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Elimination {
+    /// The hidden leg (0..3) whose angle the univariate polynomial is in.
+    pub hidden: usize,
+    /// Largest |c_k|, k > 8, over the largest |c_k|, k ≤ 8: ≈ 1e-15 when f has degree 8.
+    pub alias: f64,
+    /// Candidate roots (near-real) passed to the back-substitution.
+    pub candidates: usize,
+}
+
+/// Everything the solver precomputes from (legs, ρ): scaled units (lengths / L).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Circles {
+    /// Length unit L, m.
+    pub(crate) scale: f64,
+    /// Centres R_n / L.
+    pub(crate) centre: [Vector3<f64>; 3],
+    /// In-plane unit vectors e1_n, e2_n.
+    pub(crate) e1: [Vector3<f64>; 3],
+    pub(crate) e2: [Vector3<f64>; 3],
+    /// Radii ρ_n / L.
+    pub(crate) rho: [f64; 3],
+    /// Base normal n_b.
+    pub(crate) normal: Vector3<f64>,
+    /// M_ij for the pairs (0,1), (1,2), (0,2): F_k = u_iᵀ M_k u_j.
+    pub(crate) m: [Matrix3<f64>; 3],
+}
+
+/// The three pairs (i, j) of the distance equations, in the order of [`Circles::m`].
+pub(crate) const PAIRS: [(usize, usize); 3] = [(0, 1), (1, 2), (0, 2)];
+
+impl LegData {
+    /// A length scale L (m): the largest of the base and platform joint spreads; 1 m if both are
+    /// zero or not finite.
+    pub fn scale(&self) -> f64 {
+        let mut l = 0.0f64;
+        for (i, j) in PAIRS {
+            l = l
+                .max((self.base[i] - self.base[j]).norm())
+                .max((self.platform[i] - self.platform[j]).norm());
+        }
+        if l.is_finite() && l > 0.0 {
+            l
+        } else {
+            1.0
+        }
+    }
+
+    /// The base plane's unit normal n_b = (R_2 − R_1) × (R_3 − R_1) / |…|, turned so that
+    /// n_b·ẑ ≥ 0; ẑ when the base joints are (nearly) collinear.
+    pub fn base_normal(&self) -> Vector3<f64> {
+        let n = (self.base[1] - self.base[0]).cross(&(self.base[2] - self.base[0]));
+        let l = self.scale();
+        if !(n.norm() > 1e-9 * l * l) {
+            return Vector3::z();
+        }
+        let n = n.normalize();
+        if n.z < 0.0 {
+            -n
+        } else {
+            n
+        }
+    }
+
+    /// Checks the data: finite joints, non-zero finite axes, a platform triangle with area.
+    pub fn validate(&self) -> std::result::Result<(), FkError> {
+        for n in 0..3 {
+            if !self.base[n].iter().chain(self.platform[n].iter()).all(|v| v.is_finite()) {
+                return Err(FkError::Geometry(format!(
+                    "leg {}: joint coordinates are not finite",
+                    n + 1
+                )));
+            }
+            let a = self.axes[n].norm();
+            if !(a > 0.0) || !a.is_finite() {
+                return Err(FkError::Geometry(format!(
+                    "leg {}: revolute axis {:?} is zero or not finite",
+                    n + 1,
+                    self.axes[n].as_slice()
+                )));
+            }
+        }
+        let l = self.scale();
+        let area = (self.platform[1] - self.platform[0])
+            .cross(&(self.platform[2] - self.platform[0]))
+            .norm();
+        if !(area > 1e-9 * l * l) {
+            return Err(FkError::Geometry(
+                "the platform joints are collinear: the platform triangle has no area".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// (legs, ρ) => the circles in scaled units and the matrices M_ij (module notes).
+    pub(crate) fn circles(&self, rho: &[f64; 3]) -> std::result::Result<Circles, FkError> {
+        self.validate()?;
+        for (n, &r) in rho.iter().enumerate() {
+            if !(r > 0.0) || !r.is_finite() {
+                return Err(FkError::LegLength { leg: n, rho: r });
+            }
+        }
+        let l = self.scale();
+        let normal = self.base_normal();
+        let axis: [Vector3<f64>; 3] = std::array::from_fn(|n| self.axes[n].normalize());
+        let e1: [Vector3<f64>; 3] = std::array::from_fn(|n| {
+            let h = axis[n].cross(&normal);
+            if h.norm() > 1e-6 {
+                h.normalize()
+            } else {
+                // Axis along the base normal: any in-plane direction.
+                let h = axis[n].cross(&Vector3::x());
+                if h.norm() > 1e-6 {
+                    h.normalize()
+                } else {
+                    axis[n].cross(&Vector3::y()).normalize()
+                }
+            }
+        });
+        let e2: [Vector3<f64>; 3] = std::array::from_fn(|n| e1[n].cross(&axis[n]));
+        let centre = self.base.map(|b| b / l);
+        let s = self.platform.map(|p| p / l);
+        let rho = rho.map(|r| r / l);
+        let m = PAIRS.map(|(i, j)| {
+            let d = centre[i] - centre[j];
+            let dij2 = (s[i] - s[j]).norm_squared();
+            let ei = [e1[i], e2[i]];
+            let ej = [e1[j], e2[j]];
+            let mut m = Matrix3::zeros();
+            for a in 0..2 {
+                for b in 0..2 {
+                    m[(a, b)] = -2.0 * rho[i] * rho[j] * ei[a].dot(&ej[b]);
+                }
+                m[(a, 2)] = 2.0 * rho[i] * ei[a].dot(&d);
+                m[(2, a)] = -2.0 * rho[j] * d.dot(&ej[a]);
+            }
+            m[(2, 2)] = d.norm_squared() + rho[i] * rho[i] + rho[j] * rho[j] - dij2;
+            m
+        });
+        Ok(Circles {
+            scale: l,
+            centre,
+            e1,
+            e2,
+            rho,
+            normal,
+            m,
+        })
+    }
+}
+
+/// u(φ) = (cos φ, sin φ, 1).
+#[inline]
+fn u_of(phi: f64) -> Vector3<f64> {
+    let (s, c) = phi.sin_cos();
+    Vector3::new(c, s, 1.0)
+}
+
+/// u'(φ) = (−sin φ, cos φ, 0).
+#[inline]
+fn du_of(phi: f64) -> Vector3<f64> {
+    let (s, c) = phi.sin_cos();
+    Vector3::new(-s, c, 0.0)
+}
+
+/// P with (1 + t²)(cos φ, sin φ, 1) = P (1, t, t²), t = tan(φ/2).
+fn p_matrix() -> Matrix3<f64> {
+    Matrix3::new(1.0, 0.0, -1.0, 0.0, 2.0, 0.0, 1.0, 0.0, 1.0)
+}
+
+impl Circles {
+    /// φ => S_n(φ_n) / L, the ball centres on their circles (scaled units).
+    pub(crate) fn points(&self, phi: &[f64; 3]) -> [Vector3<f64>; 3] {
+        std::array::from_fn(|n| {
+            let (s, c) = phi[n].sin_cos();
+            self.centre[n] + self.rho[n] * (c * self.e1[n] + s * self.e2[n])
+        })
+    }
+
+    /// φ => (F_12, F_23, F_13) (scaled units, L²) and ∂F/∂φ.
+    pub(crate) fn equations(&self, phi: &[f64; 3]) -> (Vector3<f64>, Matrix3<f64>) {
+        let u = phi.map(u_of);
+        let du = phi.map(du_of);
+        let mut f = Vector3::zeros();
+        let mut j = Matrix3::zeros();
+        for (k, (a, b)) in PAIRS.into_iter().enumerate() {
+            let mu = self.m[k] * u[b];
+            f[k] = u[a].dot(&mu);
+            j[(k, a)] = du[a].dot(&mu);
+            j[(k, b)] = u[a].dot(&(self.m[k] * du[b]));
+        }
+        (f, j)
+    }
+
+    /// Size of the entries of M_k (for relative tests).
+    fn m_size(&self, k: usize) -> f64 {
+        self.m[k].iter().map(|v| v.abs()).sum::<f64>()
+    }
+
+    /// Damped Newton on F(φ) = 0 from φ₀: steps capped at 0.5 rad, at most [`POLISH_ITER`]
+    /// iterations; stops at |F|∞ ≤ 1e-15·size or when |F| stops decreasing. φ₀ => (φ, |F|∞).
+    pub(crate) fn polish(&self, phi0: [f64; 3]) -> ([f64; 3], f64) {
+        let size = (0..3).map(|k| self.m_size(k)).fold(0.0, f64::max);
+        let mut phi = phi0;
+        let (mut f, mut j) = self.equations(&phi);
+        let mut best = f.amax();
+        for _ in 0..POLISH_ITER {
+            if !(best > 1e-15 * size) {
+                break;
+            }
+            let Some(mut d) = j.lu().solve(&(-f)) else {
+                break;
+            };
+            let big = d.amax();
+            if !big.is_finite() {
+                break;
+            }
+            if big > 0.5 {
+                d *= 0.5 / big;
+            }
+            let trial = [phi[0] + d[0], phi[1] + d[1], phi[2] + d[2]];
+            let (ft, jt) = self.equations(&trial);
+            let rt = ft.amax();
+            if !(rt < best) {
+                // Round-off floor reached (or no progress): keep the best iterate.
+                break;
+            }
+            phi = trial;
+            f = ft;
+            j = jt;
+            best = rt;
+        }
+        (phi.map(wrap), best)
+    }
+}
+
+/// θ => θ − 2πk in (−π, π].
+fn wrap(theta: f64) -> f64 {
+    let t = theta.rem_euclid(2.0 * PI);
+    if t > PI {
+        t - 2.0 * PI
+    } else {
+        t
+    }
+}
+
+/// Product of two polynomials of degree 2 (coefficients in increasing powers) => degree 4.
+#[inline]
+fn mul22(a: &[f64; 3], b: &[f64; 3]) -> [f64; 5] {
+    [
+        a[0] * b[0],
+        a[0] * b[1] + a[1] * b[0],
+        a[0] * b[2] + a[1] * b[1] + a[2] * b[0],
+        a[1] * b[2] + a[2] * b[1],
+        a[2] * b[2],
+    ]
+}
+
+/// Determinant of a 6 × 6 matrix by Gaussian elimination with partial pivoting, and the product
+/// of its row norms (the Hadamard bound). m => (det, bound).
+fn det6(mut m: [[f64; 6]; 6]) -> (f64, f64) {
+    let bound: f64 = m
+        .iter()
+        .map(|r| r.iter().map(|v| v * v).sum::<f64>().sqrt())
+        .product();
+    let mut det = 1.0;
+    for c in 0..6 {
+        let mut p = c;
+        for r in c + 1..6 {
+            if m[r][c].abs() > m[p][c].abs() {
+                p = r;
+            }
+        }
+        if m[p][c] == 0.0 {
+            return (0.0, bound);
+        }
+        if p != c {
+            m.swap(p, c);
+            det = -det;
+        }
+        let piv = m[c][c];
+        det *= piv;
+        for r in c + 1..6 {
+            let f = m[r][c] / piv;
+            if f != 0.0 {
+                for k in c + 1..6 {
+                    m[r][k] -= f * m[c][k];
+                }
+            }
+        }
+    }
+    (det, bound)
+}
+
+/// The elimination for one hidden leg: the three legs renamed so that the hidden one is "2".
+struct Eliminator {
+    /// M for (first, hidden): F = u_firstᵀ A u_hidden.
+    a: Matrix3<f64>,
+    /// M for (hidden, third): F = u_hiddenᵀ B u_third.
+    b: Matrix3<f64>,
+    /// Pᵀ M(first, third) P: F (1+t_1²)(1+t_3²) = Σ c[k][l] t_1^k t_3^l.
+    c13: Matrix3<f64>,
+}
+
+impl Eliminator {
+    /// (circles, hidden leg h) => the three matrices with leg order (first, h, third).
+    fn new(c: &Circles, h: usize) -> Self {
+        // Order the other two legs; M for a pair (i, j) in PAIRS order, transposed when needed.
+        let (first, third) = others(h);
+        // M for a pair (i, j): the stored (min, max) matrix, transposed when i > j.
+        let m_of = |i: usize, j: usize| -> Matrix3<f64> {
+            let k = match (i.min(j), i.max(j)) {
+                (0, 1) => 0,
+                (1, 2) => 1,
+                _ => 2,
+            };
+            if i < j {
+                c.m[k]
+            } else {
+                c.m[k].transpose()
+            }
+        };
+        let p = p_matrix();
+        Eliminator {
+            a: m_of(first, h),
+            b: m_of(h, third),
+            c13: p.transpose() * m_of(first, third) * p,
+        }
+    }
+
+    /// φ_h => (f(φ_h), Hadamard bound): the resultant of the module notes, step 1.
+    fn f(&self, phi: f64) -> (f64, f64) {
+        let p = p_matrix();
+        let u = u_of(phi);
+        // F_(first,h) = (1, t1, t1²)·α / (1 + t1²), α = Pᵀ A u.
+        let al = p.transpose() * (self.a * u);
+        // F_(h,third) = β·(1, t3, t3²) / (1 + t3²), β = Pᵀ Bᵀ u.
+        let be = p.transpose() * (self.b.transpose() * u);
+        // F_(first,third) as a quadratic in t1 with coefficients γ_k(t3) = Σ_l c13[k][l] t3^l.
+        let g: [[f64; 3]; 3] =
+            std::array::from_fn(|k| [self.c13[(k, 0)], self.c13[(k, 1)], self.c13[(k, 2)]]);
+        let lin = |x: f64, gk: &[f64; 3], y: f64, gl: &[f64; 3]| -> [f64; 3] {
+            [
+                x * gk[0] - y * gl[0],
+                x * gk[1] - y * gl[1],
+                x * gk[2] - y * gl[2],
+            ]
+        };
+        let xx = lin(al[2], &g[0], al[0], &g[2]);
+        let yy = lin(al[2], &g[1], al[1], &g[2]);
+        let zz = lin(al[1], &g[0], al[0], &g[1]);
+        let x2 = mul22(&xx, &xx);
+        let yz = mul22(&yy, &zz);
+        let r: [f64; 5] = std::array::from_fn(|k| x2[k] - yz[k]);
+        // Sylvester matrix of r (degree 4) and β (degree 2) in t3, highest powers first.
+        let mut s = [[0.0; 6]; 6];
+        for row in 0..2 {
+            for k in 0..5 {
+                s[row][row + k] = r[4 - k];
+            }
+        }
+        for row in 0..4 {
+            for k in 0..3 {
+                s[2 + row][row + k] = be[2 - k];
+            }
+        }
+        det6(s)
+    }
+}
+
+/// Real coefficients of (1 + it)^{8+k} (1 − it)^{8−k}, k = 0..8, as (re, im) of t^0..t^16.
+fn basis() -> &'static [[(f64, f64); 17]; 9] {
+    static B: OnceLock<[[(f64, f64); 17]; 9]> = OnceLock::new();
+    B.get_or_init(|| {
+        let mut out = [[(0.0, 0.0); 17]; 9];
+        for (k, row) in out.iter_mut().enumerate() {
+            // Multiply out (1 + it)^(8+k) (1 − it)^(8−k) in complex arithmetic.
+            let mut poly = vec![(1.0f64, 0.0f64)];
+            let mut mul = |sign: f64| {
+                let mut next = vec![(0.0, 0.0); poly.len() + 1];
+                for (j, &(re, im)) in poly.iter().enumerate() {
+                    next[j].0 += re;
+                    next[j].1 += im;
+                    // (re + i im) · (sign · i) = −sign im + i sign re
+                    next[j + 1].0 += -sign * im;
+                    next[j + 1].1 += sign * re;
+                }
+                poly = next;
+            };
+            for _ in 0..(8 + k) {
+                mul(1.0);
+            }
+            for _ in 0..(8 - k) {
+                mul(-1.0);
+            }
+            for (j, c) in poly.into_iter().enumerate() {
+                row[j] = c;
+            }
+        }
+        out
+    })
+}
+
+/// Parlett–Reinsch balancing of a square matrix in place (Numerical Recipes `balanc`): row i
+/// divided and column i multiplied by a power of 2, so the eigenvalues are unchanged exactly.
+fn balance<const N: usize>(a: &mut SMatrix<f64, N, N>) {
+    const RADIX: f64 = 2.0;
+    for _ in 0..40 {
+        let mut done = true;
+        for i in 0..N {
+            let (mut c, mut r) = (0.0, 0.0);
+            for j in 0..N {
+                if j != i {
+                    c += a[(j, i)].abs();
+                    r += a[(i, j)].abs();
+                }
+            }
+            if c == 0.0 || r == 0.0 || !(c + r).is_finite() {
+                continue;
+            }
+            let s = c + r;
+            let mut f = 1.0;
+            let mut g = r / RADIX;
+            while c < g {
+                f *= RADIX;
+                c *= RADIX * RADIX;
+            }
+            g = r * RADIX;
+            while c > g {
+                f /= RADIX;
+                c /= RADIX * RADIX;
+            }
+            if (c + r) / f < 0.95 * s {
+                done = false;
+                for j in 0..N {
+                    a[(i, j)] /= f;
+                    a[(j, i)] *= f;
+                }
+            }
+        }
+        if done {
+            break;
+        }
+    }
+}
+
+/// The candidate angles φ_h of the hidden leg h, from the degree-16 polynomial (module notes,
+/// steps 2–4). Errors: f ≡ 0 (degenerate for this hidden leg), or the eigenvalue solve did not
+/// converge.
+fn hidden_angles(
+    el: &Eliminator,
+    out: &mut Vec<f64>,
+    diag: &mut Elimination,
+) -> std::result::Result<(), String> {
+    let n = SAMPLES;
+    let mut fs = [0.0; SAMPLES];
+    let (mut fmax, mut hmax, mut kmax) = (0.0f64, 0.0f64, 0usize);
+    for (k, fk) in fs.iter_mut().enumerate() {
+        let (v, h) = el.f(2.0 * PI * k as f64 / n as f64);
+        if !v.is_finite() {
+            return Err("the resultant is not finite".into());
+        }
+        *fk = v;
+        hmax = hmax.max(h);
+        if v.abs() > fmax {
+            fmax = v.abs();
+            kmax = k;
+        }
+    }
+    if !(fmax > DEGENERATE_TOL * hmax) {
+        return Err(format!(
+            "the resultant vanishes identically (max |f| = {fmax:.3e}, bound {hmax:.3e})"
+        ));
+    }
+    // Fourier coefficients c_m = (1/N) Σ f_k e^{−imφ_k}, m = 0..N/2.
+    let half = n / 2;
+    let mut c = [(0.0f64, 0.0f64); SAMPLES / 2 + 1];
+    for (m, cm) in c.iter_mut().enumerate().take(half + 1) {
+        let (mut re, mut im) = (0.0, 0.0);
+        for (k, &fk) in fs.iter().enumerate() {
+            let a = 2.0 * PI * ((m * k) % n) as f64 / n as f64;
+            re += fk * a.cos();
+            im -= fk * a.sin();
+        }
+        *cm = (re / n as f64, im / n as f64);
+    }
+    let norm = |z: (f64, f64)| z.0.hypot(z.1);
+    let low = c[..=8].iter().map(|&z| norm(z)).fold(0.0, f64::max);
+    let high = c[9..=half].iter().map(|&z| norm(z)).fold(0.0, f64::max);
+    diag.alias = high / low;
+    // Shift: φ₀ + π at the sample of largest |f|.
+    let phi0 = 2.0 * PI * kmax as f64 / n as f64 - PI;
+    let b = basis();
+    let mut p = [0.0f64; 17];
+    for m in 0..=8 {
+        let (s, co) = (m as f64 * phi0).sin_cos();
+        let d = (c[m].0 * co - c[m].1 * s, c[m].0 * s + c[m].1 * co);
+        let w = if m == 0 { 1.0 } else { 2.0 };
+        for (j, pj) in p.iter_mut().enumerate() {
+            let (br, bi) = b[m][j];
+            *pj += w * (d.0 * br - d.1 * bi);
+        }
+    }
+    let lead = p[16];
+    if !(lead.abs() > 0.0) || !lead.is_finite() {
+        return Err("the leading coefficient vanished".into());
+    }
+    let mut comp = SMatrix::<f64, 16, 16>::zeros();
+    for j in 0..16 {
+        comp[(0, j)] = -p[15 - j] / lead;
+    }
+    for i in 1..16 {
+        comp[(i, i - 1)] = 1.0;
+    }
+    balance(&mut comp);
+    let Some(schur) = nalgebra::linalg::Schur::try_new(comp, f64::EPSILON, SCHUR_ITER) else {
+        return Err("the companion eigenvalue solve did not converge".into());
+    };
+    for z in schur.complex_eigenvalues().iter() {
+        // w = (1 + it)/(1 − it) = e^{iψ}: |ln|w|| is the imaginary part of ψ.
+        let (x, y) = (z.re, z.im);
+        let num = ((1.0 - y).powi(2) + x * x).sqrt();
+        let den = ((1.0 + y).powi(2) + x * x).sqrt();
+        if !(num.is_finite() && den.is_finite()) || den == 0.0 {
+            continue;
+        }
+        if (num / den).ln().abs() <= NEAR_REAL {
+            out.push(wrap(phi0 + 2.0 * x.atan()));
+        }
+    }
+    diag.candidates = out.len();
+    Ok(())
+}
+
+/// A cos φ + B sin φ + C = 0 => its real solutions φ (0, 1 or 2), with |C| allowed to exceed
+/// √(A² + B²) by a relative 1e-6 (a tangency: one solution).
+fn trig_roots(v: &Vector3<f64>, out: &mut [f64; 2]) -> usize {
+    let r = v[0].hypot(v[1]);
+    let size = r + v[2].abs();
+    if !(r > 1e-12 * size) {
+        return 0;
+    }
+    let c = -v[2] / r;
+    if c.abs() > 1.0 + 1e-6 {
+        return 0;
+    }
+    let base = v[1].atan2(v[0]);
+    let d = c.clamp(-1.0, 1.0).acos();
+    out[0] = base + d;
+    if d == 0.0 {
+        return 1;
+    }
+    out[1] = base - d;
+    2
+}
+
+/// The unique proper rigid motion (O2, R) with O2 + R s_n ≈ S_n: R = F(S) F(s)ᵀ from the
+/// orthonormal triads F = [e_x, e_y, e_z] of the two triangles (e_x along p_2 − p_1, e_z along
+/// (p_2 − p_1) × (p_3 − p_1)), O2 = S̄ − R s̄ (centroids). Exact when the two triangles are
+/// congruent. (s, S) => (O2, R), or None for a triangle without area.
+pub fn pose_from_points(
+    s: &[Vector3<f64>; 3],
+    big: &[Vector3<f64>; 3],
+) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+    let triad = |p: &[Vector3<f64>; 3]| -> Option<Matrix3<f64>> {
+        let ex = (p[1] - p[0]).try_normalize(0.0)?;
+        let ez = (p[1] - p[0]).cross(&(p[2] - p[0])).try_normalize(0.0)?;
+        let ey = ez.cross(&ex);
+        Some(Matrix3::from_columns(&[ex, ey, ez]))
+    };
+    let fs = triad(s)?;
+    let fb = triad(big)?;
+    let r = fb * fs.transpose();
+    let cs = (s[0] + s[1] + s[2]) / 3.0;
+    let cb = (big[0] + big[1] + big[2]) / 3.0;
+    let o = cb - r * cs;
+    if !o.iter().chain(r.iter()).all(|v| v.is_finite()) {
+        return None;
+    }
+    Some((o, r))
+}
+
+/// (legs, ρ, pose) => the largest of ||S_n − R_n| − ρ_n|, |(S_n − R_n)·a_n| and
+/// ||S_i − S_j| − |s_i − s_j||, m, with S_n = O2 + R s_n (docs/model.md §10).
+pub fn residual(legs: &LegData, rho: &[f64; 3], o: &Vector3<f64>, r: &Matrix3<f64>) -> f64 {
+    let big: [Vector3<f64>; 3] = std::array::from_fn(|n| o + r * legs.platform[n]);
+    let mut e = 0.0f64;
+    for n in 0..3 {
+        let d = big[n] - legs.base[n];
+        let a = legs.axes[n].normalize();
+        e = e.max((d.norm() - rho[n]).abs()).max(d.dot(&a).abs());
+    }
+    for (i, j) in PAIRS {
+        let want = (legs.platform[i] - legs.platform[j]).norm();
+        e = e.max(((big[i] - big[j]).norm() - want).abs());
+    }
+    if e.is_nan() {
+        f64::INFINITY
+    } else {
+        e
+    }
+}
+
+impl Circles {
+    /// A solution φ => the assembly mode (pose, residual in m, label).
+    pub(crate) fn mode(&self, legs: &LegData, rho: &[f64; 3], phi: [f64; 3]) -> Option<AssemblyMode> {
+        let l = self.scale;
+        let pts = self.points(&phi).map(|p| p * l);
+        let (o, r) = pose_from_points(&legs.platform, &pts)?;
+        let res = residual(legs, rho, &o, &r);
+        let rpy = rpy_from_rotation(&r);
+        let (_, j) = self.equations(&phi);
+        let det = j.determinant();
+        let rbar = (legs.base[0] + legs.base[1] + legs.base[2]) / 3.0;
+        let h = (o - rbar).dot(&self.normal);
+        let side = if h.abs() <= 1e-9 * l {
+            Side::OnPlane
+        } else if h > 0.0 {
+            Side::Above
+        } else {
+            Side::Below
+        };
+        let label = ModeLabel {
+            side,
+            upright: (r * Vector3::z()).dot(&self.normal) >= 0.0,
+            legs: phi.map(|p| (p.sin() >= 0.0, p.cos() >= 0.0)),
+            jacobian_sign: if det > 0.0 {
+                1
+            } else if det < 0.0 {
+                -1
+            } else {
+                0
+            },
+        };
+        Some(AssemblyMode {
+            position: o,
+            rotation: r,
+            coordinates: [o.x, o.y, o.z, rpy[0], rpy[1], rpy[2]],
+            leg_angles: phi,
+            joints: std::array::from_fn(|n| o + r * legs.platform[n]),
+            residual: res,
+            label,
+        })
+    }
+}
+
+/// (legs, ρ) => every real assembly mode, each once, sorted by (z, x, y) of O2, and the
+/// elimination's diagnostics (module notes). An empty list means no real assembly exists.
+///
+/// Errors: a leg length ρ_n ≤ 0 or not finite ([`FkError::LegLength`]), bad geometry
+/// ([`FkError::Geometry`]), or an elimination that vanishes identically for every hidden leg
+/// ([`FkError::Degenerate`]). Never panics.
+pub fn solve(
+    legs: &LegData,
+    rho: &[f64; 3],
+) -> std::result::Result<(Vec<AssemblyMode>, Elimination), FkError> {
+    let c = legs.circles(rho)?;
+    let mut diag = Elimination::default();
+    let mut cand = Vec::with_capacity(16);
+    let mut why = Vec::new();
+    let mut chosen = None;
+    for h in [1, 0, 2] {
+        cand.clear();
+        let el = Eliminator::new(&c, h);
+        match hidden_angles(&el, &mut cand, &mut diag) {
+            Ok(()) => {
+                chosen = Some((h, el));
+                break;
+            }
+            Err(e) => why.push(format!("hidden leg {}: {e}", h + 1)),
+        }
+    }
+    let Some((h, el)) = chosen else {
+        return Err(FkError::Degenerate(format!(
+            "forward kinematics: the elimination is degenerate for this robot and these leg \
+             lengths ({})",
+            why.join("; ")
+        )));
+    };
+    diag.hidden = h;
+    let (first, third) = others(h);
+    // F_(first, third) is PAIRS[k13]; its size sets the combination test's scale.
+    let k13 = PAIRS
+        .iter()
+        .position(|&p| p == (first, third))
+        .unwrap_or(2);
+    let size13 = c.m_size(k13);
+    let mut modes: Vec<AssemblyMode> = Vec::new();
+    let tol = DEDUP_TOL * c.scale;
+    let mut tries: Vec<([f64; 3], f64)> = Vec::with_capacity(4);
+    for &ph in &cand {
+        let u = u_of(ph);
+        // F(first, h) = u_firstᵀ (A u_h) and F(h, third) = (Bᵀ u_h)ᵀ u_third: A cos + B sin + C.
+        let v1 = el.a * u;
+        let v3 = el.b.transpose() * u;
+        let mut r1 = [0.0; 2];
+        let mut r3 = [0.0; 2];
+        let n1 = trig_roots(&v1, &mut r1);
+        let n3 = trig_roots(&v3, &mut r3);
+        tries.clear();
+        for &p1 in &r1[..n1] {
+            for &p3 in &r3[..n3] {
+                let mut phi = [0.0; 3];
+                phi[first] = p1;
+                phi[h] = ph;
+                phi[third] = p3;
+                let (f, _) = c.equations(&phi);
+                tries.push((phi, f[k13].abs()));
+            }
+        }
+        let best = tries.iter().map(|t| t.1).fold(f64::INFINITY, f64::min);
+        for &(phi, g) in &tries {
+            if !(g <= COMBINE_TOL * size13 || g == best) {
+                continue;
+            }
+            let (phi, _) = c.polish(phi);
+            let Some(m) = c.mode(legs, rho, phi) else {
+                continue;
+            };
+            if !(m.residual <= ACCEPT_TOL) {
+                continue;
+            }
+            match modes
+                .iter_mut()
+                .find(|o| (0..3).all(|n| (o.joints[n] - m.joints[n]).amax() <= tol))
+            {
+                Some(o) => {
+                    if m.residual < o.residual {
+                        *o = m;
+                    }
+                }
+                None => modes.push(m),
+            }
+        }
+    }
+    modes.sort_by(|a, b| {
+        a.position
+            .z
+            .total_cmp(&b.position.z)
+            .then(a.position.x.total_cmp(&b.position.x))
+            .then(a.position.y.total_cmp(&b.position.y))
+    });
+    Ok((modes, diag))
+}
+
+/// The hidden leg h => the other two legs (first, third), in increasing order.
+fn others(h: usize) -> (usize, usize) {
+    match h {
+        0 => (1, 2),
+        1 => (0, 2),
+        _ => (0, 1),
+    }
+}
+
+impl LegData {
+    /// The robot's legs as plain data: R_n, a_n, s_n from `robot.geometry` (every axis ŷ, the
+    /// Part I layout, until the geometry carries its own axes).
+    pub fn from_robot(robot: &Robot) -> Self {
+        let g = &robot.geometry;
+        LegData {
+            base: g.base_joints,
+            axes: [Vector3::y(); 3],
+            platform: g.platform_joints,
+        }
+    }
+}
+
+/// (robot, q) => ρ_n = q_n + L_n (m) after the shared checks: q finite and inside the stroke
+/// ([`check_stroke`]), ρ_n > 0 and finite ([`check_length`], type I). Errors
+/// ([`Error::Infeasible`]) name the leg.
+pub fn leg_lengths_of(robot: &Robot, q: &Vector3<f64>) -> Result<[f64; 3]> {
+    let g = &robot.geometry;
+    let mut rho = [0.0; 3];
+    for n in 0..3 {
+        if !q[n].is_finite() {
+            return Err(Error::Infeasible(format!(
+                "forward kinematics: leg {}: drive input q = {} is not a finite number",
+                n + 1,
+                q[n]
+            )));
+        }
+        check_stroke(n, q[n], g.stroke)
+            .map_err(|e| Error::Infeasible(format!("forward kinematics: {e}")))?;
+        rho[n] = q[n] + g.zero_lengths[n];
+        check_length(n, rho[n], 0.0).map_err(|e| {
+            Error::Infeasible(format!(
+                "forward kinematics: {e} (ρ = q + L must be positive): unreachable"
+            ))
+        })?;
+    }
+    Ok(rho)
+}
+
+impl Circles {
+    /// A pose (O2, R) => its assembly mode (leg angles from S_n = O2 + R s_n, label, residual),
+    /// or None when it does not meet [`ACCEPT_TOL`].
+    fn mode_of_pose(
+        &self,
+        legs: &LegData,
+        rho: &[f64; 3],
+        o: &Vector3<f64>,
+        r: &Matrix3<f64>,
+    ) -> Option<AssemblyMode> {
+        let phi: [f64; 3] = std::array::from_fn(|n| {
+            let d = o + r * legs.platform[n] - legs.base[n];
+            d.dot(&self.e2[n]).atan2(d.dot(&self.e1[n]))
+        });
+        let m = self.mode(legs, rho, phi)?;
+        (m.residual <= ACCEPT_TOL).then_some(m)
+    }
+}
+
+/// The paper's family (every axis ŷ, legs in planes y = const): the modes with R ŷ = ŷ are
+/// today's planar 3-RPR modes ([`super::assembly_modes`], exact and accurate also on the
+/// paper's constraint-singular robot, where the elimination's roots are multiple and spread by
+/// round-off); the others are the mirror assemblies: the planar modes of the platform mirrored
+/// in its own x (s_n'' = G s_n, G = diag(−1, 1, 1)), S_n = O + R_y G s_n, taken by the proper
+/// rotation R' = R_y G K (K = I − 2 n nᵀ: the reflection in the platform triangle's plane, which
+/// fixes the s_n) and O2' = O + R_y G s_1 − R' s_1. They exist when the platform joints do not
+/// project onto a line in the xz plane (otherwise the mirror is the same assembly).
+fn parallel_family(robot: &Robot, q: &Vector3<f64>, rho: &[f64; 3]) -> Result<Vec<AssemblyMode>> {
+    let legs = LegData::from_robot(robot);
+    let c = legs
+        .circles(rho)
+        .map_err(|e| Error::Infeasible(format!("forward kinematics: {e}")))?;
+    let tol = DEDUP_TOL * c.scale;
+    let mut modes: Vec<AssemblyMode> = Vec::new();
+    let mut push = |m: Option<AssemblyMode>| {
+        if let Some(m) = m {
+            if !modes
+                .iter()
+                .any(|o| (0..3).all(|n| (o.joints[n] - m.joints[n]).amax() <= tol))
+            {
+                modes.push(m);
+            }
+        }
+    };
+    let y0 = robot.geometry.platform_y();
+    for p in super::assembly_modes(robot, q) {
+        let o = Vector3::new(p.x, y0, p.z);
+        push(c.mode_of_pose(&legs, rho, &o, &super::super::platform_rotation(p.theta)));
+    }
+    let s = legs.platform;
+    if let Some(n) = (s[1] - s[0]).cross(&(s[2] - s[0])).try_normalize(0.0) {
+        let g = Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, 1.0));
+        let k = Matrix3::identity() - 2.0 * n * n.transpose();
+        let mut mirrored = robot.clone();
+        for j in mirrored.geometry.platform_joints.iter_mut() {
+            j.x = -j.x;
+        }
+        for p in super::assembly_modes(&mirrored, q) {
+            let ry = super::super::platform_rotation(p.theta);
+            let r = ry * g * k;
+            let o = Vector3::new(p.x, y0, p.z) + ry * g * s[0] - r * s[0];
+            push(c.mode_of_pose(&legs, rho, &o, &r));
+        }
+    }
+    modes.sort_by(|a, b| {
+        a.position
+            .z
+            .total_cmp(&b.position.z)
+            .then(a.position.x.total_cmp(&b.position.x))
+            .then(a.position.y.total_cmp(&b.position.y))
+    });
+    Ok(modes)
+}
+
+/// (robot, q) => every real assembly mode, each once, sorted by (z, x, y) of O2. For the
+/// paper's family (every revolute axis ŷ) from today's planar solver and its mirror assemblies
+/// ([`parallel_family`]); otherwise [`solve`] on [`LegData::from_robot`]. ρ from
+/// [`leg_lengths_of`]. An empty list: no real assembly. Errors ([`Error::Infeasible`]): q
+/// invalid or unreachable (names the leg), bad geometry, a degenerate elimination.
+pub fn fk_all(robot: &Robot, q: &Vector3<f64>) -> Result<Vec<AssemblyMode>> {
+    let rho = leg_lengths_of(robot, q)?;
+    let legs = LegData::from_robot(robot);
+    if legs.axes.iter().all(|a| *a == Vector3::y()) {
+        return parallel_family(robot, q, &rho);
+    }
+    solve(&legs, &rho)
+        .map(|(m, _)| m)
+        .map_err(|e| Error::Infeasible(format!("forward kinematics: {e}")))
+}
