@@ -50,9 +50,7 @@ fn tangent(rb: f64, rp: f64) -> LegData {
     LegData {
         base: std::array::from_fn(|k| Vector3::new(rb * ang(k).cos(), rb * ang(k).sin(), 0.0)),
         axes: std::array::from_fn(|k| Vector3::new(-ang(k).sin(), ang(k).cos(), 0.0)),
-        platform: std::array::from_fn(|k| {
-            Vector3::new(rp * ang(k).cos(), rp * ang(k).sin(), 0.0)
-        }),
+        platform: std::array::from_fn(|k| Vector3::new(rp * ang(k).cos(), rp * ang(k).sin(), 0.0)),
     }
 }
 
@@ -185,9 +183,10 @@ fn random_restarts(
             o += Vector3::new(d[0], d[1], d[2]);
             r = Rotation3::new(Vector3::new(d[3], d[4], d[5])).matrix() * r;
         }
-        if ok && !found
-            .iter()
-            .any(|(fo, fr)| (fo - o).amax() <= 1e-7 && (fr - r).amax() <= 1e-7)
+        if ok
+            && !found
+                .iter()
+                .any(|(fo, fr)| (fo - o).amax() <= 1e-7 && (fr - r).amax() <= 1e-7)
         {
             found.push((o, r));
         }
@@ -217,7 +216,11 @@ fn many_real_modes_substitute_back() {
     assert_eq!(modes.len(), 16, "{} modes", modes.len());
     assert!(diag.alias < 1e-12, "{diag:?}");
     let above = modes.iter().filter(|m| m.position.z > 0.0).count();
-    assert_eq!(above * 2, modes.len(), "mirror symmetry about the base plane");
+    assert_eq!(
+        above * 2,
+        modes.len(),
+        "mirror symmetry about the base plane"
+    );
     for m in &modes {
         let e = substitute(&legs, &rho, &m.position, &m.rotation);
         assert!(e <= 1e-10, "{e:e} {}", m.label);
@@ -226,7 +229,10 @@ fn many_real_modes_substitute_back() {
         let c = m.coordinates;
         let r = rps3::kinematics::rpy::rotation_from_rpy(c[3], c[4], c[5]);
         assert!((r - m.rotation).amax() < 1e-12);
-        assert_eq!((c[0], c[1], c[2]), (m.position.x, m.position.y, m.position.z));
+        assert_eq!(
+            (c[0], c[1], c[2]),
+            (m.position.x, m.position.y, m.position.z)
+        );
     }
     for (i, a) in modes.iter().enumerate() {
         for b in &modes[i + 1..] {
@@ -365,7 +371,10 @@ fn degenerate_input_is_a_result() {
     }
     let mut z = legs;
     z.axes[1] = Vector3::zeros();
-    assert!(solve(&z, &[0.4; 3]).unwrap_err().to_string().contains("leg 2"));
+    assert!(solve(&z, &[0.4; 3])
+        .unwrap_err()
+        .to_string()
+        .contains("leg 2"));
     let mut c = legs;
     c.platform[2] = 2.0 * c.platform[1] - c.platform[0];
     assert!(solve(&c, &[0.4; 3]).is_err());
@@ -407,14 +416,22 @@ fn continuation_follows_without_branch_jumps() {
         for k in 0..n {
             let m = &tr[k];
             assert!(m.residual <= 1e-10);
-            assert!(holds(&all[k], &m.position, &m.rotation, 1e-9), "{} sample {k}", m0.label);
+            assert!(
+                holds(&all[k], &m.position, &m.rotation, 1e-9),
+                "{} sample {k}",
+                m0.label
+            );
             if k > 0 {
                 let prev = &tr[k - 1];
                 let dist = |a: &AssemblyMode| {
                     (a.position - prev.position).amax() + (a.rotation - prev.rotation).amax()
                 };
                 let nearest = all[k].iter().map(dist).fold(f64::INFINITY, f64::min);
-                assert!(nearest >= dist(m) - 1e-9, "{} jumped at sample {k}", m0.label);
+                assert!(
+                    nearest >= dist(m) - 1e-9,
+                    "{} jumped at sample {k}",
+                    m0.label
+                );
                 assert_eq!(m.label.jacobian_sign, prev.label.jacobian_sign);
             }
             let f = &trf[4 * k];
@@ -431,8 +448,13 @@ fn continuation_follows_without_branch_jumps() {
 fn continuation_stops_where_modes_merge() {
     let legs = tangent(0.3, 0.12);
     let n = 13;
-    let rhos: Vec<[f64; 3]> = (0..n).map(|k| path(0.3 * k as f64 / (n - 1) as f64)).collect();
-    let counts: Vec<usize> = rhos.iter().map(|r| solve(&legs, r).unwrap().0.len()).collect();
+    let rhos: Vec<[f64; 3]> = (0..n)
+        .map(|k| path(0.3 * k as f64 / (n - 1) as f64))
+        .collect();
+    let counts: Vec<usize> = rhos
+        .iter()
+        .map(|r| solve(&legs, r).unwrap().0.len())
+        .collect();
     assert!(counts.iter().any(|&c| c == 16), "{counts:?}");
     let mut stopped = 0;
     for m0 in &solve(&legs, &rhos[0]).unwrap().0 {
@@ -472,5 +494,3 @@ fn continuation_reports_the_end_of_a_mode() {
     assert!(msg.contains("between samples"), "{msg}");
     assert!(solve(&legs, rhos.last().unwrap()).unwrap().0.is_empty());
 }
-
-

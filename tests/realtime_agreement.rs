@@ -1,7 +1,7 @@
 //! The real-time structured path (src/realtime) against the dense reference path
 //! (src/dynamics/solve.rs): τ_ideal, τ, normals and all 42 reactions agree to 1e-10 relative on
 //! random regular states; singular and jamming samples give the same verdict; `rps3 bench
-//! --json` prints exactly the seven keys.
+//! --json` prints exactly its keys.
 //!
 //! Filter (regular, away from folds): dense system full rank with σ_min/σ_max ≥ 1e-4
 //! (condition ≤ 1e4, non-dimensionalised as in newton_euler.rs) and dense loop gain ≤ 0.9.
@@ -351,6 +351,7 @@ fn bench_json_has_exactly_the_keys() {
             "batch_samples_per_s",
             "batch_speedup",
             "dense_ns",
+            "fk_ns",
             "friction_ns",
             "ideal_ns",
             "lagrange_ns",

@@ -2,7 +2,8 @@
 //! trajectory (default robot `zhang2018-regular`) with [`rps3::realtime::bench::run`].
 //!
 //! With `--json` it prints exactly one JSON object with exactly the keys `ideal_ns`,
-//! `friction_ns`, `dense_ns`, `lagrange_ns` (median ns per sample), `batch_samples_per_s`,
+//! `friction_ns`, `dense_ns`, `lagrange_ns` (median ns per sample), `fk_ns` (median ns per
+//! all-modes forward kinematics call, general elimination), `batch_samples_per_s`,
 //! `threads` (rayon batch over 10^6 samples on all cores) and `batch_speedup` (vs one thread).
 //! Without it, a table. Hidden knobs for fast tests (environment): `RPS3_BENCH_BATCH` (batch
 //! samples, default 10^6) and `RPS3_BENCH_BUDGET_S` (time budget per path, default 2 s).
@@ -32,13 +33,14 @@ fn settings() -> BenchSettings {
     st
 }
 
-/// `report => JSON object` with exactly the seven keys of docs/interface.md.
+/// `report => JSON object` with exactly the keys of the module notes.
 pub fn to_json(r: &BenchReport) -> String {
     let v = serde_json::json!({
         "ideal_ns": r.ideal_ns,
         "friction_ns": r.friction_ns,
         "dense_ns": r.dense_ns,
         "lagrange_ns": r.lagrange_ns,
+        "fk_ns": r.fk_ns,
         "batch_samples_per_s": r.batch_samples_per_s,
         "threads": r.threads,
         "batch_speedup": r.batch_speedup,
@@ -59,6 +61,7 @@ pub fn to_table(name: &str, r: &BenchReport) -> String {
         ("real-time, coupled friction + 42 reactions", r.reactions_ns),
         ("dense 42x42 SVD, coupled (dense_ns)", r.dense_ns),
         ("Lagrange AD, frictionless (lagrange_ns)", r.lagrange_ns),
+        ("forward kinematics, all modes (fk_ns, per call)", r.fk_ns),
     ] {
         s += &format!("  {what:<44} {v:>12.1}\n");
     }

@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod check;
+pub mod fk;
 pub mod presets;
 pub mod reproduce;
 pub mod simulate;
@@ -48,6 +49,9 @@ pub enum Command {
     Presets,
     /// Print a built-in robot as a commented config file (unknown name: exit 3).
     Preset(PresetArgs),
+    /// Forward kinematics: every real assembly mode for the drive inputs q (m, displacements
+    /// from the zero lengths), on both sides of the base plane; exit 4 if there is none.
+    Fk(FkArgs),
     /// Time the per-sample pipeline.
     Bench(BenchArgs),
     /// Only load and validate a config file (or preset); prints a one-line summary, exit 0 or 3.
@@ -92,6 +96,22 @@ pub struct PresetArgs {
     pub name: String,
 }
 
+/// `rps3 fk` arguments.
+#[derive(Debug, Args)]
+pub struct FkArgs {
+    /// Config file, or a built-in robot name (see `rps3 presets`).
+    #[arg(long, value_name = "FILE")]
+    pub config: String,
+    /// Drive inputs "q1,q2,q3" in m (leg length ρ_n = L_n + q_n); a bad value is a usage error
+    /// (exit 2).
+    #[arg(long, value_name = "Q1,Q2,Q3", value_parser = fk::q_value, allow_hyphen_values = true)]
+    pub q: String,
+    /// Print the modes as one JSON object `{"modes": [{"position", "rotation", "residual",
+    /// "coordinates", "label", ...}]}`.
+    #[arg(long)]
+    pub json: bool,
+}
+
 /// `rps3 bench` arguments.
 #[derive(Debug, Args)]
 pub struct BenchArgs {
@@ -126,6 +146,7 @@ pub fn dispatch(command: &Command) -> Result<i32> {
         Command::Reproduce(a) => reproduce::run(a),
         Command::Presets => presets::list(),
         Command::Preset(a) => presets::show(a),
+        Command::Fk(a) => fk::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Validate(a) => validate(a),
     }

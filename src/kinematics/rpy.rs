@@ -66,7 +66,10 @@ mod tests {
             let m = rotation_from_rpy(r, p, y);
             assert!((m - rz(y) * ry(p) * rx(r)).amax() < 1e-15);
             let a = rpy_from_rotation(&m);
-            assert!((a[0] - r).abs() < 1e-12 && (a[1] - p).abs() < 1e-12, "{a:?}");
+            assert!(
+                (a[0] - r).abs() < 1e-12 && (a[1] - p).abs() < 1e-12,
+                "{a:?}"
+            );
             assert!((a[2] - y).abs() < 1e-12, "{a:?}");
         }
         // Gimbal lock: the angles reproduce R.

@@ -63,6 +63,10 @@ pub struct BenchReport {
     pub dense_ns: f64,
     /// Lagrange automatic-differentiation path, frictionless: median ns per sample.
     pub lagrange_ns: f64,
+    /// Forward kinematics, every real assembly mode by the general elimination
+    /// ([`crate::kinematics::forward::general::solve`]) at the leg lengths of every 10th
+    /// trajectory sample: median ns per call.
+    pub fk_ns: f64,
     /// Batch throughput on all cores, samples per second.
     pub batch_samples_per_s: f64,
     /// Rayon threads of the batch.
@@ -201,6 +205,29 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
         ns,
         st,
     );
+    // Forward kinematics, all modes, at the leg lengths of every 10th sample.
+    let legs = crate::kinematics::forward::general::LegData::from_robot(robot);
+    let rhos: Vec<[f64; 3]> = states
+        .iter()
+        .step_by(10)
+        .map(|s| {
+            crate::kinematics::inverse_kinematics(robot, s)
+                .legs
+                .map(|l| l.rho)
+        })
+        .collect();
+    let fk_ns = time_pass(
+        || {
+            for r in &rhos {
+                let _ = black_box(crate::kinematics::forward::general::solve(
+                    &legs,
+                    black_box(r),
+                ));
+            }
+        },
+        rhos.len(),
+        st,
+    );
     // Batch: the trajectory repeated up to batch_samples states.
     let nb = st.batch_samples.max(1);
     let batch: Vec<State> = (0..nb).map(|i| states[i % ns]).collect();
@@ -231,6 +258,7 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
         reactions_ns,
         dense_ns,
         lagrange_ns,
+        fk_ns,
         batch_samples_per_s: nb as f64 / tn,
         threads,
         batch_speedup: t1 / tn,

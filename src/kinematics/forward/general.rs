@@ -161,7 +161,12 @@ impl std::fmt::Display for ModeLabel {
         let up = if self.upright { "upright" } else { "inverted" };
         write!(f, "{side}/{up}/")?;
         for (u, c) in self.legs {
-            write!(f, "{}{}", if u { 'u' } else { 'd' }, if c { '+' } else { '-' })?;
+            write!(
+                f,
+                "{}{}",
+                if u { 'u' } else { 'd' },
+                if c { '+' } else { '-' }
+            )?;
         }
         let j = match self.jacobian_sign {
             1 => "+",
@@ -259,7 +264,11 @@ impl LegData {
     /// Checks the data: finite joints, non-zero finite axes, a platform triangle with area.
     pub fn validate(&self) -> std::result::Result<(), FkError> {
         for n in 0..3 {
-            if !self.base[n].iter().chain(self.platform[n].iter()).all(|v| v.is_finite()) {
+            if !self.base[n]
+                .iter()
+                .chain(self.platform[n].iter())
+                .all(|v| v.is_finite())
+            {
                 return Err(FkError::Geometry(format!(
                     "leg {}: joint coordinates are not finite",
                     n + 1
@@ -797,7 +806,12 @@ pub fn residual(legs: &LegData, rho: &[f64; 3], o: &Vector3<f64>, r: &Matrix3<f6
 
 impl Circles {
     /// A solution φ => the assembly mode (pose, residual in m, label).
-    pub(crate) fn mode(&self, legs: &LegData, rho: &[f64; 3], phi: [f64; 3]) -> Option<AssemblyMode> {
+    pub(crate) fn mode(
+        &self,
+        legs: &LegData,
+        rho: &[f64; 3],
+        phi: [f64; 3],
+    ) -> Option<AssemblyMode> {
         let l = self.scale;
         let pts = self.points(&phi).map(|p| p * l);
         let (o, r) = pose_from_points(&legs.platform, &pts)?;
@@ -874,10 +888,7 @@ pub fn solve(
     diag.hidden = h;
     let (first, third) = others(h);
     // F_(first, third) is PAIRS[k13]; its size sets the combination test's scale.
-    let k13 = PAIRS
-        .iter()
-        .position(|&p| p == (first, third))
-        .unwrap_or(2);
+    let k13 = PAIRS.iter().position(|&p| p == (first, third)).unwrap_or(2);
     let size13 = c.m_size(k13);
     let mut modes: Vec<AssemblyMode> = Vec::new();
     let tol = DEDUP_TOL * c.scale;
@@ -947,13 +958,12 @@ fn others(h: usize) -> (usize, usize) {
 }
 
 impl LegData {
-    /// The robot's legs as plain data: R_n, a_n, s_n from `robot.geometry` (every axis ŷ, the
-    /// Part I layout, until the geometry carries its own axes).
+    /// The robot's legs as plain data: R_n, a_n (`geometry.revolute_axes`), s_n.
     pub fn from_robot(robot: &Robot) -> Self {
         let g = &robot.geometry;
         LegData {
             base: g.base_joints,
-            axes: [Vector3::y(); 3],
+            axes: g.revolute_axes,
             platform: g.platform_joints,
         }
     }
@@ -1066,10 +1076,10 @@ fn parallel_family(robot: &Robot, q: &Vector3<f64>, rho: &[f64; 3]) -> Result<Ve
 /// invalid or unreachable (names the leg), bad geometry, a degenerate elimination.
 pub fn fk_all(robot: &Robot, q: &Vector3<f64>) -> Result<Vec<AssemblyMode>> {
     let rho = leg_lengths_of(robot, q)?;
-    let legs = LegData::from_robot(robot);
-    if legs.axes.iter().all(|a| *a == Vector3::y()) {
+    if robot.geometry.axes_are_y() {
         return parallel_family(robot, q, &rho);
     }
+    let legs = LegData::from_robot(robot);
     solve(&legs, &rho)
         .map(|(m, _)| m)
         .map_err(|e| Error::Infeasible(format!("forward kinematics: {e}")))

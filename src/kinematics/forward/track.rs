@@ -121,7 +121,8 @@ pub fn step(
     rho_a: &[f64; 3],
     rho_b: &[f64; 3],
 ) -> std::result::Result<[f64; 3], String> {
-    let lerp = |s: f64| -> [f64; 3] { std::array::from_fn(|n| rho_a[n] + s * (rho_b[n] - rho_a[n])) };
+    let lerp =
+        |s: f64| -> [f64; 3] { std::array::from_fn(|n| rho_a[n] + s * (rho_b[n] - rho_a[n])) };
     let circles = |s: f64| legs.circles(&lerp(s)).map_err(|e| e.to_string());
     // Work through [0, 1] with a stack of intervals, halving a refused one.
     let mut phi = *phi_a;
@@ -186,7 +187,11 @@ pub fn step(
 /// Errors ([`Error::Infeasible`], naming the sample k): a leg length ≤ 0, a singularity between
 /// samples k − 1 and k, the mode lost, or a pose whose residual exceeds
 /// [`super::general::ACCEPT_TOL`].
-pub fn follow(legs: &LegData, start: &AssemblyMode, rhos: &[[f64; 3]]) -> Result<Vec<AssemblyMode>> {
+pub fn follow(
+    legs: &LegData,
+    start: &AssemblyMode,
+    rhos: &[[f64; 3]],
+) -> Result<Vec<AssemblyMode>> {
     let mut out = Vec::with_capacity(rhos.len());
     let Some(first) = rhos.first() else {
         return Ok(out);
