@@ -455,7 +455,7 @@ fn continuation_stops_where_modes_merge() {
         .iter()
         .map(|r| solve(&legs, r).unwrap().0.len())
         .collect();
-    assert!(counts.iter().any(|&c| c == 16), "{counts:?}");
+    assert!(counts.contains(&16), "{counts:?}");
     let mut stopped = 0;
     for m0 in &solve(&legs, &rhos[0]).unwrap().0 {
         match track::follow(&legs, m0, &rhos) {

@@ -54,9 +54,12 @@ mod tests {
 
     #[test]
     fn round_trip_and_factors() {
-        let rx = |a: f64| Matrix3::from_axis_angle(&Vector3::x_axis(), a);
-        let ry = |a: f64| Matrix3::from_axis_angle(&Vector3::y_axis(), a);
-        let rz = |a: f64| Matrix3::from_axis_angle(&Vector3::z_axis(), a);
+        let rot = |axis: Vector3<f64>, a: f64| -> Matrix3<f64> {
+            *nalgebra::Rotation3::new(a * axis).matrix()
+        };
+        let rx = |a: f64| rot(Vector3::x(), a);
+        let ry = |a: f64| rot(Vector3::y(), a);
+        let rz = |a: f64| rot(Vector3::z(), a);
         for &(r, p, y) in &[
             (0.1, -0.2, 0.3),
             (-2.9, 1.4, 3.0),
