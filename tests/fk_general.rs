@@ -7,7 +7,7 @@ use rps3::kinematics::forward::general::{
     fk_all, leg_lengths_of, solve, AssemblyMode, FkError, LegData,
 };
 use rps3::kinematics::forward::{assembly_modes, track};
-use rps3::kinematics::{leg_lengths, platform_rotation, Pose};
+use rps3::kinematics::{drive_inputs_of_pose, leg_lengths, platform_rotation, FullPose, Pose};
 use rps3::model::presets::preset;
 use std::f64::consts::PI;
 
@@ -117,7 +117,7 @@ fn random_robot(rng: &mut Rng) -> (LegData, [f64; 3], Vector3<f64>, Matrix3<f64>
 fn holds(modes: &[AssemblyMode], o: &Vector3<f64>, r: &Matrix3<f64>, tol: f64) -> bool {
     modes
         .iter()
-        .any(|m| (m.position - o).amax() <= tol && (m.rotation - r).amax() <= tol)
+        .any(|m| (m.pose.position - o).amax() <= tol && (m.rotation - r).amax() <= tol)
 }
 
 /// The independent method: Newton on the six pose unknowns (O2 and a rotation increment ω,
@@ -215,28 +215,25 @@ fn many_real_modes_substitute_back() {
     let (modes, diag) = solve(&legs, &rho).unwrap();
     assert_eq!(modes.len(), 16, "{} modes", modes.len());
     assert!(diag.alias < 1e-12, "{diag:?}");
-    let above = modes.iter().filter(|m| m.position.z > 0.0).count();
+    let above = modes.iter().filter(|m| m.pose.position.z > 0.0).count();
     assert_eq!(
         above * 2,
         modes.len(),
         "mirror symmetry about the base plane"
     );
     for m in &modes {
-        let e = substitute(&legs, &rho, &m.position, &m.rotation);
+        let e = substitute(&legs, &rho, &m.pose.position, &m.rotation);
         assert!(e <= 1e-10, "{e:e} {}", m.label);
         assert!(m.residual <= 1e-10);
         // The six coordinates describe the same pose.
-        let c = m.coordinates;
-        let r = rps3::kinematics::rpy::rotation_from_rpy(c[3], c[4], c[5]);
-        assert!((r - m.rotation).amax() < 1e-12);
-        assert_eq!(
-            (c[0], c[1], c[2]),
-            (m.position.x, m.position.y, m.position.z)
-        );
+        assert!((m.pose.rotation() - m.rotation).amax() < 1e-12);
     }
     for (i, a) in modes.iter().enumerate() {
         for b in &modes[i + 1..] {
-            assert!((a.position - b.position).amax() + (a.rotation - b.rotation).amax() > 1e-6);
+            assert!(
+                (a.pose.position - b.pose.position).amax() + (a.rotation - b.rotation).amax()
+                    > 1e-6
+            );
         }
     }
 }
@@ -286,12 +283,47 @@ fn ik_fk_round_trip_random_general_robots() {
             modes.len()
         );
         for m in &modes {
-            assert!(substitute(&legs, &rho, &m.position, &m.rotation) <= 1e-10);
+            assert!(substitute(&legs, &rho, &m.pose.position, &m.rotation) <= 1e-10);
         }
         assert!(modes.len() <= 16);
         counts[modes.len()] += 1;
     }
     eprintln!("mode counts over 300 random robots (index = count): {counts:?}");
+}
+
+/// IK → FK through the robot types: a random general robot as a `Robot` (geometry with
+/// `revolute_axes`), the inverse kinematics of the full pose (`drive_inputs_of_pose`), then
+/// `fk_all` on those drive inputs: the pose is among the modes to 1e-10.
+#[test]
+fn ik_fk_round_trip_through_robot() {
+    let mut rng = Rng(0xfeed_beef_0000_0042);
+    let mut robot = preset("zhang2018-regular").unwrap();
+    for case in 0..50 {
+        let (legs, rho, o, r) = random_robot(&mut rng);
+        let g = &mut robot.geometry;
+        g.base_joints = legs.base;
+        g.revolute_axes = legs.axes;
+        g.platform_joints = legs.platform;
+        g.zero_lengths = [rho[0] - 0.01, rho[1] + 0.02, rho[2]];
+        g.stroke = None;
+        let rpy = rps3::kinematics::rpy::rpy_from_rotation(&r);
+        let pose = FullPose {
+            position: o,
+            roll: rpy[0],
+            pitch: rpy[1],
+            yaw: rpy[2],
+        };
+        let q = Vector3::from(drive_inputs_of_pose(&robot.geometry, &pose));
+        let modes = fk_all(&robot, &q).unwrap();
+        assert!(holds(&modes, &o, &r, 1e-10), "case {case}");
+        let hit = modes
+            .iter()
+            .find(|m| (m.pose.position - o).amax() <= 1e-10)
+            .unwrap();
+        for (a, b) in hit.pose.to_array()[3..].iter().zip(rpy) {
+            assert!((a - b).abs() <= 1e-9, "case {case}");
+        }
+    }
 }
 
 /// The paper's parallel layout (all a_n = ŷ): `fk_all` gives today's planar solver's modes
@@ -343,7 +375,10 @@ fn planar_special_case_same_modes() {
                 // Multiple roots: the round-off spread grows with the multiplicity (~1e-6 at
                 // generic poses, ~2e-4 at the symmetric pose θ = 90°).
                 for m in &elim {
-                    assert!(holds(&general, &m.position, &m.rotation, 1e-3), "{pose:?}");
+                    assert!(
+                        holds(&general, &m.pose.position, &m.rotation, 1e-3),
+                        "{pose:?}"
+                    );
                 }
             } else {
                 assert!(mirrors <= 6);
@@ -351,7 +386,10 @@ fn planar_special_case_same_modes() {
                 // root: both methods are accurate to ~1e-9 there).
                 assert_eq!(elim.len(), general.len(), "{pose:?}");
                 for m in &elim {
-                    assert!(holds(&general, &m.position, &m.rotation, 1e-8), "{pose:?}");
+                    assert!(
+                        holds(&general, &m.pose.position, &m.rotation, 1e-8),
+                        "{pose:?}"
+                    );
                 }
             }
         }
@@ -417,14 +455,15 @@ fn continuation_follows_without_branch_jumps() {
             let m = &tr[k];
             assert!(m.residual <= 1e-10);
             assert!(
-                holds(&all[k], &m.position, &m.rotation, 1e-9),
+                holds(&all[k], &m.pose.position, &m.rotation, 1e-9),
                 "{} sample {k}",
                 m0.label
             );
             if k > 0 {
                 let prev = &tr[k - 1];
                 let dist = |a: &AssemblyMode| {
-                    (a.position - prev.position).amax() + (a.rotation - prev.rotation).amax()
+                    (a.pose.position - prev.pose.position).amax()
+                        + (a.rotation - prev.rotation).amax()
                 };
                 let nearest = all[k].iter().map(dist).fold(f64::INFINITY, f64::min);
                 assert!(
@@ -435,7 +474,7 @@ fn continuation_follows_without_branch_jumps() {
                 assert_eq!(m.label.jacobian_sign, prev.label.jacobian_sign);
             }
             let f = &trf[4 * k];
-            assert!((f.position - m.position).amax() <= 1e-9);
+            assert!((f.pose.position - m.pose.position).amax() <= 1e-9);
             assert!((f.rotation - m.rotation).amax() <= 1e-9);
         }
     }

@@ -48,9 +48,9 @@ pub fn to_json(q: &Vector3<f64>, rho: &[f64; 3], modes: &[AssemblyMode]) -> Stri
         .iter()
         .map(|m| {
             let r = &m.rotation;
-            let c = m.coordinates;
+            let c = m.pose.to_array();
             serde_json::json!({
-                "position": [m.position.x, m.position.y, m.position.z],
+                "position": [c[0], c[1], c[2]],
                 "rotation": (0..3).map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]).collect::<Vec<_>>(),
                 "residual": m.residual,
                 "coordinates": {
@@ -89,7 +89,7 @@ pub fn to_table(name: &str, q: &Vector3<f64>, rho: &[f64; 3], modes: &[AssemblyM
         "#", "x [m]", "y [m]", "z [m]", "roll [°]", "pitch [°]", "yaw [°]", "resid [m]"
     );
     for (i, m) in modes.iter().enumerate() {
-        let c = m.coordinates;
+        let c = m.pose.to_array();
         s += &format!(
             "  {:>2} {:>11.6} {:>11.6} {:>11.6} {:>10.4} {:>10.4} {:>10.4} {:>10.1e}  {}\n",
             i + 1,

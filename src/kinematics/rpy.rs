@@ -1,33 +1,13 @@
 //! Roll, pitch, yaw of a rotation matrix (docs/model.md §10): R = R_z(yaw)·R_y(pitch)·R_x(roll).
 //!
-//! Shared by the forward kinematics (which gets R from three points) and anyone else who needs
-//! the six pose coordinates from a rotation matrix.
+//! The inverse of [`super::pose::rotation`]; shared by the forward kinematics (which gets R from
+//! three points) and anyone else who needs the six pose coordinates from a rotation matrix.
 
 use nalgebra::Matrix3;
 
 /// Below this |cos pitch| the pose counts as gimbal-locked (pitch = ±π/2): roll is set to 0
 /// and the whole rotation about the vertical goes into yaw. Dimensionless.
 pub const GIMBAL_COS: f64 = 1e-12;
-
-/// (roll, pitch, yaw) (rad) => R = R_z(yaw)·R_y(pitch)·R_x(roll) (docs/model.md §10), with
-/// R_x(a) = [[1,0,0],[0,c,−s],[0,s,c]], R_y(a) = [[c,0,s],[0,1,0],[−s,0,c]],
-/// R_z(a) = [[c,−s,0],[s,c,0],[0,0,1]].
-pub fn rotation_from_rpy(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
-    let (sr, cr) = roll.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    let (sy, cy) = yaw.sin_cos();
-    Matrix3::new(
-        cy * cp,
-        cy * sp * sr - sy * cr,
-        cy * sp * cr + sy * sr,
-        sy * cp,
-        sy * sp * sr + cy * cr,
-        sy * sp * cr - cy * sr,
-        -sp,
-        cp * sr,
-        cp * cr,
-    )
-}
 
 /// R => (roll, pitch, yaw) (rad) with R = R_z(yaw)·R_y(pitch)·R_x(roll):
 /// pitch = atan2(−r₃₁, √(r₁₁² + r₂₁²)) ∈ [−π/2, π/2], yaw = atan2(r₂₁, r₁₁),
@@ -48,6 +28,7 @@ pub fn rpy_from_rotation(r: &Matrix3<f64>) -> [f64; 3] {
 
 #[cfg(test)]
 mod tests {
+    use super::super::pose::rotation as rotation_from_rpy;
     use super::*;
     use nalgebra::Vector3;
     use std::f64::consts::FRAC_PI_2;

@@ -49,6 +49,7 @@
 //! nothing (a continuum of complex solutions for this hidden leg); the other two legs are tried
 //! as the hidden one before giving up with [`FkError::Degenerate`].
 
+use super::super::pose::FullPose;
 use super::super::rpy::rpy_from_rotation;
 use super::super::{check_length, check_stroke};
 use crate::error::{Error, Result};
@@ -180,12 +181,12 @@ impl std::fmt::Display for ModeLabel {
 /// One real assembly mode.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AssemblyMode {
-    /// O2 in the fixed frame, m.
-    pub position: Vector3<f64>,
-    /// Platform rotation, platform frame → fixed frame.
+    /// The pose: O2 in the fixed frame (m) and (roll, pitch, yaw) with
+    /// R = R_z(yaw)·R_y(pitch)·R_x(roll) (rad), from [`rpy_from_rotation`].
+    pub pose: FullPose,
+    /// Platform rotation, platform frame → fixed frame, as computed from the three ball centres
+    /// (equal to `pose.rotation()` to round-off).
     pub rotation: Matrix3<f64>,
-    /// (x, y, z, roll, pitch, yaw): O2 (m) and R = R_z(yaw)·R_y(pitch)·R_x(roll) (rad).
-    pub coordinates: [f64; 6],
     /// Leg angles φ_n in their planes (rad, (−π, π]), from e1_n towards e2_n (module notes).
     pub leg_angles: [f64; 3],
     /// Ball centres S_n = O2 + R s_n, fixed frame, m.
@@ -841,9 +842,13 @@ impl Circles {
             },
         };
         Some(AssemblyMode {
-            position: o,
+            pose: FullPose {
+                position: o,
+                roll: rpy[0],
+                pitch: rpy[1],
+                yaw: rpy[2],
+            },
             rotation: r,
-            coordinates: [o.x, o.y, o.z, rpy[0], rpy[1], rpy[2]],
             leg_angles: phi,
             joints: std::array::from_fn(|n| o + r * legs.platform[n]),
             residual: res,
@@ -939,11 +944,12 @@ pub fn solve(
         }
     }
     modes.sort_by(|a, b| {
-        a.position
+        a.pose
+            .position
             .z
-            .total_cmp(&b.position.z)
-            .then(a.position.x.total_cmp(&b.position.x))
-            .then(a.position.y.total_cmp(&b.position.y))
+            .total_cmp(&b.pose.position.z)
+            .then(a.pose.position.x.total_cmp(&b.pose.position.x))
+            .then(a.pose.position.y.total_cmp(&b.pose.position.y))
     });
     Ok((modes, diag))
 }
@@ -1060,11 +1066,12 @@ fn parallel_family(robot: &Robot, q: &Vector3<f64>, rho: &[f64; 3]) -> Result<Ve
         }
     }
     modes.sort_by(|a, b| {
-        a.position
+        a.pose
+            .position
             .z
-            .total_cmp(&b.position.z)
-            .then(a.position.x.total_cmp(&b.position.x))
-            .then(a.position.y.total_cmp(&b.position.y))
+            .total_cmp(&b.pose.position.z)
+            .then(a.pose.position.x.total_cmp(&b.pose.position.x))
+            .then(a.pose.position.y.total_cmp(&b.pose.position.y))
     });
     Ok(modes)
 }
