@@ -2,7 +2,10 @@
 //! and the reproduction report of the paper's case. The plots and the modules that write them
 //! ([`plot`], [`outputs`], [`reproduce`]) need the default `cli` feature.
 
+#[cfg(feature = "cli")]
+pub mod html;
 pub mod metrics;
+pub mod out_dir;
 #[cfg(feature = "cli")]
 pub mod outputs;
 #[cfg(feature = "cli")]

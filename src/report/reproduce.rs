@@ -185,10 +185,6 @@ fn zero_input_text(robot: &Robot) -> String {
     )
 }
 
-fn write_file(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).map_err(|e| Error::output(path.display(), e))
-}
-
 /// The paper's pose and the regular variant's at t = 0, xz projection (singular_pose.svg).
 fn singular_pose_svg(paper: &Robot) -> Result<String> {
     let regular = preset("zhang2018-regular").expect("preset");
@@ -249,9 +245,194 @@ fn paper_chart_svg(runs: &[VariantRun]) -> Result<String> {
         .map_err(|e| Error::output("paper_vs_ours.svg", e))
 }
 
+/// The words the report uses, explained before the symbols appear.
+const TERMS: &str = "## Terms used\n\n\
+- **Drive force** τ_n: the force the actuator of leg n exerts along the leg, positive when it pushes \
+  the rod out of its cylinder; τ0_n is the same without friction, and Δτ_n = τ_n − τ0_n is the part \
+  friction adds.\n\
+- **Parallel (type-II) singularity, cond J̃_q**: J_q maps the platform's velocity to the three \
+  leg-extension rates. J̃_q is that matrix made dimensionless (rotations measured as L_c·θ̇, with L_c \
+  the platform's radius). Its condition number cond J̃_q, the largest over the smallest singular \
+  value, says how much the drives amplify a small change of the load; it is infinite when the \
+  platform can move a little with all three legs held at fixed length. There the drive forces exist \
+  only for loads that happen to do no work on that motion, and are unbounded otherwise.\n\
+- **Constraint singularity, ξ***: besides its drive, each RPS leg resists one force through its ball \
+  joint, parallel to its revolute axis. With the three drives locked the platform should not move at \
+  all; ξ* (\"xi-star\") is the one motion (twist) it can still make when those three constraint forces \
+  are not independent. If gravity, inertia and the load do work on ξ*, nothing in the legs can \
+  balance them.\n\
+- **Self-stress**: a set of forces the legs can exert on each other with no drive force and no load — \
+  here y-forces (F, −F/2, −F/2) at the three ball joints. Where one exists, equilibrium does not fix \
+  the joint reactions, so the normal forces that set the Coulomb friction are undetermined too.\n\
+- **Metrics** (the paper does not define its own): per leg over the samples of one period, \
+  peak = max|Δτ| / max|τ0|, rms = √mean(Δτ²) / √mean(τ0²), and the pointwise ratio |Δτ|/|τ0| \
+  averaged (mean) or maximised (max) over the samples where |τ0| is at least 1 % of its peak.\n\n";
+
+/// "In short": the argument in four sentences with this run's numbers.
+fn in_short_text(evidence: &[SingularEvidence], runs: &[VariantRun]) -> String {
+    let mut t = String::from("## In short\n\n");
+    if let Some(e) = evidence.first() {
+        let _ = writeln!(
+            t,
+            "1. **The paper's numbers cannot be computed from its data.** Its robot and trajectory sit on \
+             a parallel singularity at every instant (the three leg lines meet in one point; the load has \
+             a moment of {:.1}–{:.1} N·m about it that no drive force can balance) and on a constraint \
+             singularity (one uncontrolled motion ξ*, one self-stress). Any drive force printed for \
+             that case would come from a singular solve.",
+            e.moment_range.0, e.moment_range.1
+        );
+    }
+    if let Some(r) = runs.first() {
+        let fe = &r.summary.friction_effect;
+        if fe.len() == 3 {
+            let _ = write!(
+                t,
+                "2. **On the nearest regular robot the same model gives an effect of the paper's order for legs 1 \
+                 and 2**: {:.1} % and {:.1} % rms ({:.1} % and {:.1} % peak) against the paper's 18.1 % and \
+                 12.6 %, in `{}` with coupled friction.\n\
+                 3. **Leg 3's share is {:.1} times leg 1's ({:.1} % rms) because its frictionless drive \
+                 force is small**, not because its friction is large (section 3).\n\
+                 4. Friction matters for this robot (one tenth to one third of the drive force), and the \
+                 coupled solution (normals and friction solved together) gives up to {:.0} % more than the \
+                 paper's one-pass procedure in the peak; near a constraint singularity friction can lock \
+                 the mechanism, which the tool reports instead of returning a number.\n\n",
+                100.0 * fe[0].rms,
+                100.0 * fe[1].rms,
+                100.0 * fe[0].peak,
+                100.0 * fe[1].peak,
+                r.robot,
+                fe[2].rms / fe[0].rms,
+                100.0 * fe[2].rms,
+                coupled_gain_percent(runs),
+            );
+        }
+    }
+    t
+}
+
+/// Largest relative increase of the peak metric, coupled over one-pass, for one robot, %.
+fn coupled_gain_percent(runs: &[VariantRun]) -> f64 {
+    let mut g: f64 = 0.0;
+    for c in runs.iter().filter(|r| r.coupling == Coupling::Coupled) {
+        if let Some(o) = runs
+            .iter()
+            .find(|r| r.robot == c.robot && r.coupling == Coupling::OnePass)
+        {
+            for (a, b) in c
+                .summary
+                .friction_effect
+                .iter()
+                .zip(&o.summary.friction_effect)
+            {
+                if b.peak > 0.0 {
+                    g = g.max(100.0 * (a.peak / b.peak - 1.0));
+                }
+            }
+        }
+    }
+    g
+}
+
+/// Why our legs differ from the paper's, from the coupled runs' own numbers: the absolute
+/// friction share Δτ is comparable in the three legs while leg 3's τ0 is several times smaller.
+fn why_leg3_text(runs: &[VariantRun]) -> String {
+    let mut t = String::from(
+        "### Why our figures differ from the paper's, and why leg 3's share is higher\n\n",
+    );
+    t += "The regular variant is not the paper's robot: to leave both singularities the ball joint S1 was \
+          lowered by 0.2 m and the platform is held at θ = 65° instead of 90°. At 90° legs 2 and 3 are \
+          geometric mirror images of each other; tilted to 65°, the platform puts most of the load on legs 1 and 2, \
+          so no leg-by-leg agreement with the paper is to be expected. What the percentages mean is seen by \
+          splitting them into their numerator and denominator (rms over the period, coupled friction):\n\n\
+          | run | leg | rms τ0 (N) | rms Δτ (N) | rms Δτ / rms τ0 |\n|---|---|---|---|---|\n";
+    for r in runs.iter().filter(|r| r.coupling == Coupling::Coupled) {
+        for (n, e) in r.summary.friction_effect.iter().enumerate() {
+            let tau0 = r.summary.tau_ideal.rms[n];
+            let _ = writeln!(
+                t,
+                "| {} | {} | {:.1} | {:.1} | {:.1} % |",
+                r.robot,
+                n + 1,
+                tau0,
+                e.rms * tau0,
+                100.0 * e.rms
+            );
+        }
+    }
+    if let Some(r) = runs.iter().find(|r| r.coupling == Coupling::Coupled) {
+        let s = &r.summary;
+        if s.friction_effect.len() == 3 {
+            let d: Vec<f64> = (0..3)
+                .map(|n| s.friction_effect[n].rms * s.tau_ideal.rms[n])
+                .collect();
+            let _ = write!(
+                t,
+                "\nIn `{}` the friction adds {:.0}, {:.0} and {:.0} N (rms) to legs 1, 2, 3 — the same order in \
+                 every leg, because friction acts in all nine joints and the drives share its effect through \
+                 the mechanism (J_q⁻ᵀ), not leg by leg — while leg 3's frictionless force is {:.1} times \
+                 smaller than leg 1's ({:.0} N against {:.0} N). The same few tens of newtons are therefore a \
+                 {:.1}× larger fraction of leg 3's force than of leg 1's. The paper's 16.5 % for leg 3 \
+                 belongs to the symmetric robot, where legs 2 and 3 mirror each other; ours is not symmetric.\n\n",
+                r.robot,
+                d[0],
+                d[1],
+                d[2],
+                s.tau_ideal.rms[0] / s.tau_ideal.rms[2],
+                s.tau_ideal.rms[2],
+                s.tau_ideal.rms[0],
+                s.friction_effect[2].rms / s.friction_effect[0].rms,
+            );
+        }
+    }
+    t
+}
+
+/// The conclusion, with the numbers of this run.
+fn conclusion_text(evidence: &[SingularEvidence], runs: &[VariantRun], near: &Summary) -> String {
+    let mut t = String::from("## Conclusion\n\n");
+    let singular = evidence.iter().all(|e| e.singular == e.samples);
+    let legs12 = runs
+        .iter()
+        .filter(|r| r.coupling == Coupling::Coupled)
+        .flat_map(|r| r.summary.friction_effect.iter().take(2))
+        .map(|e| 100.0 * e.rms)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    let _ = writeln!(
+        t,
+        "{} The paper's model — Lagrange dynamics with Coulomb and viscous friction in all nine joints, the \
+         normal forces taken from the Newton–Euler reactions — is sound and is what this tool computes; its \
+         example is not: at θ = 90° it is singular at every instant, so its drive forces are not \
+         determined by its data. On documented regular variants the model gives friction shares of {:.0}–{:.0} % \
+         (rms, coupled) for legs 1 and 2, in line with the paper's order of magnitude, and a larger share for \
+         the lightly loaded leg 3; the energy audit closes to {:.0e} of the largest power term and Newton–Euler agrees \
+         with Lagrange to {:.0e}. Two lessons carry over to any 3-RPS design: check the singularities of the \
+         pose and of the constraint before trusting drive forces, and solve the friction and the normal \
+         forces together — near a constraint singularity ({} of {} samples of `zhang2018-near-singular`) \
+         there is no consistent friction state at all.",
+        if singular {
+            "The paper's 18.1 / 12.6 / 16.5 % cannot be reproduced, and should not be cited as a property of its robot."
+        } else {
+            "Some samples of the paper's case were regular; see section 1."
+        },
+        legs12.0,
+        legs12.1,
+        runs.iter()
+            .map(|r| r.summary.audit_worst_relative)
+            .fold(0.0, f64::max),
+        runs.iter()
+            .map(|r| r.summary.ne_vs_lagrange_worst)
+            .fold(0.0, f64::max),
+        near.failed,
+        near.samples
+    );
+    t
+}
+
 /// `out => report.md + one directory per regular run`. `progress(label)` is called at each stage.
 pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
-    std::fs::create_dir_all(out).map_err(|e| Error::output(out.display(), e))?;
+    let top = super::out_dir::OutDir::open(out)?;
     let mut md = String::new();
     md += "# Reproducing Zhang et al. 2018, \"Dynamic modeling of 3-RPS parallel robot considering joint friction\"\n\n";
     md += "The paper reports that friction changes the drive forces of legs 1, 2, 3 by **18.1 %, 12.6 %, 16.5 %** \
@@ -259,6 +440,7 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
            with μ_c = 0.12, f_v = 0.02 and the load [100 N, 100 N, 80, 80, 80 N·m]. \
            This report shows why those numbers cannot be computed from the paper's data, then what the \
            same model gives on documented regular variants of the robot.\n\n";
+    let intro_len = md.len();
     md += "## 1. The paper's case is singular at every instant\n\n";
     progress("singularity evidence (paper's case)");
     let mut evidence = Vec::new();
@@ -298,7 +480,7 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
     md += "```\n\nNo drive forces are printed for the paper's case: any number would come from a singular solve.\n\n";
     let paper = preset("zhang2018").expect("preset");
     let pose_svg = singular_pose_svg(&paper)?;
-    write_file(&out.join("singular_pose.svg"), &pose_svg)?;
+    top.write("singular_pose.svg", pose_svg.as_bytes())?;
     md +=
         "![The paper's pose at t = 0 in the xz projection: the three leg lines meet in one point \
            (type-II singular); the regular variant's do not](singular_pose.svg)\n\n";
@@ -330,13 +512,16 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
             let dir = format!("{name}-{}", coupling.as_str());
             progress(&format!("simulating {dir}"));
             let recs = simulate::run(&robot, &|| {})?;
-            let summary = super::outputs::write_run(&out.join(&dir), &robot, &recs)?;
+            let run_dir = super::out_dir::OutDir::open(&out.join(&dir))?;
+            let summary = super::outputs::write_run(&run_dir, &robot, &recs)?;
             let _ = write!(
                 md,
                 "### {name}, friction coupling `{}`\n\n{}\n{} samples, {} failed; energy audit worst {:.1e} of the largest \
                  power term; Newton–Euler vs Lagrange worst {:.1e}; friction fixed point {:.1} iterations \
                  on average, loop gain ≤ {:.3}; viscous share of the dissipation {:.1e}.\n\n\
-                 ![drive forces]({dir}/drive_forces.svg)\n\n",
+                 ![drive forces]({dir}/drive_forces.svg)\n\n\
+                 The run's files: [interactive report]({dir}/report.html) (3D view, plots, diagnostics), \
+                 [timeseries.csv]({dir}/timeseries.csv), [summary.json]({dir}/summary.json).\n\n",
                 coupling.as_str(),
                 metrics_table(&summary),
                 summary.samples,
@@ -356,8 +541,9 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
         }
     }
     let chart = paper_chart_svg(&runs)?;
-    write_file(&out.join("paper_vs_ours.svg"), &chart)?;
+    top.write("paper_vs_ours.svg", chart.as_bytes())?;
     md += "![The paper's relative drive-force differences beside ours](paper_vs_ours.svg)\n\n";
+    md += &why_leg3_text(&runs);
     md += "## 4. Near a constraint singularity friction can jam\n\n";
     progress("simulating zhang2018-near-singular");
     let near = preset("zhang2018-near-singular").expect("preset");
@@ -375,8 +561,12 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
         let _ = writeln!(md, "- {}", f.message);
     }
     md += "\n";
-    let path = out.join("report.md");
-    std::fs::write(&path, &md).map_err(|e| Error::output(path.display(), e))?;
+    md += &conclusion_text(&evidence, &runs, &s);
+    md.insert_str(intro_len, &(in_short_text(&evidence, &runs) + TERMS));
+    top.write("report.md", md.as_bytes())?;
+    let page =
+        super::html::markdown_page::markdown_page("Reproducing Zhang et al. 2018 — rps3", &md, out);
+    top.write("report.html", page.as_bytes())?;
     Ok(Reproduction {
         evidence,
         runs,
