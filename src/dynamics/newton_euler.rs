@@ -35,6 +35,10 @@ pub const N_UNKNOWNS: usize = 42;
 /// (non-dimensionalised system).
 pub const RANK_TOL: f64 = 1e-9;
 
+/// Iteration cap of the reaction system's SVD (nalgebra's implicit QR steps; a finite 42 × 42
+/// system needs a few hundred).
+pub const SVD_MAX_ITER: usize = 100_000;
+
 /// Reactions in one leg (fixed-frame components, action of the lower body on the upper one).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LegReactions {
@@ -318,7 +322,27 @@ impl DenseSystem {
         let scaled = DMatrix::from_fn(N_UNKNOWNS, N_UNKNOWNS, |i, j| {
             a[(i, j)] * row_scale[i] * col_scale[j]
         });
-        let svd = scaled.svd(true, true);
+        // Finiteness first and a bounded iteration count: nalgebra's SVD does not return on a
+        // matrix holding inf/NaN. A non-finite or non-converging system has no usable rank:
+        // it is reported as rank 0 (singular values NaN), never solved.
+        let usable = scaled.iter().all(|v| v.is_finite());
+        let svd = usable
+            .then(|| {
+                scaled
+                    .clone()
+                    .try_svd(true, true, f64::EPSILON, SVD_MAX_ITER)
+            })
+            .flatten();
+        let Some(svd) = svd else {
+            let zero = DMatrix::zeros(N_UNKNOWNS, N_UNKNOWNS);
+            return DenseSystem {
+                svd: zero.svd(true, true),
+                row_scale,
+                col_scale,
+                rank: 0,
+                singular_values: vec![f64::NAN; N_UNKNOWNS],
+            };
+        };
         let mut sv: Vec<f64> = svd.singular_values.iter().cloned().collect();
         sv.sort_by(|a, b| b.partial_cmp(a).unwrap_or(std::cmp::Ordering::Equal));
         let smax = sv[0];

@@ -312,7 +312,14 @@ impl LinearResponse {
                     ds *= 0.5;
                     if ds < CONTINUATION_MIN_STEP {
                         let jac = id - self.map_jacobian(&n, s);
-                        let svd = jac.svd(false, true);
+                        let Some(svd) = jac
+                            .iter()
+                            .all(|v| v.is_finite())
+                            .then(|| jac.try_svd(false, true, f64::EPSILON, 10_000))
+                            .flatten()
+                        else {
+                            return Err(self.not_found(&n, s, iters));
+                        };
                         let (imin, smin) = svd
                             .singular_values
                             .iter()
@@ -376,11 +383,20 @@ impl LinearResponse {
 }
 
 /// Spectral radius of a 9 × 9 real matrix (largest |eigenvalue|, complex ones included).
+/// ∞ for a matrix with a non-finite entry or when the (bounded) Schur iteration does not
+/// converge: nalgebra's unbounded eigenvalue iteration would not return on inf/NaN.
 pub fn spectral_radius(m: &SMatrix<f64, 9, 9>) -> f64 {
-    m.complex_eigenvalues()
-        .iter()
-        .map(|c| c.norm())
-        .fold(0.0, f64::max)
+    if !m.iter().all(|v| v.is_finite()) {
+        return f64::INFINITY;
+    }
+    match nalgebra::linalg::Schur::try_new(*m, f64::EPSILON, 10_000) {
+        Some(schur) => schur
+            .complex_eigenvalues()
+            .iter()
+            .map(|c| c.norm())
+            .fold(0.0, f64::max),
+        None => f64::INFINITY,
+    }
 }
 
 #[cfg(test)]

@@ -70,6 +70,7 @@ impl RawGeometry {
             zero_lengths,
             stroke,
         };
+        super::bounds::geometry(ctx, &g)?;
         check_geometry(ctx, &g)?;
         Ok(g)
     }

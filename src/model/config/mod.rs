@@ -28,6 +28,7 @@
 //! and column. Nothing here panics on any input.
 
 mod bodies;
+mod bounds;
 mod friction;
 mod geometry;
 mod load;
@@ -93,7 +94,7 @@ impl RawConfig {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "unnamed".into()),
         };
-        Ok(Robot {
+        let robot = Robot {
             name,
             gravity: self
                 .gravity
@@ -114,7 +115,9 @@ impl RawConfig {
                 Some(t) => Some(t.build(ctx)?),
                 None => None,
             },
-        })
+        };
+        bounds::check(&robot, ctx)?;
+        Ok(robot)
     }
 }
 
@@ -297,6 +300,11 @@ fn line_col(text: &str, pos: usize) -> (usize, usize) {
 /// Inertia tensor validity (symmetric, positive definite, triangle inequality); the reason if not.
 pub fn check_inertia(m: &Matrix3<f64>) -> std::result::Result<(), String> {
     let scale = m.amax();
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(format!(
+            "not a usable inertia tensor: largest entry {scale:e} kg·m² (must be finite and > 0)"
+        ));
+    }
     for (i, j) in [(0, 1), (0, 2), (1, 2)] {
         if (m[(i, j)] - m[(j, i)]).abs() > INERTIA_TOL * scale {
             return Err(format!(
@@ -306,12 +314,16 @@ pub fn check_inertia(m: &Matrix3<f64>) -> std::result::Result<(), String> {
             ));
         }
     }
-    let sym = (m + m.transpose()) * 0.5;
-    let mut e: Vec<f64> = SymmetricEigen::new(sym)
-        .eigenvalues
-        .iter()
-        .copied()
-        .collect();
+    // Eigenvalues of the tensor scaled to a largest entry of 1 (no overflow for any finite
+    // input), with a bounded iteration count.
+    let sym = (m / scale + (m / scale).transpose()) * 0.5;
+    let Some(eig) = SymmetricEigen::try_new(sym, f64::EPSILON, 1000) else {
+        return Err(
+            "the principal moments could not be computed (eigenvalue iteration did not converge)"
+                .into(),
+        );
+    };
+    let mut e: Vec<f64> = eig.eigenvalues.iter().map(|v| v * scale).collect();
     e.sort_by(f64::total_cmp);
     if e[0] <= 0.0 || e[0].is_nan() {
         return Err(format!(
