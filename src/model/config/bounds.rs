@@ -118,7 +118,7 @@ pub(super) fn check(r: &Robot, ctx: &Ctx) -> Result<()> {
         ("base.mass", r.base.mass),
         ("rod.mass", r.rod.mass),
     ] {
-        if !(m >= MIN_MASS && m <= MAX_MASS) {
+        if !(MIN_MASS..=MAX_MASS).contains(&m) {
             return Err(ctx.err(
                 key,
                 format!("{m:e} kg is physically implausible: a mass must be in [{MIN_MASS:e}, {MAX_MASS:e}] kg"),
