@@ -14,6 +14,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
+use rps3::dynamics::lagrange_general::drive_forces_general;
 use rps3::dynamics::solve::solve_sample_general;
 use rps3::kinematics::parasitic::{constraints, solve, ParasiticError};
 use rps3::kinematics::{
@@ -337,6 +338,52 @@ proptest! {
             for j in 0..9 {
                 prop_assert!((n1[j] - n2[j]).abs() <= 1e-9 * n2.iter().fold(1.0f64, |m, v| m.max(v.abs())));
             }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Newton–Euler (dense 42 × 42 with revolute moments ⟂ a_n) = Lagrange (hyper-dual AD in
+    /// the task coordinates, parasitic coordinates eliminated in the dual type) to 1e-9
+    /// relative on random general robots with full inertia tensors and off-centre COMs, for
+    /// each choice of task coordinates; ideal and with the coupled friction loads.
+    #[test]
+    fn newton_euler_equals_lagrange_on_general_robots(
+        base in prop::array::uniform3((0.25f64..0.4, -0.2f64..0.2)),
+        plat in prop::array::uniform3((0.1f64..0.18, -0.2f64..0.2, -0.03f64..0.03)),
+        p0 in (-0.02f64..0.02, -0.02f64..0.02, 0.4f64..0.55, -0.15f64..0.15, -0.15f64..0.15, -0.15f64..0.15),
+        dirs in prop::array::uniform3((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0)),
+        inertia in prop::array::uniform6(-0.3f64..0.3),
+        which in 0usize..4,
+        t0 in 0.0f64..3.0,
+    ) {
+        let built = general_robot(base, plat, p0, dirs, which, t0);
+        prop_assume!(built.is_some());
+        let (mut robot, task, x0, amp, guess) = built.unwrap();
+        let a = Matrix3::new(inertia[0], inertia[1], inertia[2], 0.0, inertia[3], inertia[4], 0.0, 0.0, inertia[5]);
+        robot.platform.inertia = Matrix3::from_diagonal(&Vector3::new(0.03, 0.02, 0.04)) + 0.01 * a.transpose() * a;
+        robot.base.inertia = Matrix3::from_diagonal(&Vector3::new(0.05, 0.05, 0.01)) + 0.01 * a * a.transpose();
+        robot.rod.inertia = Matrix3::new(0.02, 0.001, -0.002, 0.001, 0.018, 0.0005, -0.002, 0.0005, 0.005);
+        robot.platform.com = Vector3::new(0.01, -0.015, 0.02);
+        robot.load.force = Vector3::new(20.0, -10.0, 30.0);
+        robot.load.moment = Vector3::new(2.0, 3.0, -1.0);
+        let st = motion(x0, amp, t0);
+        let solved = solve_sample_general(&robot, task, &st, guess);
+        prop_assume!(solved.is_ok());
+        let (sol, _) = solved.unwrap();
+        let tau_ne = sol.ideal.drive();
+        let tl = drive_forces_general(&robot, task, &st, guess, &rps3::friction::FrictionLoads::zero());
+        prop_assume!(tl.is_ok());
+        let tl = tl.unwrap();
+        let rel = (tl - tau_ne).amax() / tau_ne.amax();
+        prop_assert!(rel <= 1e-9, "ideal: NE {tau_ne} Lagrange {tl} rel {rel:e} ({})", task.names());
+        if let Ok(f) = &sol.friction {
+            let tau_f = f.reactions.drive();
+            let tlf = drive_forces_general(&robot, task, &st, guess, &f.loads).unwrap();
+            let rel = (tlf - tau_f).amax() / tau_f.amax();
+            prop_assert!(rel <= 1e-9, "friction: NE {tau_f} Lagrange {tlf} rel {rel:e}");
         }
     }
 }

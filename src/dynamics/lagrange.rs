@@ -34,23 +34,23 @@ pub trait Scalar: DualNum<Primitive = f64> + Copy {}
 impl<T: DualNum<Primitive = f64> + Copy> Scalar for T {}
 
 /// f64 vector → generic vector.
-fn lift<D: Scalar>(v: &Vector3<f64>) -> Vector3<D> {
+pub(crate) fn lift<D: Scalar>(v: &Vector3<f64>) -> Vector3<D> {
     Vector3::new(D::from(v.x), D::from(v.y), D::from(v.z))
 }
 
 /// Generic vector times an f64 scalar.
-fn scale<D: Scalar>(v: &Vector3<D>, a: f64) -> Vector3<D> {
+pub(crate) fn scale<D: Scalar>(v: &Vector3<D>, a: f64) -> Vector3<D> {
     Vector3::new(v.x * a, v.y * a, v.z * a)
 }
 
 /// Generic vector times a generic scalar.
-fn scale_d<D: Scalar>(v: &Vector3<D>, a: D) -> Vector3<D> {
+pub(crate) fn scale_d<D: Scalar>(v: &Vector3<D>, a: D) -> Vector3<D> {
     Vector3::new(v.x * a, v.y * a, v.z * a)
 }
 
 /// ½ wᵀ I w for a body-frame angular velocity w (rad/s) and body-frame inertia I (kg·m²), J.
 /// Only the symmetric part of I contributes: ½ (Σ_i I_ii w_i² + Σ_{i<j} (I_ij + I_ji) w_i w_j).
-fn rot_energy<D: Scalar>(inertia: &Matrix3<f64>, w: &Vector3<D>) -> D {
+pub(crate) fn rot_energy<D: Scalar>(inertia: &Matrix3<f64>, w: &Vector3<D>) -> D {
     let i = inertia;
     let (a, b, c) = (w[0], w[1], w[2]);
     (a * a * i[(0, 0)]
@@ -63,17 +63,17 @@ fn rot_energy<D: Scalar>(inertia: &Matrix3<f64>, w: &Vector3<D>) -> D {
 }
 
 /// Generic matrix times f64 vector: (A, v) => A v.
-fn mul_f<D: Scalar>(a: &Matrix3<D>, v: &Vector3<f64>) -> Vector3<D> {
+pub(crate) fn mul_f<D: Scalar>(a: &Matrix3<D>, v: &Vector3<f64>) -> Vector3<D> {
     Vector3::from_fn(|i, _| a[(i, 0)] * v[0] + a[(i, 1)] * v[1] + a[(i, 2)] * v[2])
 }
 
 /// Generic vector dotted with an f64 vector: (a, b) => a·b.
-fn dot_f<D: Scalar>(a: &Vector3<D>, b: &Vector3<f64>) -> D {
+pub(crate) fn dot_f<D: Scalar>(a: &Vector3<D>, b: &Vector3<f64>) -> D {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// Generic vector minus an f64 vector: (a, b) => a − b.
-fn sub_f<D: Scalar>(a: &Vector3<D>, b: &Vector3<f64>) -> Vector3<D> {
+pub(crate) fn sub_f<D: Scalar>(a: &Vector3<D>, b: &Vector3<f64>) -> Vector3<D> {
     Vector3::new(a[0] - b[0], a[1] - b[1], a[2] - b[2])
 }
 
@@ -150,7 +150,7 @@ pub fn potential_energy_generic<D: Scalar>(robot: &Robot, pos: &Vector3<D>) -> D
 }
 
 /// Split of the 6-vector z = [X; Ẋ] into generic X and Ẋ.
-fn split<D: Scalar>(z: &SVector<D, 6>) -> (Vector3<D>, Vector3<D>) {
+pub(crate) fn split<D: Scalar>(z: &SVector<D, 6>) -> (Vector3<D>, Vector3<D>) {
     (
         Vector3::new(z[0], z[1], z[2]),
         Vector3::new(z[3], z[4], z[5]),
@@ -158,7 +158,7 @@ fn split<D: Scalar>(z: &SVector<D, 6>) -> (Vector3<D>, Vector3<D>) {
 }
 
 /// z = [X; Ẋ] as an f64 6-vector.
-fn stack(pos: &Vector3<f64>, vel: &Vector3<f64>) -> SVector<f64, 6> {
+pub(crate) fn stack(pos: &Vector3<f64>, vel: &Vector3<f64>) -> SVector<f64, 6> {
     SVector::<f64, 6>::from([pos[0], pos[1], pos[2], vel[0], vel[1], vel[2]])
 }
 
@@ -249,7 +249,7 @@ pub fn load_generalized_force(robot: &Robot) -> Vector3<f64> {
 }
 
 /// ∂ω_leg,n/∂Ẋ = [u_n]× J_S,n / ρ_n (rad/s per unit Ẋ), from ω_leg = u × ḋ/ρ, ḋ = J_S Ẋ.
-fn leg_omega_jacobian(kin: &Kinematics, n: usize) -> Matrix3<f64> {
+pub(crate) fn leg_omega_jacobian(kin: &Kinematics, n: usize) -> Matrix3<f64> {
     let leg = &kin.legs[n];
     leg.u.cross_matrix() * leg.js / leg.rho
 }

@@ -3,5 +3,6 @@
 
 pub mod energy;
 pub mod lagrange;
+pub mod lagrange_general;
 pub mod newton_euler;
 pub mod solve;
