@@ -67,6 +67,34 @@ pub struct Kinematics {
     pub axes: [Vector3<f64>; 3],
 }
 
+impl Kinematics {
+    /// The platform's full state in the fixed frame (docs/model.md §10): (pose with the ZYX
+    /// angles of the platform rotation, v_O2, ω, a_O2, α), m, rad, m/s, rad/s, m/s², rad/s²,
+    /// with v_O2 = v_C − ω × (C − O2), a_O2 = a_C − α × (C − O2) − ω × (ω × (C − O2)).
+    pub fn platform_state(
+        &self,
+    ) -> (
+        FullPose,
+        Vector3<f64>,
+        Vector3<f64>,
+        Vector3<f64>,
+        Vector3<f64>,
+    ) {
+        let p = &self.platform;
+        let rc = p.pos - self.o2;
+        let w_rc = p.omega.cross(&rc);
+        let v = p.vel - w_rc;
+        let a = p.acc - p.alpha.cross(&rc) - p.omega.cross(&w_rc);
+        (
+            FullPose::from_rotation(self.o2, &p.rot),
+            v,
+            p.omega,
+            a,
+            p.alpha,
+        )
+    }
+}
+
 /// X => ρ_n (m) for the three legs, paper eq. (7) before subtracting L_n.
 pub fn leg_lengths(robot: &Robot, pose: Pose) -> [f64; 3] {
     let g = &robot.geometry;

@@ -226,6 +226,25 @@ impl FullPose {
         FRAC_PI_2 - self.pitch
     }
 
+    /// `(O2, R) => pose` with the ZYX angles of R: pitch = −asin R₃₁ ∈ [−π/2, π/2],
+    /// roll = atan2(R₃₂, R₃₃), yaw = atan2(R₂₁, R₁₁) (the branch with cos pitch ≥ 0; at
+    /// pitch = ±π/2 roll and yaw are not separable and yaw is returned as 0).
+    pub fn from_rotation(position: Vector3<f64>, r: &Matrix3<f64>) -> Self {
+        let pitch = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
+        let (roll, yaw) = if r[(2, 1)].hypot(r[(2, 2)]) < 1e-12 {
+            // Gimbal lock: R = R_z(yaw) R_y(±π/2) R_x(roll) depends on roll ∓ yaw only.
+            ((r[(0, 1)] * pitch.signum()).atan2(r[(1, 1)]), 0.0)
+        } else {
+            (r[(2, 1)].atan2(r[(2, 2)]), r[(1, 0)].atan2(r[(0, 0)]))
+        };
+        FullPose {
+            position,
+            roll,
+            pitch,
+            yaw,
+        }
+    }
+
     /// The value of one coordinate (θ = π/2 − pitch).
     pub fn get(&self, c: Coordinate) -> f64 {
         let (k, s, o) = c.map();
@@ -315,6 +334,24 @@ mod tests {
             let afd = (wt(t + h) - wt(t - h)) / (2.0 * h);
             assert!((afd - al).norm() < 1e-8, "{afd} {al}");
         }
+    }
+
+    #[test]
+    fn zyx_angles_round_trip() {
+        for (r, p, y) in [
+            (0.3, -0.4, 1.1),
+            (-2.5, 1.2, -3.0),
+            (0.0, 0.25, 0.0),
+            (3.0, -1.5, 0.2),
+        ] {
+            let pose = FullPose::from_rotation(Vector3::new(1.0, 2.0, 3.0), &rotation(r, p, y));
+            assert!((pose.roll - r).abs() < 1e-12 && (pose.pitch - p).abs() < 1e-12);
+            assert!((pose.yaw - y).abs() < 1e-12, "{pose:?}");
+        }
+        // Gimbal lock: the rotation is reproduced although the angles are not unique.
+        let r = rotation(0.4, FRAC_PI_2, 0.0);
+        let pose = FullPose::from_rotation(Vector3::zeros(), &r);
+        assert!((pose.rotation() - r).amax() < 1e-12, "{pose:?}");
     }
 
     #[test]

@@ -57,8 +57,20 @@ pub fn header() -> Vec<String> {
     ] {
         h.push(c.into());
     }
+    // The platform's full state in the fixed frame (docs/interface.md "Output columns added";
+    // x, z, theta are the required columns above).
+    for c in FULL_STATE_COLUMNS {
+        h.push(c.into());
+    }
     h
 }
+
+/// The full-state columns beyond the required x, z, theta: O2's y, the ZYX angles, the
+/// velocity and acceleration of O2 and the platform's angular velocity and acceleration.
+pub const FULL_STATE_COLUMNS: [&str; 16] = [
+    "y", "roll", "pitch", "yaw", "vx", "vy", "vz", "wx", "wy", "wz", "ax", "ay", "az", "alpha_x",
+    "alpha_y", "alpha_z",
+];
 
 fn num(v: f64) -> String {
     format!("{v}")
@@ -131,6 +143,21 @@ pub fn row(r: &Record) -> Vec<String> {
         }
         None => blank(&mut out, 3),
     }
+    match &r.solution {
+        Some(s) => {
+            let (pose, v, w, a, al) = s.kin.platform_state();
+            out.extend(
+                [pose.position.y, pose.roll, pose.pitch, pose.yaw]
+                    .iter()
+                    .chain(v.iter())
+                    .chain(w.iter())
+                    .chain(a.iter())
+                    .chain(al.iter())
+                    .map(|v| num(*v)),
+            );
+        }
+        None => blank(&mut out, FULL_STATE_COLUMNS.len()),
+    }
     out
 }
 
@@ -201,5 +228,47 @@ mod tests {
             assert_eq!(row(r)[col], "one-pass");
         }
         assert_eq!(s.friction_methods.get("one-pass"), Some(&3));
+    }
+
+    #[test]
+    fn full_state_columns_of_the_paper_family() {
+        // y = O2_y of the planar legs, roll = yaw = 0, pitch = π/2 − θ; v_O2 = (ẋ, 0, ż),
+        // ω = (0, −θ̇, 0), a_O2 = (ẍ, 0, z̈), α = (0, −θ̈, 0), and all of them numbers.
+        let mut robot = preset("zhang2018-regular").unwrap();
+        robot.trajectory.as_mut().unwrap().samples = 7;
+        let recs = crate::simulate::run(&robot, &|| {}).unwrap();
+        let h = header();
+        let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+        assert_eq!(h.iter().filter(|c| *c == "y").count(), 1);
+        for r in &recs {
+            let row = row(r);
+            let get = |name: &str| -> f64 { row[col(name)].parse().unwrap() };
+            let (p, v, a) = (r.state.pos, r.state.vel, r.state.acc);
+            let want = [
+                ("y", robot.geometry.platform_y()),
+                ("roll", 0.0),
+                ("pitch", std::f64::consts::FRAC_PI_2 - p[2]),
+                ("yaw", 0.0),
+                ("vx", v[0]),
+                ("vy", 0.0),
+                ("vz", v[1]),
+                ("wx", 0.0),
+                ("wy", -v[2]),
+                ("wz", 0.0),
+                ("ax", a[0]),
+                ("ay", 0.0),
+                ("az", a[1]),
+                ("alpha_x", 0.0),
+                ("alpha_y", -a[2]),
+                ("alpha_z", 0.0),
+            ];
+            for (name, w) in want {
+                assert!(
+                    (get(name) - w).abs() < 1e-12,
+                    "{name}: {} vs {w}",
+                    get(name)
+                );
+            }
+        }
     }
 }
