@@ -96,3 +96,43 @@ fn config_without_trajectory_needs_a_pose() {
     let (code, _, err) = rps3(&["check", "--config", p, "--pose", "0,0.5,65"]);
     assert_eq!(code, 0, "{err}");
 }
+
+#[test]
+fn named_pose_is_the_same_pose() {
+    let positional = rps3(&[
+        "check",
+        "--config",
+        "zhang2018-regular",
+        "--pose",
+        "0.001,0.51,65",
+    ]);
+    for named in [
+        "x=0.001,z=0.51,theta=65deg",
+        "theta=65 deg, z=0.51, x=1e-3",
+        "x=0.001,z=0.51,pitch=25deg",
+        &format!("x=0.001,z=0.51,theta={}", 65f64.to_radians()),
+    ] {
+        let (code, out, err) = rps3(&["check", "--config", "zhang2018-regular", "--pose", named]);
+        assert_eq!(code, positional.0, "{named}: {err}");
+        // The report without the line that repeats the --pose text is the same.
+        let body = |s: &str| {
+            s.lines()
+                .filter(|l| !l.starts_with("check at --pose"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        };
+        assert_eq!(body(&out), body(&positional.1), "{named}");
+    }
+    for bad in [
+        "x=0,z=0.5",
+        "x=0,z=0.5,theta=65deg,pitch=0.1",
+        "x=0,z=0.5,roll=0.1",
+        "x=0deg,z=0.5,theta=1",
+        "x=0,z=0.5,theta=abc",
+        "w=0,z=0.5,theta=1",
+    ] {
+        let (code, _, err) = rps3(&["check", "--config", "zhang2018", "--pose", bad]);
+        assert_eq!(code, 2, "{bad}: {err}");
+        assert!(err.contains("--pose"), "{bad}: {err}");
+    }
+}

@@ -42,7 +42,7 @@ pub fn run(args: &CheckArgs) -> Result<i32> {
                 Error::config(
                     args.config.clone(),
                     "trajectory",
-                    "no [trajectory] to check; give one or use --pose x,z,theta_deg",
+                    "no [trajectory] to check; give one or use --pose x,z,theta_deg (or --pose x=..,z=..,theta=..deg)",
                 )
             })?;
             let samples = rps3::trajectory::samples(spec);

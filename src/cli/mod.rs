@@ -12,6 +12,7 @@ pub mod reproduce;
 pub mod simulate;
 
 use clap::{Args, Parser, Subcommand};
+use rps3::kinematics::Coordinate;
 use rps3::{Error, Pose, Result};
 use std::io::Write;
 use std::path::PathBuf;
@@ -64,9 +65,13 @@ pub struct CheckArgs {
     /// Config file, or a built-in robot name (see `rps3 presets`).
     #[arg(long, value_name = "FILE")]
     pub config: String,
-    /// A single pose "x,z,theta_deg": x and z in m, θ in degrees (validated by [`parse_pose`];
-    /// a bad value is a usage error, exit 2). Without it, every trajectory sample is checked.
-    #[arg(long, value_name = "X,Z,THETA_DEG", value_parser = pose_value, allow_hyphen_values = true)]
+    /// A single pose, at rest: either "x,z,theta_deg" (x and z in m, θ in degrees) or the task
+    /// coordinates by name, "name=value,..." with names x, y, z, roll, pitch, yaw, theta, lengths
+    /// in m and angles in rad unless suffixed "deg" (e.g. "x=0,z=0.51,theta=65deg" or
+    /// "x=0,z=0.51,pitch=25deg"; for the paper's family the task coordinates are x, z and θ, or
+    /// pitch = π/2 − θ). A bad value is a usage error, exit 2. Without it, every trajectory
+    /// sample is checked.
+    #[arg(long, value_name = "POSE", value_parser = pose_value, allow_hyphen_values = true)]
     pub pose: Option<String>,
 }
 
@@ -173,6 +178,9 @@ fn validate(args: &ValidateArgs) -> Result<i32> {
 pub fn parse_pose(s: &str) -> Result<Pose> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let bad = |reason: String| Error::config("command line", "--pose", reason);
+    if s.contains('=') {
+        return parse_named_pose(&parts).map_err(bad);
+    }
     if parts.len() != 3 {
         return Err(bad(format!(
             "expected three comma-separated numbers x,z,theta_deg (m, m, degrees), found {} in {s:?}",
@@ -187,6 +195,63 @@ pub fn parse_pose(s: &str) -> Result<Pose> {
         };
     }
     Ok(Pose::new(v[0], v[1], v[2].to_radians()))
+}
+
+/// The named form of `--pose` ("x=0,z=0.51,theta=65deg"): each part `name=value` with a
+/// name of [`Coordinate`], lengths in m, angles in rad or with the suffix `deg`; each name at
+/// most once; exactly the paper's task coordinates x, z and θ (or pitch = π/2 − θ).
+/// parts => Pose, or the reason.
+fn parse_named_pose(parts: &[&str]) -> std::result::Result<Pose, String> {
+    let mut vals: Vec<(Coordinate, f64)> = Vec::new();
+    for p in parts {
+        let Some((name, value)) = p.split_once('=') else {
+            return Err(format!("{p:?}: expected name=value"));
+        };
+        let name = name.trim();
+        let c = Coordinate::from_name(name).ok_or_else(|| {
+            format!("unknown coordinate {name:?} (expected x, y, z, roll, pitch, yaw or theta)")
+        })?;
+        let value = value.trim();
+        let (num, deg) = match value.strip_suffix("deg") {
+            Some(n) if c.is_angle() => (n.trim(), true),
+            Some(_) => return Err(format!("{name}: a length (m) takes no \"deg\" suffix")),
+            None => (value, false),
+        };
+        let v = match num.parse::<f64>() {
+            Ok(x) if x.is_finite() => {
+                if deg {
+                    x.to_radians()
+                } else {
+                    x
+                }
+            }
+            _ => return Err(format!("{name}: not a finite number: {value:?}")),
+        };
+        if vals.iter().any(|(k, _)| k.map().0 == c.map().0) {
+            return Err(format!(
+                "{name} given twice (theta and pitch are the same coordinate)"
+            ));
+        }
+        vals.push((c, v));
+    }
+    let get = |k: usize| vals.iter().find(|(c, _)| c.map().0 == k).copied();
+    match (get(0), get(2), get(4)) {
+        (Some((_, x)), Some((_, z)), Some((c, a))) if vals.len() == 3 => {
+            let theta = if c == Coordinate::Theta {
+                a
+            } else {
+                std::f64::consts::FRAC_PI_2 - a
+            };
+            Ok(Pose::new(x, z, theta))
+        }
+        _ => Err(format!(
+            "the task coordinates of this robot family are x, z and theta (or pitch); found {}",
+            vals.iter()
+                .map(|(c, _)| c.name())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
+    }
 }
 
 /// clap value parser for `--pose`: keeps the text, rejects what [`parse_pose`] rejects.
