@@ -10,7 +10,10 @@
 //!   y_c = (h/2)(1 − cos β) sin 2α (ZYZ angles) to 1e-12; leg-plane residual ≤ 1e-12 m.
 //! - Random general robots (random axes, non-equilateral triangles, off-centre COM): residual
 //!   ≤ 1e-12 m, J_q against finite differences of the IK, parasitic rates and accelerations,
-//!   leg rates and every body's motion against finite differences along a smooth motion.
+//!   leg rates and every body's motion against finite differences along a smooth motion;
+//!   with full inertia tensors, a load and per-class friction: energy audit ≤ 1e-9 and
+//!   Newton–Euler = Lagrange ≤ 1e-9 relative (ideal and with coupled friction).
+//! - Tangent layout: each leg's constraint wrench is a force along a_n through S_n, rank 3.
 
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
@@ -445,4 +448,51 @@ fn general_robot(
         guess = task.parasitic_indices().map(|k| s.full.pos[k]);
     }
     Some((robot, task, x0, amp, guess))
+}
+
+/// Tangent layout at regular poses of (z, roll, pitch): each leg's constraint wrench is one
+/// force along a_n through S_n, and the three have rank 3 (docs/model.md §10); the paper's
+/// parallel layout has rank 2 (docs/model.md §4b).
+#[test]
+fn tangent_layout_constraint_wrenches_have_rank_three() {
+    let robot = tangent_robot(0.3, 0.12);
+    let lc = robot.geometry.characteristic_length();
+    let mut checked = 0;
+    for (z, roll, pitch) in [(0.45, 0.0, 0.0), (0.4, 0.1, -0.05), (0.5, -0.2, 0.15)] {
+        let st = State {
+            pos: Vector3::new(z, roll, pitch),
+            vel: Vector3::zeros(),
+            acc: Vector3::zeros(),
+        };
+        let (kin, _) =
+            inverse_kinematics_general(&robot, TaskCoordinates::HEAVE_ROLL_PITCH, &st, [0.0; 3])
+                .unwrap();
+        let m = rps3::statics::mobility::mobility_at(&robot, &kin).unwrap();
+        assert_eq!(m.constraint_rank, 3, "{:?}", m.constraint_singular_values);
+        for n in 0..3 {
+            let w = &m.legs[n].constraint_wrenches;
+            assert_eq!(w.len(), 1, "leg {n}");
+            let a = robot.geometry.revolute_axes[n];
+            let want = rps3::statics::screw::Wrench::force(a, kin.legs[n].s, kin.o2);
+            // Parallel as non-dimensional six-vectors (f; m/L_c).
+            let v = |w: &rps3::statics::screw::Wrench| {
+                nalgebra::SVector::<f64, 6>::from_iterator(
+                    w.f.iter().copied().chain(w.m.iter().map(|x| x / lc)),
+                )
+            };
+            let (g, h) = (v(&w[0]).normalize(), v(&want).normalize());
+            assert!((g.dot(&h).abs() - 1.0).abs() < 1e-12, "leg {n}: {g} vs {h}");
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 3);
+    // The paper's layout: rank 2.
+    let paper = preset("zhang2018").unwrap();
+    let k = inverse_kinematics(&paper, &State::at_rest(rps3::Pose::new(0.0, 0.505, 1.2)));
+    assert_eq!(
+        rps3::statics::mobility::mobility_at(&paper, &k)
+            .unwrap()
+            .constraint_rank,
+        2
+    );
 }

@@ -27,11 +27,12 @@ pub const MEMBERSHIP_TOL: f64 = 1e-8;
 /// The screw system of one leg at a pose, referred to O2.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LegScrews {
-    /// Joint twists at unit rate, in the order R (about ŷ through R_n), P (along u_n),
+    /// Joint twists at unit rate, in the order R (about a_n through R_n), P (along u_n),
     /// S_x, S_y, S_z (about x̂, ŷ, ẑ through S_n), paper eq. (1).
     pub joint_twists: [Twist; 5],
     /// Constraint wrenches with the actuator free: the reciprocal null space of the five joint
-    /// twists (paper eq. 3: one force through S_n along ŷ), unit non-dimensional norm.
+    /// twists (paper eq. 3: one force through S_n along a_n, ŷ for the paper), unit
+    /// non-dimensional norm.
     pub constraint_wrenches: Vec<Wrench>,
     /// Constraint wrenches with the actuator locked: reciprocal of R and S only (two: the
     /// ŷ-force and the force along u_n, both through S_n), unit non-dimensional norm.
@@ -141,14 +142,15 @@ pub fn normalise_twist(t: &Twist, lc: f64) -> Twist {
     }
 }
 
-/// `(robot, kinematics) => [five joint twists; 3]` at O2 (paper eq. 1): R, P, S_x, S_y, S_z.
+/// `(robot, kinematics) => [five joint twists; 3]` at O2 (paper eq. 1): R (about the leg's
+/// revolute axis a_n through R_n; ŷ for the paper), P, S_x, S_y, S_z.
 pub fn joint_twists(robot: &Robot, kin: &Kinematics) -> [[Twist; 5]; 3] {
     let o = kin.o2;
     std::array::from_fn(|n| {
         let leg = &kin.legs[n];
         let rn = robot.geometry.base_joints[n];
         [
-            Twist::rotation(Vector3::y(), rn, o),
+            Twist::rotation(kin.axes[n], rn, o),
             Twist::translation(leg.u),
             Twist::rotation(Vector3::x(), leg.s, o),
             Twist::rotation(Vector3::y(), leg.s, o),
