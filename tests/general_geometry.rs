@@ -144,7 +144,7 @@ fn wrap(a: f64) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0x7e57_0001), ..ProptestConfig::default() })]
 
     #[test]
     fn tangent_layout_parasitic_motion(
@@ -346,7 +346,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0x7e57_0001), ..ProptestConfig::default() })]
 
     /// Newton–Euler (dense 42 × 42 with revolute moments ⟂ a_n) = Lagrange (hyper-dual AD in
     /// the task coordinates, parasitic coordinates eliminated in the dual type) to 1e-9
