@@ -267,6 +267,8 @@
           ctx.lineTo(x, u.bbox.top + u.bbox.height);
           ctx.stroke();
           ctx.restore();
+          // The read-outs follow the slider while the pointer is not over the plot.
+          if (!(u.cursor.left >= 0)) u.setLegend({ idx: state.frame });
         },
       ],
     },
@@ -300,7 +302,7 @@
             value: (u, v) => (v == null ? "—" : num(v) + unit),
           }))
         ),
-        axes: [{ label: "t (s)", size: 40 }, { label: p.unit || "", size: 60 }],
+        axes: [{ label: "t (s)", size: 40 }, { label: p.unit || "", size: 76 }],
       };
       const data = [T].concat(p.lines.map((l) => l.values));
       const u = new window.uPlot(opts, data, chart);
@@ -374,11 +376,7 @@
     sample.textContent = fail ? fail.message : S.ok[i] ? `sample ${i + 1} of ${N}` : `sample ${i + 1}: no solution`;
     updateScene(i);
     render();
-    for (const u of plots) {
-      u.redraw(false, false);
-      // The read-outs follow the slider (hovering a plot shows the hovered sample instead).
-      if (u.cursor.left < 0 || u.cursor.left == null) u.setLegend({ idx: i });
-    }
+    for (const u of plots) u.redraw(false, false);
   }
   const play = $("play");
   let playing = false, last = null;
