@@ -533,3 +533,30 @@ fn continuation_reports_the_end_of_a_mode() {
     assert!(msg.contains("between samples"), "{msg}");
     assert!(solve(&legs, rhos.last().unwrap()).unwrap().0.is_empty());
 }
+
+/// `track::follow_q` through a `Robot` (the paper's regular variant): the tracked mode is one
+/// of `fk_all`'s modes at every sample; a q outside the leg's reach names the sample.
+#[test]
+fn continuation_through_robot() {
+    let robot = preset("zhang2018-regular").unwrap();
+    let qs: Vec<Vector3<f64>> = (0..21)
+        .map(|k| {
+            let t = k as f64 / 20.0;
+            Vector3::new(0.01 * (2.0 * PI * t).sin(), -0.01 * t, 0.005 * t)
+        })
+        .collect();
+    let start = fk_all(&robot, &qs[0]).unwrap();
+    let top = start.last().unwrap();
+    let tr = track::follow_q(&robot, top, &qs).unwrap();
+    for (k, m) in tr.iter().enumerate() {
+        let all = fk_all(&robot, &qs[k]).unwrap();
+        assert!(
+            holds(&all, &m.pose.position, &m.rotation, 1e-9),
+            "sample {k}"
+        );
+    }
+    let mut bad = qs.clone();
+    bad[7] = Vector3::new(0.0, -5.0, 0.0);
+    let e = track::follow_q(&robot, top, &bad).unwrap_err().to_string();
+    assert!(e.contains("sample 7") && e.contains("leg 2"), "{e}");
+}

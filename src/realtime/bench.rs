@@ -296,6 +296,7 @@ mod tests {
             r.reactions_ns,
             r.dense_ns,
             r.lagrange_ns,
+            r.fk_ns,
             r.batch_samples_per_s,
         ] {
             assert!(v > 0.0 && v.is_finite());

@@ -27,8 +27,8 @@
 //! 3. With ψ = φ_2 − φ₀, t = tan(ψ/2) and φ₀ + π the sample where |f| is largest,
 //!    p(t) = (1 + t²)⁸ f = Σ_k d_k (1 + it)^{8+k} (1 − it)^{8−k} (d_k = c_k e^{ikφ₀}) is a real
 //!    polynomial of degree exactly 16 with leading coefficient f(φ₀ + π) ≠ 0: no root at
-//!    infinity. All 16 roots are the eigenvalues of its balanced companion matrix (real Schur
-//!    form, bounded iterations).
+//!    infinity. All 16 roots are the eigenvalues of its balanced companion matrix (Francis
+//!    double-shift QR on the Hessenberg companion, [`HQR_ITER`] iterations per root at most).
 //! 4. A root t is a candidate when the angle ψ = 2 atan t is real to [`NEAR_REAL`]
 //!    (|ln |(1 + it)/(1 − it)|| ≤ [`NEAR_REAL`]; double roots of singular poses split into complex
 //!    pairs of imaginary part ~√ε, far inside this). For each candidate φ_2, F_12 and F_23 are
@@ -54,7 +54,7 @@ use super::super::rpy::rpy_from_rotation;
 use super::super::{check_length, check_stroke};
 use crate::error::{Error, Result};
 use crate::model::Robot;
-use nalgebra::{Matrix3, SMatrix, Vector3};
+use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::PI;
 use std::sync::OnceLock;
 
@@ -64,7 +64,7 @@ pub const SAMPLES: usize = 20;
 /// A root is a candidate when its angle's imaginary part is at most this, rad.
 pub const NEAR_REAL: f64 = 1e-2;
 /// A combination (φ_1, φ_3) is polished when |F_13| ≤ this × the size of M_13's entries.
-pub const COMBINE_TOL: f64 = 1e-2;
+pub const COMBINE_TOL: f64 = 1e-4;
 /// Newton polish: at most this many iterations.
 pub const POLISH_ITER: usize = 40;
 /// A polished solution is kept when its residual is at most this, m.
@@ -73,8 +73,6 @@ pub const ACCEPT_TOL: f64 = 1e-10;
 pub const DEDUP_TOL: f64 = 1e-7;
 /// f counts as identically zero when max |f| ≤ this × its Hadamard bound.
 pub const DEGENERATE_TOL: f64 = 1e-11;
-/// Schur iteration cap (total) for the 16 × 16 companion matrix.
-pub const SCHUR_ITER: usize = 16 * 60;
 
 /// A 3-RPS as plain data, fixed frame (m): everything the forward kinematics needs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -532,10 +530,11 @@ impl Eliminator {
         }
     }
 
-    /// φ_h => (f(φ_h), Hadamard bound): the resultant of the module notes, step 1.
-    fn f(&self, phi: f64) -> (f64, f64) {
+    /// (cos φ_h, sin φ_h) => (f(φ_h), Hadamard bound): the resultant of the module notes,
+    /// step 1.
+    fn f(&self, (co, si): (f64, f64)) -> (f64, f64) {
         let p = p_matrix();
-        let u = u_of(phi);
+        let u = Vector3::new(co, si, 1.0);
         // F_(first,h) = (1, t1, t1²)·α / (1 + t1²), α = Pᵀ A u.
         let al = p.transpose() * (self.a * u);
         // F_(h,third) = β·(1, t3, t3²) / (1 + t3²), β = Pᵀ Bᵀ u.
@@ -570,6 +569,17 @@ impl Eliminator {
         }
         det6(s)
     }
+}
+
+/// (cos, sin) of 2πk/[`SAMPLES`], k = 0..SAMPLES.
+fn twiddles() -> &'static [(f64, f64); SAMPLES] {
+    static T: OnceLock<[(f64, f64); SAMPLES]> = OnceLock::new();
+    T.get_or_init(|| {
+        std::array::from_fn(|k| {
+            let a = 2.0 * PI * k as f64 / SAMPLES as f64;
+            (a.cos(), a.sin())
+        })
+    })
 }
 
 /// Real coefficients of (1 + it)^{8+k} (1 − it)^{8−k}, k = 0..8, as (re, im) of t^0..t^16.
@@ -607,7 +617,7 @@ fn basis() -> &'static [[(f64, f64); 17]; 9] {
 
 /// Parlett–Reinsch balancing of a square matrix in place (Numerical Recipes `balanc`): row i
 /// divided and column i multiplied by a power of 2, so the eigenvalues are unchanged exactly.
-fn balance<const N: usize>(a: &mut SMatrix<f64, N, N>) {
+fn balance<const N: usize>(a: &mut [[f64; N]; N]) {
     const RADIX: f64 = 2.0;
     for _ in 0..40 {
         let mut done = true;
@@ -615,8 +625,8 @@ fn balance<const N: usize>(a: &mut SMatrix<f64, N, N>) {
             let (mut c, mut r) = (0.0, 0.0);
             for j in 0..N {
                 if j != i {
-                    c += a[(j, i)].abs();
-                    r += a[(i, j)].abs();
+                    c += a[j][i].abs();
+                    r += a[i][j].abs();
                 }
             }
             if c == 0.0 || r == 0.0 || !(c + r).is_finite() {
@@ -637,8 +647,8 @@ fn balance<const N: usize>(a: &mut SMatrix<f64, N, N>) {
             if (c + r) / f < 0.95 * s {
                 done = false;
                 for j in 0..N {
-                    a[(i, j)] /= f;
-                    a[(j, i)] *= f;
+                    a[i][j] /= f;
+                    a[j][i] *= f;
                 }
             }
         }
@@ -646,6 +656,176 @@ fn balance<const N: usize>(a: &mut SMatrix<f64, N, N>) {
             break;
         }
     }
+}
+
+/// Iterations allowed per eigenvalue in [`hqr`] (an exceptional shift every 10; multiple
+/// roots, as on the paper's constraint-singular robot, converge only linearly).
+pub const HQR_ITER: usize = 200;
+
+/// Eigenvalues of an upper Hessenberg matrix (destroyed) by the Francis double-shift QR
+/// algorithm without the Schur vectors (Numerical Recipes `hqr`, after EISPACK): a =>
+/// (re, im) of the N eigenvalues, or None when an eigenvalue needs more than [`HQR_ITER`]
+/// iterations or a value is not finite.
+fn hqr<const N: usize>(a: &mut [[f64; N]; N]) -> Option<[(f64, f64); N]> {
+    let mut out = [(0.0, 0.0); N];
+    let mut anorm = 0.0;
+    for i in 0..N {
+        for j in i.saturating_sub(1)..N {
+            anorm += a[i][j].abs();
+        }
+    }
+    if !anorm.is_finite() {
+        return None;
+    }
+    let mut nn = N as isize - 1;
+    let mut t = 0.0;
+    let at = |i: isize| i as usize;
+    while nn >= 0 {
+        let mut its = 0;
+        loop {
+            // A single small subdiagonal element splits the matrix at l.
+            let mut l = nn;
+            while l >= 1 {
+                let (i, j) = (at(l), at(l - 1));
+                let mut s = a[j][j].abs() + a[i][i].abs();
+                if s == 0.0 {
+                    s = anorm;
+                }
+                if a[i][j].abs() + s == s {
+                    a[i][j] = 0.0;
+                    break;
+                }
+                l -= 1;
+            }
+            let n = at(nn);
+            let mut x = a[n][n];
+            if l == nn {
+                out[n] = (x + t, 0.0);
+                nn -= 1;
+                break;
+            }
+            let mut y = a[n - 1][n - 1];
+            let mut w = a[n][n - 1] * a[n - 1][n];
+            if l == nn - 1 {
+                let p = 0.5 * (y - x);
+                let q = p * p + w;
+                let z = q.abs().sqrt();
+                x += t;
+                if q >= 0.0 {
+                    let z = p + z.copysign(p);
+                    let first = x + z;
+                    let second = if z != 0.0 { x - w / z } else { first };
+                    out[n - 1] = (first, 0.0);
+                    out[n] = (second, 0.0);
+                } else {
+                    out[n - 1] = (x + p, -z);
+                    out[n] = (x + p, z);
+                }
+                nn -= 2;
+                break;
+            }
+            if its == HQR_ITER {
+                return None;
+            }
+            if its > 0 && its % 10 == 0 {
+                // Exceptional shift.
+                t += x;
+                for i in 0..=n {
+                    a[i][i] -= x;
+                }
+                let s = a[n][n - 1].abs() + a[n - 1][n - 2].abs();
+                x = 0.75 * s;
+                y = x;
+                w = -0.4375 * s * s;
+            }
+            its += 1;
+            // Form the shift and look for two consecutive small subdiagonal elements.
+            let l = at(l);
+            let mut m = n - 2;
+            let (mut p, mut q, mut r);
+            loop {
+                let z = a[m][m];
+                let rr = x - z;
+                let ss = y - z;
+                p = (rr * ss - w) / a[m + 1][m] + a[m][m + 1];
+                q = a[m + 1][m + 1] - z - rr - ss;
+                r = a[m + 2][m + 1];
+                let s = p.abs() + q.abs() + r.abs();
+                if !(s > 0.0) || !s.is_finite() {
+                    return None;
+                }
+                p /= s;
+                q /= s;
+                r /= s;
+                if m == l {
+                    break;
+                }
+                let u = a[m][m - 1].abs() * (q.abs() + r.abs());
+                let v = p.abs() * (a[m - 1][m - 1].abs() + z.abs() + a[m + 1][m + 1].abs());
+                if u + v == v {
+                    break;
+                }
+                m -= 1;
+            }
+            for i in m + 2..=n {
+                a[i][i - 2] = 0.0;
+                if i != m + 2 {
+                    a[i][i - 3] = 0.0;
+                }
+            }
+            // Double QR step on rows l..=n and columns m..=n.
+            let mut xk = 0.0;
+            for k in m..n {
+                if k != m {
+                    p = a[k][k - 1];
+                    q = a[k + 1][k - 1];
+                    r = if k != n - 1 { a[k + 2][k - 1] } else { 0.0 };
+                    xk = p.abs() + q.abs() + r.abs();
+                    if xk != 0.0 {
+                        p /= xk;
+                        q /= xk;
+                        r /= xk;
+                    }
+                }
+                let s = (p * p + q * q + r * r).sqrt().copysign(p);
+                if s != 0.0 {
+                    if k == m {
+                        if l != m {
+                            a[k][k - 1] = -a[k][k - 1];
+                        }
+                    } else {
+                        a[k][k - 1] = -s * xk;
+                    }
+                    p += s;
+                    let (x2, y2, z2) = (p / s, q / s, r / s);
+                    q /= p;
+                    r /= p;
+                    for j in k..=n {
+                        let mut pp = a[k][j] + q * a[k + 1][j];
+                        if k != n - 1 {
+                            pp += r * a[k + 2][j];
+                            a[k + 2][j] -= pp * z2;
+                        }
+                        a[k + 1][j] -= pp * y2;
+                        a[k][j] -= pp * x2;
+                    }
+                    let mmin = if n < k + 3 { n } else { k + 3 };
+                    for i in l..=mmin {
+                        let mut pp = x2 * a[i][k] + y2 * a[i][k + 1];
+                        if k != n - 1 {
+                            pp += z2 * a[i][k + 2];
+                            a[i][k + 2] -= pp * r;
+                        }
+                        a[i][k + 1] -= pp * q;
+                        a[i][k] -= pp;
+                    }
+                }
+            }
+        }
+    }
+    out.iter()
+        .all(|z| z.0.is_finite() && z.1.is_finite())
+        .then_some(out)
 }
 
 /// The candidate angles φ_h of the hidden leg h, from the degree-16 polynomial (module notes,
@@ -660,7 +840,7 @@ fn hidden_angles(
     let mut fs = [0.0; SAMPLES];
     let (mut fmax, mut hmax, mut kmax) = (0.0f64, 0.0f64, 0usize);
     for (k, fk) in fs.iter_mut().enumerate() {
-        let (v, h) = el.f(2.0 * PI * k as f64 / n as f64);
+        let (v, h) = el.f(twiddles()[k]);
         if !v.is_finite() {
             return Err("the resultant is not finite".into());
         }
@@ -678,13 +858,14 @@ fn hidden_angles(
     }
     // Fourier coefficients c_m = (1/N) Σ f_k e^{−imφ_k}, m = 0..N/2.
     let half = n / 2;
+    let tw = twiddles();
     let mut c = [(0.0f64, 0.0f64); SAMPLES / 2 + 1];
     for (m, cm) in c.iter_mut().enumerate().take(half + 1) {
         let (mut re, mut im) = (0.0, 0.0);
         for (k, &fk) in fs.iter().enumerate() {
-            let a = 2.0 * PI * ((m * k) % n) as f64 / n as f64;
-            re += fk * a.cos();
-            im -= fk * a.sin();
+            let (co, si) = tw[(m * k) % n];
+            re += fk * co;
+            im -= fk * si;
         }
         *cm = (re / n as f64, im / n as f64);
     }
@@ -709,20 +890,19 @@ fn hidden_angles(
     if !(lead.abs() > 0.0) || !lead.is_finite() {
         return Err("the leading coefficient vanished".into());
     }
-    let mut comp = SMatrix::<f64, 16, 16>::zeros();
+    let mut comp = [[0.0f64; 16]; 16];
     for j in 0..16 {
-        comp[(0, j)] = -p[15 - j] / lead;
+        comp[0][j] = -p[15 - j] / lead;
     }
     for i in 1..16 {
-        comp[(i, i - 1)] = 1.0;
+        comp[i][i - 1] = 1.0;
     }
     balance(&mut comp);
-    let Some(schur) = nalgebra::linalg::Schur::try_new(comp, f64::EPSILON, SCHUR_ITER) else {
+    let Some(eig) = hqr(&mut comp) else {
         return Err("the companion eigenvalue solve did not converge".into());
     };
-    for z in schur.complex_eigenvalues().iter() {
+    for &(x, y) in eig.iter() {
         // w = (1 + it)/(1 − it) = e^{iψ}: |ln|w|| is the imaginary part of ψ.
-        let (x, y) = (z.re, z.im);
         let num = ((1.0 - y).powi(2) + x * x).sqrt();
         let den = ((1.0 + y).powi(2) + x * x).sqrt();
         if !(num.is_finite() && den.is_finite()) || den == 0.0 {
@@ -924,22 +1104,19 @@ pub fn solve(
                 continue;
             }
             let (phi, _) = c.polish(phi);
+            // A duplicate of a mode already found (polished to round-off): skip it early.
+            let pts = c.points(&phi).map(|p| p * c.scale);
+            if modes
+                .iter()
+                .any(|o| (0..3).all(|n| (o.joints[n] - pts[n]).amax() <= tol))
+            {
+                continue;
+            }
             let Some(m) = c.mode(legs, rho, phi) else {
                 continue;
             };
-            if !(m.residual <= ACCEPT_TOL) {
-                continue;
-            }
-            match modes
-                .iter_mut()
-                .find(|o| (0..3).all(|n| (o.joints[n] - m.joints[n]).amax() <= tol))
-            {
-                Some(o) => {
-                    if m.residual < o.residual {
-                        *o = m;
-                    }
-                }
-                None => modes.push(m),
+            if m.residual <= ACCEPT_TOL {
+                modes.push(m);
             }
         }
     }
@@ -1090,4 +1267,144 @@ pub fn fk_all(robot: &Robot, q: &Vector3<f64>) -> Result<Vec<AssemblyMode>> {
     solve(&legs, &rho)
         .map(|(m, _)| m)
         .map_err(|e| Error::Infeasible(format!("forward kinematics: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small general robot and a pose it reaches: (legs, ρ, φ of the pose).
+    fn example() -> (LegData, [f64; 3]) {
+        let legs = LegData {
+            base: [
+                Vector3::new(0.3, 0.0, 0.0),
+                Vector3::new(-0.14, 0.27, 0.01),
+                Vector3::new(-0.16, -0.25, -0.02),
+            ],
+            axes: [
+                Vector3::new(0.1, 1.0, 0.2),
+                Vector3::new(-0.9, -0.4, 0.1),
+                Vector3::new(0.8, -0.5, -0.3),
+            ],
+            platform: [
+                Vector3::new(0.12, 0.0, 0.0),
+                Vector3::new(-0.05, 0.1, 0.01),
+                Vector3::new(-0.07, -0.09, 0.0),
+            ],
+        };
+        (legs, [0.45, 0.5, 0.48])
+    }
+
+    #[test]
+    fn resultant_vanishes_at_every_solution_and_nowhere_else() {
+        let (legs, rho) = example();
+        let (modes, diag) = solve(&legs, &rho).unwrap();
+        assert!(!modes.is_empty());
+        let c = legs.circles(&rho).unwrap();
+        let el = Eliminator::new(&c, diag.hidden);
+        let scale = (0..SAMPLES)
+            .map(|k| el.f(twiddles()[k]).0.abs())
+            .fold(0.0, f64::max);
+        for m in &modes {
+            let (s, co) = m.leg_angles[diag.hidden].sin_cos();
+            assert!(el.f((co, s)).0.abs() < 1e-11 * scale, "{}", m.label);
+            // And the leg angles solve the three distance equations.
+            let (f, _) = c.equations(&m.leg_angles);
+            assert!(f.amax() < 1e-13);
+        }
+        // Degree 8: the DFT's high coefficients vanish.
+        assert!(diag.alias < 1e-12, "{diag:?}");
+    }
+
+    #[test]
+    fn det6_matches_nalgebra_and_balance_keeps_eigenvalues() {
+        let mut m = [[0.0; 6]; 6];
+        for (i, row) in m.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = ((i * 7 + j * 3) % 5) as f64 - 1.7 + (i == j) as u8 as f64 * 2.0;
+            }
+        }
+        let d = nalgebra::Matrix6::from_fn(|i, j| m[i][j]).determinant();
+        let (mine, bound) = det6(m);
+        assert!((mine - d).abs() < 1e-12 * d.abs().max(1.0), "{mine} {d}");
+        assert!(bound >= d.abs());
+        // Companion of (t − 1)(t − 2)…(t − 16) (coefficients up to ~1e13): balancing keeps the
+        // roots.
+        let mut poly = vec![1.0f64];
+        for r in 1..=16 {
+            let mut next = vec![0.0; poly.len() + 1];
+            for (k, &a) in poly.iter().enumerate() {
+                next[k + 1] += a;
+                next[k] -= r as f64 * a;
+            }
+            poly = next;
+        }
+        let mut comp = [[0.0f64; 16]; 16];
+        for j in 0..16 {
+            comp[0][j] = -poly[15 - j];
+        }
+        for i in 1..16 {
+            comp[i][i - 1] = 1.0;
+        }
+        balance(&mut comp);
+        let mut ev: Vec<f64> = hqr(&mut comp).unwrap().iter().map(|z| z.0).collect();
+        ev.sort_by(f64::total_cmp);
+        for (k, e) in ev.iter().enumerate() {
+            assert!((e - (k + 1) as f64).abs() < 1e-2, "{ev:?}");
+        }
+    }
+
+    /// hqr against nalgebra's Schur form on random upper Hessenberg matrices (complex pairs
+    /// included): the same eigenvalues.
+    #[test]
+    fn hqr_matches_nalgebra() {
+        let mut seed = 0x1234_5678_9abc_def1u64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..50 {
+            let mut a = [[0.0f64; 8]; 8];
+            for i in 0..8usize {
+                for j in i.saturating_sub(1)..8 {
+                    a[i][j] = rnd();
+                }
+            }
+            let m = nalgebra::SMatrix::<f64, 8, 8>::from_fn(|i, j| a[i][j]);
+            let want = nalgebra::linalg::Schur::try_new(m, f64::EPSILON, 10_000)
+                .unwrap()
+                .complex_eigenvalues();
+            let got = hqr(&mut a).unwrap();
+            for w in want.iter() {
+                let d = got
+                    .iter()
+                    .map(|g| (g.0 - w.re).hypot(g.1 - w.im))
+                    .fold(f64::INFINITY, f64::min);
+                assert!(d < 1e-9, "{w} not in {got:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn label_and_pose_from_points() {
+        let (legs, rho) = example();
+        let (modes, _) = solve(&legs, &rho).unwrap();
+        for m in &modes {
+            let (o, r) = pose_from_points(&legs.platform, &m.joints).unwrap();
+            assert!((o - m.pose.position).amax() < 1e-14);
+            assert!((r - m.rotation).amax() < 1e-14);
+            assert!(residual(&legs, &rho, &o, &r) <= ACCEPT_TOL);
+            let text = m.label.to_string();
+            let above = m.pose.position.z > 0.0;
+            assert!(
+                text.starts_with(if above { "above/" } else { "below/" }),
+                "{text}"
+            );
+        }
+        // A triangle without area has no pose.
+        let flat = [Vector3::zeros(), Vector3::x(), 2.0 * Vector3::x()];
+        assert!(pose_from_points(&flat, &flat).is_none());
+    }
 }

@@ -232,3 +232,22 @@ pub fn follow(
     }
     Ok(out)
 }
+
+/// (robot, the mode at q(0), q(0..K)) => the same mode at every sample: [`follow`] on
+/// [`LegData::from_robot`] with ρ_n = q_n + L_n after the shared checks
+/// ([`super::general::leg_lengths_of`], errors name the sample and the leg).
+pub fn follow_q(
+    robot: &crate::model::Robot,
+    start: &AssemblyMode,
+    qs: &[Vector3<f64>],
+) -> Result<Vec<AssemblyMode>> {
+    let rhos = qs
+        .iter()
+        .enumerate()
+        .map(|(k, q)| {
+            super::general::leg_lengths_of(robot, q)
+                .map_err(|e| Error::Infeasible(format!("FK continuation: sample {k}: {e}")))
+        })
+        .collect::<Result<Vec<[f64; 3]>>>()?;
+    follow(&LegData::from_robot(robot), start, &rhos)
+}
