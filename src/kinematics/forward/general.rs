@@ -60,7 +60,7 @@ use std::sync::OnceLock;
 
 /// Samples of f(φ_2) on one turn (≥ 17 for a degree-8 trigonometric polynomial; the extra ones
 /// check the degree).
-pub const SAMPLES: usize = 20;
+pub const SAMPLES: usize = 18;
 /// A root is a candidate when its angle's imaginary part is at most this, rad.
 pub const NEAR_REAL: f64 = 1e-2;
 /// A combination (φ_1, φ_3) is polished when |F_13| ≤ this × the size of M_13's entries.
@@ -358,13 +358,6 @@ fn u_of(phi: f64) -> Vector3<f64> {
     Vector3::new(c, s, 1.0)
 }
 
-/// u'(φ) = (−sin φ, cos φ, 0).
-#[inline]
-fn du_of(phi: f64) -> Vector3<f64> {
-    let (s, c) = phi.sin_cos();
-    Vector3::new(-s, c, 0.0)
-}
-
 /// P with (1 + t²)(cos φ, sin φ, 1) = P (1, t, t²), t = tan(φ/2).
 fn p_matrix() -> Matrix3<f64> {
     Matrix3::new(1.0, 0.0, -1.0, 0.0, 2.0, 0.0, 1.0, 0.0, 1.0)
@@ -381,8 +374,9 @@ impl Circles {
 
     /// φ => (F_12, F_23, F_13) (scaled units, L²) and ∂F/∂φ.
     pub(crate) fn equations(&self, phi: &[f64; 3]) -> (Vector3<f64>, Matrix3<f64>) {
-        let u = phi.map(u_of);
-        let du = phi.map(du_of);
+        let sc = phi.map(f64::sin_cos);
+        let u = sc.map(|(s, c)| Vector3::new(c, s, 1.0));
+        let du = sc.map(|(s, c)| Vector3::new(-s, c, 0.0));
         let mut f = Vector3::zeros();
         let mut j = Matrix3::zeros();
         for (k, (a, b)) in PAIRS.into_iter().enumerate() {
