@@ -339,13 +339,16 @@ impl DenseSystem {
         });
         // Finiteness first and a bounded iteration count: nalgebra's SVD does not return on a
         // matrix holding inf/NaN. A non-finite or non-converging system has no usable rank:
-        // it is reported as rank 0 (singular values NaN), never solved.
+        // it is reported as rank 0 (singular values NaN), never solved. The convergence
+        // tolerance is nalgebra's own default, 5ε: with ε alone the factorisation came back
+        // inaccurate on some regular systems (out-of-plane rod moments off by ~1e-5 N·m, the
+        // body balances violated by that much; found by the real-time-vs-dense property test).
         let usable = scaled.iter().all(|v| v.is_finite());
         let svd = usable
             .then(|| {
                 scaled
                     .clone()
-                    .try_svd(true, true, f64::EPSILON, SVD_MAX_ITER)
+                    .try_svd(true, true, 5.0 * f64::EPSILON, SVD_MAX_ITER)
             })
             .flatten();
         let Some(svd) = svd else {
