@@ -12,6 +12,7 @@ use crate::dynamics::solve::{solve_sample, SampleError, SampleSolution};
 use crate::friction::coupled::Failure;
 use crate::kinematics::{ReachError, State};
 use crate::model::Robot;
+use crate::realtime::{Options, Output, Solver};
 use crate::trajectory;
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -100,6 +101,9 @@ pub struct Record {
     pub audit: Option<Audit>,
     /// max_n |τ_NE − τ_Lagrange| / max|τ_NE| with the same friction loads.
     pub ne_vs_lagrange: Option<f64>,
+    /// On a cross-checked sample of a streamed run ([`stream`]): max_n |τ_rt − τ_dense| /
+    /// max|τ_dense| between the real-time path and the dense reference (τ with friction).
+    pub realtime_vs_dense: Option<f64>,
 }
 
 impl Record {
@@ -172,6 +176,7 @@ pub fn run_sample(robot: &Robot, t: f64, state: &State) -> Record {
             solution: None,
             audit: None,
             ne_vs_lagrange: None,
+            realtime_vs_dense: None,
         },
         Ok(sol) => {
             let (tau, loads, status) = match &sol.friction {
@@ -193,6 +198,7 @@ pub fn run_sample(robot: &Robot, t: f64, state: &State) -> Record {
                 solution: Some(sol),
                 audit: Some(audit),
                 ne_vs_lagrange,
+                realtime_vs_dense: None,
             }
         }
     }
@@ -217,6 +223,140 @@ pub fn run(robot: &Robot, progress: &(dyn Fn() + Sync)) -> crate::Result<Vec<Rec
             r
         })
         .collect())
+}
+
+/// What a streamed run ([`stream`]) cross-checks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CheckPolicy {
+    /// Run the dense reference path and the Lagrange cross-check on every sample (slow:
+    /// ≈ 0.25 ms per sample); otherwise on [`CHECKED_SAMPLES`] evenly spaced samples (the first
+    /// and the last included) and on every sample the real-time path refuses.
+    pub every_sample: bool,
+}
+
+/// How many evenly spaced samples a streamed run cross-checks by default.
+pub const CHECKED_SAMPLES: usize = 1001;
+
+/// Samples computed (in parallel) per chunk of a streamed run: the memory bound.
+pub const CHUNK: usize = 4096;
+
+/// `(i, n, policy) => whether sample i of n is cross-checked`.
+pub fn is_checked(i: usize, n: usize, policy: CheckPolicy) -> bool {
+    if policy.every_sample || n <= CHECKED_SAMPLES {
+        return true;
+    }
+    // Exactly CHECKED_SAMPLES samples: i = 0, and each i where ⌊i·(C − 1)/(n − 1)⌋ steps up.
+    let k = |i: usize| (i as u128 * (CHECKED_SAMPLES as u128 - 1)) / (n as u128 - 1);
+    i == 0 || k(i) != k(i - 1)
+}
+
+/// The real-time path's result as a record (`(robot, solver output, state) => record`): the
+/// body kinematics from [`crate::kinematics::inverse_kinematics`], the forces, normals, loads
+/// and reactions from the real-time solve, the energy audit from the body kinematics. Its
+/// `loop_gain` is the real-time path's upper bound on the loop gain (the dense path reports
+/// the spectral radius itself).
+fn realtime_record(robot: &Robot, t: f64, state: &State, out: &Output) -> Record {
+    use crate::dynamics::solve::FrictionSolution;
+    use crate::friction::coupled::{FixedPoint, Method, NormalVector};
+    use crate::realtime::Status as Rt;
+    let kin = crate::kinematics::inverse_kinematics(robot, state);
+    let law = crate::friction::model::FrictionLaw::new(&robot.friction, &kin);
+    let method = match out.status {
+        Rt::Frictionless | Rt::OnePass => Method::OnePass,
+        Rt::Newton | Rt::NewtonSpectral => Method::Newton,
+        Rt::Reference(m) => m,
+    };
+    let sol = SampleSolution {
+        kin,
+        ideal: out.reactions_ideal,
+        law,
+        friction: Ok(FrictionSolution {
+            reactions: out.reactions,
+            normals: out.normals,
+            loads: out.loads,
+            fixed_point: FixedPoint {
+                normals: NormalVector::from(out.normals.to_array()),
+                iterations: out.iterations,
+                loop_gain: out.loop_gain_bound,
+                method,
+            },
+        }),
+    };
+    let audit = audit_sample(robot, &sol);
+    Record {
+        t,
+        state: *state,
+        status: Status::Ok,
+        solution: Some(sol),
+        audit: Some(audit),
+        ne_vs_lagrange: None,
+        realtime_vs_dense: None,
+    }
+}
+
+/// One sample of a streamed run: the real-time path (reactions on); the dense reference
+/// ([`run_sample`], with the Lagrange cross-check) where the real-time path refuses the sample
+/// (its diagnostics name the cause) or the sample is cross-checked (then the record is the
+/// dense one, with `realtime_vs_dense` set).
+pub fn stream_sample(robot: &Robot, solver: &Solver, t: f64, state: &State, check: bool) -> Record {
+    let mut out = Output::default();
+    let fast = solver.solve(state, &mut out).ok();
+    if fast.is_none() || check {
+        let mut r = run_sample(robot, t, state);
+        if fast.is_some() {
+            if let Some(tau) = r.tau() {
+                r.realtime_vs_dense = Some((out.tau - tau).amax() / tau.amax().max(f64::MIN_POSITIVE));
+            }
+        }
+        return r;
+    }
+    realtime_record(robot, t, state, &out)
+}
+
+/// `(robot, policy) => records, streamed`: the robot's trajectory in chunks of [`CHUNK`]
+/// samples (computed in parallel, handed to `sink` in order with their CSV line, then
+/// dropped), so memory stays bounded for any number of samples. Per sample
+/// [`stream_sample`]. `progress` is called once per finished sample. A `sink` error stops
+/// the run.
+pub fn stream(
+    robot: &Robot,
+    policy: CheckPolicy,
+    progress: &(dyn Fn() + Sync),
+    sink: &mut dyn FnMut(&Record, &str) -> crate::Result<()>,
+) -> crate::Result<()> {
+    let spec = robot.trajectory.as_ref().ok_or_else(|| {
+        crate::Error::config(
+            robot.name.clone(),
+            "trajectory",
+            "missing: `simulate` needs a [trajectory] table",
+        )
+    })?;
+    let samples = trajectory::samples(spec);
+    let n = samples.len();
+    let solver = Solver::with_options(
+        robot,
+        Options {
+            friction: true,
+            reactions: true,
+        },
+    );
+    for (c, chunk) in samples.chunks(CHUNK).enumerate() {
+        let done: Vec<(Record, String)> = chunk
+            .par_iter()
+            .enumerate()
+            .map(|(j, s)| {
+                let i = c * CHUNK + j;
+                let r = stream_sample(robot, &solver, s.t, &s.state, is_checked(i, n, policy));
+                let line = crate::report::timeseries::line(&r);
+                progress();
+                (r, line)
+            })
+            .collect();
+        for (r, line) in &done {
+            sink(r, line)?;
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -286,5 +426,63 @@ mod tests {
         let r = run_sample(&robot, 0.0, &st);
         let (a, b) = (r.tau_ideal().unwrap(), r.tau().unwrap());
         assert_eq!(a, b);
+    }
+
+    #[test]
+    fn streamed_records_agree_with_the_dense_run() {
+        // Every sample of a short regular run through stream() (fast path on the unchecked
+        // samples) against the dense run: same status, τ and normals to 1e-9 relative.
+        let mut robot = preset("zhang2018-regular").unwrap();
+        robot.trajectory.as_mut().unwrap().samples = 3001;
+        let dense = run(&robot, &|| {}).unwrap();
+        let mut got = Vec::new();
+        stream(&robot, CheckPolicy::default(), &|| {}, &mut |r, line| {
+            assert_eq!(line.matches(',').count() + 1, crate::report::timeseries::header().len());
+            got.push(r.clone());
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(got.len(), dense.len());
+        let (mut checked, mut fast) = (0, 0);
+        for (a, b) in got.iter().zip(&dense) {
+            assert_eq!(a.t, b.t);
+            assert_eq!(a.status, b.status);
+            let (ta, tb) = (a.tau().unwrap(), b.tau().unwrap());
+            assert!((ta - tb).amax() <= 1e-9 * tb.amax(), "t = {}", a.t);
+            assert!((a.tau_ideal().unwrap() - b.tau_ideal().unwrap()).amax() <= 1e-9 * tb.amax());
+            let au = a.audit.unwrap();
+            assert!(au.relative <= 1e-9, "audit {} at t = {}", au.relative, a.t);
+            match a.realtime_vs_dense {
+                Some(d) => {
+                    checked += 1;
+                    assert!(d <= 1e-9, "{d}");
+                    assert!(a.ne_vs_lagrange.unwrap() <= 1e-9);
+                }
+                None => fast += 1,
+            }
+        }
+        assert_eq!(checked, CHECKED_SAMPLES);
+        assert!(fast > 1900, "{fast}");
+        // Every sample checked on request.
+        let mut all = 0;
+        stream(&robot, CheckPolicy { every_sample: true }, &|| {}, &mut |r, _| {
+            all += r.realtime_vs_dense.is_some() as usize;
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(all, 3001);
+    }
+
+    #[test]
+    fn refused_samples_take_the_dense_path_with_its_diagnostics() {
+        let robot = preset("zhang2018").unwrap();
+        let mut n = 0;
+        stream(&robot, CheckPolicy::default(), &|| {}, &mut |r, _| {
+            assert_eq!(r.status.tag(), "singular");
+            n += 1;
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(n, 1001);
     }
 }

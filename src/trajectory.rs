@@ -48,6 +48,14 @@ pub fn state_at(robot: &Robot, t: f64) -> Option<State> {
     }
 }
 
+/// The number of samples [`samples`] returns for `spec`, without computing them.
+pub fn sample_count(spec: &TrajectorySpec) -> usize {
+    match &spec.source {
+        TrajectorySource::Harmonic { .. } => spec.samples,
+        TrajectorySource::Samples { t, poses, .. } => t.len().min(poses.len()),
+    }
+}
+
 /// The samples of a trajectory. spec => [(t_i, X_i, Ẋ_i, Ẍ_i)].
 /// Harmonic: t_i = i·duration/(samples − 1), exact derivatives (a single sample at t = 0 if
 /// `samples` = 1, none if 0). CSV poses: the stored times, derivatives by [`differentiate`]

@@ -79,6 +79,11 @@ pub struct SimulateArgs {
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Cross-check every sample against the dense 42 × 42 reference path and Lagrange's
+    /// equations (≈ 0.25 ms per sample). Default: 1001 evenly spaced samples and every sample
+    /// the real-time path refuses; the others take the real-time path (≈ 1 µs).
+    #[arg(long)]
+    pub check_all: bool,
 }
 
 /// `rps3 reproduce` arguments.

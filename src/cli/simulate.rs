@@ -16,37 +16,44 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
     let n = robot
         .trajectory
         .as_ref()
-        .map_or(0, |t| rps3::trajectory::samples(t).len());
+        .map_or(0, rps3::trajectory::sample_count);
     let bar = progress_bar(n as u64, "simulating");
-    let records = simulate::run(&robot, &|| bar.inc(1))?;
+    let policy = simulate::CheckPolicy {
+        every_sample: args.check_all,
+    };
+    let (summary, first_singular) =
+        report::outputs::write_stream(&out, &robot, policy, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let summary = report::outputs::write_run(&out, &robot, &records)?;
-    super::print(&format!(
-        "{}wrote {1}/timeseries.csv, {1}/summary.json, {1}/drive_forces.svg\n",
-        summary.table(),
+    let files = format!(
+        "wrote {0}/timeseries.csv, {0}/summary.json, {0}/drive_forces.svg\n",
         args.out.display()
-    ))?;
+    );
+    if summary.failed < summary.samples {
+        super::print(&format!("{}{files}", summary.table()))?;
+    } else {
+        // No sample has forces: a table would hold only NaN.
+        super::print(&format!(
+            "robot {}: none of the {} samples has drive forces (every sample failed; causes on stderr)\n{files}",
+            summary.robot, summary.samples
+        ))?;
+    }
     if summary.failed == 0 {
         return Ok(0);
     }
-    let bad: Vec<_> = records
-        .iter()
-        .filter_map(|r| r.failure_message(robot.friction.reference_coulomb()))
-        .collect();
-    for m in bad.iter().take(20) {
-        super::eprint(&format!("failed: {m}\n"));
+    for f in summary.failures.iter().take(20) {
+        super::eprint(&format!("failed: {}\n", f.message));
     }
-    if bad.len() > 20 {
+    if summary.failed > 20 {
         super::eprint(&format!(
             "... and {} more failed samples (see the status column)\n",
-            bad.len() - 20
+            summary.failed - 20
         ));
     }
-    let hint = match records.iter().find(|r| r.status.tag() == "singular") {
-        Some(first) => format!(
+    let hint = match first_singular {
+        Some(state) => format!(
             ": the reaction system is singular (docs/model.md §4); first singular sample {}; \
              `rps3 check --config {}` prints the full type-II and constraint-singularity report",
-            rps3::statics::singularity::analyse(&robot, &first.state).summary(),
+            rps3::statics::singularity::analyse(&robot, &state).summary(),
             args.config
         ),
         None => String::new(),

@@ -2,7 +2,7 @@
 //! DIR/drive_forces.svg` (docs/interface.md), never half-written ([`super::out_dir`]).
 
 use super::out_dir::OutDir;
-use super::summary::Summary;
+use super::summary::{Summary, SummaryBuilder};
 use crate::model::Robot;
 use crate::simulate::Record;
 use crate::{Error, Result};
@@ -28,6 +28,63 @@ pub fn write_run(out: &OutDir, robot: &Robot, records: &[Record]) -> Result<Summ
     })?;
     out.write("summary.json", (summary.to_json() + "\n").as_bytes())?;
     Ok(summary)
+}
+
+/// Largest number of samples drawn in `drive_forces.svg` (a streamed run keeps every k-th).
+pub const PLOT_POINTS: usize = 2001;
+
+/// A streamed run into the opened directory (`rps3 simulate`): `timeseries.csv` written row by
+/// row as the samples are computed ([`crate::simulate::stream`]; bounded memory), then the
+/// plot of at most [`PLOT_POINTS`] samples, then `summary.json` last. Each file under a
+/// temporary name until complete. Returns the summary builder's result and the first singular
+/// sample's state, if any.
+pub fn write_stream(
+    out: &OutDir,
+    robot: &Robot,
+    policy: crate::simulate::CheckPolicy,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(Summary, Option<crate::kinematics::State>)> {
+    use std::io::Write as _;
+    let n = robot
+        .trajectory
+        .as_ref()
+        .map_or(0, |t| crate::trajectory::sample_count(t));
+    let every = n.div_ceil(PLOT_POINTS - 1).max(1);
+    let csv_name = "timeseries.csv";
+    let tmp = out.temp_path(csv_name);
+    let io = |e: std::io::Error| Error::output(tmp.display(), e);
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, out.create(csv_name)?);
+    w.write_all(super::timeseries::header().join(",").as_bytes())
+        .and_then(|_| w.write_all(b"\n"))
+        .map_err(io)?;
+    let mut builder = SummaryBuilder::new(robot);
+    let mut plotted = Vec::new();
+    let mut i = 0usize;
+    crate::simulate::stream(robot, policy, progress, &mut |r, line| {
+        w.write_all(line.as_bytes()).map_err(io)?;
+        builder.push(r);
+        if i % every == 0 || i + 1 == n {
+            plotted.push(r.clone());
+        }
+        i += 1;
+        Ok(())
+    })?;
+    w.flush().map_err(io)?;
+    drop(w);
+    out.commit(csv_name)?;
+    let first_singular = builder.first_singular;
+    let summary = builder.finish();
+    let title = format!(
+        "{}: drive forces with and without friction (μ_c = {}, {})",
+        robot.name,
+        robot.friction.reference_coulomb(),
+        robot.friction.coupling.as_str()
+    );
+    out.write_with("drive_forces.svg", |p| {
+        super::plot::drive_forces_svg(p, &title, &plotted)
+    })?;
+    out.write("summary.json", (summary.to_json() + "\n").as_bytes())?;
+    Ok((summary, first_singular))
 }
 
 #[cfg(test)]

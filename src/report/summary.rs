@@ -77,102 +77,11 @@ pub struct Summary {
 impl Summary {
     /// `(robot, records) => summary`.
     pub fn new(robot: &Robot, records: &[Record]) -> Self {
-        let mut status_counts = BTreeMap::new();
+        let mut b = SummaryBuilder::new(robot);
         for r in records {
-            *status_counts.entry(r.status.tag().to_string()).or_insert(0) += 1;
+            b.push(r);
         }
-        let ideal: Vec<_> = records.iter().filter_map(|r| r.tau_ideal()).collect();
-        let ok: Vec<_> = records
-            .iter()
-            .filter_map(|r| Some((r.tau_ideal()?, r.tau()?)))
-            .collect();
-        let leg =
-            |v: &[nalgebra::Vector3<f64>], n: usize| v.iter().map(|t| t[n]).collect::<Vec<_>>();
-        let pr = |v: &[nalgebra::Vector3<f64>]| {
-            let a: [(f64, f64); 3] = std::array::from_fn(|n| peak_rms(&leg(v, n)));
-            PeakRms {
-                peak: a.map(|x| x.0),
-                rms: a.map(|x| x.1),
-            }
-        };
-        let t0: Vec<_> = ok.iter().map(|p| p.0).collect();
-        let t1: Vec<_> = ok.iter().map(|p| p.1).collect();
-        let friction_effect = (0..3)
-            .filter_map(|n| friction_effect(&leg(&t0, n), &leg(&t1, n)))
-            .collect();
-        let (mut aw, mut arel, mut at) = (0.0f64, 0.0f64, f64::NAN);
-        let (mut pv, mut pf) = (0.0, 0.0);
-        for r in records {
-            if let Some(a) = &r.audit {
-                aw = aw.max(a.residual.abs());
-                if a.relative >= arel {
-                    arel = a.relative;
-                    at = r.t;
-                }
-                if r.status == Status::Ok {
-                    pv += a.viscous;
-                    pf += a.friction;
-                }
-            }
-        }
-        let nel = records
-            .iter()
-            .filter_map(|r| r.ne_vs_lagrange)
-            .fold(0.0, f64::max);
-        let fps: Vec<_> = records
-            .iter()
-            .filter_map(|r| {
-                r.solution
-                    .as_ref()?
-                    .friction
-                    .as_ref()
-                    .ok()
-                    .map(|f| f.fixed_point)
-            })
-            .collect();
-        let mut friction_methods = BTreeMap::new();
-        for f in &fps {
-            *friction_methods
-                .entry(f.method.as_str().to_string())
-                .or_insert(0) += 1;
-        }
-        let failures = records
-            .iter()
-            .filter(|r| r.status != Status::Ok)
-            .take(50)
-            .map(|r| FailedSample {
-                t: r.t,
-                status: r.status.tag().into(),
-                message: r
-                    .failure_message(robot.friction.reference_coulomb())
-                    .unwrap_or_default(),
-            })
-            .collect();
-        Summary {
-            robot: robot.name.clone(),
-            coupling: robot.friction.coupling.as_str().into(),
-            coulomb: robot.friction.reference_coulomb(),
-            samples: records.len(),
-            failed: records.iter().filter(|r| r.status != Status::Ok).count(),
-            status_counts,
-            tau_ideal: pr(&ideal),
-            tau: pr(&t1),
-            friction_effect,
-            audit_worst_residual_w: aw,
-            audit_worst_relative: arel,
-            audit_worst_t: at,
-            ne_vs_lagrange_worst: nel,
-            friction_iterations_mean: if fps.is_empty() {
-                0.0
-            } else {
-                fps.iter().map(|f| f.iterations as f64).sum::<f64>() / fps.len() as f64
-            },
-            friction_iterations_max: fps.iter().map(|f| f.iterations).max().unwrap_or(0),
-            friction_methods,
-            loop_gain_max: fps.iter().map(|f| f.loop_gain).fold(0.0, f64::max),
-            viscous_share: if pf != 0.0 { pv / pf } else { 0.0 },
-            failures,
-        }
+        b.finish()
     }
 
     /// The summary as pretty JSON (NaN written as null).
@@ -221,5 +130,160 @@ impl Summary {
             self.friction_iterations_mean, self.friction_iterations_max, self.loop_gain_max, self.viscous_share
         );
         s
+    }
+}
+
+/// A [`Summary`] built one record at a time (a streamed run): everything is accumulated on the
+/// fly except the drive forces (τ_ideal and τ per sample, 48 bytes each), which the
+/// friction-effect metrics need twice (their pointwise threshold is 1 % of max|τ0|).
+#[derive(Debug, Clone)]
+pub struct SummaryBuilder {
+    robot: String,
+    coupling: String,
+    coulomb: f64,
+    samples: usize,
+    failed: usize,
+    status_counts: BTreeMap<String, usize>,
+    ideal: Vec<nalgebra::Vector3<f64>>,
+    ok: Vec<(nalgebra::Vector3<f64>, nalgebra::Vector3<f64>)>,
+    aw: f64,
+    arel: f64,
+    at: f64,
+    pv: f64,
+    pf: f64,
+    nel: f64,
+    iter_sum: f64,
+    iter_n: usize,
+    iter_max: usize,
+    friction_methods: BTreeMap<String, usize>,
+    loop_gain_max: f64,
+    failures: Vec<FailedSample>,
+    /// The first sample whose status is `singular` (for the CLI's hint).
+    pub first_singular: Option<crate::kinematics::State>,
+}
+
+impl SummaryBuilder {
+    /// An empty summary of `robot`'s run.
+    pub fn new(robot: &Robot) -> Self {
+        SummaryBuilder {
+            robot: robot.name.clone(),
+            coupling: robot.friction.coupling.as_str().into(),
+            coulomb: robot.friction.reference_coulomb(),
+            samples: 0,
+            failed: 0,
+            status_counts: BTreeMap::new(),
+            ideal: Vec::new(),
+            ok: Vec::new(),
+            aw: 0.0,
+            arel: 0.0,
+            at: f64::NAN,
+            pv: 0.0,
+            pf: 0.0,
+            nel: 0.0,
+            iter_sum: 0.0,
+            iter_n: 0,
+            iter_max: 0,
+            friction_methods: BTreeMap::new(),
+            loop_gain_max: 0.0,
+            failures: Vec::new(),
+            first_singular: None,
+        }
+    }
+
+    /// Add one record (in sample order).
+    pub fn push(&mut self, r: &Record) {
+        self.samples += 1;
+        *self.status_counts.entry(r.status.tag().to_string()).or_insert(0) += 1;
+        if let Some(ti) = r.tau_ideal() {
+            self.ideal.push(ti);
+            if let Some(t) = r.tau() {
+                self.ok.push((ti, t));
+            }
+        }
+        if let Some(a) = &r.audit {
+            self.aw = self.aw.max(a.residual.abs());
+            if a.relative >= self.arel {
+                self.arel = a.relative;
+                self.at = r.t;
+            }
+            if r.status == Status::Ok {
+                self.pv += a.viscous;
+                self.pf += a.friction;
+            }
+        }
+        if let Some(d) = r.ne_vs_lagrange {
+            self.nel = self.nel.max(d);
+        }
+        if let Some(f) = r
+            .solution
+            .as_ref()
+            .and_then(|s| s.friction.as_ref().ok())
+            .map(|f| f.fixed_point)
+        {
+            *self
+                .friction_methods
+                .entry(f.method.as_str().to_string())
+                .or_insert(0) += 1;
+            self.iter_sum += f.iterations as f64;
+            self.iter_n += 1;
+            self.iter_max = self.iter_max.max(f.iterations);
+            self.loop_gain_max = self.loop_gain_max.max(f.loop_gain);
+        }
+        if r.status != Status::Ok {
+            self.failed += 1;
+            if r.status.tag() == "singular" && self.first_singular.is_none() {
+                self.first_singular = Some(r.state);
+            }
+            if self.failures.len() < 50 {
+                self.failures.push(FailedSample {
+                    t: r.t,
+                    status: r.status.tag().into(),
+                    message: r.failure_message(self.coulomb).unwrap_or_default(),
+                });
+            }
+        }
+    }
+
+    /// The summary.
+    pub fn finish(self) -> Summary {
+        let leg =
+            |v: &[nalgebra::Vector3<f64>], n: usize| v.iter().map(|t| t[n]).collect::<Vec<_>>();
+        let pr = |v: &[nalgebra::Vector3<f64>]| {
+            let a: [(f64, f64); 3] = std::array::from_fn(|n| peak_rms(&leg(v, n)));
+            PeakRms {
+                peak: a.map(|x| x.0),
+                rms: a.map(|x| x.1),
+            }
+        };
+        let t0: Vec<_> = self.ok.iter().map(|p| p.0).collect();
+        let t1: Vec<_> = self.ok.iter().map(|p| p.1).collect();
+        let friction_effect = (0..3)
+            .filter_map(|n| friction_effect(&leg(&t0, n), &leg(&t1, n)))
+            .collect();
+        Summary {
+            robot: self.robot,
+            coupling: self.coupling,
+            coulomb: self.coulomb,
+            samples: self.samples,
+            failed: self.failed,
+            status_counts: self.status_counts,
+            tau_ideal: pr(&self.ideal),
+            tau: pr(&t1),
+            friction_effect,
+            audit_worst_residual_w: self.aw,
+            audit_worst_relative: self.arel,
+            audit_worst_t: self.at,
+            ne_vs_lagrange_worst: self.nel,
+            friction_iterations_mean: if self.iter_n == 0 {
+                0.0
+            } else {
+                self.iter_sum / self.iter_n as f64
+            },
+            friction_iterations_max: self.iter_max,
+            friction_methods: self.friction_methods,
+            loop_gain_max: self.loop_gain_max,
+            viscous_share: if self.pf != 0.0 { self.pv / self.pf } else { 0.0 },
+            failures: self.failures,
+        }
     }
 }

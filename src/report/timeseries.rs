@@ -54,6 +54,7 @@ pub fn header() -> Vec<String> {
         "friction_iterations",
         "loop_gain",
         "friction_method",
+        "realtime_vs_dense",
     ] {
         h.push(c.into());
     }
@@ -131,7 +132,16 @@ pub fn row(r: &Record) -> Vec<String> {
         }
         None => blank(&mut out, 3),
     }
+    out.push(r.realtime_vs_dense.map(num).unwrap_or_default());
     out
+}
+
+/// One record => one CSV line (with its newline), as [`write`] writes it. No field needs
+/// quoting (numbers and status tags).
+pub fn line(r: &Record) -> String {
+    let mut s = row(r).join(",");
+    s.push('\n');
+    s
 }
 
 /// Write all records as CSV to `w`.
