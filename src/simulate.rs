@@ -305,7 +305,8 @@ pub fn stream_sample(robot: &Robot, solver: &Solver, t: f64, state: &State, chec
         let mut r = run_sample(robot, t, state);
         if fast.is_some() {
             if let Some(tau) = r.tau() {
-                r.realtime_vs_dense = Some((out.tau - tau).amax() / tau.amax().max(f64::MIN_POSITIVE));
+                r.realtime_vs_dense =
+                    Some((out.tau - tau).amax() / tau.amax().max(f64::MIN_POSITIVE));
             }
         }
         return r;
@@ -437,7 +438,10 @@ mod tests {
         let dense = run(&robot, &|| {}).unwrap();
         let mut got = Vec::new();
         stream(&robot, CheckPolicy::default(), &|| {}, &mut |r, line| {
-            assert_eq!(line.matches(',').count() + 1, crate::report::timeseries::header().len());
+            assert_eq!(
+                line.matches(',').count() + 1,
+                crate::report::timeseries::header().len()
+            );
             got.push(r.clone());
             Ok(())
         })
@@ -465,10 +469,15 @@ mod tests {
         assert!(fast > 1900, "{fast}");
         // Every sample checked on request.
         let mut all = 0;
-        stream(&robot, CheckPolicy { every_sample: true }, &|| {}, &mut |r, _| {
-            all += r.realtime_vs_dense.is_some() as usize;
-            Ok(())
-        })
+        stream(
+            &robot,
+            CheckPolicy { every_sample: true },
+            &|| {},
+            &mut |r, _| {
+                all += r.realtime_vs_dense.is_some() as usize;
+                Ok(())
+            },
+        )
         .unwrap();
         assert_eq!(all, 3001);
     }

@@ -48,7 +48,7 @@ pub fn write_stream(
     let n = robot
         .trajectory
         .as_ref()
-        .map_or(0, |t| crate::trajectory::sample_count(t));
+        .map_or(0, crate::trajectory::sample_count);
     let every = n.div_ceil(PLOT_POINTS - 1).max(1);
     let csv_name = "timeseries.csv";
     let tmp = out.temp_path(csv_name);
@@ -63,7 +63,7 @@ pub fn write_stream(
     crate::simulate::stream(robot, policy, progress, &mut |r, line| {
         w.write_all(line.as_bytes()).map_err(io)?;
         builder.push(r);
-        if i % every == 0 || i + 1 == n {
+        if i.is_multiple_of(every) || i + 1 == n {
             plotted.push(r.clone());
         }
         i += 1;

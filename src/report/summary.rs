@@ -193,7 +193,10 @@ impl SummaryBuilder {
     /// Add one record (in sample order).
     pub fn push(&mut self, r: &Record) {
         self.samples += 1;
-        *self.status_counts.entry(r.status.tag().to_string()).or_insert(0) += 1;
+        *self
+            .status_counts
+            .entry(r.status.tag().to_string())
+            .or_insert(0) += 1;
         if let Some(ti) = r.tau_ideal() {
             self.ideal.push(ti);
             if let Some(t) = r.tau() {
@@ -282,7 +285,11 @@ impl SummaryBuilder {
             friction_iterations_max: self.iter_max,
             friction_methods: self.friction_methods,
             loop_gain_max: self.loop_gain_max,
-            viscous_share: if self.pf != 0.0 { self.pv / self.pf } else { 0.0 },
+            viscous_share: if self.pf != 0.0 {
+                self.pv / self.pf
+            } else {
+                0.0
+            },
             failures: self.failures,
         }
     }
