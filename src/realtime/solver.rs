@@ -209,6 +209,25 @@ impl fmt::Display for RtError {
 
 impl std::error::Error for RtError {}
 
+impl RtError {
+    /// The short tag of this failure, spelled as the `status` column of `timeseries.csv`
+    /// ([`crate::simulate::Status::tag`]): `non_finite` (a non-finite state or result; the CSV
+    /// never has it), `leg_length`, `stroke`, `singular` (leg along its axis, type II,
+    /// constraint), `no_fixed_point` (jamming), `not_found`.
+    pub fn tag(&self) -> &'static str {
+        match self {
+            RtError::NonFinite => "non_finite",
+            RtError::Reach(ReachError::LegLength { .. }) => "leg_length",
+            RtError::Reach(ReachError::Stroke { .. }) => "stroke",
+            RtError::LegAlongAxis { .. } | RtError::TypeII { .. } | RtError::Constraint { .. } => {
+                "singular"
+            }
+            RtError::Friction(Failure::NoFixedPoint { .. }) => "no_fixed_point",
+            RtError::Friction(Failure::NotFound { .. }) => "not_found",
+        }
+    }
+}
+
 impl From<RtError> for crate::Error {
     /// Every real-time failure is an infeasible request (exit 4).
     fn from(e: RtError) -> Self {
@@ -1171,5 +1190,36 @@ mod tests {
         assert_eq!(sv.solve(&st, &mut out), Err(RtError::NonFinite));
         let st = State::at_rest(crate::Pose::new(1e300, 0.5, 1.0));
         assert!(sv.solve(&st, &mut out).is_err());
+    }
+
+    #[test]
+    fn failure_tags_match_the_csv_status_column() {
+        // The real-time failure of a sample carries the tag the dense path writes in
+        // timeseries.csv for the same sample (singular, jamming, ok).
+        let mut out = Output::default();
+        for (name, t, want) in [
+            ("zhang2018", 0.0, "singular"),
+            ("zhang2018-near-singular", 0.0, "no_fixed_point"),
+            ("zhang2018-regular", 0.3, "ok"),
+        ] {
+            let robot = preset(name).unwrap();
+            let st = traj_state(&robot, t);
+            let rt = match Solver::new(&robot).solve(&st, &mut out) {
+                Ok(()) => "ok",
+                Err(e) => e.tag(),
+            };
+            let dense = crate::simulate::run_sample(&robot, t, &st).status.tag();
+            assert_eq!((rt, dense), (want, want), "{name} t = {t}");
+        }
+        let robot = preset("zhang2018-regular").unwrap();
+        let st = State::at_rest(crate::Pose::new(f64::NAN, 0.5, 1.0));
+        let e = Solver::new(&robot).solve(&st, &mut out).unwrap_err();
+        assert_eq!(e.tag(), "non_finite");
+        let mut far = robot.clone();
+        far.geometry.stroke = Some([0.0, 1e-3]);
+        let e = Solver::new(&far)
+            .solve(&traj_state(&robot, 0.3), &mut out)
+            .unwrap_err();
+        assert_eq!(e.tag(), "stroke");
     }
 }

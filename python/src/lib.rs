@@ -1,0 +1,731 @@
+//! Python bindings of rps3 (`import rps3`): a thin layer over the library. Every number comes
+//! from the library's own functions; this file converts arguments (numpy float64 arrays,
+//! checked for dtype and shape), releases the GIL around long work, and maps the library's
+//! errors onto the Python exception classes. The mechanics live in the library:
+//!
+//! - `Robot.preset` / `from_toml` / `from_toml_str` / `to_toml`: `rps3::model::presets`,
+//!   `rps3::model::config` (the CLI's loader and writer);
+//! - `Robot.inverse`: the real-time solver `rps3::realtime::Solver` (docs/model.md §6, §7),
+//!   one state on the calling thread, a batch on the rayon pool with the GIL released;
+//! - `Robot.fk`: `rps3::kinematics::forward` (all assembly modes, or the one nearest a guess);
+//! - `Robot.check`: `rps3::statics::singularity::analyse` (the CLI's `check`);
+//! - `Robot.simulate`: `rps3::simulate::run` with the columns of `timeseries.csv`
+//!   (`rps3::report::timeseries`) and `summary.json` (`rps3::report::summary`).
+
+use numpy::{
+    ndarray::Array2, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods,
+    PyUntypedArray, PyUntypedArrayMethods,
+};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyOSError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyString};
+use rayon::prelude::*;
+use rps3::kinematics::forward::{assembly_modes, mode_near};
+use rps3::kinematics::{Pose, State};
+use rps3::model::config::{load_config, parse_config, to_toml};
+use rps3::model::{presets as preset_list, Coupling};
+use rps3::realtime::{batch::CHUNK, Options, Output, RtError, Solver};
+use rps3::statics::singularity::analyse;
+use std::path::Path;
+use std::sync::OnceLock;
+
+type V3 = nalgebra::Vector3<f64>;
+
+create_exception!(
+    rps3,
+    Error,
+    PyValueError,
+    "Base class of every rps3 error (a ValueError); the message is the CLI's."
+);
+create_exception!(
+    rps3,
+    ConfigError,
+    Error,
+    "An invalid robot config: names the file (or preset), the key and the reason (CLI exit 3)."
+);
+create_exception!(
+    rps3,
+    SingularError,
+    Error,
+    "A singular configuration: type II (parallel), constraint singularity, or a leg along its \
+     revolute axis (CLI exit 4)."
+);
+create_exception!(
+    rps3,
+    UnreachableError,
+    Error,
+    "An unreachable pose or drive input: a leg at zero length (type I) or outside its stroke, \
+     or no assembly mode (CLI exit 4)."
+);
+create_exception!(
+    rps3,
+    JammingError,
+    Error,
+    "The coupled friction problem has no solution (jamming) or none was found (CLI exit 4)."
+);
+
+/// A library error => the Python exception. `infeasible` builds the class for
+/// `Error::Infeasible` (the library gives its message only; the caller knows the context).
+fn lib_err(e: rps3::Error, infeasible: fn(String) -> PyErr) -> PyErr {
+    match e {
+        rps3::Error::Config { .. } => ConfigError::new_err(e.to_string()),
+        rps3::Error::Infeasible(m) => infeasible(m),
+        rps3::Error::Output { .. } => PyOSError::new_err(e.to_string()),
+    }
+}
+
+/// A real-time failure => the Python exception of its kind, with the library's message.
+fn rt_err(e: &RtError, prefix: &str) -> PyErr {
+    let msg = format!("{prefix}{e}");
+    match e {
+        RtError::NonFinite => Error::new_err(msg),
+        RtError::Reach(_) => UnreachableError::new_err(msg),
+        RtError::LegAlongAxis { .. } | RtError::TypeII { .. } | RtError::Constraint { .. } => {
+            SingularError::new_err(msg)
+        }
+        RtError::Friction(_) => JammingError::new_err(msg),
+    }
+}
+
+/// Task-coordinate arguments after checking: one state or a batch of N.
+enum Coords {
+    One([f64; 3]),
+    Many(Vec<[f64; 3]>),
+}
+
+impl Coords {
+    fn len(&self) -> usize {
+        match self {
+            Coords::One(_) => 1,
+            Coords::Many(v) => v.len(),
+        }
+    }
+    fn get(&self, i: usize) -> [f64; 3] {
+        match self {
+            Coords::One(a) => *a,
+            Coords::Many(v) => v[i],
+        }
+    }
+    fn shape(&self) -> String {
+        match self {
+            Coords::One(_) => "(3,)".into(),
+            Coords::Many(v) => format!("({}, 3)", v.len()),
+        }
+    }
+}
+
+/// `(name, object) => Coords`: a float64 numpy array of shape (3,) or (N, 3) (any strides),
+/// or a sequence of 3 numbers / of rows of 3 numbers. Another dtype is a `TypeError`, another
+/// shape a `ValueError`, both naming the argument.
+fn coords(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Coords> {
+    if let Ok(arr) = obj.cast::<PyUntypedArray>() {
+        let py = obj.py();
+        if !arr.dtype().is_equiv_to(&numpy::dtype::<f64>(py)) {
+            return Err(PyTypeError::new_err(format!(
+                "{name}: expected a float64 array, got dtype {} (convert with np.asarray({name}, dtype=float))",
+                arr.dtype()
+            )));
+        }
+        let shape = arr.shape().to_vec();
+        let arr = arr.cast::<PyArrayDyn<f64>>()?.readonly();
+        let a = arr.as_array();
+        return match shape.as_slice() {
+            [3] => Ok(Coords::One([a[[0]], a[[1]], a[[2]]])),
+            [n, 3] => Ok(Coords::Many(
+                (0..*n).map(|i| [a[[i, 0]], a[[i, 1]], a[[i, 2]]]).collect(),
+            )),
+            _ => Err(PyValueError::new_err(format!(
+                "{name}: expected shape (3,) or (N, 3), got {shape:?}"
+            ))),
+        };
+    }
+    if obj.is_instance_of::<PyString>() {
+        return Err(PyTypeError::new_err(format!(
+            "{name}: expected a float64 array or a sequence of numbers, got str"
+        )));
+    }
+    if let Ok(v) = obj.extract::<Vec<f64>>() {
+        return match <[f64; 3]>::try_from(v.as_slice()) {
+            Ok(a) => Ok(Coords::One(a)),
+            Err(_) => Err(PyValueError::new_err(format!(
+                "{name}: expected 3 numbers, got {}",
+                v.len()
+            ))),
+        };
+    }
+    if let Ok(rows) = obj.extract::<Vec<Vec<f64>>>() {
+        let mut out = Vec::with_capacity(rows.len());
+        for (i, r) in rows.iter().enumerate() {
+            out.push(<[f64; 3]>::try_from(r.as_slice()).map_err(|_| {
+                PyValueError::new_err(format!(
+                    "{name}: row {i} has {} numbers, expected 3 (shape (N, 3))",
+                    r.len()
+                ))
+            })?);
+        }
+        return Ok(Coords::Many(out));
+    }
+    Err(PyTypeError::new_err(format!(
+        "{name}: expected a float64 array of shape (3,) or (N, 3) or a sequence of numbers, got {}",
+        obj.get_type().name()?
+    )))
+}
+
+/// An optional rate argument: `None` => zeros shaped like `like`.
+fn rates(name: &str, obj: Option<&Bound<'_, PyAny>>, like: &Coords) -> PyResult<Coords> {
+    let c = match obj {
+        None => {
+            return Ok(match like {
+                Coords::One(_) => Coords::One([0.0; 3]),
+                Coords::Many(v) => Coords::Many(vec![[0.0; 3]; v.len()]),
+            })
+        }
+        Some(o) if o.is_none() => return rates(name, None, like),
+        Some(o) => coords(name, o)?,
+    };
+    let same = matches!(
+        (&c, like),
+        (Coords::One(_), Coords::One(_)) | (Coords::Many(_), Coords::Many(_))
+    ) && c.len() == like.len();
+    if !same {
+        return Err(PyValueError::new_err(format!(
+            "{name}: shape {} differs from X's {}",
+            c.shape(),
+            like.shape()
+        )));
+    }
+    Ok(c)
+}
+
+/// Which friction computation `inverse` uses.
+#[derive(Clone, Copy)]
+enum Mode {
+    Coupled,
+    OnePass,
+    Frictionless,
+}
+
+/// Per-sample result of [`Robot::inverse`] before conversion: NaN where a value does not exist.
+struct Sample {
+    tau_ideal: [f64; 3],
+    tau: [f64; 3],
+    /// N_P1..3, N_R1..3, N_S1..3 (the Python order), N.
+    normals: [f64; 9],
+    iterations: u32,
+    error: Option<RtError>,
+}
+
+const NAN3: [f64; 3] = [f64::NAN; 3];
+
+/// A 3-RPS robot: geometry, bodies, friction, load and (optionally) a trajectory, as read from
+/// a config or a preset. Immutable; solvers are built on first use and cached.
+#[pyclass(module = "rps3", frozen)]
+struct Robot {
+    robot: rps3::Robot,
+    /// Real-time solvers: coupled, one-pass, frictionless (friction off).
+    solvers: [OnceLock<Solver>; 3],
+}
+
+impl Robot {
+    fn new(robot: rps3::Robot) -> Self {
+        Robot {
+            robot,
+            solvers: Default::default(),
+        }
+    }
+
+    fn solver(&self, mode: Mode) -> &Solver {
+        let (i, coupling, friction) = match mode {
+            Mode::Coupled => (0, Coupling::Coupled, true),
+            Mode::OnePass => (1, Coupling::OnePass, true),
+            Mode::Frictionless => (2, self.robot.friction.coupling, false),
+        };
+        self.solvers[i].get_or_init(|| {
+            let mut r = self.robot.clone();
+            r.friction.coupling = coupling;
+            Solver::with_options(
+                &r,
+                Options {
+                    friction,
+                    reactions: false,
+                },
+            )
+        })
+    }
+
+    fn mode(&self, coupling: Option<&str>) -> PyResult<Mode> {
+        Ok(match coupling {
+            None => match self.robot.friction.coupling {
+                Coupling::Coupled => Mode::Coupled,
+                Coupling::OnePass => Mode::OnePass,
+            },
+            Some("coupled") => Mode::Coupled,
+            Some("one-pass") => Mode::OnePass,
+            Some("none") => Mode::Frictionless,
+            Some(other) => {
+                return Err(PyValueError::new_err(format!(
+                    "coupling: expected 'coupled', 'one-pass' or 'none', got {other:?}"
+                )))
+            }
+        })
+    }
+}
+
+/// `(solver, ideal solver, state) => sample`: the real-time solve; on a friction failure the
+/// frictionless forces still come from the ideal solver (as the CSV keeps τ_ideal).
+fn solve_one(sv: &Solver, ideal: &Solver, st: &State, out: &mut Output) -> Sample {
+    match sv.solve(st, out) {
+        Ok(()) => {
+            let n = &out.normals;
+            let mut normals = [0.0; 9];
+            normals[..3].copy_from_slice(&n.prismatic);
+            normals[3..6].copy_from_slice(&n.revolute);
+            normals[6..].copy_from_slice(&n.spherical);
+            Sample {
+                tau_ideal: out.tau_ideal.into(),
+                tau: out.tau.into(),
+                normals,
+                iterations: out.iterations as u32,
+                error: None,
+            }
+        }
+        Err(e) => {
+            let tau_ideal = match e {
+                RtError::Friction(_) => match ideal.solve(st, out) {
+                    Ok(()) => out.tau_ideal.into(),
+                    Err(_) => NAN3,
+                },
+                _ => NAN3,
+            };
+            Sample {
+                tau_ideal,
+                tau: NAN3,
+                normals: [f64::NAN; 9],
+                iterations: 0,
+                error: Some(e),
+            }
+        }
+    }
+}
+
+fn state(x: [f64; 3], xd: [f64; 3], xdd: [f64; 3]) -> State {
+    State {
+        pos: V3::from(x),
+        vel: V3::from(xd),
+        acc: V3::from(xdd),
+    }
+}
+
+/// The result of `Robot.inverse` (fields documented in rps3/_rps3.pyi).
+#[pyclass(module = "rps3", frozen, get_all)]
+struct Inverse {
+    tau_ideal: Py<PyAny>,
+    tau: Py<PyAny>,
+    normals: Py<PyAny>,
+    status: Py<PyAny>,
+    ok: Py<PyAny>,
+    iterations: Py<PyAny>,
+    failures: Py<PyDict>,
+}
+
+#[pymethods]
+impl Inverse {
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let status = self.status.bind(py);
+        let n_fail = self.failures.bind(py).len();
+        Ok(if status.is_instance_of::<PyString>() {
+            format!("Inverse(status={})", status.repr()?)
+        } else {
+            format!(
+                "Inverse(samples={}, failed={n_fail})",
+                status.len().unwrap_or(0)
+            )
+        })
+    }
+}
+
+/// The `status` string of a sample.
+fn tag(s: &Sample) -> &'static str {
+    s.error.as_ref().map_or("ok", RtError::tag)
+}
+
+#[pymethods]
+impl Robot {
+    /// A built-in robot by name (see `rps3.presets()`).
+    #[staticmethod]
+    fn preset(name: &str) -> PyResult<Self> {
+        preset_list::preset(name).map(Robot::new).ok_or_else(|| {
+            ConfigError::new_err(format!(
+                "{name}: not a built-in robot; see rps3.presets() (`rps3 presets`)"
+            ))
+        })
+    }
+
+    /// A robot from a TOML config file (`trajectory.file` relative to the file's directory).
+    #[staticmethod]
+    fn from_toml(path: std::path::PathBuf) -> PyResult<Self> {
+        load_config(&path)
+            .map(Robot::new)
+            .map_err(|e| lib_err(e, |m| ConfigError::new_err(m)))
+    }
+
+    /// A robot from TOML text; `name` labels messages, `base_dir` resolves `trajectory.file`.
+    #[staticmethod]
+    #[pyo3(signature = (text, name = "<string>", base_dir = None))]
+    fn from_toml_str(
+        text: &str,
+        name: &str,
+        base_dir: Option<std::path::PathBuf>,
+    ) -> PyResult<Self> {
+        let dir = base_dir.unwrap_or_else(|| ".".into());
+        parse_config(text, name, Path::new(&dir))
+            .map(Robot::new)
+            .map_err(|e| lib_err(e, |m| ConfigError::new_err(m)))
+    }
+
+    /// The config as TOML text (reads back to the same robot).
+    fn to_toml(&self) -> String {
+        to_toml(&self.robot)
+    }
+
+    /// The robot's name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.robot.name
+    }
+
+    /// The task coordinates of X, in order, with their units.
+    #[getter]
+    fn coordinates(&self) -> Vec<(&'static str, &'static str)> {
+        vec![("x", "m"), ("z", "m"), ("theta", "rad")]
+    }
+
+    /// The config's friction coupling, 'coupled' or 'one-pass'.
+    #[getter]
+    fn coupling(&self) -> &'static str {
+        self.robot.friction.coupling.as_str()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("rps3.Robot({:?})", self.robot.name)
+    }
+
+    /// Inverse dynamics by the real-time solver.
+    #[pyo3(signature = (X, Xd = None, Xdd = None, coupling = None, raise_on_error = false))]
+    #[allow(non_snake_case)]
+    fn inverse<'py>(
+        &self,
+        py: Python<'py>,
+        X: &Bound<'py, PyAny>,
+        Xd: Option<&Bound<'py, PyAny>>,
+        Xdd: Option<&Bound<'py, PyAny>>,
+        coupling: Option<&str>,
+        raise_on_error: bool,
+    ) -> PyResult<Inverse> {
+        let mode = self.mode(coupling)?;
+        let x = coords("X", X)?;
+        let xd = rates("Xd", Xd, &x)?;
+        let xdd = rates("Xdd", Xdd, &x)?;
+        let sv = self.solver(mode);
+        let ideal = self.solver(Mode::Frictionless);
+        let failures = PyDict::new(py);
+        if let Coords::One(x0) = x {
+            let st = state(x0, xd.get(0), xdd.get(0));
+            let s = solve_one(sv, ideal, &st, &mut Output::default());
+            if let Some(e) = &s.error {
+                if raise_on_error {
+                    return Err(rt_err(e, ""));
+                }
+                failures.set_item(0, e.to_string())?;
+            }
+            return Ok(Inverse {
+                tau_ideal: PyArray1::from_slice(py, &s.tau_ideal).into_any().unbind(),
+                tau: PyArray1::from_slice(py, &s.tau).into_any().unbind(),
+                normals: PyArray1::from_slice(py, &s.normals).into_any().unbind(),
+                status: PyString::intern(py, tag(&s)).into_any().unbind(),
+                ok: s
+                    .error
+                    .is_none()
+                    .into_pyobject(py)?
+                    .to_owned()
+                    .into_any()
+                    .unbind(),
+                iterations: s.iterations.into_pyobject(py)?.into_any().unbind(),
+                failures: failures.unbind(),
+            });
+        }
+        let n = x.len();
+        let states: Vec<State> = (0..n)
+            .map(|i| state(x.get(i), xd.get(i), xdd.get(i)))
+            .collect();
+        drop((x, xd, xdd));
+        // The batch: rayon over chunks, the GIL released.
+        let samples: Vec<Sample> = py.detach(|| {
+            states
+                .par_chunks(CHUNK)
+                .flat_map_iter(|chunk| {
+                    let mut out = Output::default();
+                    chunk
+                        .iter()
+                        .map(|st| solve_one(sv, ideal, st, &mut out))
+                        .collect::<Vec<_>>()
+                })
+                .collect()
+        });
+        if raise_on_error {
+            if let Some((i, e)) = samples
+                .iter()
+                .enumerate()
+                .find_map(|(i, s)| s.error.as_ref().map(|e| (i, e)))
+            {
+                return Err(rt_err(e, &format!("sample {i}: ")));
+            }
+        }
+        let mut tau_ideal = Array2::<f64>::zeros((n, 3));
+        let mut tau = Array2::<f64>::zeros((n, 3));
+        let mut normals = Array2::<f64>::zeros((n, 9));
+        let mut ok = Vec::with_capacity(n);
+        let mut iterations = Vec::with_capacity(n);
+        let tags: Vec<(&str, Bound<'py, PyString>)> = [
+            "ok",
+            "non_finite",
+            "leg_length",
+            "stroke",
+            "singular",
+            "no_fixed_point",
+            "not_found",
+        ]
+        .iter()
+        .map(|t| (*t, PyString::intern(py, t)))
+        .collect();
+        let mut status = Vec::with_capacity(n);
+        for (i, s) in samples.iter().enumerate() {
+            for c in 0..3 {
+                tau_ideal[[i, c]] = s.tau_ideal[c];
+                tau[[i, c]] = s.tau[c];
+            }
+            for c in 0..9 {
+                normals[[i, c]] = s.normals[c];
+            }
+            ok.push(s.error.is_none());
+            iterations.push(s.iterations);
+            let t = tag(s);
+            status.push(
+                tags.iter()
+                    .find(|p| p.0 == t)
+                    .map(|p| p.1.clone())
+                    .unwrap_or_else(|| PyString::new(py, t)),
+            );
+            if let Some(e) = &s.error {
+                failures.set_item(i, e.to_string())?;
+            }
+        }
+        Ok(Inverse {
+            tau_ideal: PyArray2::from_owned_array(py, tau_ideal)
+                .into_any()
+                .unbind(),
+            tau: PyArray2::from_owned_array(py, tau).into_any().unbind(),
+            normals: PyArray2::from_owned_array(py, normals).into_any().unbind(),
+            status: PyList::new(py, status)?.into_any().unbind(),
+            ok: PyArray1::from_vec(py, ok).into_any().unbind(),
+            iterations: PyArray1::from_vec(py, iterations).into_any().unbind(),
+            failures: failures.unbind(),
+        })
+    }
+
+    /// Forward kinematics: every assembly mode, or the one nearest `guess`.
+    #[pyo3(signature = (q, guess = None))]
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        guess: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let Coords::One(q) = coords("q", q)? else {
+            return Err(PyValueError::new_err("q: expected shape (3,)"));
+        };
+        let q = V3::from(q);
+        match guess {
+            Some(g) if !g.is_none() => {
+                let Coords::One(g) = coords("guess", g)? else {
+                    return Err(PyValueError::new_err("guess: expected shape (3,)"));
+                };
+                let p = mode_near(&self.robot, &q, Pose::new(g[0], g[1], g[2]))
+                    .map_err(|e| lib_err(e, |m| UnreachableError::new_err(m)))?;
+                Ok(PyArray1::from_slice(py, p.to_vector().as_slice()).into_any())
+            }
+            _ => {
+                let modes = py.detach(|| assembly_modes(&self.robot, &q));
+                let mut a = Array2::<f64>::zeros((modes.len(), 3));
+                for (i, m) in modes.iter().enumerate() {
+                    a[[i, 0]] = m.x;
+                    a[[i, 1]] = m.z;
+                    a[[i, 2]] = m.theta;
+                }
+                Ok(PyArray2::from_owned_array(py, a).into_any())
+            }
+        }
+    }
+
+    /// Singularity diagnostics of one state (the CLI's `check --pose`).
+    #[pyo3(signature = (X, Xd = None, Xdd = None))]
+    #[allow(non_snake_case)]
+    fn check<'py>(
+        &self,
+        py: Python<'py>,
+        X: &Bound<'py, PyAny>,
+        Xd: Option<&Bound<'py, PyAny>>,
+        Xdd: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let x = coords("X", X)?;
+        let Coords::One(x0) = x else {
+            return Err(PyValueError::new_err(
+                "X: check takes one state, shape (3,)",
+            ));
+        };
+        let st = state(
+            x0,
+            rates("Xd", Xd, &x)?.get(0),
+            rates("Xdd", Xdd, &x)?.get(0),
+        );
+        let r = py.detach(|| analyse(&self.robot, &st));
+        let d = PyDict::new(py);
+        d.set_item("singular", r.is_singular())?;
+        d.set_item("margin", r.margin())?;
+        d.set_item("summary", r.summary())?;
+        d.set_item("report", r.render())?;
+        d.set_item("characteristic_length", r.characteristic_length)?;
+        d.set_item("type_i", r.type_i)?;
+        let legs = PyDict::new(py);
+        legs.set_item("rho", PyArray1::from_iter(py, r.legs.iter().map(|l| l.rho)))?;
+        legs.set_item("q", PyArray1::from_iter(py, r.legs.iter().map(|l| l.q)))?;
+        legs.set_item("degenerate", r.legs.map(|l| l.degenerate).to_vec())?;
+        legs.set_item("out_of_stroke", r.legs.map(|l| l.out_of_stroke).to_vec())?;
+        d.set_item("legs", legs)?;
+        match &r.type_ii {
+            None => d.set_item("type_ii", py.None())?,
+            Some(t) => {
+                let e = PyDict::new(py);
+                e.set_item("singular", t.singular)?;
+                e.set_item("cond", t.cond)?;
+                e.set_item("det", t.det_nd)?;
+                e.set_item(
+                    "singular_values",
+                    PyArray1::from_slice(py, &t.singular_values),
+                )?;
+                e.set_item(
+                    "null_motion",
+                    PyArray1::from_slice(py, t.null_motion.as_slice()),
+                )?;
+                e.set_item("unbalanced", t.unbalanced)?;
+                e.set_item(
+                    "concurrency_point",
+                    t.concurrency
+                        .map(|c| PyArray1::from_slice(py, c.point.as_slice()).into_any())
+                        .unwrap_or_else(|| py.None().into_bound(py)),
+                )?;
+                d.set_item("type_ii", e)?;
+            }
+        }
+        match &r.constraint {
+            None => d.set_item("constraint", py.None())?,
+            Some(c) => {
+                let e = PyDict::new(py);
+                e.set_item("singular", c.singular)?;
+                e.set_item("rank", c.rank)?;
+                e.set_item("ratio", c.ratio)?;
+                e.set_item(
+                    "singular_values",
+                    PyArray1::from_slice(py, &c.singular_values),
+                )?;
+                d.set_item("constraint", e)?;
+            }
+        }
+        d.set_item("uncontrolled", r.uncontrolled.is_some())?;
+        d.set_item("reaction_rank", r.reaction_system.as_ref().map(|s| s.rank))?;
+        Ok(d)
+    }
+
+    /// The config's trajectory sampled as `simulate` samples it.
+    fn trajectory<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let spec = self.robot.trajectory.as_ref().ok_or_else(|| {
+            ConfigError::new_err(format!(
+                "{}: key `trajectory`: the robot has no [trajectory]",
+                self.robot.name
+            ))
+        })?;
+        let samples = rps3::trajectory::samples(spec);
+        let n = samples.len();
+        let d = PyDict::new(py);
+        d.set_item("t", PyArray1::from_iter(py, samples.iter().map(|s| s.t)))?;
+        for (key, f) in [
+            ("X", (|s: &State| s.pos) as fn(&State) -> V3),
+            ("Xd", |s: &State| s.vel),
+            ("Xdd", |s: &State| s.acc),
+        ] {
+            let a = Array2::from_shape_fn((n, 3), |(i, c)| f(&samples[i].state)[c]);
+            d.set_item(key, PyArray2::from_owned_array(py, a))?;
+        }
+        Ok(d)
+    }
+
+    /// The CLI's `simulate` run in memory: every `timeseries.csv` column and `summary.json`.
+    fn simulate<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        use rps3::report::{summary::Summary, timeseries};
+        let robot = &self.robot;
+        let (header, rows, summary) = py
+            .detach(|| -> rps3::Result<_> {
+                let records = rps3::simulate::run(robot, &|| {})?;
+                let rows: Vec<Vec<String>> = records.iter().map(timeseries::row).collect();
+                Ok((
+                    timeseries::header(),
+                    rows,
+                    Summary::new(robot, &records).to_json(),
+                ))
+            })
+            .map_err(|e| lib_err(e, |m| Error::new_err(m)))?;
+        let d = PyDict::new(py);
+        for (c, name) in header.iter().enumerate() {
+            let cells: Vec<&str> = rows.iter().map(|r| r[c].as_str()).collect();
+            let nums: Option<Vec<f64>> = cells
+                .iter()
+                .map(|v| {
+                    if v.is_empty() {
+                        Some(f64::NAN)
+                    } else {
+                        v.parse().ok()
+                    }
+                })
+                .collect();
+            match nums {
+                Some(v) => d.set_item(name, PyArray1::from_vec(py, v))?,
+                None => d.set_item(name, cells)?,
+            }
+        }
+        let json = py.import("json")?;
+        d.set_item("summary", json.call_method1("loads", (summary,))?)?;
+        Ok(d)
+    }
+}
+
+/// `rps3.presets()`: the built-in robots as (name, description) pairs.
+#[pyfunction(name = "presets")]
+fn list_presets() -> Vec<(&'static str, &'static str)> {
+    preset_list::PRESETS.to_vec()
+}
+
+#[pymodule]
+fn _rps3(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("Error", py.get_type::<Error>())?;
+    m.add("ConfigError", py.get_type::<ConfigError>())?;
+    m.add("SingularError", py.get_type::<SingularError>())?;
+    m.add("UnreachableError", py.get_type::<UnreachableError>())?;
+    m.add("JammingError", py.get_type::<JammingError>())?;
+    m.add_class::<Robot>()?;
+    m.add_class::<Inverse>()?;
+    m.add_function(wrap_pyfunction!(list_presets, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
