@@ -6,6 +6,7 @@
 # maturin, numpy and pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+cargo clippy -p rps3-python -p rps3-reference -- -D warnings
 venv=target/ci-python-venv
 rm -rf "$venv"
 python3 -m venv "$venv"

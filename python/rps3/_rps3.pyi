@@ -116,6 +116,7 @@ class Robot:
         Xdd: Optional[ArrayLike] = None,
         coupling: Optional[str] = None,
         raise_on_error: bool = False,
+        threads: Optional[int] = None,
     ) -> Inverse:
         """Inverse dynamics (X, Ẋ, Ẍ) ⇒ τ_ideal, τ, normals by the real-time structured solver
         (docs/model.md §6, §7), with "Coulomb + viscous" friction in all nine joints.
@@ -123,7 +124,8 @@ class Robot:
         X: task coordinates, (3,) or (N, 3), m and rad. Xd: rates, m/s and rad/s. Xdd:
         accelerations, m/s² and rad/s². Xd and Xdd default to zeros (at rest) and must have
         X's shape. coupling: None (the config's), "coupled", "one-pass" or "none" (no friction:
-        τ = τ_ideal). A batch runs on all cores with the GIL released.
+        τ = τ_ideal). A batch runs with the GIL released on all cores (the rayon pool), or on
+        ``threads`` worker threads when given (a pool built for the call, ≈ 0.1 ms).
 
         Failed samples (singular, unreachable, jamming, non-finite) are marked: NaN values,
         their ``status`` tag and ``failures[i]`` message. With ``raise_on_error=True`` the first

@@ -367,7 +367,7 @@ impl Robot {
     fn from_toml(path: std::path::PathBuf) -> PyResult<Self> {
         load_config(&path)
             .map(Robot::new)
-            .map_err(|e| lib_err(e, |m| ConfigError::new_err(m)))
+            .map_err(|e| lib_err(e, ConfigError::new_err))
     }
 
     /// A robot from TOML text; `name` labels messages, `base_dir` resolves `trajectory.file`.
@@ -381,7 +381,7 @@ impl Robot {
         let dir = base_dir.unwrap_or_else(|| ".".into());
         parse_config(text, name, Path::new(&dir))
             .map(Robot::new)
-            .map_err(|e| lib_err(e, |m| ConfigError::new_err(m)))
+            .map_err(|e| lib_err(e, ConfigError::new_err))
     }
 
     /// The config as TOML text (reads back to the same robot).
@@ -412,8 +412,8 @@ impl Robot {
     }
 
     /// Inverse dynamics by the real-time solver.
-    #[pyo3(signature = (X, Xd = None, Xdd = None, coupling = None, raise_on_error = false))]
-    #[allow(non_snake_case)]
+    #[pyo3(signature = (X, Xd = None, Xdd = None, coupling = None, raise_on_error = false, threads = None))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
     fn inverse<'py>(
         &self,
         py: Python<'py>,
@@ -422,8 +422,19 @@ impl Robot {
         Xdd: Option<&Bound<'py, PyAny>>,
         coupling: Option<&str>,
         raise_on_error: bool,
+        threads: Option<usize>,
     ) -> PyResult<Inverse> {
         let mode = self.mode(coupling)?;
+        let pool = match threads {
+            None => None,
+            Some(0) => return Err(PyValueError::new_err("threads: expected at least 1")),
+            Some(k) => Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(k)
+                    .build()
+                    .map_err(|e| PyOSError::new_err(format!("threads: {e}")))?,
+            ),
+        };
         let x = coords("X", X)?;
         let xd = rates("Xd", Xd, &x)?;
         let xdd = rates("Xdd", Xdd, &x)?;
@@ -462,16 +473,22 @@ impl Robot {
         drop((x, xd, xdd));
         // The batch: rayon over chunks, the GIL released.
         let samples: Vec<Sample> = py.detach(|| {
-            states
-                .par_chunks(CHUNK)
-                .flat_map_iter(|chunk| {
-                    let mut out = Output::default();
-                    chunk
-                        .iter()
-                        .map(|st| solve_one(sv, ideal, st, &mut out))
-                        .collect::<Vec<_>>()
-                })
-                .collect()
+            let run = || {
+                states
+                    .par_chunks(CHUNK)
+                    .flat_map_iter(|chunk| {
+                        let mut out = Output::default();
+                        chunk
+                            .iter()
+                            .map(|st| solve_one(sv, ideal, st, &mut out))
+                            .collect::<Vec<_>>()
+                    })
+                    .collect()
+            };
+            match &pool {
+                Some(p) => p.install(run),
+                None => run(),
+            }
         });
         if raise_on_error {
             if let Some((i, e)) = samples
@@ -552,7 +569,7 @@ impl Robot {
                     return Err(PyValueError::new_err("guess: expected shape (3,)"));
                 };
                 let p = mode_near(&self.robot, &q, Pose::new(g[0], g[1], g[2]))
-                    .map_err(|e| lib_err(e, |m| UnreachableError::new_err(m)))?;
+                    .map_err(|e| lib_err(e, UnreachableError::new_err))?;
                 Ok(PyArray1::from_slice(py, p.to_vector().as_slice()).into_any())
             }
             _ => {
@@ -684,7 +701,7 @@ impl Robot {
                     Summary::new(robot, &records).to_json(),
                 ))
             })
-            .map_err(|e| lib_err(e, |m| Error::new_err(m)))?;
+            .map_err(|e| lib_err(e, Error::new_err))?;
         let d = PyDict::new(py);
         for (c, name) in header.iter().enumerate() {
             let cells: Vec<&str> = rows.iter().map(|r| r[c].as_str()).collect();
