@@ -30,7 +30,7 @@ use rps3::statics::singularity::analyse;
 use std::path::Path;
 use std::sync::OnceLock;
 
-type V3 = nalgebra::Vector3<f64>;
+type V3 = rps3::nalgebra::Vector3<f64>;
 
 create_exception!(
     rps3,
