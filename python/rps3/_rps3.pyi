@@ -117,6 +117,7 @@ class Robot:
         coupling: Optional[str] = None,
         raise_on_error: bool = False,
         threads: Optional[int] = None,
+        load: Optional[ArrayLike] = None,
     ) -> Inverse:
         """Inverse dynamics (X, Ẋ, Ẍ) ⇒ τ_ideal, τ, normals by the real-time structured solver
         (docs/model.md §6, §7), with "Coulomb + viscous" friction in all nine joints.
@@ -126,6 +127,9 @@ class Robot:
         X's shape. coupling: None (the config's), "coupled", "one-pass" or "none" (no friction:
         τ = τ_ideal). A batch runs with the GIL released on all cores (the rayon pool), or on
         ``threads`` worker threads when given (a pool built for the call, ≈ 0.1 ms).
+        load: the external wrench on the platform in place of the config's, applied at O2 in
+        fixed-frame components, (F_x, F_y, F_z, M_x, M_y, M_z) in N and N·m: (6,) for every
+        sample, or (N, 6) per sample of a batch.
 
         Failed samples (singular, unreachable, jamming, non-finite) are marked: NaN values,
         their ``status`` tag and ``failures[i]`` message. With ``raise_on_error=True`` the first

@@ -24,6 +24,7 @@ use rayon::prelude::*;
 use rps3::kinematics::forward::{assembly_modes, mode_near};
 use rps3::kinematics::{Pose, State};
 use rps3::model::config::{load_config, parse_config, to_toml};
+use rps3::model::Load;
 use rps3::model::{presets as preset_list, Coupling};
 use rps3::realtime::{batch::CHUNK, Options, Output, RtError, Solver};
 use rps3::statics::singularity::analyse;
@@ -88,37 +89,41 @@ fn rt_err(e: &RtError, prefix: &str) -> PyErr {
     }
 }
 
-/// Task-coordinate arguments after checking: one state or a batch of N.
-enum Coords {
-    One([f64; 3]),
-    Many(Vec<[f64; 3]>),
+/// Array arguments after checking: one row of W numbers or a batch of N rows (W = 3 for task
+/// coordinates and drive inputs, 6 for a wrench).
+enum Rows<const W: usize> {
+    One([f64; W]),
+    Many(Vec<[f64; W]>),
 }
 
-impl Coords {
+/// Task coordinates X, Ẋ, Ẍ or drive inputs q: (3,) or (N, 3).
+type Coords = Rows<3>;
+
+impl<const W: usize> Rows<W> {
     fn len(&self) -> usize {
         match self {
-            Coords::One(_) => 1,
-            Coords::Many(v) => v.len(),
+            Rows::One(_) => 1,
+            Rows::Many(v) => v.len(),
         }
     }
-    fn get(&self, i: usize) -> [f64; 3] {
+    fn get(&self, i: usize) -> [f64; W] {
         match self {
-            Coords::One(a) => *a,
-            Coords::Many(v) => v[i],
+            Rows::One(a) => *a,
+            Rows::Many(v) => v[i],
         }
     }
     fn shape(&self) -> String {
         match self {
-            Coords::One(_) => "(3,)".into(),
-            Coords::Many(v) => format!("({}, 3)", v.len()),
+            Rows::One(_) => format!("({W},)"),
+            Rows::Many(v) => format!("({}, {W})", v.len()),
         }
     }
 }
 
-/// `(name, object) => Coords`: a float64 numpy array of shape (3,) or (N, 3) (any strides),
-/// or a sequence of 3 numbers / of rows of 3 numbers. Another dtype is a `TypeError`, another
-/// shape a `ValueError`, both naming the argument.
-fn coords(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Coords> {
+/// `(name, object) => rows`: a float64 numpy array of shape (W,) or (N, W) (any strides), or a
+/// sequence of W numbers / of rows of W numbers. Another dtype is a `TypeError`, another shape
+/// a `ValueError`, both naming the argument.
+fn rows<const W: usize>(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Rows<W>> {
     if let Ok(arr) = obj.cast::<PyUntypedArray>() {
         let py = obj.py();
         if !arr.dtype().is_equiv_to(&numpy::dtype::<f64>(py)) {
@@ -131,12 +136,14 @@ fn coords(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Coords> {
         let arr = arr.cast::<PyArrayDyn<f64>>()?.readonly();
         let a = arr.as_array();
         return match shape.as_slice() {
-            [3] => Ok(Coords::One([a[[0]], a[[1]], a[[2]]])),
-            [n, 3] => Ok(Coords::Many(
-                (0..*n).map(|i| [a[[i, 0]], a[[i, 1]], a[[i, 2]]]).collect(),
+            [w] if *w == W => Ok(Rows::One(std::array::from_fn(|c| a[[c]]))),
+            [n, w] if *w == W => Ok(Rows::Many(
+                (0..*n)
+                    .map(|i| std::array::from_fn(|c| a[[i, c]]))
+                    .collect(),
             )),
             _ => Err(PyValueError::new_err(format!(
-                "{name}: expected shape (3,) or (N, 3), got {shape:?}"
+                "{name}: expected shape ({W},) or (N, {W}), got {shape:?}"
             ))),
         };
     }
@@ -146,30 +153,59 @@ fn coords(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Coords> {
         )));
     }
     if let Ok(v) = obj.extract::<Vec<f64>>() {
-        return match <[f64; 3]>::try_from(v.as_slice()) {
-            Ok(a) => Ok(Coords::One(a)),
+        return match <[f64; W]>::try_from(v.as_slice()) {
+            Ok(a) => Ok(Rows::One(a)),
             Err(_) => Err(PyValueError::new_err(format!(
-                "{name}: expected 3 numbers, got {}",
+                "{name}: expected {W} numbers, got {}",
                 v.len()
             ))),
         };
     }
-    if let Ok(rows) = obj.extract::<Vec<Vec<f64>>>() {
-        let mut out = Vec::with_capacity(rows.len());
-        for (i, r) in rows.iter().enumerate() {
-            out.push(<[f64; 3]>::try_from(r.as_slice()).map_err(|_| {
+    if let Ok(rs) = obj.extract::<Vec<Vec<f64>>>() {
+        let mut out = Vec::with_capacity(rs.len());
+        for (i, r) in rs.iter().enumerate() {
+            out.push(<[f64; W]>::try_from(r.as_slice()).map_err(|_| {
                 PyValueError::new_err(format!(
-                    "{name}: row {i} has {} numbers, expected 3 (shape (N, 3))",
+                    "{name}: row {i} has {} numbers, expected {W} (shape (N, {W}))",
                     r.len()
                 ))
             })?);
         }
-        return Ok(Coords::Many(out));
+        return Ok(Rows::Many(out));
     }
     Err(PyTypeError::new_err(format!(
-        "{name}: expected a float64 array of shape (3,) or (N, 3) or a sequence of numbers, got {}",
+        "{name}: expected a float64 array of shape ({W},) or (N, {W}) or a sequence of numbers, got {}",
         obj.get_type().name()?
     )))
+}
+
+/// [`rows`] for task coordinates and drive inputs (W = 3).
+fn coords(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Coords> {
+    rows::<3>(name, obj)
+}
+
+/// The optional per-sample wrench of `inverse`: (6,) for every sample or (N, 6) per sample
+/// (batch only), F then M, N and N·m at O2, fixed frame.
+fn loads(obj: Option<&Bound<'_, PyAny>>, like: &Coords) -> PyResult<Option<Vec<Load>>> {
+    let Some(o) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let r = rows::<6>("load", o)?;
+    let load = |w: [f64; 6]| Load {
+        force: V3::new(w[0], w[1], w[2]),
+        moment: V3::new(w[3], w[4], w[5]),
+    };
+    match (&r, like) {
+        (Rows::One(w), _) => Ok(Some(vec![load(*w)])),
+        (Rows::Many(v), Rows::Many(x)) if v.len() == x.len() => {
+            Ok(Some(v.iter().map(|w| load(*w)).collect()))
+        }
+        _ => Err(PyValueError::new_err(format!(
+            "load: shape {} does not fit X's {} (give (6,) or (N, 6) for X (N, 3))",
+            r.shape(),
+            like.shape()
+        ))),
+    }
 }
 
 /// An optional rate argument: `None` => zeros shaped like `like`.
@@ -272,10 +308,21 @@ impl Robot {
     }
 }
 
-/// `(solver, ideal solver, state) => sample`: the real-time solve; on a friction failure the
-/// frictionless forces still come from the ideal solver (as the CSV keeps τ_ideal).
-fn solve_one(sv: &Solver, ideal: &Solver, st: &State, out: &mut Output) -> Sample {
-    match sv.solve(st, out) {
+/// `(solver, ideal solver, state, optional load) => sample`: the real-time solve (with the
+/// config's load, or `load` in its place); on a friction failure the frictionless forces still
+/// come from the ideal solver (as the CSV keeps τ_ideal).
+fn solve_one(
+    sv: &Solver,
+    ideal: &Solver,
+    st: &State,
+    load: Option<&Load>,
+    out: &mut Output,
+) -> Sample {
+    let solve = |s: &Solver, out: &mut Output| match load {
+        None => s.solve(st, out),
+        Some(w) => s.solve_with_load(st, w, out),
+    };
+    match solve(sv, out) {
         Ok(()) => {
             let n = &out.normals;
             let mut normals = [0.0; 9];
@@ -292,7 +339,7 @@ fn solve_one(sv: &Solver, ideal: &Solver, st: &State, out: &mut Output) -> Sampl
         }
         Err(e) => {
             let tau_ideal = match e {
-                RtError::Friction(_) => match ideal.solve(st, out) {
+                RtError::Friction(_) => match solve(ideal, out) {
                     Ok(()) => out.tau_ideal.into(),
                     Err(_) => NAN3,
                 },
@@ -412,7 +459,7 @@ impl Robot {
     }
 
     /// Inverse dynamics by the real-time solver.
-    #[pyo3(signature = (X, Xd = None, Xdd = None, coupling = None, raise_on_error = false, threads = None))]
+    #[pyo3(signature = (X, Xd = None, Xdd = None, coupling = None, raise_on_error = false, threads = None, load = None))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn inverse<'py>(
         &self,
@@ -423,6 +470,7 @@ impl Robot {
         coupling: Option<&str>,
         raise_on_error: bool,
         threads: Option<usize>,
+        load: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Inverse> {
         let mode = self.mode(coupling)?;
         let pool = match threads {
@@ -438,12 +486,14 @@ impl Robot {
         let x = coords("X", X)?;
         let xd = rates("Xd", Xd, &x)?;
         let xdd = rates("Xdd", Xdd, &x)?;
+        let loads = loads(load, &x)?;
+        let load_of = |i: usize| loads.as_ref().map(|l| &l[if l.len() == 1 { 0 } else { i }]);
         let sv = self.solver(mode);
         let ideal = self.solver(Mode::Frictionless);
         let failures = PyDict::new(py);
         if let Coords::One(x0) = x {
             let st = state(x0, xd.get(0), xdd.get(0));
-            let s = solve_one(sv, ideal, &st, &mut Output::default());
+            let s = solve_one(sv, ideal, &st, load_of(0), &mut Output::default());
             if let Some(e) = &s.error {
                 if raise_on_error {
                     return Err(rt_err(e, ""));
@@ -476,11 +526,15 @@ impl Robot {
             let run = || {
                 states
                     .par_chunks(CHUNK)
-                    .flat_map_iter(|chunk| {
+                    .enumerate()
+                    .flat_map_iter(|(k, chunk)| {
                         let mut out = Output::default();
                         chunk
                             .iter()
-                            .map(|st| solve_one(sv, ideal, st, &mut out))
+                            .enumerate()
+                            .map(|(j, st)| {
+                                solve_one(sv, ideal, st, load_of(k * CHUNK + j), &mut out)
+                            })
                             .collect::<Vec<_>>()
                     })
                     .collect()

@@ -128,3 +128,36 @@ def test_properties(robot):
     assert [c for c, _ in robot.coordinates] == ["x", "z", "theta"]
     assert "zhang2018-regular" in repr(robot)
     assert ("zhang2018-regular" in dict(rps3.presets()))
+
+
+def test_load_argument(robot, traj):
+    X, Xd, Xdd = traj["X"], traj["Xd"], traj["Xdd"]
+    ref = robot.inverse(X, Xd, Xdd)
+    text = robot.to_toml()
+    # The config's own load given explicitly: the same numbers.
+    import re
+
+    def vec(key):
+        m = re.search(rf"(?m)^{key} = \[([^\]]*)\]", text[text.index("[load]"):])
+        return [float(v) for v in m.group(1).split(",")]
+
+    w = np.array(vec("force") + vec("moment"))
+    same = robot.inverse(X, Xd, Xdd, load=w)
+    assert np.array_equal(same.tau, ref.tau)
+    per = robot.inverse(X, Xd, Xdd, load=np.tile(w, (len(X), 1)))
+    assert np.array_equal(per.tau, ref.tau)
+    heavier = w + np.array([0.0, 0.0, -50.0, 0.0, 0.0, 0.0])
+    h = robot.inverse(X[3], Xd[3], Xdd[3], load=heavier)
+    assert np.abs(h.tau_ideal - ref.tau_ideal[3]).max() > 1.0
+    hb = robot.inverse(X, Xd, Xdd, load=np.tile(heavier, (len(X), 1)))
+    assert np.array_equal(hb.tau[3], h.tau)
+    with pytest.raises(ValueError, match="load"):
+        robot.inverse(X, Xd, Xdd, load=np.zeros((2, 6)))
+    with pytest.raises(ValueError, match="load"):
+        robot.inverse(X[0], load=np.zeros(3))
+    with pytest.raises(ValueError, match="load"):
+        robot.inverse(X[0], load=np.zeros((1, 6)))
+    with pytest.raises(TypeError, match="load"):
+        robot.inverse(X[0], load=np.zeros(6, dtype=np.int8))
+    r = robot.inverse(X[0], load=[np.inf, 0, 0, 0, 0, 0])
+    assert r.status == "non_finite"
