@@ -141,6 +141,15 @@ class Robot:
         of X (m, m, rad; θ in (−π, π]), sorted by θ; M = 0 when q is unreachable or outside the
         stroke. With ``guess`` (3,): the mode nearest to it, (3,), on the guess's θ branch;
         unreachable: UnreachableError."""
+    def fk_all(self, q: ArrayLike) -> List[Dict[str, Any]]:
+        """Forward kinematics for any geometry (the CLI's ``rps3 fk``): every real assembly mode
+        for drive inputs q (3,) m, sorted by (z, x, y) of O2. Each is a dict: ``pose`` (6,)
+        (x, y, z in m, roll, pitch, yaw in rad, R = R_z(yaw)·R_y(pitch)·R_x(roll); θ = π/2 −
+        pitch), ``rotation`` (3, 3) platform → fixed frame, ``leg_angles`` (3,) rad,
+        ``joints`` (3, 3) ball centres S_n in m (row n), ``residual`` (m, the largest violation
+        of the closure at that pose), ``label`` (str: side of the base plane, upright or
+        inverted, per-leg branch, Jacobian sign). Empty when there is no real assembly; q not
+        finite or unreachable: UnreachableError."""
     def check(
         self, X: ArrayLike, Xd: Optional[ArrayLike] = None, Xdd: Optional[ArrayLike] = None
     ) -> Dict[str, Any]:

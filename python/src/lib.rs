@@ -21,6 +21,7 @@ use pyo3::exceptions::{PyOSError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use rayon::prelude::*;
+use rps3::kinematics::forward::general::fk_all;
 use rps3::kinematics::forward::{assembly_modes, mode_near};
 use rps3::kinematics::{Pose, State};
 use rps3::model::config::{load_config, parse_config, to_toml};
@@ -637,6 +638,40 @@ impl Robot {
                 Ok(PyArray2::from_owned_array(py, a).into_any())
             }
         }
+    }
+
+    /// Forward kinematics for any geometry: every real assembly mode with its full pose.
+    fn fk_all<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyList>> {
+        let Coords::One(q) = coords("q", q)? else {
+            return Err(PyValueError::new_err("q: expected shape (3,)"));
+        };
+        let q = V3::from(q);
+        let modes = py
+            .detach(|| fk_all(&self.robot, &q))
+            .map_err(|e| lib_err(e, UnreachableError::new_err))?;
+        let out = PyList::empty(py);
+        for m in &modes {
+            let d = PyDict::new(py);
+            let p = &m.pose;
+            let pose = [
+                p.position.x,
+                p.position.y,
+                p.position.z,
+                p.roll,
+                p.pitch,
+                p.yaw,
+            ];
+            d.set_item("pose", PyArray1::from_slice(py, &pose))?;
+            let rot = Array2::from_shape_fn((3, 3), |(i, j)| m.rotation[(i, j)]);
+            d.set_item("rotation", PyArray2::from_owned_array(py, rot))?;
+            d.set_item("leg_angles", PyArray1::from_slice(py, &m.leg_angles))?;
+            let joints = Array2::from_shape_fn((3, 3), |(n, c)| m.joints[n][c]);
+            d.set_item("joints", PyArray2::from_owned_array(py, joints))?;
+            d.set_item("residual", m.residual)?;
+            d.set_item("label", m.label.to_string())?;
+            out.append(d)?;
+        }
+        Ok(out)
     }
 
     /// Singularity diagnostics of one state (the CLI's `check --pose`).

@@ -161,3 +161,23 @@ def test_load_argument(robot, traj):
         robot.inverse(X[0], load=np.zeros(6, dtype=np.int8))
     r = robot.inverse(X[0], load=[np.inf, 0, 0, 0, 0, 0])
     assert r.status == "non_finite"
+
+
+def test_fk_all(robot, traj):
+    x = traj["X"][100]
+    q = robot.check(x)["legs"]["q"]
+    modes = robot.fk_all(q)
+    assert len(modes) >= 1
+    for m in modes:
+        assert m["pose"].shape == (6,) and m["rotation"].shape == (3, 3)
+        assert m["joints"].shape == (3, 3) and m["leg_angles"].shape == (3,)
+        assert m["residual"] < 1e-9 and isinstance(m["label"], str)
+        r = m["rotation"]
+        assert np.abs(r @ r.T - np.eye(3)).max() < 1e-12
+    # The task-coordinate mode X = (x, z, θ) is among them (θ = π/2 − pitch).
+    xz_theta = [np.array([m["pose"][0], m["pose"][2], np.pi / 2 - m["pose"][4]]) for m in modes]
+    assert min(np.abs(p - x).max() for p in xz_theta) < 1e-9
+    with pytest.raises(rps3.UnreachableError):
+        robot.fk_all([np.nan, 0.0, 0.0])
+    with pytest.raises(ValueError):
+        robot.fk_all(np.zeros((2, 3)))
