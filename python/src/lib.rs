@@ -778,17 +778,22 @@ impl Robot {
 
     /// The CLI's `simulate` run in memory: every `timeseries.csv` column and `summary.json`.
     fn simulate<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        use rps3::report::{summary::Summary, timeseries};
+        use rps3::report::{summary::SummaryBuilder, timeseries};
         let robot = &self.robot;
         let (header, rows, summary) = py
             .detach(|| -> rps3::Result<_> {
-                let records = rps3::simulate::run(robot, &|| {})?;
-                let rows: Vec<Vec<String>> = records.iter().map(timeseries::row).collect();
-                Ok((
-                    timeseries::header(),
-                    rows,
-                    Summary::new(robot, &records).to_json(),
-                ))
+                // The CLI's stream (rps3::report::outputs::write_stream): the same rows and summary.
+                let mut rows: Vec<Vec<String>> = Vec::new();
+                let mut builder = SummaryBuilder::new(robot);
+                let policy = rps3::simulate::CheckPolicy {
+                    every_sample: false,
+                };
+                rps3::simulate::stream(robot, policy, &|| {}, &mut |r, line| {
+                    builder.push(r);
+                    rows.push(line.trim_end().split(',').map(String::from).collect());
+                    Ok(())
+                })?;
+                Ok((timeseries::header(), rows, builder.finish().to_json()))
             })
             .map_err(|e| lib_err(e, Error::new_err))?;
         let d = PyDict::new(py);
