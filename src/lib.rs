@@ -9,6 +9,7 @@
 pub mod dynamics;
 pub mod error;
 pub mod friction;
+pub mod identify;
 pub mod kinematics;
 pub mod model;
 pub mod realtime;

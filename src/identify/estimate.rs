@@ -1,0 +1,311 @@
+//! The estimator of docs/model.md §13: `(nominal robot, prepared samples, parameter set) =>
+//! estimates with standard deviations, residuals, cond`.
+//!
+//! 1. **Start: one-pass linear least squares.** With the normals of the frictionless reactions
+//!    (the paper's one-pass procedure) τ is linear in the six friction coefficients:
+//!    τ = τ_ideal + W·θ_f, column k of the regressor W the one-pass drive forces with
+//!    coefficient k = 1 and the others 0, minus τ_ideal (computed by the real-time solver, so
+//!    exact to round-off). θ_f = θ_nominal + W⁺(τ_meas − τ_ideal − W θ_nominal) (minimum-norm
+//!    change where W is rank deficient); the payload stays nominal.
+//! 2. **Finish: Levenberg–Marquardt** ([`super::lm`]) on the configured coupling (normally the
+//!    coupled fixed point, [`crate::realtime::Solver`]: τ nonlinear in θ because the normals
+//!    follow the friction), in scaled parameters φ_k = θ_k/s_k (s_k the plausible magnitude,
+//!    [`super::params`]); Jacobian by central differences (step 1e-4 in φ).
+//! 3. **Uncertainty**: σ² = ‖r‖²/(3n − p), Cov = σ²(JᵀJ)⁻¹ at the solution, std_k = √Cov_kk,
+//!    %σ = 100·std/|θ|. A parameter whose std ≥ [`IDENTIFIABLE_FRACTION`]·s_k is *not
+//!    identifiable*: it is held at its nominal value, the others are refitted, and it is
+//!    reported with the std of the full fit. `cond` is that of the scaled Jacobian J·diag(s)
+//!    over the identifiable parameters (√ of the eigenvalue ratio of its Gram matrix).
+//! 4. **Not exciting** (exit 4): when no Coulomb coefficient is identifiable.
+//!
+//! Every model evaluation that fails at a sample (singular, unreachable, jamming) makes the
+//! trial point infeasible; at the nominal or final point it is an error naming the time.
+
+use super::lm;
+use super::params::{with_values, Param, ParamSet, IDENTIFIABLE_FRACTION};
+use super::prepare::Prepared;
+use crate::kinematics::State;
+use crate::model::{Coupling, Robot};
+use crate::realtime::{solve_batch, BatchOutput, Solver};
+use crate::{Error, Result};
+use nalgebra::{DMatrix, DVector, Vector3};
+
+/// One reported parameter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate {
+    /// Which parameter.
+    pub param: Param,
+    /// The estimate (the nominal value when not identifiable), SI.
+    pub estimate: f64,
+    /// Standard deviation, SI (∞ when the data do not determine it at all).
+    pub std: f64,
+    /// 100·std/|estimate|, %.
+    pub rel_std_percent: f64,
+    /// The value in the input config.
+    pub nominal: f64,
+    /// std < [`IDENTIFIABLE_FRACTION`]·plausible.
+    pub identifiable: bool,
+    /// The plausible magnitude s_k used for scaling and the identifiability test.
+    pub plausible: f64,
+    /// The one-pass linear least-squares value (the start), SI.
+    pub one_pass: f64,
+}
+
+/// The result of an identification.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Identification {
+    /// Every requested parameter.
+    pub parameters: Vec<Estimate>,
+    /// Residual RMS per leg, N.
+    pub residual_rms: [f64; 3],
+    /// σ = √(‖r‖²/(3n − p)), N.
+    pub sigma: f64,
+    /// cond of the scaled Jacobian over the identifiable parameters.
+    pub cond: f64,
+    /// Samples used by the fit.
+    pub samples_used: usize,
+    /// Which estimator produced the numbers.
+    pub method: String,
+    /// Levenberg–Marquardt Jacobian evaluations (final fit).
+    pub iterations: usize,
+    /// The optimiser's record (cost ½‖r‖² in N², damping) of the final fit.
+    pub record: Vec<lm::Step>,
+    /// True when Levenberg–Marquardt met its tolerance.
+    pub converged: bool,
+    /// The nominal robot with the estimates.
+    pub robot: Robot,
+    /// The model's drive forces at the samples used, N.
+    pub tau_model: Vec<Vector3<f64>>,
+}
+
+/// `(robot, states) => stacked τ (3n)` by the real-time solver (the robot's coupling), in
+/// parallel; `Err(index)` of the first failed sample.
+pub fn model_forces(robot: &Robot, states: &[State]) -> std::result::Result<DVector<f64>, usize> {
+    let sv = Solver::new(robot);
+    let mut out = vec![BatchOutput::default(); states.len()];
+    let failed = solve_batch(&sv, states, &mut out);
+    if failed > 0 {
+        return Err(out.iter().position(|o| !o.ok).unwrap_or(0));
+    }
+    let mut y = DVector::zeros(3 * states.len());
+    for (i, o) in out.iter().enumerate() {
+        for n in 0..3 {
+            y[3 * i + n] = o.tau[n];
+        }
+    }
+    Ok(y)
+}
+
+/// The error for a failed sample: the solver's message with the sample's time (exit 4).
+fn sample_error(robot: &Robot, prep: &Prepared, i: usize, what: &str) -> Error {
+    let mut out = crate::realtime::Output::default();
+    let why = match Solver::new(robot).solve(&prep.states[i], &mut out) {
+        Err(e) => e.to_string(),
+        Ok(()) => "the model failed".into(),
+    };
+    Error::Infeasible(format!(
+        "{what}: the model has no drive forces at t = {} s: {why}",
+        prep.t[i]
+    ))
+}
+
+/// The stacked measured forces (3n), N.
+fn stacked(tau: &[Vector3<f64>]) -> DVector<f64> {
+    DVector::from_fn(3 * tau.len(), |k, _| tau[k / 3][k % 3])
+}
+
+/// `(nominal, prepared) => the one-pass least-squares friction coefficients` (module doc,
+/// step 1), in the order of `friction` (a subset of the friction parameters).
+pub fn one_pass_start(nominal: &Robot, prep: &Prepared, friction: &[Param]) -> Result<Vec<f64>> {
+    let mut base = nominal.clone();
+    base.friction.coupling = Coupling::OnePass;
+    let zero = vec![0.0; friction.len()];
+    let r0 = with_values(&base, friction, &zero);
+    let tau0 = model_forces(&r0, &prep.states)
+        .map_err(|i| sample_error(&r0, prep, i, "one-pass regressor"))?;
+    let mut w = DMatrix::zeros(tau0.len(), friction.len());
+    for k in 0..friction.len() {
+        let mut e = zero.clone();
+        e[k] = 1.0;
+        let rk = with_values(&base, friction, &e);
+        let tk = model_forces(&rk, &prep.states)
+            .map_err(|i| sample_error(&rk, prep, i, "one-pass regressor"))?;
+        let s = friction[k].plausible(nominal);
+        w.set_column(k, &((tk - &tau0) * s));
+    }
+    let nom: Vec<f64> = friction.iter().map(|p| p.get(nominal) / p.plausible(nominal)).collect();
+    let rhs = stacked(&prep.tau) - &tau0 - &w * DVector::from_column_slice(&nom);
+    let svd = w.svd(true, true);
+    let tol = 1e-12 * svd.singular_values.max();
+    let d = svd
+        .solve(&rhs, tol)
+        .map_err(|e| Error::Infeasible(format!("one-pass least squares failed: {e}")))?;
+    Ok(friction
+        .iter()
+        .enumerate()
+        .map(|(k, p)| (nom[k] + d[k]) * p.plausible(nominal))
+        .collect())
+}
+
+/// One Levenberg–Marquardt fit of `free` (others as in `base`) from `start` (SI values).
+struct FitOut {
+    values: Vec<f64>,
+    std: Vec<f64>,
+    cond: f64,
+    sigma: f64,
+    out: lm::Outcome,
+}
+
+fn fit_free(
+    base: &Robot,
+    prep: &Prepared,
+    free: &[Param],
+    start: &[f64],
+    y: &DVector<f64>,
+) -> Result<FitOut> {
+    let scale: Vec<f64> = free.iter().map(|p| p.plausible(base)).collect();
+    let to_robot = |phi: &[f64]| {
+        let v: Vec<f64> = phi.iter().zip(&scale).map(|(a, s)| a * s).collect();
+        with_values(base, free, &v)
+    };
+    let model = |phi: &[f64]| model_forces(&to_robot(phi), &prep.states).ok();
+    let phi0: Vec<f64> = start.iter().zip(&scale).map(|(a, s)| a / s).collect();
+    if let Err(i) = model_forces(&to_robot(&phi0), &prep.states) {
+        return Err(sample_error(&to_robot(&phi0), prep, i, "coupled model at the start"));
+    }
+    let out = lm::minimize(&model, y, &phi0, &lm::Options::default()).ok_or_else(|| {
+        Error::Infeasible(
+            "Levenberg–Marquardt: the model failed while forming the Jacobian".to_string(),
+        )
+    })?;
+    let dof = y.len().saturating_sub(free.len()).max(1);
+    let sigma2 = 2.0 * out.cost / dof as f64;
+    let (std_phi, cond) = lm::covariance(&out.jacobian, sigma2);
+    Ok(FitOut {
+        values: out.x.iter().zip(&scale).map(|(a, s)| a * s).collect(),
+        std: std_phi.iter().zip(&scale).map(|(a, s)| a * s).collect(),
+        cond,
+        sigma: sigma2.sqrt(),
+        out,
+    })
+}
+
+/// `(nominal, prepared, set) => identification` (module doc, steps 1–4).
+pub fn estimate(nominal: &Robot, prep: &Prepared, set: ParamSet) -> Result<Identification> {
+    let params = set.params();
+    let friction: Vec<Param> = params.iter().copied().filter(|p| p.is_friction()).collect();
+    let start_f = one_pass_start(nominal, prep, &friction)?;
+    let start: Vec<f64> = params
+        .iter()
+        .map(|p| match friction.iter().position(|f| f == p) {
+            Some(k) => start_f[k],
+            None => p.get(nominal),
+        })
+        .collect();
+    let y = stacked(&prep.tau);
+    let full = fit_free(nominal, prep, &params, &start, &y)?;
+    let plausible: Vec<f64> = params.iter().map(|p| p.plausible(nominal)).collect();
+    let ident: Vec<bool> = (0..params.len())
+        .map(|k| full.std[k] < IDENTIFIABLE_FRACTION * plausible[k])
+        .collect();
+    if !params
+        .iter()
+        .zip(&ident)
+        .any(|(p, &ok)| ok && matches!(p, Param::Coulomb(_)))
+    {
+        let list: Vec<String> = params
+            .iter()
+            .zip(&full.std)
+            .map(|(p, s)| format!("{} std {s:.3e}", p.name()))
+            .collect();
+        return Err(Error::Infeasible(format!(
+            "not exciting: no Coulomb coefficient is identifiable from these {} samples \
+             (identifiable: std < {IDENTIFIABLE_FRACTION} × plausible magnitude; {}; cond {:.3e}); \
+             record a richer motion (e.g. `rps3 excite`)",
+            prep.states.len(),
+            list.join(", "),
+            full.cond
+        )));
+    }
+    let (values, std, cond, sigma, out) = if ident.iter().all(|&b| b) {
+        (full.values.clone(), full.std.clone(), full.cond, full.sigma, full.out)
+    } else {
+        let free: Vec<Param> = params
+            .iter()
+            .zip(&ident)
+            .filter(|(_, &ok)| ok)
+            .map(|(p, _)| *p)
+            .collect();
+        let fstart: Vec<f64> = params
+            .iter()
+            .zip(&ident)
+            .zip(&full.values)
+            .filter(|((_, &ok), _)| ok)
+            .map(|(_, v)| *v)
+            .collect();
+        let red = fit_free(nominal, prep, &free, &fstart, &y)?;
+        let mut values = Vec::new();
+        let mut std = Vec::new();
+        let mut c = 0;
+        for k in 0..params.len() {
+            if ident[k] {
+                values.push(red.values[c]);
+                std.push(red.std[c]);
+                c += 1;
+            } else {
+                values.push(params[k].get(nominal));
+                std.push(full.std[k]);
+            }
+        }
+        (values, std, red.cond, red.sigma, red.out)
+    };
+    let robot = with_values(nominal, &params, &values);
+    let tau_model: Vec<Vector3<f64>> = (0..prep.states.len())
+        .map(|i| Vector3::from_fn(|n, _| out.prediction[3 * i + n]))
+        .collect();
+    let mut residual_rms = [0.0; 3];
+    for n in 0..3 {
+        let ss: f64 = (0..prep.states.len())
+            .map(|i| (prep.tau[i][n] - tau_model[i][n]).powi(2))
+            .sum();
+        residual_rms[n] = (ss / prep.states.len() as f64).sqrt();
+    }
+    let parameters = params
+        .iter()
+        .enumerate()
+        .map(|(k, p)| Estimate {
+            param: *p,
+            estimate: values[k],
+            std: std[k],
+            rel_std_percent: 100.0 * std[k] / values[k].abs(),
+            nominal: p.get(nominal),
+            identifiable: ident[k],
+            plausible: plausible[k],
+            one_pass: start[k],
+        })
+        .collect();
+    let method = format!(
+        "one-pass linear least squares (start), Levenberg–Marquardt on the {} model (finish); \
+         rates by Savitzky–Golay, order {}, window {} samples ({:.4} s), {} edge samples dropped; \
+         {} samples near a velocity reversal dropped",
+        nominal.friction.coupling.as_str(),
+        prep.filter.order,
+        2 * prep.filter.half_width + 1,
+        2.0 * prep.filter.half_width as f64 * prep.filter.dt,
+        prep.dropped_edges,
+        prep.dropped_reversal
+    );
+    Ok(Identification {
+        parameters,
+        residual_rms,
+        sigma,
+        cond,
+        samples_used: prep.states.len(),
+        method,
+        iterations: out.iterations,
+        record: out.record.clone(),
+        converged: out.converged,
+        robot,
+        tau_model,
+    })
+}

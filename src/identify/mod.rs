@@ -1,0 +1,32 @@
+//! Identification of the friction (and optionally the payload) from measured leg displacements
+//! and drive forces (docs/model.md §13), and the design of exciting trajectories.
+//!
+//! Data flow: [`data`] (the measurement CSV, validated) → [`prepare`] (forward kinematics along
+//! the samples, zero-phase [`filter`] for the rates, velocity-reversal handling) → [`estimate`]
+//! (one-pass linear least squares, then Levenberg–Marquardt [`lm`] on the coupled model; std,
+//! identifiability, cond) over the parameters of [`params`].
+
+pub mod data;
+pub mod estimate;
+pub mod filter;
+pub mod lm;
+pub mod params;
+pub mod prepare;
+
+pub use data::{read_measurements, Measurements};
+pub use estimate::{estimate, Estimate, Identification};
+pub use params::{Param, ParamSet};
+pub use prepare::{prepare, Prepare, Prepared};
+
+/// `(nominal robot, measurements, settings, parameter set) => identification`:
+/// [`prepare`] then [`estimate`].
+pub fn identify(
+    robot: &crate::Robot,
+    meas: &Measurements,
+    settings: &Prepare,
+    set: ParamSet,
+) -> crate::Result<(Prepared, Identification)> {
+    let prep = prepare(robot, meas, settings)?;
+    let id = estimate(robot, &prep, set)?;
+    Ok((prep, id))
+}
