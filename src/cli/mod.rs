@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod check;
+pub mod identify;
 pub mod presets;
 pub mod reproduce;
 pub mod simulate;
@@ -50,6 +51,11 @@ pub enum Command {
     Preset(PresetArgs),
     /// Time the per-sample pipeline.
     Bench(BenchArgs),
+    /// Estimate the friction coefficients per joint class (and optionally the payload) from
+    /// measured leg displacements and drive forces (docs/model.md §13): forward kinematics along
+    /// the samples, Savitzky–Golay rates, one-pass least squares then Levenberg–Marquardt on the
+    /// coupled model. Writes DIR/identification.json, DIR/identified.toml, DIR/identification.svg.
+    Identify(IdentifyArgs),
     /// Only load and validate a config file (or preset); prints a one-line summary, exit 0 or 3.
     Validate(ValidateArgs),
 }
@@ -103,6 +109,32 @@ pub struct BenchArgs {
     pub json: bool,
 }
 
+/// `rps3 identify` arguments.
+#[derive(Debug, Args)]
+pub struct IdentifyArgs {
+    /// Config file, or a built-in robot name: the nominal model (its coupling is the model fitted).
+    #[arg(long, value_name = "FILE")]
+    pub config: String,
+    /// Measurement CSV: header with t,q1,q2,q3,tau_1,tau_2,tau_3 (s, m, N), uniform t.
+    #[arg(long, value_name = "MEAS.csv")]
+    pub data: PathBuf,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// What to estimate: the six friction coefficients, or those plus the platform mass and COM.
+    #[arg(long, default_value = "friction", value_parser = ["friction", "friction+payload"])]
+    pub params: String,
+    /// Savitzky–Golay window duration 2mΔt, s (the first and last m samples are dropped).
+    #[arg(long, default_value_t = rps3::identify::filter::DEFAULT_WINDOW_S)]
+    pub window: f64,
+    /// Savitzky–Golay polynomial degree.
+    #[arg(long, default_value_t = rps3::identify::filter::DEFAULT_ORDER)]
+    pub order: usize,
+    /// A sample is dropped when a joint's sliding speed is below this fraction of its RMS speed.
+    #[arg(long, default_value_t = rps3::identify::prepare::REVERSAL_FRACTION)]
+    pub reversal_fraction: f64,
+}
+
 /// `rps3 validate` arguments.
 #[derive(Debug, Args)]
 pub struct ValidateArgs {
@@ -127,6 +159,7 @@ pub fn dispatch(command: &Command) -> Result<i32> {
         Command::Presets => presets::list(),
         Command::Preset(a) => presets::show(a),
         Command::Bench(a) => bench::run(a),
+        Command::Identify(a) => identify::run(a),
         Command::Validate(a) => validate(a),
     }
 }

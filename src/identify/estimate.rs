@@ -284,15 +284,20 @@ pub fn estimate(nominal: &Robot, prep: &Prepared, set: ParamSet) -> Result<Ident
             one_pass: start[k],
         })
         .collect();
+    let rates = match &prep.filter {
+        Some(f) => format!(
+            "rates by Savitzky–Golay, order {}, window {} samples ({:.4} s), {} edge samples dropped",
+            f.order,
+            2 * f.half_width + 1,
+            2.0 * f.half_width as f64 * f.dt,
+            prep.dropped_edges
+        ),
+        None => "exact states given".to_string(),
+    };
     let method = format!(
         "one-pass linear least squares (start), Levenberg–Marquardt on the {} model (finish); \
-         rates by Savitzky–Golay, order {}, window {} samples ({:.4} s), {} edge samples dropped; \
-         {} samples near a velocity reversal dropped",
+         {rates}; {} samples near a velocity reversal dropped",
         nominal.friction.coupling.as_str(),
-        prep.filter.order,
-        2 * prep.filter.half_width + 1,
-        2.0 * prep.filter.half_width as f64 * prep.filter.dt,
-        prep.dropped_edges,
         prep.dropped_reversal
     );
     Ok(Identification {

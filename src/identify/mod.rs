@@ -12,6 +12,7 @@ pub mod filter;
 pub mod lm;
 pub mod params;
 pub mod prepare;
+pub mod synthetic;
 
 pub use data::{read_measurements, Measurements};
 pub use estimate::{estimate, Estimate, Identification};

@@ -76,8 +76,8 @@ pub struct Prepared {
     pub dropped_edges: usize,
     /// Dropped near a velocity reversal.
     pub dropped_reversal: usize,
-    /// The filter used.
-    pub filter: SavitzkyGolay,
+    /// The filter used (`None`: exact states were given, [`select`]).
+    pub filter: Option<SavitzkyGolay>,
     /// The reversal threshold of each joint (R1..R3, P1..P3, S1..S3), m/s at the sliding surface.
     pub reversal_speeds: [f64; 9],
 }
@@ -177,26 +177,52 @@ pub fn prepare(robot: &Robot, meas: &Measurements, settings: &Prepare) -> Result
         filtered[c] = filter.apply(&f);
     }
     let kept = filtered[0].len();
-    let mut states = Vec::with_capacity(kept);
-    let mut speeds = Vec::with_capacity(kept);
-    let mut qd = Vec::with_capacity(kept);
-    for k in 0..kept {
-        let i = k + m;
-        let st = State {
-            pos: poses[i],
+    let states: Vec<State> = (0..kept)
+        .map(|k| State {
+            pos: poses[k + m],
             vel: Vector3::from_fn(|c, _| filtered[c][k][1]),
             acc: Vector3::from_fn(|c, _| filtered[c][k][2]),
-        };
-        let kin = inverse_kinematics(robot, &st);
+        })
+        .collect();
+    let mut out = select(
+        robot,
+        file,
+        &meas.t[m..m + kept],
+        &states,
+        &meas.tau[m..m + kept],
+        settings.reversal_fraction,
+    )?;
+    out.samples_total = n;
+    out.dropped_edges = 2 * m;
+    out.filter = Some(filter);
+    Ok(out)
+}
+
+/// `(robot, t, states, τ) => prepared samples`: steps 3–4 of the module doc (velocity
+/// reversals, "never reverses", too few samples) on states that are already known — the
+/// filtered ones of [`prepare`], or exact ones (tests of the estimator alone). `file` names
+/// the data in messages.
+pub fn select(
+    robot: &Robot,
+    file: &str,
+    t: &[f64],
+    states: &[State],
+    tau: &[Vector3<f64>],
+    reversal_fraction: f64,
+) -> Result<Prepared> {
+    let kept = states.len();
+    let mut speeds = Vec::with_capacity(kept);
+    let mut qd = Vec::with_capacity(kept);
+    for st in states {
+        let kin = inverse_kinematics(robot, st);
         let v = JointVelocities::from_kinematics(&kin);
         speeds.push(sliding_speeds(robot, &v));
         qd.push(v.prismatic);
-        states.push(st);
     }
     let rms: [f64; 9] = std::array::from_fn(|j| {
         (speeds.iter().map(|s| s[j] * s[j]).sum::<f64>() / kept as f64).sqrt()
     });
-    let thresholds: [f64; 9] = std::array::from_fn(|j| settings.reversal_fraction * rms[j]);
+    let thresholds: [f64; 9] = std::array::from_fn(|j| reversal_fraction * rms[j]);
     for leg in 0..3 {
         let v = thresholds[3 + leg];
         let up = qd.iter().any(|q| q[leg] > v);
@@ -216,10 +242,10 @@ pub fn prepare(robot: &Robot, meas: &Measurements, settings: &Prepare) -> Result
         t: Vec::new(),
         states: Vec::new(),
         tau: Vec::new(),
-        samples_total: n,
-        dropped_edges: 2 * m,
+        samples_total: kept,
+        dropped_edges: 0,
         dropped_reversal: 0,
-        filter,
+        filter: None,
         reversal_speeds: thresholds,
     };
     for k in 0..kept {
@@ -228,9 +254,9 @@ pub fn prepare(robot: &Robot, meas: &Measurements, settings: &Prepare) -> Result
             out.dropped_reversal += 1;
             continue;
         }
-        out.t.push(meas.t[k + m]);
+        out.t.push(t[k]);
         out.states.push(states[k]);
-        out.tau.push(meas.tau[k + m]);
+        out.tau.push(tau[k]);
     }
     if out.states.len() < MIN_USED {
         return Err(Error::config(

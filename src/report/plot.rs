@@ -121,3 +121,43 @@ pub fn drive_forces_svg(path: &Path, title: &str, records: &[Record]) -> Result<
     root.present().map_err(|e| e.to_string())?;
     Ok(())
 }
+
+/// One panel of [`panels_svg`]: title, y-axis label with unit, and its series (label, points).
+pub struct Panel {
+    /// Panel title.
+    pub title: String,
+    /// y-axis label with the unit.
+    pub y_label: String,
+    /// The curves: (legend label, (t in s, value) points).
+    pub series: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+/// `panels => SVG file` at `path`: the panels stacked vertically over a common time axis (s),
+/// titled with `title`. Used by the identification plot.
+pub fn panels_svg(path: &Path, title: &str, panels: &[Panel]) -> Result<(), String> {
+    let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in panels {
+        for (_, pts) in &p.series {
+            for &(t, _) in pts {
+                t0 = t0.min(t);
+                t1 = t1.max(t);
+            }
+        }
+    }
+    if !(t0.is_finite() && t1.is_finite()) {
+        (t0, t1) = (0.0, 1.0);
+    }
+    let t1 = t1.max(t0 + 1e-9);
+    let height = 60 + 280 * panels.len().max(1) as u32;
+    let root = SVGBackend::new(path, (900, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (head, body) = root.split_vertically(36);
+    head.draw(&Text::new(title.to_string(), (12, 8), ("sans-serif", 20)))
+        .map_err(|e| e.to_string())?;
+    let areas = body.split_evenly((panels.len().max(1), 1));
+    for (p, area) in panels.iter().zip(areas.iter()) {
+        panel(area, &p.title, &p.y_label, (t0, t1), &p.series)?;
+    }
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}
