@@ -14,8 +14,10 @@ use nalgebra::DMatrix;
 
 /// The default polynomial degree.
 pub const DEFAULT_ORDER: usize = 5;
-/// The default window duration 2mΔt, s (at 1 kHz: m = 40, 81 samples).
-pub const DEFAULT_WINDOW_S: f64 = 0.08;
+/// The default window duration 2mΔt, s (at 1 kHz: m = 80, 161 samples). With
+/// [`DEFAULT_ORDER`] it suits motion below about 2 Hz: at 1 Hz the acceleration's relative bias
+/// is about 1e-4 (8e-5, tested) and 1 µm of encoder noise at 1 kHz gives about 3e-4 m/s² (gain 286 s⁻²).
+pub const DEFAULT_WINDOW_S: f64 = 0.16;
 
 /// Weights of a Savitzky–Golay filter: value, first and second derivative at the window centre.
 #[derive(Debug, Clone, PartialEq)]
@@ -168,6 +170,7 @@ mod tests {
             assert!(*e < x.powi((sg.order + 1 - k) as i32), "k = {k}: {e}");
         }
         assert!(err[2] < 1e-4, "{err:?}");
+        assert!((sg.noise_gain(2) - 285.65).abs() < 0.1);
     }
 
     #[test]

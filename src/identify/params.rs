@@ -5,7 +5,7 @@
 //! reported cond is that of the scaled Jacobian) and a parameter is identifiable when its std
 //! is below [`IDENTIFIABLE_FRACTION`]·s_k.
 
-use crate::model::Robot;
+use crate::model::{JointClass, Robot};
 
 /// A parameter is identifiable when std < `IDENTIFIABLE_FRACTION` × its plausible magnitude.
 pub const IDENTIFIABLE_FRACTION: f64 = 0.1;
@@ -14,15 +14,12 @@ pub const PLAUSIBLE_COULOMB: f64 = 0.1;
 /// Plausible magnitude of a viscous coefficient f_v, N·s/m at the sliding surface.
 pub const PLAUSIBLE_VISCOUS: f64 = 10.0;
 
-/// The joint classes in config order (`[friction.<name>]`).
-pub const CLASSES: [&str; 3] = ["prismatic", "revolute", "spherical"];
-
 /// One estimable parameter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Param {
-    /// μ_c of a class (index into [`CLASSES`]).
+    /// μ_c of a class (index into [`JointClass::ALL`]).
     Coulomb(usize),
-    /// f_v of a class (index into [`CLASSES`]), N·s/m.
+    /// f_v of a class (index into [`JointClass::ALL`]), N·s/m.
     Viscous(usize),
     /// Platform mass, kg.
     PlatformMass,
@@ -74,8 +71,8 @@ impl Param {
     /// `friction.prismatic.coulomb`, `platform.mass`, `platform.com[0]`.
     pub fn name(&self) -> String {
         match *self {
-            Param::Coulomb(c) => format!("friction.{}.coulomb", CLASSES[c]),
-            Param::Viscous(c) => format!("friction.{}.viscous", CLASSES[c]),
+            Param::Coulomb(c) => format!("friction.{}.coulomb", JointClass::ALL[c].as_str()),
+            Param::Viscous(c) => format!("friction.{}.viscous", JointClass::ALL[c].as_str()),
             Param::PlatformMass => "platform.mass".into(),
             Param::PlatformCom(i) => format!("platform.com[{i}]"),
         }
@@ -135,18 +132,26 @@ impl Param {
     }
 }
 
-/// `(robot, class) => (μ_c, f_v)` of that class.
-fn class(robot: &Robot, _c: usize) -> (f64, f64) {
-    (robot.friction.coulomb, robot.friction.viscous)
+/// `(robot, class index) => (μ_c, f_v)` of that class.
+fn class(robot: &Robot, c: usize) -> (f64, f64) {
+    let k = robot.friction.class(JointClass::ALL[c]);
+    (k.coulomb, k.viscous)
 }
 
-/// Set μ_c and/or f_v of one class.
-fn set_class(robot: &mut Robot, _c: usize, coulomb: Option<f64>, viscous: Option<f64>) {
+/// Set μ_c and/or f_v of one class. Setting μ_c keeps the class's μ_s ≥ μ_c relation as it
+/// was: μ_s moves with μ_c when they were equal (the default), else it is raised to μ_c if needed.
+fn set_class(robot: &mut Robot, c: usize, coulomb: Option<f64>, viscous: Option<f64>) {
+    let k = robot.friction.class_mut(JointClass::ALL[c]);
     if let Some(v) = coulomb {
-        robot.friction.coulomb = v;
+        if k.stiction == k.coulomb {
+            k.stiction = v;
+        } else {
+            k.stiction = k.stiction.max(v);
+        }
+        k.coulomb = v;
     }
     if let Some(v) = viscous {
-        robot.friction.viscous = v;
+        k.viscous = v;
     }
 }
 
