@@ -78,7 +78,11 @@ fn check_exact(set: ParamSet) {
             e.std
         );
     }
-    assert!(id.residual_rms.iter().all(|r| *r < 1e-6), "{:?}", id.residual_rms);
+    assert!(
+        id.residual_rms.iter().all(|r| *r < 1e-6),
+        "{:?}",
+        id.residual_rms
+    );
 }
 
 #[test]
@@ -143,10 +147,16 @@ fn monte_carlo(duration: f64) {
         let (ok, rms) = trial(&nom, &truth, &values, duration, 1000 + seed);
         hits += ok as usize;
         for r in rms {
-            assert!((r / 0.5 - 1.0).abs() < 0.05, "seed {seed}: residual RMS {r}");
+            assert!(
+                (r / 0.5 - 1.0).abs() < 0.05,
+                "seed {seed}: residual RMS {r}"
+            );
         }
     }
-    assert!(hits * 10 >= trials as usize * 9, "{hits} of {trials} within 3σ");
+    assert!(
+        hits * 10 >= trials as usize * 9,
+        "{hits} of {trials} within 3σ"
+    );
 }
 
 #[test]
@@ -177,13 +187,18 @@ fn one_pass_is_biased_under_strong_coupling_coupled_is_not() {
     let mut worst_one_pass: f64 = 0.0;
     for k in 0..3 {
         let c = &coupled.parameters[k];
-        assert!((c.estimate - strong[k]).abs() <= 1e-6 * strong[k], "{}", c.estimate);
+        assert!(
+            (c.estimate - strong[k]).abs() <= 1e-6 * strong[k],
+            "{}",
+            c.estimate
+        );
         let o = &one_pass.parameters[k];
         worst_one_pass = worst_one_pass.max((o.estimate - strong[k]).abs() / strong[k]);
     }
     assert!(worst_one_pass > 0.02, "one-pass bias only {worst_one_pass}");
     assert!(
-        one_pass.residual_rms.iter().sum::<f64>() > 100.0 * coupled.residual_rms.iter().sum::<f64>()
+        one_pass.residual_rms.iter().sum::<f64>()
+            > 100.0 * coupled.residual_rms.iter().sum::<f64>()
     );
 }
 
@@ -216,7 +231,14 @@ fn identified_toml_loads_and_reproduces_the_fit() {
     .unwrap();
     assert_eq!(json["parameters"].as_array().unwrap().len(), 6);
     assert_eq!(json["samples_used"], id.samples_used);
-    for key in ["name", "estimate", "std", "rel_std_percent", "nominal", "identifiable"] {
+    for key in [
+        "name",
+        "estimate",
+        "std",
+        "rel_std_percent",
+        "nominal",
+        "identifiable",
+    ] {
         assert!(json["parameters"][0].get(key).is_some(), "{key}");
     }
     assert_eq!(json["residual_rms"].as_array().unwrap().len(), 3);
@@ -224,4 +246,3 @@ fn identified_toml_loads_and_reproduces_the_fit() {
     let svg = std::fs::read_to_string(dir.path().join("identification.svg")).unwrap();
     assert!(svg.contains("<svg") && svg.contains("residual"));
 }
-

@@ -186,7 +186,9 @@ mod tests {
             file: "m.csv".into(),
             t: (0..n).map(|i| i as f64 * 1e-3).collect(),
             q: (0..n).map(|i| Vector3::new(i as f64, 0.0, 1.0)).collect(),
-            tau: (0..n).map(|i| Vector3::new(0.0, -(i as f64), 2.0)).collect(),
+            tau: (0..n)
+                .map(|i| Vector3::new(0.0, -(i as f64), 2.0))
+                .collect(),
         }
     }
 
@@ -203,7 +205,13 @@ mod tests {
         let lines: Vec<String> = to_csv(&m)
             .lines()
             .enumerate()
-            .map(|(i, l)| if i == 0 { format!("extra,{l}") } else { format!("7,{l}") })
+            .map(|(i, l)| {
+                if i == 0 {
+                    format!("extra,{l}")
+                } else {
+                    format!("7,{l}")
+                }
+            })
             .collect();
         let back = parse_measurements(&lines.join("\n"), "m.csv").unwrap();
         assert_eq!(back.t, m.t);
@@ -217,7 +225,9 @@ mod tests {
         assert!(err(&nan).contains("row 6") && err(&nan).contains("not a finite"));
         let word = good.replacen("0.005,5.0", "0.005,abc", 1);
         assert!(err(&word).contains("`q1`") && err(&word).contains("not a number"));
-        let unsorted = good.replacen("0.005,", "0.0035,", 1).replacen("0.004,", "0.0045,", 1);
+        let unsorted = good
+            .replacen("0.005,", "0.0035,", 1)
+            .replacen("0.004,", "0.0045,", 1);
         assert!(err(&unsorted).contains("unsorted"), "{}", err(&unsorted));
         let jitter = good.replacen("0.005,", "0.00501,", 1);
         assert!(err(&jitter).contains("not uniform"));

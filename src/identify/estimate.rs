@@ -19,7 +19,9 @@
 //! 4. **Not exciting** (exit 4): when no Coulomb coefficient is identifiable.
 //!
 //! Every model evaluation that fails at a sample (singular, unreachable, jamming) makes the
-//! trial point infeasible; at the nominal or final point it is an error naming the time.
+//! trial point infeasible (Levenberg–Marquardt rejects it); when the coupled model fails at the
+//! one-pass start the fit starts from the nominal values; failing there too is an error naming
+//! the time (exit 4).
 
 use super::lm;
 use super::params::{with_values, Param, ParamSet, IDENTIFIABLE_FRACTION};
@@ -133,7 +135,10 @@ pub fn one_pass_start(nominal: &Robot, prep: &Prepared, friction: &[Param]) -> R
         let s = friction[k].plausible(nominal);
         w.set_column(k, &((tk - &tau0) * s));
     }
-    let nom: Vec<f64> = friction.iter().map(|p| p.get(nominal) / p.plausible(nominal)).collect();
+    let nom: Vec<f64> = friction
+        .iter()
+        .map(|p| p.get(nominal) / p.plausible(nominal))
+        .collect();
     let rhs = stacked(&prep.tau) - &tau0 - &w * DVector::from_column_slice(&nom);
     let svd = w.svd(true, true);
     let tol = 1e-12 * svd.singular_values.max();
@@ -171,7 +176,12 @@ fn fit_free(
     let model = |phi: &[f64]| model_forces(&to_robot(phi), &prep.states).ok();
     let phi0: Vec<f64> = start.iter().zip(&scale).map(|(a, s)| a / s).collect();
     if let Err(i) = model_forces(&to_robot(&phi0), &prep.states) {
-        return Err(sample_error(&to_robot(&phi0), prep, i, "coupled model at the start"));
+        return Err(sample_error(
+            &to_robot(&phi0),
+            prep,
+            i,
+            "coupled model at the start",
+        ));
     }
     let out = lm::minimize(&model, y, &phi0, &lm::Options::default()).ok_or_else(|| {
         Error::Infeasible(
@@ -203,7 +213,18 @@ pub fn estimate(nominal: &Robot, prep: &Prepared, set: ParamSet) -> Result<Ident
         })
         .collect();
     let y = stacked(&prep.tau);
-    let full = fit_free(nominal, prep, &params, &start, &y)?;
+    // A start where the coupled model has no solution at some sample (e.g. a one-pass estimate
+    // far off on noisy data, beyond a jamming limit) falls back to the nominal values.
+    let nominal_values: Vec<f64> = params.iter().map(|p| p.get(nominal)).collect();
+    let full = match fit_free(nominal, prep, &params, &start, &y) {
+        Ok(f) => f,
+        Err(Error::Infeasible(first)) if start != nominal_values => {
+            fit_free(nominal, prep, &params, &nominal_values, &y).map_err(|e| {
+                Error::Infeasible(format!("{e} (and from the one-pass start: {first})"))
+            })?
+        }
+        Err(e) => return Err(e),
+    };
     let plausible: Vec<f64> = params.iter().map(|p| p.plausible(nominal)).collect();
     let ident: Vec<bool> = (0..params.len())
         .map(|k| full.std[k] < IDENTIFIABLE_FRACTION * plausible[k])
@@ -228,7 +249,13 @@ pub fn estimate(nominal: &Robot, prep: &Prepared, set: ParamSet) -> Result<Ident
         )));
     }
     let (values, std, cond, sigma, out) = if ident.iter().all(|&b| b) {
-        (full.values.clone(), full.std.clone(), full.cond, full.sigma, full.out)
+        (
+            full.values.clone(),
+            full.std.clone(),
+            full.cond,
+            full.sigma,
+            full.out,
+        )
     } else {
         let free: Vec<Param> = params
             .iter()

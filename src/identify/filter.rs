@@ -180,7 +180,9 @@ mod tests {
         let mut s: u64 = 12345;
         let f: Vec<f64> = (0..20000)
             .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 if (s >> 33) & 1 == 0 {
                     1.0
                 } else {
@@ -192,7 +194,11 @@ mod tests {
         for k in 0..3 {
             let var = out.iter().map(|o| o[k] * o[k]).sum::<f64>() / out.len() as f64;
             let g = sg.noise_gain(k);
-            assert!((var.sqrt() / g - 1.0).abs() < 0.05, "k {k}: {} vs {g}", var.sqrt());
+            assert!(
+                (var.sqrt() / g - 1.0).abs() < 0.05,
+                "k {k}: {} vs {g}",
+                var.sqrt()
+            );
         }
     }
 
@@ -203,6 +209,9 @@ mod tests {
         assert!(SavitzkyGolay::new(5, 1, 1e-3, "k").is_err());
         assert!(SavitzkyGolay::new(5, 3, 0.0, "k").is_err());
         assert!(SavitzkyGolay::with_duration(f64::NAN, 3, 1e-3, "k").is_err());
-        assert!(SavitzkyGolay::new(5, 3, 1e-3, "k").unwrap().apply(&[1.0; 10]).is_empty());
+        assert!(SavitzkyGolay::new(5, 3, 1e-3, "k")
+            .unwrap()
+            .apply(&[1.0; 10])
+            .is_empty());
     }
 }

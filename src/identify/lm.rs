@@ -241,7 +241,10 @@ mod tests {
         let n = 11;
         let j = DMatrix::from_fn(n, 2, |i, c| if c == 0 { 1.0 } else { i as f64 });
         let (std, cond) = covariance(&j, 4.0);
-        let (s1, s2) = ((0..n).map(|i| i as f64).sum::<f64>(), (0..n).map(|i| (i * i) as f64).sum::<f64>());
+        let (s1, s2) = (
+            (0..n).map(|i| i as f64).sum::<f64>(),
+            (0..n).map(|i| (i * i) as f64).sum::<f64>(),
+        );
         let det = n as f64 * s2 - s1 * s1;
         assert!((std[0] - (4.0 * s2 / det).sqrt()).abs() < 1e-12);
         assert!((std[1] - (4.0 * n as f64 / det).sqrt()).abs() < 1e-12);

@@ -117,7 +117,11 @@ fn first_guess(robot: &Robot, settings: &Prepare, file: &str) -> Result<Pose> {
     })?;
     let s = crate::trajectory::samples(spec);
     let first = s.first().ok_or_else(|| {
-        Error::config(file, "trajectory", "no samples: the assembly mode to follow is not defined")
+        Error::config(
+            file,
+            "trajectory",
+            "no samples: the assembly mode to follow is not defined",
+        )
     })?;
     Ok(Pose::from_vector(&first.state.pos))
 }
@@ -157,9 +161,12 @@ pub fn prepare(robot: &Robot, meas: &Measurements, settings: &Prepare) -> Result
     }
     let range = (0..3)
         .map(|c| {
-            let (lo, hi) = meas.q.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, q| {
-                (a.0.min(q[c]), a.1.max(q[c]))
-            });
+            let (lo, hi) = meas
+                .q
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |a, q| {
+                    (a.0.min(q[c]), a.1.max(q[c]))
+                });
             hi - lo
         })
         .fold(0.0, f64::max);

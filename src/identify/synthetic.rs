@@ -76,7 +76,12 @@ impl Gaussian {
 
 /// `(truth, duration s, rate Hz, noise) => measurements` (module doc). Errors: no harmonic
 /// trajectory (exit 3), a sample where the model has no drive forces (exit 4, names t).
-pub fn measurements(truth: &Robot, duration: f64, rate: f64, noise: &Noise) -> Result<Measurements> {
+pub fn measurements(
+    truth: &Robot,
+    duration: f64,
+    rate: f64,
+    noise: &Noise,
+) -> Result<Measurements> {
     let n = (duration * rate).round() as usize + 1;
     let sv = Solver::new(truth);
     let mut out = Output::default();
@@ -100,8 +105,11 @@ pub fn measurements(truth: &Robot, duration: f64, rate: f64, noise: &Noise) -> R
         sv.solve(&st, &mut out)
             .map_err(|e| Error::Infeasible(format!("synthetic measurements: t = {t} s: {e}")))?;
         m.t.push(t);
-        m.q.push(Vector3::from_fn(|k, _| kin.legs[k].q + noise.q * g.sample()));
-        m.tau.push(Vector3::from_fn(|k, _| out.tau[k] + noise.tau * g.sample()));
+        m.q.push(Vector3::from_fn(|k, _| {
+            kin.legs[k].q + noise.q * g.sample()
+        }));
+        m.tau
+            .push(Vector3::from_fn(|k, _| out.tau[k] + noise.tau * g.sample()));
     }
     Ok(m)
 }
@@ -116,7 +124,10 @@ mod tests {
         let x: Vec<f64> = (0..200_000).map(|_| g.sample()).collect();
         let mean = x.iter().sum::<f64>() / x.len() as f64;
         let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / x.len() as f64;
-        assert!(mean.abs() < 0.01 && (var - 1.0).abs() < 0.01, "{mean} {var}");
+        assert!(
+            mean.abs() < 0.01 && (var - 1.0).abs() < 0.01,
+            "{mean} {var}"
+        );
         let mut h = Gaussian::new(7);
         assert_eq!(h.sample(), x[0]);
     }

@@ -112,7 +112,11 @@ pub fn table(prep: &Prepared, id: &Identification) -> String {
             },
             g(e.nominal),
             g(e.one_pass),
-            if e.identifiable { "yes" } else { "no (held at nominal)" }
+            if e.identifiable {
+                "yes"
+            } else {
+                "no (held at nominal)"
+            }
         );
     }
     let r = id.residual_rms;
@@ -140,9 +144,18 @@ pub fn table(prep: &Prepared, id: &Identification) -> String {
 pub fn svg(path: &Path, name: &str, prep: &Prepared, id: &Identification) -> Result<()> {
     let mut panels = Vec::new();
     for n in 0..3 {
-        let meas: Vec<(f64, f64)> = prep.t.iter().zip(&prep.tau).map(|(t, f)| (*t, f[n])).collect();
-        let model: Vec<(f64, f64)> =
-            prep.t.iter().zip(&id.tau_model).map(|(t, f)| (*t, f[n])).collect();
+        let meas: Vec<(f64, f64)> = prep
+            .t
+            .iter()
+            .zip(&prep.tau)
+            .map(|(t, f)| (*t, f[n]))
+            .collect();
+        let model: Vec<(f64, f64)> = prep
+            .t
+            .iter()
+            .zip(&id.tau_model)
+            .map(|(t, f)| (*t, f[n]))
+            .collect();
         panels.push(Panel {
             title: format!("leg {}: measured and identified model", n + 1),
             y_label: format!("τ{} (N)", n + 1),
@@ -188,7 +201,11 @@ pub fn identified_toml(nominal: &Robot, id: &Identification) -> String {
             crate::model::config::fmt_f64(e.estimate),
             e.std,
             e.param.unit(),
-            if e.identifiable { "" } else { " (not identifiable: nominal)" }
+            if e.identifiable {
+                ""
+            } else {
+                " (not identifiable: nominal)"
+            }
         );
     }
     s.push_str(&crate::model::config::to_toml(&id.robot));
