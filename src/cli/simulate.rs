@@ -11,6 +11,8 @@ use std::io::IsTerminal;
 /// args => exit code.
 pub fn run(args: &SimulateArgs) -> Result<i32> {
     let robot = load_robot(&args.config)?;
+    // The output directory is checked, created, locked and cleaned before any computation.
+    let out = report::out_dir::OutDir::open(&args.out)?;
     let n = robot
         .trajectory
         .as_ref()
@@ -18,12 +20,12 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
     let bar = progress_bar(n as u64, "simulating");
     let records = simulate::run(&robot, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let summary = report::outputs::write_run(&args.out, &robot, &records)?;
-    print!("{}", summary.table());
-    println!(
-        "wrote {0}/timeseries.csv, {0}/summary.json, {0}/drive_forces.svg",
+    let summary = report::outputs::write_run(&out, &robot, &records)?;
+    super::print(&format!(
+        "{}wrote {1}/timeseries.csv, {1}/summary.json, {1}/drive_forces.svg\n",
+        summary.table(),
         args.out.display()
-    );
+    ))?;
     if summary.failed == 0 {
         return Ok(0);
     }
@@ -32,13 +34,13 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
         .filter_map(|r| r.failure_message(robot.friction.reference_coulomb()))
         .collect();
     for m in bad.iter().take(20) {
-        eprintln!("failed: {m}");
+        super::eprint(&format!("failed: {m}\n"));
     }
     if bad.len() > 20 {
-        eprintln!(
-            "... and {} more failed samples (see the status column)",
+        super::eprint(&format!(
+            "... and {} more failed samples (see the status column)\n",
             bad.len() - 20
-        );
+        ));
     }
     let hint = match records.iter().find(|r| r.status.tag() == "singular") {
         Some(first) => format!(

@@ -5,6 +5,7 @@ pub mod forward;
 pub mod inverse;
 pub mod parasitic;
 pub mod pose;
+pub mod rpy;
 
 pub use inverse::{
     drive_inputs_of_pose, inverse_kinematics, inverse_kinematics_general, leg_lengths,

@@ -4,6 +4,7 @@
 
 pub mod identification;
 pub mod metrics;
+pub mod out_dir;
 #[cfg(feature = "cli")]
 pub mod outputs;
 #[cfg(feature = "cli")]
