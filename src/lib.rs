@@ -4,8 +4,9 @@
 //!
 //! Data flow: [`model`] (robot and config) → [`trajectory`] → [`kinematics`] → [`statics`]
 //! (screws, mobility, singularities) → [`dynamics`] (Lagrange, Newton–Euler) → [`friction`]
-//! → [`simulate`] → [`report`]. The CLI (`src/main.rs`, `src/cli/`) is a thin layer on top.
+//! → [`simulate`] / [`control`] (closed loop) → [`report`]. The CLI (`src/main.rs`, `src/cli/`) is a thin layer on top.
 
+pub mod control;
 pub mod dynamics;
 pub mod error;
 pub mod friction;

@@ -7,7 +7,10 @@
 //! platform rotation R_y(π/2 − θ). All quantities are SI.
 
 pub mod config;
+pub mod control;
 pub mod presets;
+
+pub use control::{ControlSpec, Feedforward, PlantSpec};
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -395,6 +398,10 @@ pub struct Robot {
     pub load: Load,
     /// Trajectory, if the config has one.
     pub trajectory: Option<TrajectorySpec>,
+    /// Closed-loop settings (`[control]`, docs/model.md §12), if the config has them.
+    pub control: Option<ControlSpec>,
+    /// Where the simulated robot differs from this model (`[plant]`), if the config says.
+    pub plant: Option<PlantSpec>,
 }
 
 #[cfg(test)]

@@ -124,5 +124,7 @@ pub fn zhang2018(drop: f64, theta: f64, load_b: bool, name: &str) -> Robot {
                 theta: Harmonic::constant(theta),
             },
         }),
+        control: None,
+        plant: None,
     }
 }

@@ -22,6 +22,26 @@ pub(super) struct RawPlatform {
     com: Option<Vec3>,
 }
 
+/// `[plant.platform]` as written: every key optional, merged over the model's `[platform]`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawPlatformPatch {
+    mass: Option<Num>,
+    inertia: Option<Inertia>,
+    com: Option<Vec3>,
+}
+
+impl RawPlatformPatch {
+    /// `self` over `base` key by key.
+    pub(super) fn over(&self, base: &RawPlatform) -> RawPlatform {
+        RawPlatform {
+            mass: self.mass.unwrap_or(base.mass),
+            inertia: self.inertia.unwrap_or(base.inertia),
+            com: self.com.or(base.com),
+        }
+    }
+}
+
 impl RawPlatform {
     /// `[platform]` => PlatformBody: mass > 0, a physical inertia, COM default O2.
     pub(super) fn build(&self, ctx: &Ctx) -> Result<PlatformBody> {

@@ -11,7 +11,7 @@ use crate::model::{ClassFriction, Coupling, Friction, JointClass, SignModel, ZER
 use serde::Deserialize;
 
 /// `[friction.<class>]` as written.
-#[derive(Deserialize, Default)]
+#[derive(Deserialize, Default, Clone)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawClass {
     coulomb: Option<Num>,
@@ -21,7 +21,7 @@ pub(super) struct RawClass {
 }
 
 /// `[friction]` as written.
-#[derive(Deserialize)]
+#[derive(Deserialize, Default, Clone)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawFriction {
     coulomb: Option<Num>,
@@ -47,7 +47,42 @@ fn coef(ctx: &Ctx, v: Option<Num>, key: &str, default: f64) -> Result<f64> {
     }
 }
 
+impl RawClass {
+    /// `self` over `base` key by key (a key of `self` wins).
+    fn over(&self, base: &RawClass) -> RawClass {
+        RawClass {
+            coulomb: self.coulomb.or(base.coulomb),
+            stiction: self.stiction.or(base.stiction),
+            viscous: self.viscous.or(base.viscous),
+        }
+    }
+}
+
 impl RawFriction {
+    /// `self` over `base` key by key, per-class tables too (a key of `self` wins; a per-class
+    /// key of `base` stays unless `self`'s table restates it): `[plant.friction]` over the
+    /// model's `[friction]`.
+    pub(super) fn over(&self, base: &RawFriction) -> RawFriction {
+        let class = |a: &Option<RawClass>, b: &Option<RawClass>| match (a, b) {
+            (Some(a), Some(b)) => Some(a.over(b)),
+            (a, b) => a.clone().or_else(|| b.clone()),
+        };
+        RawFriction {
+            coulomb: self.coulomb.or(base.coulomb),
+            stiction: self.stiction.or(base.stiction),
+            viscous: self.viscous.or(base.viscous),
+            revolute_radius: self.revolute_radius.or(base.revolute_radius),
+            spherical_radius: self.spherical_radius.or(base.spherical_radius),
+            coupling: self.coupling.clone().or_else(|| base.coupling.clone()),
+            sign: self.sign.clone().or_else(|| base.sign.clone()),
+            zero_velocity: self.zero_velocity.or(base.zero_velocity),
+            transition_velocity: self.transition_velocity.or(base.transition_velocity),
+            prismatic: class(&self.prismatic, &base.prismatic),
+            revolute: class(&self.revolute, &base.revolute),
+            spherical: class(&self.spherical, &base.spherical),
+        }
+    }
+
     /// `[friction]` => Friction (module doc: defaults and checks).
     pub(super) fn build(&self, ctx: &Ctx) -> Result<Friction> {
         let mu = coef(ctx, self.coulomb, "friction.coulomb", 0.0)?;

@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 use serde::Deserialize;
 
 /// `[load]` as written; omitted keys are zero.
-#[derive(Deserialize, Default)]
+#[derive(Deserialize, Default, Clone)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawLoad {
     force: Option<Vec3>,
@@ -14,6 +14,14 @@ pub(super) struct RawLoad {
 }
 
 impl RawLoad {
+    /// `self` over `base` key by key (`[plant.load]` over the model's `[load]`).
+    pub(super) fn over(&self, base: &RawLoad) -> RawLoad {
+        RawLoad {
+            force: self.force.or(base.force),
+            moment: self.moment.or(base.moment),
+        }
+    }
+
     /// `[load]` => Load (force N, moment N·m; default zero).
     pub(super) fn build(&self) -> Load {
         Load {

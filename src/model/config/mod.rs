@@ -28,6 +28,7 @@
 //! and column. Nothing here panics on any input.
 
 mod bodies;
+mod control;
 mod friction;
 mod geometry;
 mod load;
@@ -81,6 +82,8 @@ struct RawConfig {
     friction: Option<friction::RawFriction>,
     load: Option<load::RawLoad>,
     trajectory: Option<trajectory::RawTrajectory>,
+    control: Option<control::RawControl>,
+    plant: Option<control::RawPlant>,
 }
 
 impl RawConfig {
@@ -92,6 +95,25 @@ impl RawConfig {
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "unnamed".into()),
+        };
+        let trajectory = match &self.trajectory {
+            Some(t) => Some(t.build(ctx)?),
+            None => None,
+        };
+        let control = match &self.control {
+            Some(c) => Some(c.build(ctx, trajectory.as_ref())?),
+            None => None,
+        };
+        let plant = match &self.plant {
+            Some(p) => Some(p.build(
+                &ctx.sub("plant"),
+                &control::ModelTables {
+                    friction: self.friction.as_ref(),
+                    platform: &self.platform,
+                    load: self.load.as_ref(),
+                },
+            )?),
+            None => None,
         };
         Ok(Robot {
             name,
@@ -110,10 +132,9 @@ impl RawConfig {
                 Some(l) => l.build(),
                 None => load::RawLoad::default().build(),
             },
-            trajectory: match &self.trajectory {
-                Some(t) => Some(t.build(ctx)?),
-                None => None,
-            },
+            trajectory,
+            control,
+            plant,
         })
     }
 }
@@ -129,7 +150,22 @@ pub(crate) struct Ctx<'a> {
     doc: Option<&'a DeTable<'a>>,
 }
 
-impl Ctx<'_> {
+impl<'a> Ctx<'a> {
+    /// The context of the sub-table `key` of the document (keys located inside it; same file,
+    /// directory and text). Without such a table, keys are not located.
+    pub fn sub(&self, key: &str) -> Ctx<'a> {
+        let doc = self.doc.and_then(|d| match d.get(key).map(|v| v.get_ref()) {
+            Some(DeValue::Table(t)) => Some(t),
+            _ => None,
+        });
+        Ctx {
+            file: self.file,
+            base_dir: self.base_dir,
+            text: self.text,
+            doc,
+        }
+    }
+
     /// A config error at dotted `key` (e.g. `geometry.zero_lengths[1]`), with the key's line
     /// and column appended to the reason when the key is in the file.
     pub fn err(&self, key: &str, reason: impl Into<String>) -> Error {

@@ -290,5 +290,11 @@ pub fn to_toml(robot: &Robot) -> String {
             }
         }
     }
+    if let Some(c) = &robot.control {
+        super::control::write_control(w, c);
+    }
+    if let Some(p) = &robot.plant {
+        super::control::write_plant(w, p);
+    }
     s
 }

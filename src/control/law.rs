@@ -1,0 +1,158 @@
+//! The control laws (docs/model.md §12): joint PD with a feedforward, and computed torque.
+//!
+//! Per period, `(reference X_ref, Ẋ_ref, Ẍ_ref; measured q_meas, q̇_est) => τ`:
+//! - q_ref, q̇_ref from the reference by the inverse kinematics (real-time lean kinematics);
+//! - PD + feedforward: τ = τ_ff + K_p (q_ref − q_meas) + K_d (q̇_ref − q̇_est) with τ_ff one of
+//!   none (0), ideal (τ_ideal at the reference), one-pass (τ with one-pass friction at the
+//!   reference), coupled (τ with coupled friction at the reference);
+//! - computed torque: τ = τ_coupled(X̂, X̂̇, Ẍ_ref) + K_p e + K_d ė, with X̂ the forward
+//!   kinematics of q_meas (Newton continued from the previous period's X̂) and
+//!   X̂̇ = J_q(X̂)⁻¹ q̇_est.
+//!
+//! Every feedforward is computed inside the loop by the real-time solver
+//! ([`crate::realtime::Solver`], built once per law with the law's coupling), as a controller
+//! would; the PD + feedforward path allocates nothing.
+
+use super::gains::Gains;
+use crate::kinematics::{forward::forward_newton, inverse_kinematics, Pose, State};
+use crate::model::{Coupling, Feedforward, Robot};
+use crate::realtime::kin::{lean_kinematics_into, Lean};
+use crate::realtime::{Options, Output, Solver};
+use crate::{Error, Result};
+use nalgebra::Vector3;
+
+/// One period's command and what it was made of.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Command {
+    /// Commanded drive forces τ, N (held over the period).
+    pub tau: Vector3<f64>,
+    /// The feedforward part τ_ff, N (for computed torque: τ_coupled at the estimated state).
+    pub tau_ff: Vector3<f64>,
+    /// q_ref, m.
+    pub q_ref: Vector3<f64>,
+    /// q̇_ref, m/s.
+    pub qd_ref: Vector3<f64>,
+}
+
+/// A controller for one law (module doc).
+#[derive(Debug, Clone)]
+pub struct Controller {
+    law: Feedforward,
+    kp: Vector3<f64>,
+    kd: Vector3<f64>,
+    /// The real-time solver of the law's feedforward (`None` for `none`).
+    solver: Option<Solver>,
+    /// The model (reference kinematics, forward kinematics).
+    model: Robot,
+    /// Last X̂ (computed torque's forward-kinematics continuation).
+    xhat: Vector3<f64>,
+    out: Output,
+    lean: Lean,
+}
+
+impl Controller {
+    /// `(model robot, law, gains) => controller`; the solver is built here (once).
+    pub fn new(model: &Robot, law: Feedforward, gains: &Gains) -> Self {
+        let solver = match law {
+            Feedforward::None => None,
+            Feedforward::Ideal => Some(Solver::with_options(
+                model,
+                Options {
+                    friction: false,
+                    reactions: false,
+                },
+            )),
+            Feedforward::OnePass | Feedforward::Coupled | Feedforward::ComputedTorque => {
+                let mut r = model.clone();
+                r.friction.coupling = if law == Feedforward::OnePass {
+                    Coupling::OnePass
+                } else {
+                    Coupling::Coupled
+                };
+                Some(Solver::new(&r))
+            }
+        };
+        Controller {
+            law,
+            kp: Vector3::from(gains.kp),
+            kd: Vector3::from(gains.kd),
+            solver,
+            model: model.clone(),
+            xhat: Vector3::zeros(),
+            out: Output::default(),
+            lean: Lean::default(),
+        }
+    }
+
+    /// The law.
+    pub fn law(&self) -> Feedforward {
+        self.law
+    }
+
+    /// Start a run at X0 (the forward-kinematics continuation of computed torque starts there).
+    pub fn reset(&mut self, x0: &Vector3<f64>) {
+        self.xhat = *x0;
+    }
+
+    /// `(t, reference state) => (q_ref, q̇_ref)` by the lean inverse kinematics.
+    pub fn reference_legs(&mut self, reference: &State) -> (Vector3<f64>, Vector3<f64>) {
+        lean_kinematics_into(&self.model, reference, &mut self.lean);
+        let l = &self.lean.legs;
+        (
+            Vector3::new(l[0].q, l[1].q, l[2].q),
+            Vector3::new(l[0].qd, l[1].qd, l[2].qd),
+        )
+    }
+
+    /// `(t, reference, q_meas, q̇_est) => command` (module doc). Errors (exit 4) name the time:
+    /// the inverse model has no solution at the reference (or at X̂), or the forward kinematics
+    /// of q_meas fails.
+    pub fn command(
+        &mut self,
+        t: f64,
+        reference: &State,
+        q_meas: &Vector3<f64>,
+        qd_est: &Vector3<f64>,
+    ) -> Result<Command> {
+        let (q_ref, qd_ref) = self.reference_legs(reference);
+        let at = |e: String| Error::Infeasible(format!("controller at t = {t:.6} s: {e}"));
+        let tau_ff = match (&self.solver, self.law) {
+            (None, _) => Vector3::zeros(),
+            (Some(s), Feedforward::ComputedTorque) => {
+                let pose = forward_newton(&self.model, q_meas, Pose::from_vector(&self.xhat))
+                    .map_err(|e| at(format!("forward kinematics of the measured q: {e}")))?;
+                let xhat = pose.to_vector();
+                let jq = inverse_kinematics(&self.model, &State::at_rest(pose)).jq;
+                let xdhat = jq
+                    .lu()
+                    .solve(qd_est)
+                    .ok_or_else(|| at("J_q singular at the estimated pose".into()))?;
+                self.xhat = xhat;
+                let st = State {
+                    pos: xhat,
+                    vel: xdhat,
+                    acc: reference.acc,
+                };
+                s.solve(&st, &mut self.out).map_err(|e| at(e.to_string()))?;
+                self.out.tau
+            }
+            (Some(s), _) => {
+                s.solve(reference, &mut self.out)
+                    .map_err(|e| at(format!("inverse model at the reference: {e}")))?;
+                self.out.tau
+            }
+        };
+        let tau = tau_ff
+            + self.kp.component_mul(&(q_ref - q_meas))
+            + self.kd.component_mul(&(qd_ref - qd_est));
+        if !tau.iter().all(|v| v.is_finite()) {
+            return Err(at("non-finite drive force".into()));
+        }
+        Ok(Command {
+            tau,
+            tau_ff,
+            q_ref,
+            qd_ref,
+        })
+    }
+}

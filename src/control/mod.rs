@@ -1,0 +1,31 @@
+//! Closed-loop control with friction compensation (docs/model.md §12): a discrete controller
+//! at rate f_c with zero-order hold on a plant, measuring the leg displacements.
+//!
+//! - [`plant`]: the [`Plant`] interface (hold τ over a period, report state, friction, stuck
+//!   joints);
+//! - [`rigid`]: a frictionless rigid-body plant (tests, cross-checks);
+//! - [`bound`]: the zero-order-hold bound of the tracking error with a perfect model;
+//! - [`gains`]: the joint-space model, default gains and the discrete stability check;
+//! - [`measure`]: encoder noise and the velocity estimate;
+//! - [`law`]: the PD + feedforward laws and computed torque, feedforward by the real-time solver;
+//! - [`row`]: one row of a run;
+//! - [`run`]: one run of one law, rows at t_k = k/f_c;
+//! - [`metrics`]: RMS/max tracking error, effort, platform errors, improvement.
+
+pub mod bound;
+pub mod gains;
+pub mod law;
+pub mod measure;
+pub mod metrics;
+pub mod plant;
+pub mod rigid;
+pub mod row;
+pub mod run;
+
+pub use gains::Gains;
+pub use law::{Command, Controller};
+pub use metrics::{improvement, Metrics};
+pub use plant::{Plant, PlantFailure, PlantSample};
+pub use rigid::RigidPlant;
+pub use row::Row;
+pub use run::{run_law, LawRun, Settings};
