@@ -46,7 +46,12 @@ fn perfect_model_tracks_within_the_zoh_bound() {
         let e = max_at(law, &st);
         for n in 0..3 {
             assert!(e[n] <= b[n], "{law:?} leg {n}: {} > bound {}", e[n], b[n]);
-            assert!(e[n] > 0.02 * b[n], "{law:?} leg {n}: bound vacuous? {} vs {}", e[n], b[n]);
+            assert!(
+                e[n] > 0.02 * b[n],
+                "{law:?} leg {n}: bound vacuous? {} vs {}",
+                e[n],
+                b[n]
+            );
         }
     }
     let none = max_at(Feedforward::None, &st);
@@ -73,7 +78,11 @@ fn in_loop_feedforward_equals_the_dense_reference() {
     let spec = ControlSpec::default();
     let st = settings(&r, &spec);
     let mut plant = RigidPlant::new(&r);
-    for law in [Feedforward::Coupled, Feedforward::OnePass, Feedforward::Ideal] {
+    for law in [
+        Feedforward::Coupled,
+        Feedforward::OnePass,
+        Feedforward::Ideal,
+    ] {
         let run = run_law(&r, &st, law, &mut plant).unwrap();
         assert!(run.failure.is_none());
         let mut dense_robot = r.clone();
@@ -111,14 +120,28 @@ fn noise_is_seeded() {
     let mut plant = RigidPlant::new(&r);
     let a = run_law(&r, &noisy, Feedforward::Ideal, &mut plant).unwrap();
     let b = run_law(&r, &noisy, Feedforward::Ideal, &mut plant).unwrap();
-    let c = run_law(&r, &Settings { seed: 2, ..noisy.clone() }, Feedforward::Ideal, &mut plant).unwrap();
+    let c = run_law(
+        &r,
+        &Settings {
+            seed: 2,
+            ..noisy.clone()
+        },
+        Feedforward::Ideal,
+        &mut plant,
+    )
+    .unwrap();
     let q = run_law(&r, &quiet, Feedforward::Ideal, &mut plant).unwrap();
     assert_eq!(a.rows, b.rows);
     assert_ne!(a.rows, c.rows);
     for n in 0..3 {
         assert_ne!(a.metrics.rms_error[n], q.metrics.rms_error[n]);
         // The measured q differs from the true q by the noise only.
-        let d: f64 = a.rows.iter().map(|r| (r.q_meas[n] - r.q[n]).powi(2)).sum::<f64>() / a.rows.len() as f64;
+        let d: f64 = a
+            .rows
+            .iter()
+            .map(|r| (r.q_meas[n] - r.q[n]).powi(2))
+            .sum::<f64>()
+            / a.rows.len() as f64;
         assert!((d.sqrt() / 2e-6 - 1.0).abs() < 0.15, "{}", d.sqrt());
     }
 }
@@ -157,4 +180,44 @@ fn unstable_gains_refused_and_divergence_reported() {
     let f = run.failure.expect("diverges");
     assert!(f.contains("diverging") || f.contains("plant"), "{f}");
     assert!(run.rows.len() < 101);
+}
+
+/// summary.json's RMS and max figures equal the ones recomputed from timeseries.csv (as
+/// written, round-trip numbers), for the configured law and in `compare` for every law.
+#[test]
+fn summary_equals_what_the_csv_gives() {
+    let mut r = robot(false);
+    r.trajectory.as_mut().unwrap().duration = 0.3;
+    let spec = ControlSpec::default();
+    let mut plant = RigidPlant::new(&r);
+    let s = rps3::control::run_session(&r, &spec, "test.toml", true, &mut plant).unwrap();
+    assert_eq!(s.runs.len(), 5);
+    assert!(s.failure().is_none());
+    let json: serde_json::Value =
+        serde_json::from_str(&rps3::report::control_summary::to_json(&s, &r.name, true)).unwrap();
+    for run in &s.runs {
+        let mut buf = Vec::new();
+        rps3::report::control_csv::write(&mut buf, &run.rows).unwrap();
+        let mut rd = csv::Reader::from_reader(&buf[..]);
+        let h = rd.headers().unwrap().clone();
+        let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+        let recs: Vec<csv::StringRecord> = rd.records().map(|x| x.unwrap()).collect();
+        assert_eq!(recs.len(), 301);
+        let keyed = &json["compare"][run.law.as_str()];
+        for n in 0..3 {
+            let e: Vec<f64> = recs.iter().map(|x| x[col(&format!("e_{}", n + 1))].parse().unwrap()).collect();
+            let tau: Vec<f64> = recs.iter().map(|x| x[col(&format!("tau_cmd_{}", n + 1))].parse().unwrap()).collect();
+            let rms = |v: &[f64]| (v.iter().map(|a| a * a).sum::<f64>() / v.len() as f64).sqrt();
+            let max = e.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-300);
+            assert!(close(keyed["rms_error"][n].as_f64().unwrap(), rms(&e)));
+            assert!(close(keyed["max_error"][n].as_f64().unwrap(), max));
+            assert!(close(keyed["rms_effort"][n].as_f64().unwrap(), rms(&tau)));
+        }
+    }
+    // The top-level keys are the configured law's (coupled).
+    assert_eq!(json["rms_error"], json["compare"]["coupled"]["rms_error"]);
+    assert_eq!(json["feedforward"], "coupled");
+    // Improvement over ideal of ideal itself is 0.
+    assert_eq!(json["compare"]["ideal"]["improvement_over_ideal"][0].as_f64(), Some(0.0));
 }

@@ -92,7 +92,11 @@ pub fn joint_model(robot: &Robot, pos: &Vector3<f64>, t: f64) -> Option<JointMod
         },
     );
     let (a, _) = affine(&solver, pos)?;
-    let jq = inverse_kinematics(robot, &State::at_rest(crate::kinematics::Pose::from_vector(pos))).jq;
+    let jq = inverse_kinematics(
+        robot,
+        &State::at_rest(crate::kinematics::Pose::from_vector(pos)),
+    )
+    .jq;
     let jinv = jq.try_inverse()?;
     let mass = a * jinv;
     let mass = (mass + mass.transpose()) * 0.5;
@@ -112,7 +116,11 @@ pub fn joint_model(robot: &Robot, pos: &Vector3<f64>, t: f64) -> Option<JointMod
         mass,
         stiffness: db * jinv,
     };
-    (m.mass.iter().chain(m.stiffness.iter()).all(|v| v.is_finite())).then_some(m)
+    (m.mass
+        .iter()
+        .chain(m.stiffness.iter())
+        .all(|v| v.is_finite()))
+    .then_some(m)
 }
 
 /// `robot with a harmonic trajectory => joint models at the` [`CHECK_POSES`] poses; a pose
@@ -125,7 +133,9 @@ pub fn joint_models(robot: &Robot) -> Result<Vec<JointModel>, String> {
             let st = crate::trajectory::state_at(robot, t)
                 .ok_or_else(|| "the control reference needs a harmonic [trajectory]".to_string())?;
             joint_model(robot, &st.pos, t).ok_or_else(|| {
-                format!("no joint-space model at t = {t} s (singular or unreachable reference pose)")
+                format!(
+                    "no joint-space model at t = {t} s (singular or unreachable reference pose)"
+                )
             })
         })
         .collect()
@@ -165,10 +175,36 @@ pub fn spectral_radius(m: &JointModel, kp: &[f64; 3], kd: &[f64; 3], rate: f64) 
     if !cl.iter().all(|v| v.is_finite()) {
         return f64::INFINITY;
     }
-    cl.complex_eigenvalues()
-        .iter()
-        .map(|z| z.norm())
-        .fold(0.0, f64::max)
+    gelfand_radius(cl)
+}
+
+/// Number of squarings in [`gelfand_radius`]: ρ from ‖A^k‖^{1/k} with k = 2^SQUARINGS.
+const SQUARINGS: usize = 50;
+
+/// `A => ρ(A)` by Gelfand's formula ρ = lim ‖A^k‖^{1/k}, k = 2^[`SQUARINGS`] by repeated
+/// squaring with the scale carried in a logarithm (no overflow). A fixed number of steps: no
+/// eigenvalue iteration that may fail to converge (nalgebra's Schur took minutes on the
+/// repeated complex eigenvalues of a decoupled loop). The estimate converges as
+/// (C·k^{d−1})^{1/k} for a Jordan block of size d: relative error ≈ 1e-13 here.
+pub fn gelfand_radius(mut b: DMatrix<f64>) -> f64 {
+    let mut log_scale = 0.0f64;
+    for _ in 0..SQUARINGS {
+        let c = b.norm();
+        if c == 0.0 {
+            return 0.0;
+        }
+        if !c.is_finite() {
+            return f64::INFINITY;
+        }
+        b /= c;
+        log_scale = 2.0 * (log_scale + c.ln());
+        b = &b * &b;
+    }
+    let c = b.norm();
+    if c == 0.0 {
+        return 0.0;
+    }
+    ((log_scale + c.ln()) / (1u64 << SQUARINGS) as f64).exp()
 }
 
 /// `(robot, [control] spec) => gains` (module doc): the configured or default gains, checked
@@ -180,16 +216,20 @@ pub fn choose(robot: &Robot, spec: &crate::model::ControlSpec) -> Result<Gains, 
     let omega = 2.0 * std::f64::consts::PI * spec.bandwidth;
     let mut mmax = [0.0f64; 3];
     for m in &models {
-        let w = m
-            .mass
-            .try_inverse()
-            .ok_or_else(|| ("trajectory".to_string(), format!("M_q singular at t = {} s", m.t)))?;
+        let w = m.mass.try_inverse().ok_or_else(|| {
+            (
+                "trajectory".to_string(),
+                format!("M_q singular at t = {} s", m.t),
+            )
+        })?;
         for n in 0..3 {
             mmax[n] = mmax[n].max(1.0 / w[(n, n)]);
         }
     }
     let kp = spec.kp.unwrap_or(mmax.map(|m| omega * omega * m));
-    let kd = spec.kd.unwrap_or(mmax.map(|m| 2.0 * spec.damping * omega * m));
+    let kd = spec
+        .kd
+        .unwrap_or(mmax.map(|m| 2.0 * spec.damping * omega * m));
     let source = match (spec.kp.is_some(), spec.kd.is_some()) {
         (true, true) => "config".to_string(),
         _ => format!(
@@ -259,7 +299,11 @@ mod tests {
         let eig = m.mass.symmetric_eigenvalues();
         assert!(eig.min() > 0.0, "{eig}");
         // M_X = J_qᵀ M_q J_q is the task-space mass matrix: ½ẊᵀM_XẊ = T at the pose.
-        let jq = inverse_kinematics(&robot, &State::at_rest(crate::kinematics::Pose::from_vector(&st.pos))).jq;
+        let jq = inverse_kinematics(
+            &robot,
+            &State::at_rest(crate::kinematics::Pose::from_vector(&st.pos)),
+        )
+        .jq;
         let mx = jq.transpose() * m.mass * jq;
         let xd = Vector3::new(0.01, -0.02, 0.05);
         let kin = inverse_kinematics(
@@ -292,7 +336,11 @@ mod tests {
         // Continuous limit: the slowest root of a decoupled loop is e^{−ζωT} at most in
         // magnitude; with coupling and stiffness the radius stays close to it.
         let r_cont = (-0.7 * w / 1000.0f64).exp();
-        assert!(g.spectral_radius > r_cont - 0.05 && g.spectral_radius < 1.0, "{} vs {r_cont}", g.spectral_radius);
+        assert!(
+            g.spectral_radius > r_cont - 0.05 && g.spectral_radius < 1.0,
+            "{} vs {r_cont}",
+            g.spectral_radius
+        );
     }
 
     /// A stiff PD at a low rate is unstable and is refused with the radius and the pose.
@@ -308,7 +356,10 @@ mod tests {
         robot.control = Some(spec.clone());
         let (key, msg) = choose(&robot, &spec).unwrap_err();
         assert_eq!(key, "control.kp");
-        assert!(msg.contains("unstable") && msg.contains("spectral radius"), "{msg}");
+        assert!(
+            msg.contains("unstable") && msg.contains("spectral radius"),
+            "{msg}"
+        );
         // The same gains at 10 kHz are fine.
         let ok = ControlSpec {
             rate: 10_000.0,
@@ -317,22 +368,35 @@ mod tests {
         assert!(choose(&robot, &ok).is_ok());
     }
 
-    /// The discretisation against a scalar closed form: 1-DOF, no stiffness, Kd = 0: the
-    /// characteristic polynomial of the PD with ZOH is z² − (2 − kT²/m)z + 1 for the
-    /// position loop with exact ZOH (1 − kT²/2m on the diagonal, …): marginal (|z| = 1) for
-    /// 0 < kT²/m < 4, unstable beyond.
+    /// The discretisation against a closed form: no stiffness, K_d = 0, M = m I. Exact ZOH of
+    /// the double integrator with τ_k = −k q_k gives z² − (2 − a/2) z + (1 + a/2) = 0 with
+    /// a = kT²/m: complex roots of modulus √(1 + a/2) > 1 (P alone is unstable under a hold);
+    /// the derivative term makes it stable.
     #[test]
-    fn pure_p_loop_is_marginal_then_unstable() {
+    fn pure_p_loop_under_a_hold_matches_the_closed_form() {
         let m = JointModel {
             t: 0.0,
             mass: Matrix3::identity() * 10.0,
             stiffness: Matrix3::zeros(),
         };
-        let r = spectral_radius(&m, &[1e6; 3], &[0.0; 3], 1000.0); // kT²/m = 0.1
-        assert!((r - 1.0).abs() < 1e-9, "{r}");
-        let r = spectral_radius(&m, &[5e7; 3], &[0.0; 3], 1000.0); // kT²/m = 5 > 4
-        assert!(r > 1.5, "{r}");
+        let r = spectral_radius(&m, &[1e6; 3], &[0.0; 3], 1000.0); // a = kT²/m = 0.1
+        assert!((r - 1.05f64.sqrt()).abs() < 1e-9, "{r}");
         let r = spectral_radius(&m, &[1e6; 3], &[1e3; 3], 1000.0);
         assert!(r < 1.0, "{r}");
+    }
+
+    /// Gelfand's formula against known spectra: diagonal, a rotation (complex pair), a Jordan
+    /// block, nilpotent.
+    #[test]
+    fn gelfand_radius_matches_known_spectra() {
+        let d = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![0.5, -0.9, 0.2]));
+        assert!((gelfand_radius(d) - 0.9).abs() < 1e-12);
+        let (c, s) = (0.3f64.cos() * 1.1, 0.3f64.sin() * 1.1);
+        let rot = DMatrix::from_row_slice(2, 2, &[c, -s, s, c]);
+        assert!((gelfand_radius(rot) - 1.1).abs() < 1e-12);
+        let jordan = DMatrix::from_row_slice(2, 2, &[0.7, 5.0, 0.0, 0.7]);
+        assert!((gelfand_radius(jordan) - 0.7).abs() < 1e-9);
+        let nil = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
+        assert_eq!(gelfand_radius(nil), 0.0);
     }
 }

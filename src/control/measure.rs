@@ -33,7 +33,11 @@ impl Encoder {
     }
 
     /// `(q, q̇_ref(0)) => q_meas,0` and the start of the backward difference (module doc).
-    pub fn first(&mut self, q: &Vector3<f64>, qd_ref0: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    pub fn first(
+        &mut self,
+        q: &Vector3<f64>,
+        qd_ref0: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
         let m = self.read(q);
         self.prev = m - qd_ref0 / self.rate;
         self.estimate(&m)

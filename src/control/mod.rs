@@ -10,6 +10,7 @@
 //! - [`law`]: the PD + feedforward laws and computed torque, feedforward by the real-time solver;
 //! - [`row`]: one row of a run;
 //! - [`run`]: one run of one law, rows at t_k = k/f_c;
+//! - [`session`]: a whole job: gains once, the configured law or every law;
 //! - [`metrics`]: RMS/max tracking error, effort, platform errors, improvement.
 
 pub mod bound;
@@ -21,6 +22,7 @@ pub mod plant;
 pub mod rigid;
 pub mod row;
 pub mod run;
+pub mod session;
 
 pub use gains::Gains;
 pub use law::{Command, Controller};
@@ -29,3 +31,4 @@ pub use plant::{Plant, PlantFailure, PlantSample};
 pub use rigid::RigidPlant;
 pub use row::Row;
 pub use run::{run_law, LawRun, Settings};
+pub use session::{run_session, Session};

@@ -164,7 +164,9 @@ mod tests {
             },
         );
         s.solve(&State { acc, ..st }, &mut out).unwrap();
-        let back = p.acceleration(0.3, &st.pos, &st.vel, &out.tau_ideal).unwrap();
+        let back = p
+            .acceleration(0.3, &st.pos, &st.vel, &out.tau_ideal)
+            .unwrap();
         assert!((back - acc).amax() < 1e-9, "{back} vs {acc}");
     }
 

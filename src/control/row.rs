@@ -40,4 +40,3 @@ pub struct Row {
     /// Rotation angle of R_refᵀ R, rad.
     pub orientation_error: f64,
 }
-

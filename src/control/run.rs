@@ -70,7 +70,12 @@ pub fn platform_errors(robot: &Robot, reference: &Vector3<f64>, pos: &Vector3<f6
     let r = a.platform.rot.transpose() * b.platform.rot;
     // angle = atan2(|axial vector|, (tr − 1)/2): accurate for small and large angles.
     let s = 0.5
-        * Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]).norm();
+        * Vector3::new(
+            r[(2, 1)] - r[(1, 2)],
+            r[(0, 2)] - r[(2, 0)],
+            r[(1, 0)] - r[(0, 1)],
+        )
+        .norm();
     let c = 0.5 * (r.trace() - 1.0);
     ((b.o2 - a.o2).norm(), s.atan2(c))
 }

@@ -2,6 +2,10 @@
 //! and the reproduction report of the paper's case. The plots and the modules that write them
 //! ([`plot`], [`outputs`], [`reproduce`]) need the default `cli` feature.
 
+pub mod control_csv;
+#[cfg(feature = "cli")]
+pub mod control_plot;
+pub mod control_summary;
 pub mod metrics;
 pub mod out_dir;
 #[cfg(feature = "cli")]

@@ -29,6 +29,7 @@ pub const RUN_FILES: &[&str] = &[
     "timeseries.csv",
     "drive_forces.svg",
     "drive_forces.png",
+    "tracking_error.svg",
     "report.html",
     "report.md",
 ];

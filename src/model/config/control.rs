@@ -64,7 +64,11 @@ fn gains(ctx: &Ctx, v: &Option<Vec3>, key: &str, strict: bool) -> Result<Option<
 impl RawControl {
     /// `[control]` => ControlSpec (module doc: defaults and checks); `trajectory` bounds the
     /// number of periods.
-    pub(super) fn build(&self, ctx: &Ctx, trajectory: Option<&TrajectorySpec>) -> Result<ControlSpec> {
+    pub(super) fn build(
+        &self,
+        ctx: &Ctx,
+        trajectory: Option<&TrajectorySpec>,
+    ) -> Result<ControlSpec> {
         let d = ControlSpec::default();
         let rate = match self.rate {
             Some(Num(r)) => {
@@ -128,7 +132,9 @@ impl RawControl {
                     "control.feedforward",
                     format!(
                         "unknown feedforward {s:?} (expected one of {})",
-                        Feedforward::ALL.map(|f| format!("\"{}\"", f.as_str())).join(", ")
+                        Feedforward::ALL
+                            .map(|f| format!("\"{}\"", f.as_str()))
+                            .join(", ")
                     ),
                 )
             })?,
@@ -216,7 +222,10 @@ impl RawPlant {
 /// `[control]` => config text (every key explicit; reads back to the same spec).
 pub(super) fn write_control(w: &mut String, c: &ControlSpec) {
     let v3 = |g: &[f64; 3]| format!("[{}, {}, {}]", fmt_f64(g[0]), fmt_f64(g[1]), fmt_f64(g[2]));
-    let _ = writeln!(w, "\n[control]   # rps3 control: the reference is [trajectory]");
+    let _ = writeln!(
+        w,
+        "\n[control]   # rps3 control: the reference is [trajectory]"
+    );
     let _ = writeln!(w, "rate = {}   # Hz, zero-order hold", fmt_f64(c.rate));
     if let Some(kp) = &c.kp {
         let _ = writeln!(w, "kp = {}   # N/m", v3(kp));
@@ -229,7 +238,11 @@ pub(super) fn write_control(w: &mut String, c: &ControlSpec) {
         "bandwidth = {}   # Hz, of the default gains (kp, kd omitted)",
         fmt_f64(c.bandwidth)
     );
-    let _ = writeln!(w, "damping = {}   # ζ of the default gains", fmt_f64(c.damping));
+    let _ = writeln!(
+        w,
+        "damping = {}   # ζ of the default gains",
+        fmt_f64(c.damping)
+    );
     let _ = writeln!(w, "feedforward = \"{}\"", c.feedforward.as_str());
     let _ = writeln!(w, "noise = {}   # encoder σ, m", fmt_f64(c.noise));
     let _ = writeln!(w, "seed = {}", c.seed);
@@ -244,7 +257,11 @@ pub(super) fn write_plant(w: &mut String, p: &PlantSpec) {
         "\n[plant.friction]   # the simulated robot where it differs from the model"
     );
     let _ = writeln!(w, "revolute_radius = {}   # m", fmt_f64(f.revolute_radius));
-    let _ = writeln!(w, "spherical_radius = {}   # m", fmt_f64(f.spherical_radius));
+    let _ = writeln!(
+        w,
+        "spherical_radius = {}   # m",
+        fmt_f64(f.spherical_radius)
+    );
     let _ = writeln!(w, "coupling = \"{}\"", f.coupling.as_str());
     match f.sign {
         SignModel::Exact { zero_velocity } => {
@@ -362,9 +379,17 @@ mod tests {
             ("rate = 1e9", "control.rate", "must be ≤"),
             ("kp = [1, -1, 1]", "control.kp[1]", "must be > 0"),
             ("kd = [1, 1, -2]", "control.kd[2]", "must be ≥ 0"),
-            ("bandwidth = 600", "control.bandwidth", "half the controller rate"),
+            (
+                "bandwidth = 600",
+                "control.bandwidth",
+                "half the controller rate",
+            ),
             ("damping = 0", "control.damping", "must be > 0"),
-            ("feedforward = \"pid\"", "control.feedforward", "\"computed-torque\""),
+            (
+                "feedforward = \"pid\"",
+                "control.feedforward",
+                "\"computed-torque\"",
+            ),
             ("noise = -1e-3", "control.noise", "must be ≥ 0"),
             ("seed = -1", "control.seed", "must be ≥ 0"),
             ("gain = 1", "control.gain", "unknown key"),
@@ -422,7 +447,10 @@ mod tests {
     fn plant_errors_name_the_plant_key() {
         let (k, reason) = err_key(&(base() + "\n[plant.friction]\ncoulomb = -0.1\n"));
         assert_eq!(k, "plant.friction.coulomb");
-        assert!(reason.contains("must be ≥ 0") && reason.contains("line"), "{reason}");
+        assert!(
+            reason.contains("must be ≥ 0") && reason.contains("line"),
+            "{reason}"
+        );
         let (k, _) = err_key(&(base() + "\n[plant.platform]\nmass = 0\n"));
         assert_eq!(k, "plant.platform.mass");
         let (k, reason) = err_key(&(base() + "\n[plant.friction]\nstatic = 0.01\n"));

@@ -154,10 +154,12 @@ impl<'a> Ctx<'a> {
     /// The context of the sub-table `key` of the document (keys located inside it; same file,
     /// directory and text). Without such a table, keys are not located.
     pub fn sub(&self, key: &str) -> Ctx<'a> {
-        let doc = self.doc.and_then(|d| match d.get(key).map(|v| v.get_ref()) {
-            Some(DeValue::Table(t)) => Some(t),
-            _ => None,
-        });
+        let doc = self
+            .doc
+            .and_then(|d| match d.get(key).map(|v| v.get_ref()) {
+                Some(DeValue::Table(t)) => Some(t),
+                _ => None,
+            });
         Ctx {
             file: self.file,
             base_dir: self.base_dir,

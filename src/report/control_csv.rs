@@ -1,0 +1,111 @@
+//! `timeseries.csv` of `rps3 control` (docs/interface.md): one row per controller period,
+//! t_k = k/f_c. Columns: `t`, the plant's pose `x,z,theta` and rates `vx,vz,thetad` (the task
+//! coordinates and their rates), the true leg displacements `q1..3` and rates `qd1..3`,
+//! `q_ref_1..3`, `qd_ref_1..3`, the encoder readings `q_meas_1..3`, the velocity estimate
+//! `qd_est_1..3`, `e_1..3` (q_ref − q, m), `tau_ff_1..3` (feedforward), `tau_cmd_1..3`
+//! (commanded), `tau_1..3` (applied over the next period: the same values under the zero-order
+//! hold), the plant's friction (`friction_R{n}_torque` N·m about the axis,
+//! `friction_P{n}_force` N along u_n, `friction_S{n}_torque_{x,y,z}` N·m), the stuck flags
+//! `stuck_P1..3,stuck_R1..3,stuck_S1..3` (0/1) and the platform errors `position_error` (m),
+//! `orientation_error` (rad). Numbers in shortest round-trip form.
+
+use crate::control::Row;
+use std::io::Write;
+
+/// The column names, in order.
+pub fn header() -> Vec<String> {
+    let mut h: Vec<String> = ["t", "x", "z", "theta", "vx", "vz", "thetad"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    for (p, sep) in [
+        ("q", ""),
+        ("qd", ""),
+        ("q_ref", "_"),
+        ("qd_ref", "_"),
+        ("q_meas", "_"),
+        ("qd_est", "_"),
+        ("e", "_"),
+        ("tau_ff", "_"),
+        ("tau_cmd", "_"),
+        ("tau", "_"),
+    ] {
+        for n in 1..=3 {
+            h.push(format!("{p}{sep}{n}"));
+        }
+    }
+    for n in 1..=3 {
+        h.push(format!("friction_R{n}_torque"));
+    }
+    for n in 1..=3 {
+        h.push(format!("friction_P{n}_force"));
+    }
+    for n in 1..=3 {
+        for c in ["x", "y", "z"] {
+            h.push(format!("friction_S{n}_torque_{c}"));
+        }
+    }
+    for k in ["P", "R", "S"] {
+        for n in 1..=3 {
+            h.push(format!("stuck_{k}{n}"));
+        }
+    }
+    h.push("position_error".into());
+    h.push("orientation_error".into());
+    h
+}
+
+/// One row => its cells (same length as [`header`]).
+pub fn cells(r: &Row) -> Vec<String> {
+    let mut out = vec![format!("{}", r.t)];
+    let push3 = |out: &mut Vec<String>, v: &nalgebra::Vector3<f64>| {
+        out.extend(v.iter().map(|x| format!("{x}")));
+    };
+    push3(&mut out, &r.pos);
+    push3(&mut out, &r.vel);
+    for v in [
+        &r.q, &r.qd, &r.q_ref, &r.qd_ref, &r.q_meas, &r.qd_est, &r.e, &r.tau_ff, &r.tau, &r.tau,
+    ] {
+        push3(&mut out, v);
+    }
+    out.extend(r.loads.revolute.iter().map(|x| format!("{x}")));
+    out.extend(r.loads.prismatic.iter().map(|x| format!("{x}")));
+    for m in &r.loads.spherical {
+        push3(&mut out, m);
+    }
+    out.extend(r.stuck.iter().map(|&s| if s { "1" } else { "0" }.to_string()));
+    out.push(format!("{}", r.position_error));
+    out.push(format!("{}", r.orientation_error));
+    out
+}
+
+/// `rows => CSV` on `w`, header first.
+pub fn write<W: Write>(w: W, rows: &[Row]) -> std::io::Result<()> {
+    let mut c = csv::Writer::from_writer(w);
+    c.write_record(header())?;
+    for r in rows {
+        c.write_record(cells(r))?;
+    }
+    c.flush()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn header_and_row_agree_and_carry_the_interface_names() {
+        let h = header();
+        assert_eq!(h.len(), cells(&Row::default()).len());
+        for name in [
+            "t", "q1", "q_ref_1", "e_3", "tau_cmd_2", "tau_1", "stuck_P1", "stuck_R3", "stuck_S2",
+            "friction_P1_force",
+        ] {
+            assert!(h.iter().any(|c| c == name), "{name}");
+        }
+        let mut uniq = h.clone();
+        uniq.sort();
+        uniq.dedup();
+        assert_eq!(uniq.len(), h.len(), "duplicate column");
+    }
+}
