@@ -205,8 +205,14 @@ fn summary_equals_what_the_csv_gives() {
         assert_eq!(recs.len(), 301);
         let keyed = &json["compare"][run.law.as_str()];
         for n in 0..3 {
-            let e: Vec<f64> = recs.iter().map(|x| x[col(&format!("e_{}", n + 1))].parse().unwrap()).collect();
-            let tau: Vec<f64> = recs.iter().map(|x| x[col(&format!("tau_cmd_{}", n + 1))].parse().unwrap()).collect();
+            let e: Vec<f64> = recs
+                .iter()
+                .map(|x| x[col(&format!("e_{}", n + 1))].parse().unwrap())
+                .collect();
+            let tau: Vec<f64> = recs
+                .iter()
+                .map(|x| x[col(&format!("tau_cmd_{}", n + 1))].parse().unwrap())
+                .collect();
             let rms = |v: &[f64]| (v.iter().map(|a| a * a).sum::<f64>() / v.len() as f64).sqrt();
             let max = e.iter().fold(0.0f64, |m, a| m.max(a.abs()));
             let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-300);
@@ -219,5 +225,8 @@ fn summary_equals_what_the_csv_gives() {
     assert_eq!(json["rms_error"], json["compare"]["coupled"]["rms_error"]);
     assert_eq!(json["feedforward"], "coupled");
     // Improvement over ideal of ideal itself is 0.
-    assert_eq!(json["compare"]["ideal"]["improvement_over_ideal"][0].as_f64(), Some(0.0));
+    assert_eq!(
+        json["compare"]["ideal"]["improvement_over_ideal"][0].as_f64(),
+        Some(0.0)
+    );
 }

@@ -26,7 +26,8 @@ pub struct Session {
 impl Session {
     /// The run of the configured law.
     pub fn main(&self) -> &LawRun {
-        self.run(self.law).expect("the configured law is always run")
+        self.run(self.law)
+            .expect("the configured law is always run")
     }
 
     /// The run of `law`, if it was run.
@@ -36,9 +37,11 @@ impl Session {
 
     /// The first failure among the runs (exit 4), naming the law.
     pub fn failure(&self) -> Option<String> {
-        self.runs
-            .iter()
-            .find_map(|r| r.failure.as_ref().map(|f| format!("{}: {f}", r.law.as_str())))
+        self.runs.iter().find_map(|r| {
+            r.failure
+                .as_ref()
+                .map(|f| format!("{}: {f}", r.law.as_str()))
+        })
     }
 }
 
@@ -53,7 +56,11 @@ pub fn run_session<P: Plant + ?Sized>(
     plant: &mut P,
 ) -> Result<Session> {
     let Some(tr) = model.trajectory.as_ref() else {
-        return Err(Error::config(file, "trajectory", "rps3 control needs a [trajectory] as its reference"));
+        return Err(Error::config(
+            file,
+            "trajectory",
+            "rps3 control needs a [trajectory] as its reference",
+        ));
     };
     if crate::trajectory::state_at(model, 0.0).is_none() {
         return Err(Error::config(
@@ -62,7 +69,8 @@ pub fn run_session<P: Plant + ?Sized>(
             "rps3 control needs a harmonic trajectory (its exact state at every controller period), not a file of poses",
         ));
     }
-    let gains: Gains = choose(model, spec).map_err(|(key, reason)| Error::config(file, key, reason))?;
+    let gains: Gains =
+        choose(model, spec).map_err(|(key, reason)| Error::config(file, key, reason))?;
     let settings = Settings {
         rate: spec.rate,
         duration: tr.duration,
@@ -84,6 +92,9 @@ pub fn run_session<P: Plant + ?Sized>(
         law: spec.feedforward,
         runs,
         plant: plant.describe(),
-        mismatch: model.plant.as_ref().is_some_and(|p| p.apply(model) != *model),
+        mismatch: model
+            .plant
+            .as_ref()
+            .is_some_and(|p| p.apply(model) != *model),
     })
 }

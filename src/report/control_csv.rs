@@ -73,7 +73,11 @@ pub fn cells(r: &Row) -> Vec<String> {
     for m in &r.loads.spherical {
         push3(&mut out, m);
     }
-    out.extend(r.stuck.iter().map(|&s| if s { "1" } else { "0" }.to_string()));
+    out.extend(
+        r.stuck
+            .iter()
+            .map(|&s| if s { "1" } else { "0" }.to_string()),
+    );
     out.push(format!("{}", r.position_error));
     out.push(format!("{}", r.orientation_error));
     out
@@ -98,7 +102,15 @@ mod tests {
         let h = header();
         assert_eq!(h.len(), cells(&Row::default()).len());
         for name in [
-            "t", "q1", "q_ref_1", "e_3", "tau_cmd_2", "tau_1", "stuck_P1", "stuck_R3", "stuck_S2",
+            "t",
+            "q1",
+            "q_ref_1",
+            "e_3",
+            "tau_cmd_2",
+            "tau_1",
+            "stuck_P1",
+            "stuck_R3",
+            "stuck_S2",
             "friction_P1_force",
         ] {
             assert!(h.iter().any(|c| c == name), "{name}");

@@ -44,7 +44,10 @@ pub fn tracking_error_svg(path: &Path, title: &str, runs: &[LawRun]) -> Result<(
         let pad = ((hi - lo) * 0.08).max(1e-6 + 0.02 * hi.abs().max(lo.abs()));
         let (lo, hi) = (lo - pad, hi + pad + 0.35 * (hi - lo + 2.0 * pad));
         let mut chart = ChartBuilder::on(&areas[n])
-            .caption(format!("leg {}: tracking error q_ref − q", n + 1), ("sans-serif", 16))
+            .caption(
+                format!("leg {}: tracking error q_ref − q", n + 1),
+                ("sans-serif", 16),
+            )
             .margin(8)
             .x_label_area_size(36)
             .y_label_area_size(64)
@@ -70,7 +73,9 @@ pub fn tracking_error_svg(path: &Path, title: &str, runs: &[LawRun]) -> Result<(
                 ))
                 .map_err(|x| x.to_string())?
                 .label(r.law.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                });
         }
         chart
             .configure_series_labels()

@@ -27,7 +27,11 @@ fn law_keys(r: &LawRun, ideal: Option<&LawRun>, none: Option<&LawRun>) -> Map<St
     );
     let imp = |base: Option<&LawRun>| match base {
         Some(b) if b.failure.is_none() && r.failure.is_none() => {
-            json!(improvement(m, &b.metrics).map(|v| if v.is_finite() { json!(v) } else { Value::Null }))
+            json!(improvement(m, &b.metrics).map(|v| if v.is_finite() {
+                json!(v)
+            } else {
+                Value::Null
+            }))
         }
         _ => Value::Null,
     };
@@ -67,7 +71,10 @@ pub fn to_json(s: &Session, robot: &str, compare: bool) -> String {
     if compare {
         let mut c = Map::new();
         for r in &s.runs {
-            c.insert(r.law.as_str().into(), Value::Object(law_keys(r, ideal, none)));
+            c.insert(
+                r.law.as_str().into(),
+                Value::Object(law_keys(r, ideal, none)),
+            );
         }
         o.insert("compare".into(), Value::Object(c));
     }
@@ -78,7 +85,8 @@ pub fn to_json(s: &Session, robot: &str, compare: bool) -> String {
 /// over `ideal` in %, controller cost in ns per period.
 pub fn table(s: &Session, robot: &str) -> String {
     let g = &s.settings.gains;
-    let mut t = format!(
+    let mut t =
+        format!(
         "rps3 control: robot `{robot}`, plant: {}{}, {} Hz, kp = [{:.3e}, {:.3e}, {:.3e}] N/m, \
          kd = [{:.3e}, {:.3e}, {:.3e}] N·s/m ({}), loop radius {:.4}, noise σ = {} m\n",
         s.plant,
@@ -108,11 +116,23 @@ pub fn table(s: &Session, robot: &str) -> String {
     let ideal = s.run(crate::model::Feedforward::Ideal);
     for r in &s.runs {
         let m = &r.metrics;
-        let um = |v: [f64; 3]| format!("{:>8.2} {:>8.2} {:>8.2}", v[0] * 1e6, v[1] * 1e6, v[2] * 1e6);
+        let um = |v: [f64; 3]| {
+            format!(
+                "{:>8.2} {:>8.2} {:>8.2}",
+                v[0] * 1e6,
+                v[1] * 1e6,
+                v[2] * 1e6
+            )
+        };
         let imp = match ideal {
             Some(i) if r.failure.is_none() && i.failure.is_none() => {
                 let v = improvement(m, &i.metrics);
-                format!("{:>5.1} {:>5.1} {:>5.1}", v[0] * 100.0, v[1] * 100.0, v[2] * 100.0)
+                format!(
+                    "{:>5.1} {:>5.1} {:>5.1}",
+                    v[0] * 100.0,
+                    v[1] * 100.0,
+                    v[2] * 100.0
+                )
             }
             _ => "-".into(),
         };
