@@ -4,7 +4,7 @@
 //!
 //! Data flow: [`model`] (robot and config) → [`trajectory`] → [`kinematics`] → [`statics`]
 //! (screws, mobility, singularities) → [`dynamics`] (Lagrange, Newton–Euler) → [`friction`]
-//! → [`simulate`] → [`report`]. The CLI (`src/main.rs`, `src/cli/`) is a thin layer on top.
+//! → [`simulate`] / [`control`] (closed loop) → [`report`]. The CLI (`src/main.rs`, `src/cli/`) is a thin layer on top.
 //!
 //! The types a controller needs are re-exported here: [`Robot`], [`Pose`], [`State`], the
 //! real-time [`Solver`] with its [`Output`], [`Options`] and [`RtError`], the external wrench
@@ -33,6 +33,7 @@
 //! assert!((out.tau - out.tau_ideal).amax() > 1.0);
 //! ```
 
+pub mod control;
 pub mod dynamics;
 pub mod error;
 pub mod friction;
