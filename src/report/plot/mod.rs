@@ -15,10 +15,12 @@
 //! i.e. 7.9–8.4 pt when the figure is scaled to a 252 pt (3.5 in) journal column.
 
 pub mod drive_forces;
+pub mod panels;
 pub mod paper_chart;
 pub mod singular_pose;
 
 pub use drive_forces::{drive_forces_figure, drive_forces_svg, sign_changes, LegForces, Switch};
+pub use panels::{panels_svg, Panel};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
