@@ -167,31 +167,20 @@ pub fn inverse_kinematics(robot: &Robot, state: &State) -> Kinematics {
         let phid = -w_l.dot(&y);
         let phidd = -al_l.dot(&y);
         let rot = rot_y(std::f64::consts::FRAC_PI_2 - phi);
-        // Base COM: R + p u (a point of the base at p u from R, R fixed).
-        let p = robot.base.com_offset;
-        let zero = Vector3::zeros();
-        let (bv, ba) = point_motion(&zero, &zero, &w_l, &al_l, &(p * u));
-        let base = BodyMotion {
-            pos: g.base_joints[n] + p * u,
-            vel: bv,
-            acc: ba,
-            rot,
-            omega: w_l,
-            alpha: al_l,
-        };
-        // Rod COM: S − m u. The rod slides along u relative to the base, rotating with it:
-        // c = R + (ρ − m) u  =>  v = ρ̇ u + ω × (ρ − m) u, a = ρ̈ u + 2 ρ̇ ω × u + α × (ρ−m)u + ω × (ω × (ρ−m)u).
-        let m = robot.rod.com_offset;
-        let arm = (rho - m) * u;
-        let (rv0, ra0) = point_motion(&zero, &zero, &w_l, &al_l, &arm);
-        let rod = BodyMotion {
-            pos: s - m * u,
-            vel: rv0 + qd * u,
-            acc: ra0 + qdd * u + 2.0 * qd * w_l.cross(&u),
-            rot,
-            omega: w_l,
-            alpha: al_l,
-        };
+        let (base, rod) = leg_bodies(
+            robot,
+            &LegFrame {
+                r: g.base_joints[n],
+                s,
+                u,
+                rho,
+                qd,
+                qdd,
+                w: w_l,
+                alpha: al_l,
+                rot,
+            },
+        );
         LegKinematics {
             s,
             r,
@@ -311,28 +300,20 @@ pub fn inverse_kinematics_general(
         let phid = -w_l.dot(&an);
         let phidd = -al_l.dot(&an);
         let rot = Matrix3::from_columns(&[an.cross(&u), an, u]);
-        let p = robot.base.com_offset;
-        let zero = Vector3::zeros();
-        let (bv, ba) = point_motion(&zero, &zero, &w_l, &al_l, &(p * u));
-        let base = BodyMotion {
-            pos: g.base_joints[n] + p * u,
-            vel: bv,
-            acc: ba,
-            rot,
-            omega: w_l,
-            alpha: al_l,
-        };
-        let m = robot.rod.com_offset;
-        let arm = (rho - m) * u;
-        let (rv0, ra0) = point_motion(&zero, &zero, &w_l, &al_l, &arm);
-        let rod = BodyMotion {
-            pos: s - m * u,
-            vel: rv0 + qd * u,
-            acc: ra0 + qdd * u + 2.0 * qd * w_l.cross(&u),
-            rot,
-            omega: w_l,
-            alpha: al_l,
-        };
+        let (base, rod) = leg_bodies(
+            robot,
+            &LegFrame {
+                r: g.base_joints[n],
+                s,
+                u,
+                rho,
+                qd,
+                qdd,
+                w: w_l,
+                alpha: al_l,
+                rot,
+            },
+        );
         LegKinematics {
             s,
             r,
@@ -364,6 +345,50 @@ pub fn inverse_kinematics_general(
         },
         sol,
     ))
+}
+
+/// One leg's frame and rates, the input of [`leg_bodies`]: R_n and S_n (m), u_n, ρ_n (m),
+/// q̇_n (m/s), q̈_n (m/s²), the leg's ω and α (rad/s, rad/s²) and its body rotation.
+struct LegFrame {
+    r: Vector3<f64>,
+    s: Vector3<f64>,
+    u: Vector3<f64>,
+    rho: f64,
+    qd: f64,
+    qdd: f64,
+    w: Vector3<f64>,
+    alpha: Vector3<f64>,
+    rot: Matrix3<f64>,
+}
+
+/// `(leg frame and rates) => (base motion, rod motion)`, shared by the parallel-axis and the
+/// general inverse kinematics. Base COM: R + p u (R fixed). Rod COM: S − m u, sliding along u
+/// while rotating with the base: c = R + (ρ − m) u => v = ρ̇ u + ω × (ρ − m) u,
+/// a = ρ̈ u + 2 ρ̇ ω × u + α × (ρ−m)u + ω × (ω × (ρ−m)u) (docs/model.md §5).
+fn leg_bodies(robot: &Robot, f: &LegFrame) -> (BodyMotion, BodyMotion) {
+    let (u, w, al) = (f.u, f.w, f.alpha);
+    let zero = Vector3::zeros();
+    let p = robot.base.com_offset;
+    let (bv, ba) = point_motion(&zero, &zero, &w, &al, &(p * u));
+    let base = BodyMotion {
+        pos: f.r + p * u,
+        vel: bv,
+        acc: ba,
+        rot: f.rot,
+        omega: w,
+        alpha: al,
+    };
+    let m = robot.rod.com_offset;
+    let (rv0, ra0) = point_motion(&zero, &zero, &w, &al, &((f.rho - m) * u));
+    let rod = BodyMotion {
+        pos: f.s - m * u,
+        vel: rv0 + f.qd * u,
+        acc: ra0 + f.qdd * u + 2.0 * f.qd * w.cross(&u),
+        rot: f.rot,
+        omega: w,
+        alpha: al,
+    };
+    (base, rod)
 }
 
 #[cfg(test)]
