@@ -38,6 +38,7 @@ pub mod dynamics;
 pub mod error;
 pub mod friction;
 pub mod identify;
+pub mod integrate;
 pub mod kinematics;
 pub mod model;
 pub mod realtime;

@@ -4,6 +4,7 @@
 //! - [`plant`]: the [`Plant`] interface (hold τ over a period, report state, friction, stuck
 //!   joints);
 //! - [`rigid`]: a frictionless rigid-body plant (tests, cross-checks);
+//! - [`forward_plant`]: the forward-dynamics plant with coupled friction and stiction;
 //! - [`bound`]: the zero-order-hold bound of the tracking error with a perfect model;
 //! - [`gains`]: the joint-space model, default gains and the discrete stability check;
 //! - [`measure`]: encoder noise and the velocity estimate;
@@ -14,6 +15,7 @@
 //! - [`metrics`]: RMS/max tracking error, effort, platform errors, improvement.
 
 pub mod bound;
+pub mod forward_plant;
 pub mod gains;
 pub mod law;
 pub mod measure;
@@ -24,6 +26,7 @@ pub mod row;
 pub mod run;
 pub mod session;
 
+pub use forward_plant::ForwardPlant;
 pub use gains::Gains;
 pub use law::{Command, Controller};
 pub use metrics::{improvement, Metrics};

@@ -2,6 +2,10 @@
 //! differentiation, and the 42-equation Newton–Euler reaction solve.
 
 pub mod energy;
+pub mod forward;
+pub mod forward_affine;
+pub mod forward_drive;
+pub mod forward_run;
 pub mod lagrange;
 pub mod lagrange_general;
 pub mod newton_euler;

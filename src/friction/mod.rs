@@ -4,6 +4,8 @@
 
 pub mod coupled;
 pub mod model;
+pub mod stiction;
+pub mod stiction_regularized;
 
 use nalgebra::Vector3;
 

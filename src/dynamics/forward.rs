@@ -1,0 +1,327 @@
+//! Forward dynamics with load-dependent friction (docs/model.md §11): one coupled solve per
+//! evaluation, `(affine data at X, Ẋ; applied τ; joint modes) => (Ẍ, normals, friction loads)`.
+//!
+//! With the affine data of [`super::forward_affine`] (τ = τ_b + A Ẍ + T f, z = z_b + Z_a Ẍ + Z_f f)
+//! and a mode per joint:
+//! - *sliding* joint j: f_j = f_v,j + c_j N_j, with c_j the Coulomb load per newton of normal
+//!   force (its direction fixed by the mode: the sign of the sliding speed for the exact model,
+//!   a smooth function of it for the regularized one) and f_v,j the viscous part;
+//! - *stuck* joint j: its sliding speed is held at zero, its acceleration is a constraint
+//!   S(W Ẍ + w_b) = 0 and its friction λ_j an unknown.
+//!
+//! The applied τ fixes Ẍ = A⁻¹(τ − τ_b − T f) = Ẍ₀ − A⁻¹T f. The constraints give
+//! G λ = r₀ − H C N with G = S W A⁻¹ T Sᵀ (the Delassus operator, −S W M⁻¹ Wᵀ Sᵀ), H = S W A⁻¹ T,
+//! r₀ = S W (Ẍ₀ − A⁻¹ T f_v) + S w_b, solved by the minimum-norm pseudo-inverse (redundant
+//! constraints, e.g. the out-of-plane components of a ball joint of the paper's family, carry
+//! no friction). Then z is affine in the nine normals,
+//!
+//!   z = z_b + Z_a Ẍ₀ + K (f_v + λ₀) + K (C + L) N,   K = Z_f − Z_a A⁻¹ T,
+//!
+//! the same coupled problem as the inverse model (docs/model.md §7, "the roles of τ and Ẍ
+//! swapped"), solved by [`LinearResponse`]: Newton warm-started from the previous normals,
+//! else Newton from the frictionless normals with the loop-gain test, else the continuation in
+//! μ that tells a fold (jamming) from "not found". With μ = 0 it is the rigid plant
+//! Ẍ = A⁻¹(τ − τ_b).
+
+use super::forward_affine::{components, friction_loads, Affine, LoadVector, NF};
+use crate::friction::coupled::{Failure, FixedPoint, LinearResponse, Method, NormalVector};
+use crate::friction::FrictionLoads;
+use nalgebra::{SMatrix, Vector3};
+
+/// Relative singular-value threshold of the stuck-constraint pseudo-inverse.
+pub const STUCK_RANK_TOL: f64 = 1e-10;
+
+/// The friction mode of one joint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Mode {
+    /// Sliding (or, for a smooth law, any speed): the Coulomb load per newton of normal force,
+    /// in the layout of the joint's components (revolute N·m/N about a_n and prismatic N/N
+    /// along u_n in `.x`; ball N·m/N fixed-frame vector).
+    Slide {
+        /// Coulomb load per newton of normal force.
+        per_normal: Vector3<f64>,
+    },
+    /// Held at zero sliding speed by friction: the friction is an unknown of the solve.
+    Stick,
+}
+
+impl Mode {
+    /// No Coulomb term (a frictionless or exactly-zero-speed joint with sgn(0) = 0).
+    pub const FREE: Mode = Mode::Slide {
+        per_normal: Vector3::new(0.0, 0.0, 0.0),
+    };
+
+    /// True for [`Mode::Stick`].
+    pub fn is_stuck(&self) -> bool {
+        matches!(self, Mode::Stick)
+    }
+}
+
+/// The nine joint modes, ordered R1..R3, P1..P3, S1..S3 (as the normals).
+pub type Modes = [Mode; 9];
+
+/// `(Coulomb load per normal of a law) => modes`: every joint sliding with the law's Coulomb
+/// term (the inverse model's exact sign, sgn(0) = 0).
+pub fn modes_from_per_normal(per_normal: &FrictionLoads) -> Modes {
+    std::array::from_fn(|j| {
+        let n = j % 3;
+        let per_normal = match j / 3 {
+            0 => Vector3::new(per_normal.revolute[n], 0.0, 0.0),
+            1 => Vector3::new(per_normal.prismatic[n], 0.0, 0.0),
+            _ => per_normal.spherical[n],
+        };
+        Mode::Slide { per_normal }
+    })
+}
+
+/// The result of one forward evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Forward {
+    /// Ẍ, m/s² and rad/s² per task coordinate.
+    pub acc: Vector3<f64>,
+    /// The nine normals N (R1..R3, P1..P3, S1..S3), N.
+    pub normals: NormalVector,
+    /// Every joint's friction load (sliding: law; stuck: the constraint load), layout
+    /// [`LoadVector`].
+    pub loads: LoadVector,
+    /// How the normals were found (loop gain NaN unless computed: [`Forward::loop_gain`]).
+    pub fixed_point: FixedPoint,
+    /// The affine normal map z(N) of this evaluation (for the loop gain and diagnostics).
+    pub response: LinearResponse,
+}
+
+impl Forward {
+    /// The friction loads as [`FrictionLoads`].
+    pub fn friction_loads(&self) -> FrictionLoads {
+        friction_loads(&self.loads)
+    }
+
+    /// Spectral radius of the fixed-point map's Jacobian at the returned normals.
+    pub fn loop_gain(&self) -> f64 {
+        self.response.loop_gain(&self.normals, 1.0)
+    }
+}
+
+/// Why an evaluation failed (beyond the affine data's own errors).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ForwardError {
+    /// The coupled friction problem has no solution (jamming) or none was found.
+    Friction(Failure),
+    /// The stuck joints' constraints cannot all hold (the constraint system is inconsistent):
+    /// relative residual.
+    StuckInconsistent {
+        /// |G λ − r| / max(|r|, 1).
+        residual: f64,
+    },
+}
+
+impl std::fmt::Display for ForwardError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use crate::dynamics::newton_euler::joint_name;
+        match self {
+            ForwardError::Friction(Failure::NoFixedPoint {
+                s_star,
+                joint,
+                loop_gain,
+            }) => write!(
+                f,
+                "friction jamming: no normal-force fixed point, the branch from μ = 0 folds at \
+                 μ/μ_c = {s_star:.4} (joint {}, loop gain {loop_gain:.3})",
+                joint_name(*joint)
+            ),
+            ForwardError::Friction(Failure::NotFound {
+                iterations,
+                residual,
+                joint,
+                loop_gain,
+            }) => write!(
+                f,
+                "friction fixed point not found after {iterations} iterations (residual \
+                 {residual:.2e}, joint {}, loop gain {loop_gain:.3})",
+                joint_name(*joint)
+            ),
+            ForwardError::StuckInconsistent { residual } => write!(
+                f,
+                "the stuck joints' velocity constraints are inconsistent (relative residual \
+                 {residual:.2e})"
+            ),
+        }
+    }
+}
+
+/// `G => G⁺`: the pseudo-inverse of a symmetric (to round-off) matrix from the eigen-decomposition
+/// of (G + Gᵀ)/2, eigenvalues below [`STUCK_RANK_TOL`]·max|λ| dropped. (An SVD with nalgebra's
+/// default tolerance came back 4e-5 inaccurate on these mostly-zero matrices.)
+pub fn symmetric_pinv(g: &SMatrix<f64, NF, NF>) -> SMatrix<f64, NF, NF> {
+    let sym = (g + g.transpose()) * 0.5;
+    if !sym.iter().all(|v| v.is_finite()) {
+        return SMatrix::zeros();
+    }
+    let eig = nalgebra::SymmetricEigen::new(sym);
+    let emax = eig.eigenvalues.amax();
+    let mut out = SMatrix::<f64, NF, NF>::zeros();
+    for i in 0..NF {
+        let e = eig.eigenvalues[i];
+        if e.abs() > STUCK_RANK_TOL * emax && emax > 0.0 {
+            let v = eig.eigenvectors.column(i);
+            out += v * v.transpose() / e;
+        }
+    }
+    out
+}
+
+/// `(affine data, applied τ (N), modes, viscous loads, previous normals) => forward result`
+/// (module doc). `viscous` is the viscous part of every sliding joint's friction (layout
+/// [`LoadVector`]; entries of stuck joints are ignored). `warm` starts Newton from the previous
+/// evaluation's normals.
+pub fn solve(
+    af: &Affine,
+    tau: &Vector3<f64>,
+    modes: &Modes,
+    viscous: &LoadVector,
+    warm: Option<&NormalVector>,
+) -> Result<Forward, ForwardError> {
+    // C (15 × 9): the Coulomb load per normal of each sliding joint; the stuck mask.
+    let mut c = SMatrix::<f64, NF, 9>::zeros();
+    let mut mask = [false; NF];
+    let mut fv = *viscous;
+    let mut any_stuck = false;
+    for (j, m) in modes.iter().enumerate() {
+        let (o, len) = components(j);
+        match m {
+            Mode::Slide { per_normal } => {
+                for i in 0..len {
+                    c[(o + i, j)] = per_normal[i];
+                }
+            }
+            Mode::Stick => {
+                any_stuck = true;
+                for i in 0..len {
+                    mask[o + i] = true;
+                    fv[o + i] = 0.0;
+                }
+            }
+        }
+    }
+    let ait = af.a_inv * af.t; // 3 × 15
+    let acc0 = af.a_inv * (tau - af.tau_b);
+    // λ = λ0 + L N on the stuck components.
+    let (lambda0, l) = if any_stuck {
+        let sel = |v: &LoadVector| LoadVector::from_fn(|i, _| if mask[i] { v[i] } else { 0.0 });
+        let wait = af.w * ait; // 15 × 15: joint accelerations per unit load
+        let g = SMatrix::<f64, NF, NF>::from_fn(|i, k| {
+            if mask[i] && mask[k] {
+                wait[(i, k)]
+            } else {
+                0.0
+            }
+        });
+        let r0 = sel(&(af.w * (acc0 - ait * fv) + af.w_b));
+        let hc = SMatrix::<f64, NF, 9>::from_fn(|i, j| {
+            if mask[i] {
+                (wait.row(i) * c.column(j))[0]
+            } else {
+                0.0
+            }
+        });
+        let pinv = symmetric_pinv(&g);
+        let lambda0 = pinv * r0;
+        let resid = (g * lambda0 - r0).amax() / r0.amax().max(1.0);
+        if !(resid <= 1e-8) {
+            return Err(ForwardError::StuckInconsistent { residual: resid });
+        }
+        let l = -(pinv * hc);
+        (sel(&lambda0), l)
+    } else {
+        (LoadVector::zeros(), SMatrix::<f64, NF, 9>::zeros())
+    };
+    let k = af.z_f - af.z_a * ait; // 24 × 15
+    let f0 = fv + lambda0;
+    let fnorm = c + l;
+    let response = LinearResponse {
+        z0: af.z_b + af.z_a * acc0 + k * f0,
+        y: k * fnorm,
+    };
+    let fixed_point = match warm.and_then(|n0| response.newton(n0, 1.0)) {
+        Some((n, it)) => FixedPoint {
+            normals: n,
+            iterations: it,
+            loop_gain: f64::NAN,
+            method: Method::Newton,
+        },
+        None => response.solve().map_err(ForwardError::Friction)?,
+    };
+    let n = fixed_point.normals;
+    let loads = f0 + fnorm * n;
+    let acc = acc0 - ait * loads;
+    Ok(Forward {
+        acc,
+        normals: n,
+        loads,
+        fixed_point,
+        response,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::forward_affine::load_vector;
+    use crate::dynamics::solve::solve_kinematics;
+    use crate::friction::model::FrictionLaw;
+    use crate::kinematics::{inverse_kinematics, State, TaskCoordinates};
+    use crate::model::presets::preset;
+
+    #[test]
+    fn forward_inverts_the_dense_inverse_model() {
+        let robot = preset("zhang2018-regular").unwrap();
+        for t in [0.1, 0.37, 0.8] {
+            let st = crate::trajectory::state_at(&robot, t).unwrap();
+            let s = solve_kinematics(&robot, inverse_kinematics(&robot, &st)).unwrap();
+            let fr = s.friction.as_ref().unwrap();
+            let tau = fr.reactions.drive();
+            let af =
+                Affine::new(&robot, TaskCoordinates::PAPER, &st.pos, &st.vel, [0.0; 3]).unwrap();
+            let law = FrictionLaw::new(&robot.friction, &af.kin);
+            let modes = modes_from_per_normal(&law.per_normal);
+            let fw = solve(&af, &tau, &modes, &load_vector(&law.viscous), None).unwrap();
+            assert!(
+                (fw.acc - st.acc).amax() < 1e-9,
+                "t = {t}: {} vs {}",
+                fw.acc,
+                st.acc
+            );
+            let n = NormalVector::from(fr.normals.to_array());
+            assert!((fw.normals - n).amax() < 1e-9 * n.amax());
+            // Frictionless: Ẍ = A⁻¹(τ_ideal − τ_b).
+            let fw0 = solve(
+                &af,
+                &s.ideal.drive(),
+                &[Mode::FREE; 9],
+                &LoadVector::zeros(),
+                None,
+            )
+            .unwrap();
+            assert!((fw0.acc - st.acc).amax() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn three_stuck_prismatic_joints_lock_the_robot() {
+        let robot = preset("zhang2018-regular").unwrap();
+        let st = State::at_rest(crate::Pose::new(0.0, 0.515, 65f64.to_radians()));
+        let af = Affine::new(&robot, TaskCoordinates::PAPER, &st.pos, &st.vel, [0.0; 3]).unwrap();
+        let mut modes = [Mode::FREE; 9];
+        for m in modes.iter_mut().skip(3).take(3) {
+            *m = Mode::Stick;
+        }
+        let tau = af.tau_b + Vector3::new(5.0, -3.0, 2.0);
+        let fw = solve(&af, &tau, &modes, &LoadVector::zeros(), None).unwrap();
+        assert!(fw.acc.amax() < 1e-12, "{}", fw.acc);
+        // The stuck prismatic friction takes up exactly τ − τ_b (the drive and the friction
+        // act along u_n together).
+        for n in 0..3 {
+            assert!((fw.loads[3 + n] + (tau - af.tau_b)[n]).abs() < 1e-9);
+        }
+    }
+}

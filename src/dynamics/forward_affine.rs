@@ -1,0 +1,263 @@
+//! The affine structure of the dynamics at one (X, Ẋ) (docs/model.md §11), the data of one
+//! forward-dynamics evaluation:
+//! `(robot, task coordinates, X, Ẋ) => τ = τ_b + A Ẍ + T f,  z = z_b + Z_a Ẍ + Z_f f,
+//!  v_joint = W Ẋ,  a_joint = W Ẍ + w_b`.
+//!
+//! With the pose and the rates fixed, the Newton–Euler right-hand side (paper §4) is affine in
+//! the body accelerations, hence in Ẍ, and linear in the friction loads f (15 components:
+//! the revolute torques about a_n, the prismatic forces along u_n, the ball torques on the
+//! platform, [`load_vector`]). So are the reactions: the drive forces τ and the normal-force
+//! components z (per leg F_R ⟂ a_n, the lateral prismatic force, F_S; 24 in all). One
+//! factorisation of the 42 × 42 system ([`DenseSystem`], rank-revealing) and 19 solves
+//! (Ẍ = 0; Ẍ = e_i; one unit load per component) give every coefficient. By virtual power
+//! (docs/model.md §7, Q_f = Σ_j (∂v_j/∂Ẋ)ᵀ f_j and J_qᵀ τ = EL − Q_W − Q_f) the joint-velocity
+//! Jacobian is W = −(J_qᵀ T)ᵀ; the joint accelerations at Ẍ = 0 (w_b) come from the body
+//! kinematics. Works for every geometry the inverse model takes: the paper's family through the
+//! Part I kinematics, any revolute axes through the parasitic solve (docs/model.md §10), so
+//! the parasitic coordinates and all body motions follow from (X, Ẋ) and cannot drift.
+
+use super::newton_euler::{right_hand_side, DenseSystem, Reactions, N_UNKNOWNS};
+use super::solve::{check_reach, normal_components, SampleError};
+use crate::friction::coupled::NormalComponents;
+use crate::friction::FrictionLoads;
+use crate::kinematics::{
+    inverse_kinematics, inverse_kinematics_general, Kinematics, State, TaskCoordinates,
+};
+use crate::model::Robot;
+use nalgebra::{DVector, Matrix3, SMatrix, SVector, Vector3};
+
+/// Number of friction-load components: 3 revolute torques, 3 prismatic forces, 3 × 3 ball
+/// torques.
+pub const NF: usize = 15;
+
+/// The 15 friction-load (or joint-velocity) components: R1..R3 (about a_n; N·m or rad/s),
+/// P1..P3 (along u_n; N or m/s), S1..S3 (x, y, z each, fixed frame; N·m or rad/s).
+pub type LoadVector = SVector<f64, NF>;
+
+/// The first component of joint j (R1..R3, P1..P3, S1..S3) in a [`LoadVector`] and how many
+/// it has (1 or 3).
+pub fn components(j: usize) -> (usize, usize) {
+    match j / 3 {
+        0 | 1 => (j, 1),
+        _ => (6 + 3 * (j % 3), 3),
+    }
+}
+
+/// `FrictionLoads => LoadVector` (layout of [`LoadVector`]).
+pub fn load_vector(f: &FrictionLoads) -> LoadVector {
+    let mut v = LoadVector::zeros();
+    for n in 0..3 {
+        v[n] = f.revolute[n];
+        v[3 + n] = f.prismatic[n];
+        v.fixed_rows_mut::<3>(6 + 3 * n).copy_from(&f.spherical[n]);
+    }
+    v
+}
+
+/// `LoadVector => FrictionLoads` (inverse of [`load_vector`]).
+pub fn friction_loads(v: &LoadVector) -> FrictionLoads {
+    FrictionLoads {
+        revolute: [v[0], v[1], v[2]],
+        prismatic: [v[3], v[4], v[5]],
+        spherical: std::array::from_fn(|n| v.fixed_rows::<3>(6 + 3 * n).into_owned()),
+    }
+}
+
+/// `(robot, task, X, Ẋ, Ẍ, guess of the parasitic coordinates) => (kinematics, solved
+/// parasitic coordinates)`: the Part I kinematics for the paper's family with task (x, z, θ),
+/// else the general kinematics with the parasitic solve from `guess` (docs/model.md §10).
+pub fn kinematics_at(
+    robot: &Robot,
+    task: TaskCoordinates,
+    state: &State,
+    guess: [f64; 3],
+) -> Result<(Kinematics, [f64; 3]), SampleError> {
+    if robot.geometry.axes_are_y() && task.is_paper() {
+        return Ok((inverse_kinematics(robot, state), guess));
+    }
+    let (kin, par) = inverse_kinematics_general(robot, task, state, guess)
+        .map_err(SampleError::Parametrisation)?;
+    let idx = task.parasitic_indices();
+    Ok((kin, idx.map(|k| par.full.pos[k])))
+}
+
+/// The affine data of one (X, Ẋ) (module doc). Units: τ in N, Ẍ in m/s² or rad/s² per task
+/// coordinate, f in N or N·m, z in N.
+#[derive(Debug, Clone)]
+pub struct Affine {
+    /// Kinematics at (X, Ẋ, Ẍ = 0).
+    pub kin: Kinematics,
+    /// The solved parasitic coordinates (the guess for the next evaluation), m and rad.
+    pub parasitic: [f64; 3],
+    /// τ at Ẍ = 0 without friction, N.
+    pub tau_b: Vector3<f64>,
+    /// ∂τ/∂Ẍ = J_q⁻ᵀ M (the ideal mass map).
+    pub a: Matrix3<f64>,
+    /// A⁻¹.
+    pub a_inv: Matrix3<f64>,
+    /// ∂τ/∂f (3 × 15).
+    pub t: SMatrix<f64, 3, NF>,
+    /// z at Ẍ = 0 without friction, N.
+    pub z_b: NormalComponents,
+    /// ∂z/∂Ẍ (24 × 3).
+    pub z_a: SMatrix<f64, 24, 3>,
+    /// ∂z/∂f (24 × 15).
+    pub z_f: SMatrix<f64, 24, NF>,
+    /// Joint velocities v = W Ẋ: W = −(J_qᵀ T)ᵀ (15 × 3).
+    pub w: SMatrix<f64, NF, 3>,
+    /// Joint velocities from the body kinematics (layout of [`LoadVector`]).
+    pub v: LoadVector,
+    /// Joint accelerations at Ẍ = 0 (velocity-product terms): a_joint = W Ẍ + w_b.
+    pub w_b: LoadVector,
+}
+
+/// `kinematics => joint velocities` in the [`LoadVector`] layout: ω_base·a_n, q̇_n,
+/// ω_platform − ω_base,n.
+pub fn joint_velocity_vector(kin: &Kinematics) -> LoadVector {
+    let mut v = LoadVector::zeros();
+    for n in 0..3 {
+        let l = &kin.legs[n];
+        v[n] = l.base.omega.dot(&kin.axes[n]);
+        v[3 + n] = l.qd;
+        v.fixed_rows_mut::<3>(6 + 3 * n)
+            .copy_from(&(kin.platform.omega - l.base.omega));
+    }
+    v
+}
+
+/// `kinematics => joint accelerations` in the [`LoadVector`] layout: α_base·a_n (a_n fixed),
+/// q̈_n, α_platform − α_base,n.
+pub fn joint_acceleration_vector(kin: &Kinematics) -> LoadVector {
+    let mut v = LoadVector::zeros();
+    for n in 0..3 {
+        let l = &kin.legs[n];
+        v[n] = l.base.alpha.dot(&kin.axes[n]);
+        v[3 + n] = l.qdd;
+        v.fixed_rows_mut::<3>(6 + 3 * n)
+            .copy_from(&(kin.platform.alpha - l.base.alpha));
+    }
+    v
+}
+
+/// `(system, kinematics, friction loads) => (τ, z)` of one reaction solve.
+fn solve_rhs(
+    robot: &Robot,
+    sys: &DenseSystem,
+    kin: &Kinematics,
+    f: &FrictionLoads,
+) -> (Vector3<f64>, NormalComponents) {
+    let b: DVector<f64> = right_hand_side(robot, kin, f);
+    let y = sys.solve(&b);
+    let r = Reactions::from_unknowns(kin, y.as_slice());
+    (r.drive(), normal_components(&r))
+}
+
+impl Affine {
+    /// `(robot, task, X, Ẋ, guess) => affine data` (module doc). Errors: the parasitic solve,
+    /// type I (leg length, stroke), a rank-deficient reaction system (singular), a singular
+    /// mass map.
+    pub fn new(
+        robot: &Robot,
+        task: TaskCoordinates,
+        pos: &Vector3<f64>,
+        vel: &Vector3<f64>,
+        guess: [f64; 3],
+    ) -> Result<Affine, SampleError> {
+        let st = |acc: Vector3<f64>| State {
+            pos: *pos,
+            vel: *vel,
+            acc,
+        };
+        let (kin, parasitic) = kinematics_at(robot, task, &st(Vector3::zeros()), guess)?;
+        check_reach(robot, &kin).map_err(SampleError::Reach)?;
+        let sys = DenseSystem::new(robot, &kin);
+        if sys.rank() < N_UNKNOWNS {
+            let b = right_hand_side(robot, &kin, &FrictionLoads::zero());
+            return Err(SampleError::Singular(sys.diagnose(&b)));
+        }
+        let zero = FrictionLoads::zero();
+        let (tau_b, z_b) = solve_rhs(robot, &sys, &kin, &zero);
+        let mut a = Matrix3::zeros();
+        let mut z_a = SMatrix::<f64, 24, 3>::zeros();
+        for i in 0..3 {
+            let (ki, _) = kinematics_at(robot, task, &st(Vector3::ith(i, 1.0)), parasitic)?;
+            let (ti, zi) = solve_rhs(robot, &sys, &ki, &zero);
+            a.set_column(i, &(ti - tau_b));
+            z_a.set_column(i, &(zi - z_b));
+        }
+        let mut t = SMatrix::<f64, 3, NF>::zeros();
+        let mut z_f = SMatrix::<f64, 24, NF>::zeros();
+        for k in 0..NF {
+            let f = friction_loads(&LoadVector::ith(k, 1.0));
+            let (tk, zk) = solve_rhs(robot, &sys, &kin, &f);
+            t.set_column(k, &(tk - tau_b));
+            z_f.set_column(k, &(zk - z_b));
+        }
+        let a_inv = a.try_inverse().filter(|m| m.iter().all(|v| v.is_finite()));
+        let Some(a_inv) = a_inv else {
+            let b = right_hand_side(robot, &kin, &zero);
+            return Err(SampleError::Singular(sys.diagnose(&b)));
+        };
+        let w = -(kin.jq.transpose() * t).transpose();
+        let v = joint_velocity_vector(&kin);
+        let w_b = joint_acceleration_vector(&kin);
+        Ok(Affine {
+            kin,
+            parasitic,
+            tau_b,
+            a,
+            a_inv,
+            t,
+            z_b,
+            z_a,
+            z_f,
+            w,
+            v,
+            w_b,
+        })
+    }
+
+    /// `(Ẍ, f) => τ = τ_b + A Ẍ + T f`, N.
+    pub fn tau(&self, acc: &Vector3<f64>, f: &LoadVector) -> Vector3<f64> {
+        self.tau_b + self.a * acc + self.t * f
+    }
+
+    /// `(Ẍ, f) => z = z_b + Z_a Ẍ + Z_f f`, N.
+    pub fn z(&self, acc: &Vector3<f64>, f: &LoadVector) -> NormalComponents {
+        self.z_b + self.z_a * acc + self.z_f * f
+    }
+
+    /// `Ẍ => joint accelerations W Ẍ + w_b`.
+    pub fn joint_accelerations(&self, acc: &Vector3<f64>) -> LoadVector {
+        self.w * acc + self.w_b
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::solve::solve_kinematics;
+    use crate::model::presets::preset;
+
+    #[test]
+    fn affine_maps_match_direct_solves() {
+        let robot = preset("zhang2018-regular").unwrap();
+        let st = crate::trajectory::state_at(&robot, 0.37).unwrap();
+        let af = Affine::new(&robot, TaskCoordinates::PAPER, &st.pos, &st.vel, [0.0; 3]).unwrap();
+        // Ideal τ at the trajectory's Ẍ: affine map vs the dense sample.
+        let s = solve_kinematics(&robot, inverse_kinematics(&robot, &st)).unwrap();
+        let tau = af.tau(&st.acc, &LoadVector::zeros());
+        assert!((tau - s.ideal.drive()).amax() < 1e-9 * tau.amax());
+        // W Ẋ = joint velocities from the kinematics; W Ẍ + w_b = joint accelerations.
+        assert!((af.w * st.vel - af.v).amax() < 1e-12);
+        let acc = joint_acceleration_vector(&inverse_kinematics(&robot, &st));
+        assert!((af.joint_accelerations(&st.acc) - acc).amax() < 1e-10);
+        // With the coupled friction of the dense sample: the same τ and z.
+        let fr = s.friction.unwrap();
+        let f = load_vector(&fr.loads);
+        let tau = af.tau(&st.acc, &f);
+        assert!((tau - fr.reactions.drive()).amax() < 1e-9 * tau.amax());
+        let z = af.z(&st.acc, &f);
+        assert!((z - normal_components(&fr.reactions)).amax() < 1e-9 * z.amax());
+    }
+}

@@ -1,0 +1,245 @@
+//! Drive inputs of forward dynamics (docs/model.md §11, docs/interface.md `[forward] drive`):
+//! `(t, segment) => τ(t)` (N) with the times where τ may jump or kink ("breaks"); the
+//! integrator steps exactly to every break and evaluates each segment with its own one-sided
+//! values.
+//!
+//! - [`Drive::Constant`]: τ fixed.
+//! - [`Drive::Table`]: linear in t between the rows of a table (t, τ₁, τ₂, τ₃); held constant
+//!   outside it; every row is a break.
+//! - [`Drive::Inverse`]: the inverse model with coupled friction along a reference motion,
+//!   evaluated at any t (the round trip): the dense Newton–Euler solve and the coupled fixed
+//!   point ([`crate::dynamics::solve`]), with the friction directions of the segment. Its breaks
+//!   are the reference's sliding-speed reversals (each joint's speed sampled on a grid, sign
+//!   changes refined by bisection to round-off), where the Coulomb terms flip.
+
+use super::forward_affine::{joint_velocity_vector, kinematics_at};
+use super::newton_euler::{DenseSystem, Normals, N_UNKNOWNS};
+use super::solve::{check_reach, friction_response};
+use crate::friction::model::FrictionLaw;
+use crate::friction::stiction::part;
+use crate::kinematics::{State, TaskCoordinates};
+use crate::model::{Coupling, Robot};
+use nalgebra::Vector3;
+use std::sync::Mutex;
+
+/// A reference motion `t => (X, Ẋ, Ẍ)` in the task coordinates.
+pub type Reference = Box<dyn Fn(f64) -> State + Send + Sync>;
+
+/// The inverse-model drive (module doc).
+pub struct InverseDrive {
+    robot: Robot,
+    task: TaskCoordinates,
+    reference: Reference,
+    breaks: Vec<f64>,
+    /// Per segment (between breaks), the friction directions (layout of the joint velocities,
+    /// [`crate::dynamics::forward_affine::LoadVector`]) at the segment's midpoint.
+    directions: Vec<crate::dynamics::forward_affine::LoadVector>,
+    guess: Mutex<[f64; 3]>,
+}
+
+/// Ball-joint sliding speed (m/s at the surface) below which the inverse drive takes the
+/// segment's one-sided friction direction instead of ω̂_rel (a reversal through zero).
+pub const BALL_REVERSAL_SPEED: f64 = 1e-9;
+
+/// Grid points per second for the reversal scan of [`InverseDrive`] (at least 200 per run).
+pub const REVERSAL_SCAN_RATE: f64 = 2000.0;
+
+impl InverseDrive {
+    /// `(robot, task, reference, duration, guess of the parasitic coordinates) => drive`. Errors
+    /// (the reference leaves the workspace) name the time.
+    pub fn new(
+        robot: &Robot,
+        task: TaskCoordinates,
+        reference: Reference,
+        duration: f64,
+        guess: [f64; 3],
+    ) -> Result<Self, String> {
+        let n = ((duration * REVERSAL_SCAN_RATE).ceil() as usize).max(200);
+        let mut g = guess;
+        let speeds = |t: f64, g: &mut [f64; 3]| -> Result<_, String> {
+            let (kin, p) = kinematics_at(robot, task, &reference(t), *g)
+                .map_err(|e| format!("reference at t = {t} s: {e}"))?;
+            *g = p;
+            Ok(joint_velocity_vector(&kin))
+        };
+        let grid: Vec<f64> = (0..=n).map(|i| duration * i as f64 / n as f64).collect();
+        let mut vs = Vec::with_capacity(n + 1);
+        for &t in &grid {
+            vs.push(speeds(t, &mut g)?);
+        }
+        // Scalar speed of joint j along a reference direction (ball joints: the direction at
+        // the interval's start).
+        let mut breaks = Vec::new();
+        for i in 0..n {
+            for j in 0..9 {
+                let (a, b) = (part(&vs[i], j), part(&vs[i + 1], j));
+                let d = if a.norm() > 0.0 { a } else { b };
+                let (ga, gb) = (a.dot(&d), b.dot(&d));
+                if ga > 0.0 && gb < 0.0 {
+                    let (mut lo, mut hi) = (grid[i], grid[i + 1]);
+                    let mut gg = g;
+                    for _ in 0..200 {
+                        let m = 0.5 * (lo + hi);
+                        if m <= lo || m >= hi {
+                            break;
+                        }
+                        if part(&speeds(m, &mut gg)?, j).dot(&d) > 0.0 {
+                            lo = m;
+                        } else {
+                            hi = m;
+                        }
+                    }
+                    breaks.push(0.5 * (lo + hi));
+                }
+            }
+        }
+        breaks.sort_by(|a, b| a.total_cmp(b));
+        breaks.dedup_by(|a, b| (*a - *b).abs() <= 1e-15 * duration.max(1.0));
+        let mut edges = vec![0.0];
+        edges.extend(&breaks);
+        edges.push(duration.max(*edges.last().unwrap_or(&0.0)) + 1.0);
+        let mut directions = Vec::with_capacity(edges.len() - 1);
+        for w in edges.windows(2) {
+            directions.push(speeds((0.5 * (w[0] + w[1])).min(duration), &mut g)?);
+        }
+        Ok(InverseDrive {
+            robot: robot.clone(),
+            task,
+            reference,
+            breaks,
+            directions,
+            guess: Mutex::new(guess),
+        })
+    }
+
+    /// `(t, segment) => τ(t)`: the inverse model at the reference state with the segment's
+    /// friction directions (coupled fixed point, or one-pass as the robot's config says).
+    pub fn tau(&self, t: f64, seg: usize) -> Result<Vector3<f64>, String> {
+        let st = (self.reference)(t);
+        let guess = *self
+            .guess
+            .lock()
+            .map_err(|_| "poisoned guess".to_string())?;
+        let (kin, p) = kinematics_at(&self.robot, self.task, &st, guess)
+            .map_err(|e| format!("inverse drive at t = {t} s: {e}"))?;
+        if let Ok(mut g) = self.guess.lock() {
+            *g = p;
+        }
+        check_reach(&self.robot, &kin).map_err(|e| format!("inverse drive at t = {t} s: {e}"))?;
+        let sys = DenseSystem::new(&self.robot, &kin);
+        if sys.rank() < N_UNKNOWNS {
+            return Err(format!(
+                "inverse drive at t = {t} s: singular reaction system"
+            ));
+        }
+        let mut law = FrictionLaw::new(&self.robot.friction, &kin);
+        // Coulomb directions of this segment: the law at the velocities oriented like the
+        // segment's midpoint (continuous ball-joint directions, fixed signs elsewhere).
+        let dirs = &self.directions[seg.min(self.directions.len() - 1)];
+        let v = joint_velocity_vector(&kin);
+        let mut vel = law.velocities;
+        for n in 0..3 {
+            let s = |x: f64| if x != 0.0 { x.signum() } else { 0.0 };
+            vel.revolute[n] = s(dirs[n]) * v[n].abs().max(1.0);
+            vel.prismatic[n] = s(dirs[3 + n]) * v[3 + n].abs().max(1.0);
+            let w = part(&v, 6 + n);
+            let d = part(dirs, 6 + n);
+            // The actual direction ω̂_rel (continuous) unless the sliding speed is at round-off,
+            // at a reversal: then the segment's one-sided direction.
+            let rs = self.robot.friction.spherical_radius;
+            vel.spherical[n] = if rs * w.norm() > BALL_REVERSAL_SPEED {
+                w / w.norm()
+            } else if w.norm() > 0.0 && w.dot(&d) != 0.0 {
+                w * s(w.dot(&d)) / w.norm()
+            } else {
+                d / d.norm().max(f64::MIN_POSITIVE)
+            };
+        }
+        let coulomb = FrictionLaw::from_velocities(&self.robot.friction, vel);
+        law.per_normal = coulomb.per_normal;
+        let resp = friction_response(&self.robot, &kin, &sys, &law);
+        let fp = match self.robot.friction.coupling {
+            Coupling::OnePass => Ok(resp.one_pass(&super::solve::normal_components(
+                &sys.reactions(&self.robot, &kin, &Default::default()),
+            ))),
+            Coupling::Coupled => resp.solve(),
+        }
+        .map_err(|e| format!("inverse drive at t = {t} s: no friction solution ({e:?})"))?;
+        let loads = law.loads(&Normals::from_array(&fp.normals.into()));
+        Ok(sys.reactions(&self.robot, &kin, &loads).drive())
+    }
+}
+
+/// The drive input.
+pub enum Drive {
+    /// τ constant, N.
+    Constant(Vector3<f64>),
+    /// Linear in t between rows (times strictly increasing, s; forces N).
+    Table {
+        /// Row times, s.
+        t: Vec<f64>,
+        /// Row forces, N.
+        tau: Vec<Vector3<f64>>,
+    },
+    /// The inverse model along a reference motion (round trip).
+    Inverse(Box<InverseDrive>),
+}
+
+impl Drive {
+    /// The break times (s, ascending).
+    pub fn breaks(&self) -> &[f64] {
+        match self {
+            Drive::Constant(_) => &[],
+            Drive::Table { t, .. } => t,
+            Drive::Inverse(d) => &d.breaks,
+        }
+    }
+
+    /// `(t, segment) => τ(t)`, N. `segment` k means t ∈ [breaks[k−1], breaks[k]] (one-sided
+    /// values of that piece at its ends).
+    pub fn tau(&self, t: f64, seg: usize) -> Result<Vector3<f64>, String> {
+        match self {
+            Drive::Constant(tau) => Ok(*tau),
+            Drive::Table { t: ts, tau } => {
+                if seg == 0 {
+                    return Ok(tau[0]);
+                }
+                if seg >= ts.len() {
+                    return Ok(tau[ts.len() - 1]);
+                }
+                let (t0, t1) = (ts[seg - 1], ts[seg]);
+                let s = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
+                Ok(tau[seg - 1] * (1.0 - s) + tau[seg] * s)
+            }
+            Drive::Inverse(d) => d.tau(t, seg),
+        }
+    }
+
+    /// `t => the segment index` for a time strictly inside a segment (the number of breaks ≤ t).
+    pub fn segment_of(&self, t: f64) -> usize {
+        self.breaks().partition_point(|&b| b <= t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_is_linear_and_one_sided_at_rows() {
+        let d = Drive::Table {
+            t: vec![0.0, 1.0, 2.0],
+            tau: vec![
+                Vector3::new(0.0, 0.0, 0.0),
+                Vector3::new(10.0, 0.0, 0.0),
+                Vector3::new(10.0, 5.0, 0.0),
+            ],
+        };
+        assert_eq!(d.segment_of(0.5), 1);
+        assert_eq!(d.tau(0.5, 1).unwrap().x, 5.0);
+        assert_eq!(d.tau(1.0, 1).unwrap(), Vector3::new(10.0, 0.0, 0.0));
+        assert_eq!(d.tau(1.0, 2).unwrap(), Vector3::new(10.0, 0.0, 0.0));
+        assert_eq!(d.tau(1.5, 2).unwrap().y, 2.5);
+        assert_eq!(d.tau(3.0, 3).unwrap(), Vector3::new(10.0, 5.0, 0.0));
+    }
+}

@@ -1,0 +1,699 @@
+//! Forward-dynamics simulation (docs/model.md §11): the integrator state and its advance,
+//! `(robot, task coordinates, settings, X₀, Ẋ₀, drive) => states at requested times, stick/slip
+//! events, statistics`.
+//!
+//! State y = (X, Ẋ, W): the task coordinates, their rates and the work W = ∫(τ·q̇ + F·v_O2 +
+//! M·ω + P_friction) dt done on the robot (the energy audit's integral). The parasitic
+//! coordinates and every body's motion come from (X, Ẋ) through the kinematics at each
+//! evaluation, so the loop closure cannot drift. Each evaluation is one affine build
+//! ([`super::forward_affine`]) and one coupled solve ([`super::forward::solve`]).
+//!
+//! Integration: Dormand–Prince 5(4) with error control ([`crate::integrate`]); each step is
+//! clipped to land exactly on the next requested time and the next break of the drive.
+//! `exact` stiction: between events the joint modes are fixed (sliding with a fixed direction,
+//! or stuck), so the right-hand side is smooth; after each accepted step the switching
+//! functions ([`crate::friction::stiction::switching`]) are checked and a sign change is
+//! located by re-stepping ([`crate::integrate::event::locate`], to [`EVENT_TOL`]); there the
+//! modes are decided again ([`crate::friction::stiction::decide`]), the rates of newly stuck
+//! joints are projected to exactly zero sliding speed, and integration restarts. `regularized`:
+//! the smooth law ([`crate::friction::stiction_regularized`]), no events.
+//!
+//! A step whose evaluation fails (a leg leaves its stroke or reaches zero length, a singular
+//! reaction system, a singular parametrisation) is retried shorter; below [`MIN_STEP`] the run
+//! stops with the time and the cause.
+
+use super::forward::{solve, Forward, ForwardError};
+use super::forward_affine::{load_vector, Affine, LoadVector, NF};
+use super::forward_drive::Drive;
+use crate::friction::coupled::NormalVector;
+use crate::friction::model::FrictionLaw;
+use crate::friction::stiction::{
+    decide, initial_states, solver_modes, switching, DecideError, JointState,
+};
+use crate::friction::stiction_regularized;
+use crate::integrate::{event, Dopri5, Tolerances};
+use crate::kinematics::TaskCoordinates;
+use crate::model::Robot;
+use nalgebra::{SMatrix, SVector, Vector3};
+
+/// Length of the integrator state (X, Ẋ, W).
+pub const STATE: usize = 7;
+/// The integrator state.
+pub type Y = SVector<f64, STATE>;
+
+/// Width of the final bracket of an event time, s (relative to max(1, t) plus this absolute).
+pub const EVENT_TOL: f64 = 1e-13;
+/// Events this close before a break of the drive (s, relative to max(1, t)) are decided at
+/// the break, under the drive's next piece.
+pub const BREAK_SNAP: f64 = 1e-7;
+/// Shortest step before a failing evaluation stops the run, s (relative to max(1, t)).
+pub const MIN_STEP: f64 = 1e-12;
+
+/// Stiction model (`[forward] stiction`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Stiction {
+    /// Set-valued Coulomb with event-driven switching.
+    Exact,
+    /// ADAMS-style smooth law with transition velocity v_s (m/s at the sliding surface).
+    Regularized {
+        /// v_s, m/s.
+        transition_velocity: f64,
+    },
+}
+
+/// Integration settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Stiction model.
+    pub stiction: Stiction,
+    /// Error tolerances (state units: m, rad, m/s, rad/s, J).
+    pub tol: Tolerances,
+    /// Largest step, s.
+    pub max_step: f64,
+}
+
+impl Default for Settings {
+    /// Exact stiction, rtol 1e-9, atol 1e-12, no step limit.
+    fn default() -> Self {
+        Settings {
+            stiction: Stiction::Exact,
+            tol: Tolerances {
+                rtol: 1e-9,
+                atol: 1e-12,
+            },
+            max_step: f64::INFINITY,
+        }
+    }
+}
+
+/// One evaluation of the right-hand side.
+#[derive(Debug, Clone)]
+pub struct Eval {
+    /// The affine data at (X, Ẋ).
+    pub af: Affine,
+    /// The coupled solve.
+    pub fw: Forward,
+    /// Applied drive forces, N.
+    pub tau: Vector3<f64>,
+    /// Switching functions (exact stiction; +1 where none).
+    pub g: [f64; 9],
+    /// dy/dt.
+    pub dy: Y,
+    /// Drive, load and friction power, W.
+    pub power: [f64; 3],
+}
+
+/// A change of a joint's stick/slip state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SwitchEvent {
+    /// Time, s.
+    pub t: f64,
+    /// Joint index (R1..R3, P1..P3, S1..S3).
+    pub joint: usize,
+    /// `stick`, `slip` (from rest or after breakaway) or `reverse` (sliding on the other way).
+    pub kind: &'static str,
+}
+
+/// Why the run stopped early (exit 4).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimError {
+    /// Time, s.
+    pub t: f64,
+    /// The cause (naming the leg or joint and the measure).
+    pub cause: String,
+    /// True for friction jamming (no consistent stick/slip mode).
+    pub jamming: bool,
+}
+
+impl std::fmt::Display for SimError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "forward dynamics stopped at t = {:.9} s: {}",
+            self.t, self.cause
+        )
+    }
+}
+
+impl From<SimError> for crate::Error {
+    /// An infeasible run (exit 4).
+    fn from(e: SimError) -> Self {
+        crate::Error::Infeasible(e.to_string())
+    }
+}
+
+fn joint_list(js: &[usize]) -> String {
+    js.iter()
+        .map(|&j| crate::dynamics::newton_euler::joint_name(j))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The integrator's state and statistics (module doc).
+pub struct Simulator {
+    robot: Robot,
+    task: TaskCoordinates,
+    settings: Settings,
+    rk: Dopri5,
+    t: f64,
+    y: Y,
+    states: [JointState; 9],
+    guess: [f64; 3],
+    warm: Option<NormalVector>,
+    seg: usize,
+    current: Eval,
+    h: f64,
+    /// Accepted steps.
+    pub steps: usize,
+    /// Rejected steps (error too large or a failed evaluation).
+    pub rejected: usize,
+    /// Stick/slip events so far.
+    pub events: Vec<SwitchEvent>,
+}
+
+impl Simulator {
+    /// `(robot, task, settings, t₀, X₀, Ẋ₀, drive, guess of the parasitic coordinates) =>
+    /// simulator` with the joint modes decided at the start (zero-speed joints stick if they
+    /// can) and the work W = 0.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        robot: &Robot,
+        task: TaskCoordinates,
+        settings: Settings,
+        t0: f64,
+        pos: &Vector3<f64>,
+        vel: &Vector3<f64>,
+        drive: &Drive,
+        guess: [f64; 3],
+    ) -> Result<Self, SimError> {
+        let mut y = Y::zeros();
+        y.fixed_rows_mut::<3>(0).copy_from(pos);
+        y.fixed_rows_mut::<3>(3).copy_from(vel);
+        let seg = drive.segment_of(t0);
+        let mut sim = Simulator {
+            robot: robot.clone(),
+            task,
+            settings,
+            rk: Dopri5::new(settings.tol),
+            t: t0,
+            y,
+            states: [JointState::Free; 9],
+            guess,
+            warm: None,
+            seg,
+            current: placeholder_eval(robot, task, pos, vel, guess)?,
+            h: 0.0,
+            steps: 0,
+            rejected: 0,
+            events: Vec::new(),
+        };
+        if sim.settings.stiction == Stiction::Exact {
+            let (states, zero) = initial_states(&robot.friction, &sim.current.af.v);
+            sim.states = states;
+            let tau = sim.tau_at(drive, t0)?;
+            sim.redecide(tau, &zero, false)?;
+        }
+        let tau = sim.tau_at(drive, t0)?;
+        sim.current = sim.eval(t0, &sim.y, tau)?;
+        sim.h = sim.rk.initial_h(&sim.y, &sim.current.dy, settings.max_step);
+        Ok(sim)
+    }
+
+    /// Current time, s.
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// Current (X, Ẋ, W).
+    pub fn y(&self) -> &Y {
+        &self.y
+    }
+
+    /// The evaluation at the current state (Ẍ, normals, friction, switching functions).
+    pub fn current(&self) -> &Eval {
+        &self.current
+    }
+
+    /// The joints' stick/slip states.
+    pub fn states(&self) -> &[JointState; 9] {
+        &self.states
+    }
+
+    /// Stuck flags, R1..R3, P1..P3, S1..S3.
+    pub fn stuck(&self) -> [bool; 9] {
+        self.states.map(|s| s.is_stuck())
+    }
+
+    /// Right-hand-side evaluations so far.
+    pub fn evaluations(&self) -> usize {
+        self.rk.evaluations
+    }
+
+    /// The robot simulated.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    fn tau_at(&self, drive: &Drive, t: f64) -> Result<Vector3<f64>, SimError> {
+        drive.tau(t, self.seg).map_err(|cause| SimError {
+            t,
+            cause,
+            jamming: false,
+        })
+    }
+
+    /// `(t, y, τ) => evaluation` under the current joint states.
+    fn eval(&self, t: f64, y: &Y, tau: Vector3<f64>) -> Result<Eval, SimError> {
+        evaluate(
+            &self.robot,
+            self.task,
+            &self.settings,
+            &self.states,
+            self.guess,
+            self.warm.as_ref(),
+            t,
+            y,
+            tau,
+        )
+    }
+
+    /// Decide the modes of the `undecided` joints at the current state under τ, record the
+    /// changes as events, project newly stuck joints' speeds to zero.
+    fn redecide(
+        &mut self,
+        tau: Vector3<f64>,
+        undecided: &[bool; 9],
+        record: bool,
+    ) -> Result<(), SimError> {
+        let af = Affine::new(
+            &self.robot,
+            self.task,
+            &self.y.fixed_rows::<3>(0).into_owned(),
+            &self.y.fixed_rows::<3>(3).into_owned(),
+            self.guess,
+        )
+        .map_err(|e| SimError {
+            t: self.t,
+            cause: e.to_string(),
+            jamming: false,
+        })?;
+        let law = FrictionLaw::new(&self.robot.friction, &af.kin);
+        let viscous = load_vector(&law.viscous);
+        let (new, _) = decide(
+            &af,
+            &tau,
+            &self.robot.friction,
+            &self.states,
+            undecided,
+            &viscous,
+            self.warm.as_ref(),
+        )
+        .map_err(|e| match e {
+            DecideError::Solve(err) => SimError {
+                t: self.t,
+                cause: err.to_string(),
+                jamming: matches!(err, ForwardError::Friction(_)),
+            },
+            DecideError::Jamming { joints } => SimError {
+                t: self.t,
+                cause: format!(
+                    "friction jamming: no consistent stick/slip mode for joints {} (undecided: {})",
+                    joint_list(&joints),
+                    joint_list(&(0..9).filter(|&j| undecided[j]).collect::<Vec<_>>())
+                ),
+                jamming: true,
+            },
+        })?;
+        for j in 0..9 {
+            let (a, b) = (self.states[j], new[j]);
+            let kind = match (a.is_stuck(), b) {
+                (false, JointState::Stick | JointState::StickPassive) => Some("stick"),
+                (true, JointState::Slip { .. }) => Some("slip"),
+                (false, JointState::Slip { dir: d1 }) => match a {
+                    JointState::Slip { dir: d0 } if d0.dot(&d1) < 0.0 => Some("reverse"),
+                    _ => None,
+                },
+                _ => None,
+            };
+            if let (Some(kind), true) = (kind, record) {
+                self.events.push(SwitchEvent {
+                    t: self.t,
+                    joint: j,
+                    kind,
+                });
+            }
+        }
+        self.states = new;
+        self.project_stuck(&af);
+        Ok(())
+    }
+
+    /// Ẋ ← Ẋ − W_S⁺ W_S Ẋ for the stuck joints' rows W_S of W (their sliding speeds become
+    /// exactly zero; the smallest change of Ẋ).
+    fn project_stuck(&mut self, af: &Affine) {
+        let stuck = self.stuck();
+        if !stuck.iter().any(|&s| s) {
+            return;
+        }
+        let mut mask = [false; NF];
+        for j in 0..9 {
+            if stuck[j] {
+                let (o, len) = crate::dynamics::forward_affine::components(j);
+                mask[o..o + len].iter_mut().for_each(|m| *m = true);
+            }
+        }
+        let ws = SMatrix::<f64, NF, 3>::from_fn(|i, k| if mask[i] { af.w[(i, k)] } else { 0.0 });
+        let vel = self.y.fixed_rows::<3>(3).into_owned();
+        // Projector onto the row space of W_S: the eigenvectors of W_Sᵀ W_S with non-zero
+        // eigenvalues.
+        let eig = nalgebra::SymmetricEigen::new(ws.transpose() * ws);
+        let emax = eig.eigenvalues.amax();
+        let mut dv = Vector3::zeros();
+        for i in 0..3 {
+            if eig.eigenvalues[i] > 1e-20 * emax && emax > 0.0 {
+                let v = eig.eigenvectors.column(i);
+                dv += v * v.dot(&vel);
+            }
+        }
+        self.y.fixed_rows_mut::<3>(3).copy_from(&(vel - dv));
+    }
+
+    /// One trial step of length h from the current point: `h => (step, switching functions at
+    /// its end)`.
+    fn trial(
+        &mut self,
+        drive: &Drive,
+        h: f64,
+    ) -> Result<
+        (
+            crate::integrate::Step<STATE>,
+            [f64; 9],
+            Option<NormalVector>,
+        ),
+        SimError,
+    > {
+        let mut last_g = [1.0; 9];
+        let mut last_n = None;
+        let (t0, y0, k1) = (self.t, self.y, self.current.dy);
+        let mut rk = self.rk;
+        let this = &*self;
+        let mut f = |t: f64, y: &Y| -> Result<Y, SimError> {
+            let tau = this.tau_at(drive, t)?;
+            let e = this.eval(t, y, tau)?;
+            last_g = e.g;
+            last_n = Some(e.fw.normals);
+            Ok(e.dy)
+        };
+        let r = rk.step(&mut f, t0, &y0, &k1, h);
+        self.rk = rk;
+        let s = r?;
+        Ok((s, last_g, last_n))
+    }
+
+    /// Integrate to `t_end` (s) under `drive`, stepping exactly to every break of the drive and
+    /// handling stick/slip events on the way. Errors stop at the last good state.
+    pub fn advance_to(&mut self, t_end: f64, drive: &Drive) -> Result<(), SimError> {
+        let mut after_reject = false;
+        while self.t < t_end {
+            let next_break = drive
+                .breaks()
+                .get(self.seg)
+                .copied()
+                .filter(|&b| b > self.t && b < t_end);
+            let stop = next_break.unwrap_or(t_end);
+            let span = stop - self.t;
+            let mut h = self.h.min(self.settings.max_step);
+            let landing = h >= span * (1.0 - 1e-12);
+            if landing {
+                h = span;
+            }
+            let h_min = MIN_STEP * self.t.abs().max(1.0);
+            let (step, g1, n1) = match self.trial(drive, h) {
+                Ok(x) => x,
+                Err(e) => {
+                    self.rejected += 1;
+                    if h < h_min {
+                        return Err(e);
+                    }
+                    self.h = h * 0.25;
+                    after_reject = true;
+                    continue;
+                }
+            };
+            if !(step.err <= 1.0) {
+                self.rejected += 1;
+                self.h = Dopri5::next_h(h, step.err, true);
+                after_reject = true;
+                if self.h < h_min {
+                    return Err(SimError {
+                        t: self.t,
+                        cause: format!(
+                            "step size {:.3e} s below the minimum (error estimate {:.3e})",
+                            self.h, step.err
+                        ),
+                        jamming: false,
+                    });
+                }
+                continue;
+            }
+            let g0 = self.current.g;
+            let crossing: Vec<usize> = (0..9).filter(|&j| g0[j] > 0.0 && g1[j] <= 0.0).collect();
+            let h_next = Dopri5::next_h(h, step.err, after_reject);
+            after_reject = false;
+            // An event within BREAK_SNAP before a break of the drive is decided at the break,
+            // under the drive's next piece (a reversal that the drive's own break causes).
+            let at_break = landing
+                && next_break.is_some()
+                && crossing.iter().all(|&j| g1[j] <= 0.0)
+                && self.snap_to_break(drive, h, &crossing, &g0)?;
+            if !crossing.is_empty() && !at_break && self.settings.stiction == Stiction::Exact {
+                // Locate the earliest crossing by re-stepping.
+                let tol = EVENT_TOL * self.t.abs().max(1.0);
+                let mut h_star = h;
+                let mut g_hi = g1;
+                for &j in &crossing {
+                    if !(g_hi[j] <= 0.0) {
+                        continue; // crosses later than an earlier joint's event
+                    }
+                    let hj = event::locate(
+                        |hh| self.trial(drive, hh).map(|(_, g, _)| g[j]),
+                        h_star,
+                        g0[j],
+                        g_hi[j],
+                        tol,
+                    )?;
+                    if hj < h_star {
+                        h_star = hj;
+                        g_hi = self.trial(drive, h_star)?.1;
+                    }
+                }
+                // An event just before a break of the drive is decided at the break, under the
+                // drive's next piece.
+                let snap = BREAK_SNAP * self.t.abs().max(1.0);
+                let upcoming = drive.breaks().get(self.seg).copied();
+                let snapped = match upcoming {
+                    Some(b) if b > self.t && b - (self.t + h_star) <= snap && b <= t_end => {
+                        h_star = b - self.t;
+                        true
+                    }
+                    _ => false,
+                };
+                let (s, g_star, n_star) = self.trial(drive, h_star)?;
+                self.t = if snapped {
+                    upcoming.unwrap_or(self.t + h_star)
+                } else {
+                    self.t + h_star
+                };
+                self.y = s.y;
+                self.steps += 1;
+                self.warm = n_star.or(self.warm);
+                if snapped {
+                    self.seg += 1;
+                }
+                let undecided: [bool; 9] =
+                    std::array::from_fn(|j| g_star[j] <= 0.0 || crossing.contains(&j) && snapped);
+                let tau = self.tau_at(drive, self.t)?;
+                self.redecide(tau, &undecided, true)?;
+                self.current = self.eval(self.t, &self.y, tau)?;
+                self.h = h_next.max(h_star);
+                continue;
+            }
+            self.t = if landing { stop } else { self.t + h };
+            self.y = step.y;
+            self.steps += 1;
+            self.warm = n1.or(self.warm);
+            self.h = if landing { self.h.max(h_next) } else { h_next };
+            // Refresh the current evaluation (also the parasitic guess for the next step).
+            let tau = self.tau_at(drive, self.t)?;
+            self.current = self.eval(self.t, &self.y, tau)?;
+            self.guess = self.current.af.parasitic;
+            self.follow_ball_directions();
+            if landing && next_break.is_some() {
+                // A break of the drive: the next segment's one-sided values; stuck joints whose
+                // cone the new τ exceeds are decided again.
+                self.seg += 1;
+                let tau = self.tau_at(drive, self.t)?;
+                self.current = self.eval(self.t, &self.y, tau)?;
+                if self.settings.stiction == Stiction::Exact {
+                    let undecided: [bool; 9] = std::array::from_fn(|j| {
+                        self.current.g[j] < 0.0 || (at_break && crossing.contains(&j))
+                    });
+                    if undecided.iter().any(|&u| u) {
+                        self.redecide(tau, &undecided, true)?;
+                        self.current = self.eval(self.t, &self.y, tau)?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Sliding ball joints: the reference direction follows ω̂_rel (oriented along the previous
+    /// one), so that the switching function v·d measures a reversal, not a slow rotation.
+    fn follow_ball_directions(&mut self) {
+        for j in 6..9 {
+            if let JointState::Slip { dir } = self.states[j] {
+                let w = crate::friction::stiction::part(&self.current.af.v, j);
+                let nw = w.norm();
+                if nw > 0.0 && w.dot(&dir) > 0.0 {
+                    let d = w / nw;
+                    self.states[j] = JointState::Slip { dir: d };
+                    self.current.g[j] = nw;
+                }
+            }
+        }
+    }
+
+    /// True when every crossing of the step of length `h` (which lands on a break) lies within
+    /// [`BREAK_SNAP`] of its end.
+    fn snap_to_break(
+        &mut self,
+        drive: &Drive,
+        h: f64,
+        crossing: &[usize],
+        g0: &[f64; 9],
+    ) -> Result<bool, SimError> {
+        let snap = BREAK_SNAP * self.t.abs().max(1.0);
+        if h <= snap {
+            return Ok(true);
+        }
+        let (_, g, _) = self.trial(drive, h - snap)?;
+        Ok(crossing.iter().all(|&j| g0[j] > 0.0 && g[j] > 0.0))
+    }
+
+    /// Replace the drive's value from now on (a zero-order hold switching to a new τ): the
+    /// current evaluation is refreshed and stuck joints whose cone the new τ exceeds are
+    /// decided again.
+    pub fn hold(&mut self, drive: &Drive) -> Result<(), SimError> {
+        self.seg = drive.segment_of(self.t);
+        let tau = self.tau_at(drive, self.t)?;
+        self.current = self.eval(self.t, &self.y, tau)?;
+        if self.settings.stiction == Stiction::Exact {
+            let undecided: [bool; 9] = std::array::from_fn(|j| self.current.g[j] < 0.0);
+            if undecided.iter().any(|&u| u) {
+                self.redecide(tau, &undecided, true)?;
+                self.current = self.eval(self.t, &self.y, tau)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A frictionless evaluation at the start (before the modes are known), for the joint
+/// velocities.
+fn placeholder_eval(
+    robot: &Robot,
+    task: TaskCoordinates,
+    pos: &Vector3<f64>,
+    vel: &Vector3<f64>,
+    guess: [f64; 3],
+) -> Result<Eval, SimError> {
+    let mut y = Y::zeros();
+    y.fixed_rows_mut::<3>(0).copy_from(pos);
+    y.fixed_rows_mut::<3>(3).copy_from(vel);
+    let settings = Settings {
+        stiction: Stiction::Regularized {
+            transition_velocity: 1.0,
+        },
+        ..Settings::default()
+    };
+    let mut r = robot.clone();
+    r.friction = r.friction.scaled(0.0);
+    evaluate(
+        &r,
+        task,
+        &settings,
+        &[JointState::Free; 9],
+        guess,
+        None,
+        0.0,
+        &y,
+        Vector3::zeros(),
+    )
+}
+
+/// `(robot, task, settings, joint states, parasitic guess, warm normals, t, y, τ) => evaluation`
+/// (module doc): affine build, modes, coupled solve, switching functions and powers.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate(
+    robot: &Robot,
+    task: TaskCoordinates,
+    settings: &Settings,
+    states: &[JointState; 9],
+    guess: [f64; 3],
+    warm: Option<&NormalVector>,
+    t: f64,
+    y: &Y,
+    tau: Vector3<f64>,
+) -> Result<Eval, SimError> {
+    let pos = y.fixed_rows::<3>(0).into_owned();
+    let vel = y.fixed_rows::<3>(3).into_owned();
+    let af = Affine::new(robot, task, &pos, &vel, guess).map_err(|e| SimError {
+        t,
+        cause: e.to_string(),
+        jamming: false,
+    })?;
+    let law = FrictionLaw::new(&robot.friction, &af.kin);
+    let viscous: LoadVector = load_vector(&law.viscous);
+    let modes = match settings.stiction {
+        Stiction::Exact => solver_modes(&robot.friction, states, &af.v),
+        Stiction::Regularized {
+            transition_velocity,
+        } => stiction_regularized::modes(&robot.friction, transition_velocity, &af.v),
+    };
+    let fw = solve(&af, &tau, &modes, &viscous, warm).map_err(|e| SimError {
+        t,
+        cause: e.to_string(),
+        jamming: matches!(e, ForwardError::Friction(_)),
+    })?;
+    let g = match settings.stiction {
+        Stiction::Exact => switching(&robot.friction, states, &af.v, &fw),
+        Stiction::Regularized { .. } => [1.0; 9],
+    };
+    let kin = &af.kin;
+    let qd = Vector3::from_fn(|n, _| kin.legs[n].qd);
+    let p = &kin.platform;
+    let v_o2 = p.vel - p.omega.cross(&(p.pos - kin.o2));
+    let p_drive = tau.dot(&qd);
+    let p_load = robot.load.force.dot(&v_o2) + robot.load.moment.dot(&p.omega);
+    let p_fric = fw.loads.dot(&af.v);
+    let mut dy = Y::zeros();
+    dy.fixed_rows_mut::<3>(0).copy_from(&vel);
+    dy.fixed_rows_mut::<3>(3).copy_from(&fw.acc);
+    dy[6] = p_drive + p_load + p_fric;
+    if !dy.iter().all(|v| v.is_finite()) {
+        return Err(SimError {
+            t,
+            cause: "non-finite acceleration".into(),
+            jamming: false,
+        });
+    }
+    Ok(Eval {
+        af,
+        fw,
+        tau,
+        g,
+        dy,
+        power: [p_drive, p_load, p_fric],
+    })
+}

@@ -1,0 +1,221 @@
+//! The Dormand–Prince 5(4) pair (Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.5), one step:
+//! `(f, t, y, f(t, y), h) => (y(t + h) to 5th order, scaled error estimate, f(t + h, y_new))`.
+//!
+//! Seven stages, the last at the new point (first-same-as-last: its derivative starts the next
+//! step). The error estimate is the difference of the embedded 4th-order solution, measured in
+//! the norm ‖e‖ = √(mean_i (e_i / (atol + rtol·max(|y_i|, |y_new,i|)))²): a step is accepted
+//! when ‖e‖ ≤ 1. Step-size control: h_new = h·min(5, max(0.2, 0.9·‖e‖^(−1/5))), no increase
+//! right after a rejection. Order 5 (local error O(h⁶)).
+
+use nalgebra::SVector;
+
+/// Error tolerances: relative and absolute (in the units of each state component).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+}
+
+/// One attempted step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step<const N: usize> {
+    /// The 5th-order solution at t + h.
+    pub y: SVector<f64, N>,
+    /// Its derivative f(t + h, y) (the next step's first stage).
+    pub dy: SVector<f64, N>,
+    /// Scaled error norm (accept when ≤ 1).
+    pub err: f64,
+}
+
+/// The Dormand–Prince 5(4) stepper with its statistics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dopri5 {
+    /// Tolerances.
+    pub tol: Tolerances,
+    /// Right-hand-side evaluations.
+    pub evaluations: usize,
+}
+
+const C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
+const A2: [f64; 1] = [0.2];
+const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
+const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
+const A5: [f64; 4] = [
+    19372.0 / 6561.0,
+    -25360.0 / 2187.0,
+    64448.0 / 6561.0,
+    -212.0 / 729.0,
+];
+const A6: [f64; 5] = [
+    9017.0 / 3168.0,
+    -355.0 / 33.0,
+    46732.0 / 5247.0,
+    49.0 / 176.0,
+    -5103.0 / 18656.0,
+];
+const B: [f64; 6] = [
+    35.0 / 384.0,
+    0.0,
+    500.0 / 1113.0,
+    125.0 / 192.0,
+    -2187.0 / 6784.0,
+    11.0 / 84.0,
+];
+/// 5th − 4th order weights (the error estimate).
+const E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+
+impl Dopri5 {
+    /// A stepper with tolerances `tol`.
+    pub fn new(tol: Tolerances) -> Self {
+        Dopri5 {
+            tol,
+            evaluations: 0,
+        }
+    }
+
+    /// `(f, t, y, f(t, y), h) => step` (module doc). `f` may fail (the state left the domain):
+    /// its error is returned and the step counts as not taken.
+    pub fn step<const N: usize, E, F>(
+        &mut self,
+        f: &mut F,
+        t: f64,
+        y: &SVector<f64, N>,
+        k1: &SVector<f64, N>,
+        h: f64,
+    ) -> Result<Step<N>, E>
+    where
+        F: FnMut(f64, &SVector<f64, N>) -> Result<SVector<f64, N>, E>,
+    {
+        let comb = |ks: &[SVector<f64, N>], a: &[f64]| {
+            let mut s = *y;
+            for (k, &c) in ks.iter().zip(a) {
+                if c != 0.0 {
+                    s += k * (h * c);
+                }
+            }
+            s
+        };
+        let mut ks: [SVector<f64, N>; 7] = [*k1; 7];
+        self.evaluations += 6;
+        ks[1] = f(t + C[1] * h, &comb(&ks[..1], &A2))?;
+        ks[2] = f(t + C[2] * h, &comb(&ks[..2], &A3))?;
+        ks[3] = f(t + C[3] * h, &comb(&ks[..3], &A4))?;
+        ks[4] = f(t + C[4] * h, &comb(&ks[..4], &A5))?;
+        ks[5] = f(t + h, &comb(&ks[..5], &A6))?;
+        let y_new = comb(&ks[..6], &B);
+        ks[6] = f(t + h, &y_new)?;
+        let mut err = SVector::<f64, N>::zeros();
+        for (k, &e) in ks.iter().zip(&E) {
+            if e != 0.0 {
+                err += k * (h * e);
+            }
+        }
+        let mut sum = 0.0;
+        for i in 0..N {
+            let sc = self.tol.atol + self.tol.rtol * y[i].abs().max(y_new[i].abs());
+            sum += (err[i] / sc).powi(2);
+        }
+        let norm = (sum / N as f64).sqrt();
+        Ok(Step {
+            y: y_new,
+            dy: ks[6],
+            err: if norm.is_finite() {
+                norm
+            } else {
+                f64::INFINITY
+            },
+        })
+    }
+
+    /// `(h, error norm, rejected just before) => next step length` (module doc).
+    pub fn next_h(h: f64, err: f64, after_reject: bool) -> f64 {
+        let fac = if err == 0.0 {
+            5.0
+        } else {
+            (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+        };
+        if after_reject {
+            h * fac.min(1.0)
+        } else {
+            h * fac
+        }
+    }
+
+    /// `(f, t0, y0, rates) => initial step`: Hairer's estimate from the first derivatives
+    /// (h = 0.01·‖y‖/‖f‖ in the scaled norm, at most `h_max`).
+    pub fn initial_h<const N: usize>(
+        &self,
+        y: &SVector<f64, N>,
+        dy: &SVector<f64, N>,
+        h_max: f64,
+    ) -> f64 {
+        let sc = |i: usize| self.tol.atol + self.tol.rtol * y[i].abs();
+        let d0 = (0..N).map(|i| (y[i] / sc(i)).powi(2)).sum::<f64>().sqrt();
+        let d1 = (0..N).map(|i| (dy[i] / sc(i)).powi(2)).sum::<f64>().sqrt();
+        let h = if d0 < 1e-5 || d1 < 1e-5 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        };
+        h.min(h_max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector2;
+
+    /// Harmonic oscillator y'' = −y over 10 s with adaptive steps: global error near the
+    /// tolerance, and fifth order: halving h divides the one-step error by ≈ 64.
+    #[test]
+    fn oscillator_accuracy_and_order() {
+        let mut f = |_t: f64, y: &Vector2<f64>| -> Result<Vector2<f64>, ()> {
+            Ok(Vector2::new(y[1], -y[0]))
+        };
+        let mut rk = Dopri5::new(Tolerances {
+            rtol: 1e-10,
+            atol: 1e-12,
+        });
+        let (mut t, mut y) = (0.0, Vector2::new(1.0, 0.0));
+        let mut k = f(t, &y).unwrap();
+        let mut h = rk.initial_h(&y, &k, 1.0);
+        let mut rejected = false;
+        while t < 10.0 {
+            let hh = h.min(10.0 - t);
+            let s = rk.step(&mut f, t, &y, &k, hh).unwrap();
+            if s.err <= 1.0 {
+                t += hh;
+                y = s.y;
+                k = s.dy;
+                h = Dopri5::next_h(hh, s.err, rejected);
+                rejected = false;
+            } else {
+                h = Dopri5::next_h(hh, s.err, true);
+                rejected = true;
+            }
+        }
+        assert!((y[0] - 10f64.cos()).abs() < 1e-8, "{}", y[0] - 10f64.cos());
+        // Order: one step of h and h/2 from y(0).
+        let y0 = Vector2::new(1.0, 0.0);
+        let k0 = f(0.0, &y0).unwrap();
+        let mut e = |h: f64, rk: &mut Dopri5| {
+            let s = rk.step(&mut f, 0.0, &y0, &k0, h).unwrap();
+            (s.y[0] - h.cos()).abs()
+        };
+        let e1 = e(0.1, &mut rk);
+        let e2 = e(0.05, &mut rk);
+        let ratio = e1 / e2;
+        assert!(ratio > 50.0 && ratio < 80.0, "{ratio}");
+    }
+}

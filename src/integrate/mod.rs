@@ -1,0 +1,14 @@
+//! Numerical integration of ordinary differential equations for forward dynamics
+//! (docs/model.md §11): an explicit embedded Runge–Kutta pair with error control
+//! ([`dopri5`]) and the event location built on its exact steps ([`event`]).
+//!
+//! The integrator never interpolates: the driver clips each step to land exactly on every
+//! output time and every break of the drive input, and an event (a sign change of a switching
+//! function between two accepted steps) is located by re-taking the step from its start with
+//! the step length as the unknown ([`event::locate`]), so every reported state carries the
+//! integrator's local accuracy, not a dense-output approximation.
+
+pub mod dopri5;
+pub mod event;
+
+pub use dopri5::{Dopri5, Step, Tolerances};
