@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod check;
+pub mod control;
 pub mod fk;
 pub mod identify;
 pub mod presets;
@@ -63,6 +64,29 @@ pub enum Command {
     Identify(IdentifyArgs),
     /// Only load and validate a config file (or preset); prints a one-line summary, exit 0 or 3.
     Validate(ValidateArgs),
+    /// Closed-loop control with friction compensation (docs/model.md §12): a discrete PD +
+    /// feedforward controller at `[control] rate` (zero-order hold) on the simulated robot (the
+    /// config with its `[plant]` overrides), tracking `[trajectory]`. Writes
+    /// DIR/timeseries.csv (one row per controller period), DIR/summary.json,
+    /// DIR/tracking_error.svg; prints a table. Unstable gains: exit 3; a failing run: exit 4
+    /// after writing its rows.
+    Control(ControlArgs),
+}
+
+/// `rps3 control` arguments.
+#[derive(Debug, Args)]
+pub struct ControlArgs {
+    /// Config file, or a built-in robot name (see `rps3 presets`); `[control]` defaults apply
+    /// when the file has none.
+    #[arg(long, value_name = "FILE")]
+    pub config: String,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: std::path::PathBuf,
+    /// Run every feedforward (none, ideal, one-pass, coupled, computed-torque) from the same
+    /// start on the same plant; summary.json gains `compare`.
+    #[arg(long)]
+    pub compare: bool,
 }
 
 /// `rps3 check` arguments.
@@ -192,6 +216,7 @@ pub fn dispatch(command: &Command) -> Result<i32> {
         Command::Bench(a) => bench::run(a),
         Command::Identify(a) => identify::run(a),
         Command::Validate(a) => validate(a),
+        Command::Control(a) => control::run(a),
     }
 }
 

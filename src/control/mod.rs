@@ -11,6 +11,7 @@
 //! - [`row`]: one row of a run;
 //! - [`run`]: one run of one law, rows at t_k = k/f_c;
 //! - [`session`]: a whole job: gains once, the configured law or every law;
+//! - [`select`]: the plant a job runs on (the model with its `[plant]` overrides);
 //! - [`metrics`]: RMS/max tracking error, effort, platform errors, improvement.
 
 pub mod bound;
@@ -22,6 +23,7 @@ pub mod plant;
 pub mod rigid;
 pub mod row;
 pub mod run;
+pub mod select;
 pub mod session;
 
 pub use gains::Gains;
@@ -31,4 +33,5 @@ pub use plant::{Plant, PlantFailure, PlantSample};
 pub use rigid::RigidPlant;
 pub use row::Row;
 pub use run::{run_law, LawRun, Settings};
+pub use select::plant_for;
 pub use session::{run_session, Session};

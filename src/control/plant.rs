@@ -14,6 +14,9 @@ pub struct PlantSample {
     pub pos: Vector3<f64>,
     /// Their rates Ẋ (m/s, rad/s).
     pub vel: Vector3<f64>,
+    /// Their accelerations Ẍ (m/s², rad/s²) under the held drive forces (at a period's end:
+    /// the left limit, under the τ held over the period that ends there).
+    pub acc: Vector3<f64>,
     /// The friction loads acting in the nine joints under the held drive forces (the plant's
     /// friction law; revolute torque N·m, prismatic force N, spherical torque N·m).
     pub loads: FrictionLoads,

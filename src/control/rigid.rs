@@ -23,6 +23,7 @@ pub struct RigidPlant {
     t: f64,
     pos: Vector3<f64>,
     vel: Vector3<f64>,
+    acc: Vector3<f64>,
 }
 
 impl RigidPlant {
@@ -39,6 +40,7 @@ impl RigidPlant {
             t: 0.0,
             pos: Vector3::zeros(),
             vel: Vector3::zeros(),
+            acc: Vector3::zeros(),
         }
     }
 
@@ -89,6 +91,7 @@ impl RigidPlant {
             t: self.t,
             pos: self.pos,
             vel: self.vel,
+            acc: self.acc,
             ..PlantSample::default()
         }
     }
@@ -109,7 +112,7 @@ impl Plant for RigidPlant {
         self.t = t0;
         self.pos = *pos;
         self.vel = *vel;
-        self.acceleration(t0, pos, vel, tau)?;
+        self.acc = self.acceleration(t0, pos, vel, tau)?;
         Ok(self.sample())
     }
 
@@ -138,6 +141,7 @@ impl Plant for RigidPlant {
             self.vel = v + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
         }
         self.t = t_next;
+        self.acc = self.acceleration(t_next, &self.pos, &self.vel, tau)?;
         Ok(self.sample())
     }
 }

@@ -2,7 +2,35 @@
 //! plant's friction at t_k (docs/model.md §12; the columns of docs/interface.md).
 
 use crate::friction::FrictionLoads;
+use crate::kinematics::FullPose;
 use nalgebra::Vector3;
+
+/// The platform's full state in the fixed frame (SI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlatformState {
+    /// O2 and the ZYX angles (m, rad).
+    pub pose: FullPose,
+    /// Velocity of O2, m/s.
+    pub v: Vector3<f64>,
+    /// Angular velocity, rad/s.
+    pub omega: Vector3<f64>,
+    /// Acceleration of O2, m/s².
+    pub a: Vector3<f64>,
+    /// Angular acceleration, rad/s².
+    pub alpha: Vector3<f64>,
+}
+
+impl Default for PlatformState {
+    fn default() -> Self {
+        PlatformState {
+            pose: FullPose::from_array([0.0; 6]),
+            v: Vector3::zeros(),
+            omega: Vector3::zeros(),
+            a: Vector3::zeros(),
+            alpha: Vector3::zeros(),
+        }
+    }
+}
 
 /// One row of a run (SI).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -13,6 +41,12 @@ pub struct Row {
     pub pos: Vector3<f64>,
     /// The plant's Ẋ at t_k.
     pub vel: Vector3<f64>,
+    /// The plant's Ẍ at t_k (left limit: under τ_{k−1}; at k = 0 under τ_0).
+    pub acc: Vector3<f64>,
+    /// The platform's full state in the fixed frame at t_k (docs/interface.md "Output columns
+    /// added"): pose (O2, ZYX angles), velocity of O2 (m/s), angular velocity (rad/s),
+    /// acceleration of O2 (m/s²), angular acceleration (rad/s²).
+    pub platform: PlatformState,
     /// True leg displacements q_k, m.
     pub q: Vector3<f64>,
     /// True q̇_k, m/s.

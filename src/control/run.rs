@@ -18,8 +18,9 @@ use super::law::Controller;
 use super::measure::Encoder;
 use super::metrics::{metrics, Metrics};
 use super::plant::{Plant, PlantSample};
+use super::row::PlatformState;
 pub use super::row::Row;
-use crate::kinematics::{inverse_kinematics, Pose, State};
+use crate::kinematics::{inverse_kinematics, Kinematics, Pose, State};
 use crate::model::{Feedforward, Robot};
 use crate::realtime::kin::{lean_kinematics_into, Lean};
 use crate::{Error, Result};
@@ -67,8 +68,13 @@ pub struct LawRun {
 pub fn platform_errors(robot: &Robot, reference: &Vector3<f64>, pos: &Vector3<f64>) -> (f64, f64) {
     let a = inverse_kinematics(robot, &State::at_rest(Pose::from_vector(reference)));
     let b = inverse_kinematics(robot, &State::at_rest(Pose::from_vector(pos)));
+    kin_errors(&a, &b)
+}
+
+/// `(kinematics at the reference, at the plant) => (|ΔO2| in m, rotation angle of R_refᵀR in
+/// rad)`; the angle as atan2(|axial vector|, (tr − 1)/2), accurate for small and large angles.
+fn kin_errors(a: &Kinematics, b: &Kinematics) -> (f64, f64) {
     let r = a.platform.rot.transpose() * b.platform.rot;
-    // angle = atan2(|axial vector|, (tr − 1)/2): accurate for small and large angles.
     let s = 0.5
         * Vector3::new(
             r[(2, 1)] - r[(1, 2)],
@@ -78,6 +84,18 @@ pub fn platform_errors(robot: &Robot, reference: &Vector3<f64>, pos: &Vector3<f6
         .norm();
     let c = 0.5 * (r.trace() - 1.0);
     ((b.o2 - a.o2).norm(), s.atan2(c))
+}
+
+/// `kinematics => the platform's full state` (fixed frame).
+fn platform_state(k: &Kinematics) -> PlatformState {
+    let (pose, v, omega, a, alpha) = k.platform_state();
+    PlatformState {
+        pose,
+        v,
+        omega,
+        a,
+        alpha,
+    }
 }
 
 /// `(model robot with a harmonic trajectory, settings, law, plant) => run` (module doc). Errors
@@ -118,7 +136,7 @@ pub fn run_law<P: Plant + ?Sized>(
         let plant_state = State {
             pos: sample.pos,
             vel: sample.vel,
-            acc: Vector3::zeros(),
+            acc: sample.acc,
         };
         lean_kinematics_into(model, &plant_state, &mut lean);
         let q = Vector3::from_fn(|n, _| lean.legs[n].q);
@@ -151,11 +169,22 @@ pub fn run_law<P: Plant + ?Sized>(
             }
         }
         let e = cmd.q_ref - q;
-        let (pe, oe) = platform_errors(model, &rf.pos, &sample.pos);
+        let kin = inverse_kinematics(
+            model,
+            &State {
+                pos: sample.pos,
+                vel: sample.vel,
+                acc: sample.acc,
+            },
+        );
+        let kin_ref = inverse_kinematics(model, &State::at_rest(Pose::from_vector(&rf.pos)));
+        let (pe, oe) = kin_errors(&kin_ref, &kin);
         rows.push(Row {
             t,
             pos: sample.pos,
             vel: sample.vel,
+            acc: sample.acc,
+            platform: platform_state(&kin),
             q,
             qd,
             q_ref: cmd.q_ref,

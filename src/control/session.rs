@@ -46,8 +46,9 @@ impl Session {
 }
 
 /// `(model robot, [control], file named in messages, compare, plant) => session`. Errors: no
-/// harmonic trajectory or unstable / unusable gains are config errors (exit 3) at the key
-/// (`trajectory`, `control.kp`, `control.kd`, `control.bandwidth`) of `file`.
+/// harmonic trajectory or unstable gains are config errors (exit 3) at the key (`trajectory`,
+/// `control.kp`, `control.kd`, `control.bandwidth`) of `file`; a reference pose without a
+/// joint-space model (unreachable, singular) is infeasible (exit 4).
 pub fn run_session<P: Plant + ?Sized>(
     model: &Robot,
     spec: &ControlSpec,
@@ -69,8 +70,15 @@ pub fn run_session<P: Plant + ?Sized>(
             "rps3 control needs a harmonic trajectory (its exact state at every controller period), not a file of poses",
         ));
     }
-    let gains: Gains =
-        choose(model, spec).map_err(|(key, reason)| Error::config(file, key, reason))?;
+    // The harmonic trajectory was checked above: a `trajectory` error of the gains is a
+    // reference pose without a joint-space model (unreachable, singular): infeasible.
+    let gains: Gains = choose(model, spec).map_err(|(key, reason)| {
+        if key == "trajectory" {
+            Error::Infeasible(format!("the control reference: {reason}"))
+        } else {
+            Error::config(file, key, reason)
+        }
+    })?;
     let settings = Settings {
         rate: spec.rate,
         duration: tr.duration,

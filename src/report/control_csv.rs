@@ -1,20 +1,23 @@
 //! `timeseries.csv` of `rps3 control` (docs/interface.md): one row per controller period,
-//! t_k = k/f_c. Columns: `t`, the plant's pose `x,z,theta` and rates `vx,vz,thetad` (the task
-//! coordinates and their rates), the true leg displacements `q1..3` and rates `qd1..3`,
+//! t_k = k/f_c. Columns: `t`, the plant's pose `x,z,theta` (O2's x and z, θ = π/2 − pitch), the
+//! true leg displacements `q1..3` and rates `qd1..3`,
 //! `q_ref_1..3`, `qd_ref_1..3`, the encoder readings `q_meas_1..3`, the velocity estimate
 //! `qd_est_1..3`, `e_1..3` (q_ref − q, m), `tau_ff_1..3` (feedforward), `tau_cmd_1..3`
 //! (commanded), `tau_1..3` (applied over the next period: the same values under the zero-order
 //! hold), the plant's friction (`friction_R{n}_torque` N·m about the axis,
 //! `friction_P{n}_force` N along u_n, `friction_S{n}_torque_{x,y,z}` N·m), the stuck flags
 //! `stuck_P1..3,stuck_R1..3,stuck_S1..3` (0/1) and the platform errors `position_error` (m),
-//! `orientation_error` (rad). Numbers in shortest round-trip form.
+//! `orientation_error` (rad), then the platform's full state in the fixed frame
+//! ([`FULL_STATE_COLUMNS`], as `simulate`; accelerations are the left limits at t_k, under
+//! τ_{k−1}). Numbers in shortest round-trip form.
 
 use crate::control::Row;
+use crate::report::timeseries::FULL_STATE_COLUMNS;
 use std::io::Write;
 
 /// The column names, in order.
 pub fn header() -> Vec<String> {
-    let mut h: Vec<String> = ["t", "x", "z", "theta", "vx", "vz", "thetad"]
+    let mut h: Vec<String> = ["t", "x", "z", "theta"]
         .iter()
         .map(|s| s.to_string())
         .collect();
@@ -52,6 +55,7 @@ pub fn header() -> Vec<String> {
     }
     h.push("position_error".into());
     h.push("orientation_error".into());
+    h.extend(FULL_STATE_COLUMNS.iter().map(|c| c.to_string()));
     h
 }
 
@@ -61,8 +65,10 @@ pub fn cells(r: &Row) -> Vec<String> {
     let push3 = |out: &mut Vec<String>, v: &nalgebra::Vector3<f64>| {
         out.extend(v.iter().map(|x| format!("{x}")));
     };
-    push3(&mut out, &r.pos);
-    push3(&mut out, &r.vel);
+    let p = &r.platform;
+    for v in [p.pose.position.x, p.pose.position.z, p.pose.theta()] {
+        out.push(format!("{v}"));
+    }
     for v in [
         &r.q, &r.qd, &r.q_ref, &r.qd_ref, &r.q_meas, &r.qd_est, &r.e, &r.tau_ff, &r.tau, &r.tau,
     ] {
@@ -80,6 +86,12 @@ pub fn cells(r: &Row) -> Vec<String> {
     );
     out.push(format!("{}", r.position_error));
     out.push(format!("{}", r.orientation_error));
+    for v in [p.pose.position.y, p.pose.roll, p.pose.pitch, p.pose.yaw] {
+        out.push(format!("{v}"));
+    }
+    for v in [&p.v, &p.omega, &p.a, &p.alpha] {
+        push3(&mut out, v);
+    }
     out
 }
 
@@ -112,6 +124,8 @@ mod tests {
             "stuck_R3",
             "stuck_S2",
             "friction_P1_force",
+            "alpha_z",
+            "vy",
         ] {
             assert!(h.iter().any(|c| c == name), "{name}");
         }

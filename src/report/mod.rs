@@ -5,6 +5,8 @@
 pub mod control_csv;
 #[cfg(feature = "cli")]
 pub mod control_plot;
+#[cfg(feature = "cli")]
+pub mod control_run;
 pub mod control_summary;
 #[cfg(feature = "cli")]
 pub mod html;
