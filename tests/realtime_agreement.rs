@@ -352,6 +352,8 @@ fn bench_json_has_exactly_the_keys() {
         [
             "batch_samples_per_s",
             "batch_speedup",
+            "control_period_ns",
+            "control_wall_s",
             "dense_ns",
             "fk_ns",
             "friction_ns",

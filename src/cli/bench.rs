@@ -4,12 +4,24 @@
 //! With `--json` it prints exactly one JSON object with exactly the keys `ideal_ns`,
 //! `friction_ns`, `dense_ns`, `lagrange_ns` (median ns per sample), `fk_ns` (median ns per
 //! all-modes forward kinematics call, general elimination), `batch_samples_per_s`,
-//! `threads` (rayon batch over 10^6 samples on all cores) and `batch_speedup` (vs one thread).
+//! `threads` (rayon batch over 10^6 samples on all cores), `batch_speedup` (vs one thread),
+//! `control_period_ns` (median ns per controller period: reference, measurement, coupled
+//! feedforward and PD, [`rps3::control::bench::period_ns`]) and `control_wall_s` (wall time of
+//! a 2 s closed-loop run at 1 kHz on the default plant, [`rps3::control::bench::run_wall_s`]).
 //! Without it, a table. Hidden knobs for fast tests (environment): `RPS3_BENCH_BATCH` (batch
 //! samples, default 10^6) and `RPS3_BENCH_BUDGET_S` (time budget per path, default 2 s).
 
 use rps3::realtime::bench::{run as bench_run, BenchReport, BenchSettings};
 use rps3::Result;
+
+/// The controller's figures beside the per-sample paths.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlFigures {
+    /// Median ns per controller period (coupled feedforward + PD).
+    pub period_ns: f64,
+    /// Wall time of a 2 s closed-loop run at 1 kHz, s.
+    pub wall_s: f64,
+}
 
 /// The robot timed when `--config` is not given.
 pub const DEFAULT_ROBOT: &str = "zhang2018-regular";
@@ -34,7 +46,7 @@ fn settings() -> BenchSettings {
 }
 
 /// `report => JSON object` with exactly the keys of the module notes.
-pub fn to_json(r: &BenchReport) -> String {
+pub fn to_json(r: &BenchReport, c: &ControlFigures) -> String {
     let v = serde_json::json!({
         "ideal_ns": r.ideal_ns,
         "friction_ns": r.friction_ns,
@@ -44,12 +56,14 @@ pub fn to_json(r: &BenchReport) -> String {
         "batch_samples_per_s": r.batch_samples_per_s,
         "threads": r.threads,
         "batch_speedup": r.batch_speedup,
+        "control_period_ns": c.period_ns,
+        "control_wall_s": c.wall_s,
     });
     format!("{v}\n")
 }
 
 /// `report => table` for people.
-pub fn to_table(name: &str, r: &BenchReport) -> String {
+pub fn to_table(name: &str, r: &BenchReport, c: &ControlFigures) -> String {
     let mut s = format!(
         "rps3 bench: robot `{name}`, {} trajectory samples per round, median per sample\n",
         r.samples
@@ -73,6 +87,14 @@ pub fn to_table(name: &str, r: &BenchReport) -> String {
         "  real-time path: {} refused samples, {:.2} fixed-point iterations per sample\n",
         r.failed, r.mean_iterations
     );
+    s += &format!(
+        "  controller, coupled feedforward + PD (control_period_ns, per period) {:>10.1}\n",
+        c.period_ns
+    );
+    s += &format!(
+        "  closed loop, 2 s at 1 kHz on the plant (control_wall_s): {:.4} s wall\n",
+        c.wall_s
+    );
     s
 }
 
@@ -80,11 +102,16 @@ pub fn to_table(name: &str, r: &BenchReport) -> String {
 pub fn run(args: &super::BenchArgs) -> Result<i32> {
     let spec = args.config.as_deref().unwrap_or(DEFAULT_ROBOT);
     let robot = rps3::model::config::load_robot(spec)?;
-    let r = bench_run(&robot, &settings())?;
+    let st = settings();
+    let r = bench_run(&robot, &st)?;
+    let c = ControlFigures {
+        period_ns: rps3::control::bench::period_ns(&robot, st.budget_s)?,
+        wall_s: rps3::control::bench::run_wall_s(&robot)?,
+    };
     if args.json {
-        super::print(&to_json(&r))?;
+        super::print(&to_json(&r, &c))?;
     } else {
-        super::print(&to_table(&robot.name, &r))?;
+        super::print(&to_table(&robot.name, &r, &c))?;
     }
     Ok(0)
 }

@@ -4,6 +4,7 @@
 //! - [`plant`]: the [`Plant`] interface (hold τ over a period, report state, friction, stuck
 //!   joints);
 //! - [`rigid`]: a frictionless rigid-body plant (tests, cross-checks);
+//! - [`bench`]: the controller's cost per period and the closed-loop wall time;
 //! - [`bound`]: the zero-order-hold bound of the tracking error with a perfect model;
 //! - [`gains`]: the joint-space model, default gains and the discrete stability check;
 //! - [`measure`]: encoder noise and the velocity estimate;
@@ -14,6 +15,7 @@
 //! - [`select`]: the plant a job runs on (the model with its `[plant]` overrides);
 //! - [`metrics`]: RMS/max tracking error, effort, platform errors, improvement.
 
+pub mod bench;
 pub mod bound;
 pub mod gains;
 pub mod law;
