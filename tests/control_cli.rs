@@ -73,6 +73,9 @@ fn compare_run_writes_consistent_files() {
         assert!(stdout.contains(law), "{law} missing in\n{stdout}");
     }
     assert!(out.join("tracking_error.svg").is_file());
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("aria-label=\"time\"") && html.contains("\"command\":\"control\""));
+    assert!(html.contains("computed-torque"));
     let (h, rows) = read_csv(&out.join("timeseries.csv"));
     // One row per period: t_k = k/500 for k = 0..=100.
     assert_eq!(rows.len(), 101);
@@ -203,6 +206,8 @@ fn failure_part_way_exits_4_after_writing() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert!(json["failure"].as_str().unwrap().contains("stroke"));
     assert_eq!(json["rows"].as_u64().unwrap() as usize, rows.len());
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("\"exit_code\":4") && html.contains("\"kind\":\"failure\""));
 }
 
 /// A reference that leaves the stroke has no joint-space model there: infeasible, exit 4.

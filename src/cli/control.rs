@@ -1,6 +1,6 @@
 //! `rps3 control --config FILE --out DIR [--compare]` (docs/interface.md; docs/model.md §12):
 //! the closed loop on the plant, the configured feedforward or (`--compare`) every law; writes
-//! `timeseries.csv`, `tracking_error.svg`, `summary.json` and prints the table.
+//! `timeseries.csv`, `tracking_error.svg`, `report.html`, `summary.json` and prints the table.
 //!
 //! Exit 3: no harmonic `[trajectory]`, or gains that are unstable on the robot at the rate
 //! (refused before any run). Exit 4: the plant or the controller fails part-way (stroke,
@@ -20,10 +20,10 @@ pub fn run(args: &ControlArgs) -> Result<i32> {
     let out = OutDir::open(&args.out)?;
     let mut plant = plant_for(&robot)?;
     let session = run_session(&robot, &spec, &args.config, args.compare, plant.as_mut())?;
-    control_run::write(&out, &robot.name, &session, args.compare)?;
+    control_run::write(&out, &robot, &session, args.compare)?;
     super::print(&control_summary::table(&session, &robot.name))?;
     super::print(&format!(
-        "wrote {0}/timeseries.csv, {0}/tracking_error.svg, {0}/summary.json\n",
+        "wrote {0}/timeseries.csv, {0}/tracking_error.svg, {0}/report.html, {0}/summary.json\n",
         args.out.display()
     ))?;
     match session.failure() {

@@ -25,6 +25,7 @@
 //! `input[type=range]` with `aria-label="time"` beside a play/pause button; playback starts
 //! paused.
 
+pub mod control;
 pub mod markdown_page;
 pub mod simulate;
 
