@@ -63,6 +63,7 @@ impl ForwardPlant {
             t: sim.t(),
             pos: y.fixed_rows::<3>(0).into_owned(),
             vel: y.fixed_rows::<3>(3).into_owned(),
+            acc: sim.current().fw.acc,
             loads: sim.current().fw.friction_loads(),
             // PlantSample order P1..3, R1..3, S1..3; the simulator's R1..3, P1..3, S1..3.
             stuck: std::array::from_fn(|k| match k / 3 {

@@ -5,6 +5,7 @@
 //!   joints);
 //! - [`rigid`]: a frictionless rigid-body plant (tests, cross-checks);
 //! - [`forward_plant`]: the forward-dynamics plant with coupled friction and stiction;
+//! - [`bench`]: the controller's cost per period and the closed-loop wall time;
 //! - [`bound`]: the zero-order-hold bound of the tracking error with a perfect model;
 //! - [`gains`]: the joint-space model, default gains and the discrete stability check;
 //! - [`measure`]: encoder noise and the velocity estimate;
@@ -12,8 +13,10 @@
 //! - [`row`]: one row of a run;
 //! - [`run`]: one run of one law, rows at t_k = k/f_c;
 //! - [`session`]: a whole job: gains once, the configured law or every law;
+//! - [`select`]: the plant a job runs on (the model with its `[plant]` overrides);
 //! - [`metrics`]: RMS/max tracking error, effort, platform errors, improvement.
 
+pub mod bench;
 pub mod bound;
 pub mod forward_plant;
 pub mod gains;
@@ -24,6 +27,7 @@ pub mod plant;
 pub mod rigid;
 pub mod row;
 pub mod run;
+pub mod select;
 pub mod session;
 
 pub use forward_plant::ForwardPlant;
@@ -34,4 +38,5 @@ pub use plant::{Plant, PlantFailure, PlantSample};
 pub use rigid::RigidPlant;
 pub use row::Row;
 pub use run::{run_law, LawRun, Settings};
+pub use select::plant_for;
 pub use session::{run_session, Session};
