@@ -7,10 +7,11 @@
 
 use crate::dynamics::energy::{kinetic_energy_rate, potential_energy_rate};
 use crate::dynamics::lagrange;
+use crate::dynamics::lagrange_general::drive_forces_general;
 use crate::dynamics::newton_euler::joint_name;
-use crate::dynamics::solve::{solve_sample, SampleError, SampleSolution};
+use crate::dynamics::solve::{solve_sample, solve_sample_general, SampleError, SampleSolution};
 use crate::friction::coupled::Failure;
-use crate::kinematics::{ReachError, State};
+use crate::kinematics::{FullState, ReachError, State, TaskCoordinates};
 use crate::model::Robot;
 use crate::realtime::{Options, Output, Solver};
 use crate::trajectory;
@@ -91,8 +92,14 @@ impl Audit {
 pub struct Record {
     /// Time, s.
     pub t: f64,
-    /// X, Ẋ, Ẍ.
+    /// X, Ẋ, Ẍ in the robot's task coordinates ([`Record::task`]).
     pub state: State,
+    /// The task coordinates of `state` (Part I: x, z, θ).
+    pub task: TaskCoordinates,
+    /// General geometry (docs/model.md §10): the solved full pose p = (x, y, z, roll, pitch,
+    /// yaw) with ṗ, p̈; `None` on the paper family's closed-form path and where the parasitic
+    /// solve failed.
+    pub full: Option<FullState>,
     /// Status.
     pub status: Status,
     /// The solution (absent for infeasible samples).
@@ -107,6 +114,26 @@ pub struct Record {
 }
 
 impl Record {
+    /// The required columns x (m), z (m), θ = π/2 − pitch (rad) of `timeseries.csv`: the task
+    /// state on the paper family, else from the full pose (`None` where it is unknown and the
+    /// coordinate is not a task coordinate).
+    pub fn x_z_theta(&self) -> [Option<f64>; 3] {
+        use crate::kinematics::Coordinate;
+        if self.task.is_paper() {
+            return [0, 1, 2].map(|i| Some(self.state.pos[i]));
+        }
+        if let Some(f) = &self.full {
+            return [f.pos[0], f.pos[2], std::f64::consts::FRAC_PI_2 - f.pos[4]].map(Some);
+        }
+        [Coordinate::X, Coordinate::Z, Coordinate::Theta].map(|c| {
+            self.task
+                .0
+                .iter()
+                .position(|t| *t == c)
+                .map(|i| self.state.pos[i])
+        })
+    }
+
     /// Frictionless drive forces, N.
     pub fn tau_ideal(&self) -> Option<Vector3<f64>> {
         self.solution.as_ref().map(|s| s.ideal.drive())
@@ -166,19 +193,37 @@ pub fn audit_sample(robot: &Robot, sol: &SampleSolution) -> Audit {
     Audit::new(drive, load, friction, viscous, erate)
 }
 
-/// `(robot, sample) => record`.
+/// `(robot, sample) => record`, with the robot's configured start of the parasitic solve
+/// ([`run_sample_from`]).
 pub fn run_sample(robot: &Robot, t: f64, state: &State) -> Record {
-    match solve_sample(robot, state) {
+    run_sample_from(robot, t, state, robot.parasitic_guess())
+}
+
+/// `(robot, sample, guess of the parasitic coordinates) => record`: the paper's family by the
+/// closed-form path ([`solve_sample`], Lagrange by [`lagrange::drive_forces`]); any other robot
+/// by the general path ([`solve_sample_general`] from `guess`, Lagrange by
+/// [`drive_forces_general`]), docs/model.md §10.
+pub fn run_sample_from(robot: &Robot, t: f64, state: &State, guess: [f64; 3]) -> Record {
+    let task = robot.task_coordinates();
+    let paper = robot.is_paper_family();
+    let solved = if paper {
+        solve_sample(robot, state).map(|s| (s, None))
+    } else {
+        solve_sample_general(robot, task, state, guess).map(|(s, p)| (s, Some(p.full)))
+    };
+    match solved {
         Err(e) => Record {
             t,
             state: *state,
+            task,
+            full: None,
             status: Status::Infeasible(e),
             solution: None,
             audit: None,
             ne_vs_lagrange: None,
             realtime_vs_dense: None,
         },
-        Ok(sol) => {
+        Ok((sol, full)) => {
             let (tau, loads, status) = match &sol.friction {
                 Ok(f) => (f.reactions.drive(), f.loads, Status::Ok),
                 Err(fail) => (
@@ -188,12 +233,19 @@ pub fn run_sample(robot: &Robot, t: f64, state: &State) -> Record {
                 ),
             };
             let audit = audit_sample(robot, &sol);
-            let ne_vs_lagrange = lagrange::drive_forces(robot, state, &loads)
+            let lagrange = if paper {
+                lagrange::drive_forces(robot, state, &loads)
+            } else {
+                drive_forces_general(robot, task, state, guess, &loads)
+            };
+            let ne_vs_lagrange = lagrange
                 .ok()
                 .map(|tl| (tl - tau).amax() / tau.amax().max(f64::MIN_POSITIVE));
             Record {
                 t,
                 state: *state,
+                task,
+                full,
                 status,
                 solution: Some(sol),
                 audit: Some(audit),
@@ -215,10 +267,12 @@ pub fn run(robot: &Robot, progress: &(dyn Fn() + Sync)) -> crate::Result<Vec<Rec
         )
     })?;
     let samples = trajectory::samples(spec);
+    let (guess, _) = trajectory::parasitic_starts(robot, &samples, robot.parasitic_guess());
     Ok(samples
         .par_iter()
-        .map(|s| {
-            let r = run_sample(robot, s.t, &s.state);
+        .zip(guess.par_iter())
+        .map(|(s, g)| {
+            let r = run_sample_from(robot, s.t, &s.state, *g);
             progress();
             r
         })
@@ -255,11 +309,24 @@ pub fn is_checked(i: usize, n: usize, policy: CheckPolicy) -> bool {
 /// and reactions from the real-time solve, the energy audit from the body kinematics. Its
 /// `loop_gain` is the real-time path's upper bound on the loop gain (the dense path reports
 /// the spectral radius itself).
-fn realtime_record(robot: &Robot, t: f64, state: &State, out: &Output) -> Record {
+fn realtime_record(
+    robot: &Robot,
+    t: f64,
+    state: &State,
+    guess: [f64; 3],
+    out: &Output,
+) -> Option<Record> {
     use crate::dynamics::solve::FrictionSolution;
     use crate::friction::coupled::{FixedPoint, Method, NormalVector};
     use crate::realtime::Status as Rt;
-    let kin = crate::kinematics::inverse_kinematics(robot, state);
+    let task = robot.task_coordinates();
+    let (kin, full) = if robot.is_paper_family() {
+        (crate::kinematics::inverse_kinematics(robot, state), None)
+    } else {
+        let (k, p) =
+            crate::kinematics::inverse_kinematics_general(robot, task, state, guess).ok()?;
+        (k, Some(p.full))
+    };
     let law = crate::friction::model::FrictionLaw::new(&robot.friction, &kin);
     let method = match out.status {
         Rt::Frictionless | Rt::OnePass => Method::OnePass,
@@ -283,35 +350,45 @@ fn realtime_record(robot: &Robot, t: f64, state: &State, out: &Output) -> Record
         }),
     };
     let audit = audit_sample(robot, &sol);
-    Record {
+    Some(Record {
         t,
         state: *state,
+        task,
+        full,
         status: Status::Ok,
         solution: Some(sol),
         audit: Some(audit),
         ne_vs_lagrange: None,
         realtime_vs_dense: None,
-    }
+    })
 }
 
 /// One sample of a streamed run: the real-time path (reactions on); the dense reference
 /// ([`run_sample`], with the Lagrange cross-check) where the real-time path refuses the sample
 /// (its diagnostics name the cause) or the sample is cross-checked (then the record is the
-/// dense one, with `realtime_vs_dense` set).
-pub fn stream_sample(robot: &Robot, solver: &Solver, t: f64, state: &State, check: bool) -> Record {
+/// dense one, with `realtime_vs_dense` set). `guess` starts the parasitic solve of a general robot (both paths).
+pub fn stream_sample(
+    robot: &Robot,
+    solver: &Solver,
+    t: f64,
+    state: &State,
+    guess: [f64; 3],
+    check: bool,
+) -> Record {
     let mut out = Output::default();
-    let fast = solver.solve(state, &mut out).ok();
-    if fast.is_none() || check {
-        let mut r = run_sample(robot, t, state);
-        if fast.is_some() {
-            if let Some(tau) = r.tau() {
-                r.realtime_vs_dense =
-                    Some((out.tau - tau).amax() / tau.amax().max(f64::MIN_POSITIVE));
-            }
+    let fast = solver.solve_from(state, guess, &mut out).ok();
+    if !check {
+        if let Some(r) = fast.and_then(|_| realtime_record(robot, t, state, guess, &out)) {
+            return r;
         }
-        return r;
     }
-    realtime_record(robot, t, state, &out)
+    let mut r = run_sample_from(robot, t, state, guess);
+    if fast.is_some() {
+        if let Some(tau) = r.tau() {
+            r.realtime_vs_dense = Some((out.tau - tau).amax() / tau.amax().max(f64::MIN_POSITIVE));
+        }
+    }
+    r
 }
 
 /// `(robot, policy) => records, streamed`: the robot's trajectory in chunks of [`CHUNK`]
@@ -341,13 +418,17 @@ pub fn stream(
             reactions: true,
         },
     );
+    let mut start = robot.parasitic_guess();
     for (c, chunk) in samples.chunks(CHUNK).enumerate() {
+        let (guess, next) = trajectory::parasitic_starts(robot, chunk, start);
+        start = next;
         let done: Vec<(Record, String)> = chunk
             .par_iter()
+            .zip(guess.par_iter())
             .enumerate()
-            .map(|(j, s)| {
+            .map(|(j, (s, g))| {
                 let i = c * CHUNK + j;
-                let r = stream_sample(robot, &solver, s.t, &s.state, is_checked(i, n, policy));
+                let r = stream_sample(robot, &solver, s.t, &s.state, *g, is_checked(i, n, policy));
                 let line = crate::report::timeseries::line(&r);
                 progress();
                 (r, line)

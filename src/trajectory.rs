@@ -13,6 +13,7 @@
 //!   third order in Ẍ. Rounding in the file adds about ε_file·|X|/h² to Ẍ, so write poses
 //!   with full precision (a 5-point stencil amplifies noise ≈ 1.3× more than a 3-point one).
 
+use crate::kinematics::parasitic::{solve as solve_parasitic, ParasiticError};
 use crate::kinematics::State;
 use crate::model::{Harmonic, Robot, TrajectorySource, TrajectorySpec};
 use nalgebra::Vector3;
@@ -25,13 +26,14 @@ pub const STENCIL: usize = 5;
 pub struct Sample {
     /// Time, s.
     pub t: f64,
-    /// X = (x, z, θ) with Ẋ, Ẍ (m, m, rad; per s; per s²).
+    /// X (the robot's three task coordinates; Part I: x, z, θ) with Ẋ, Ẍ (m or rad; per s;
+    /// per s²).
     pub state: State,
 }
 
-/// The exact state of harmonic coordinates at time `t` (s): (x, z, θ) => (X, Ẋ, Ẍ).
-pub fn harmonic_state(x: &Harmonic, z: &Harmonic, theta: &Harmonic, t: f64) -> State {
-    let (a, b, c) = (x.eval(t), z.eval(t), theta.eval(t));
+/// The exact state of three harmonic task coordinates at time `t` (s) => (X, Ẋ, Ẍ).
+pub fn harmonic_state(coords: &[Harmonic; 3], t: f64) -> State {
+    let (a, b, c) = (coords[0].eval(t), coords[1].eval(t), coords[2].eval(t));
     State {
         pos: Vector3::new(a.0, b.0, c.0),
         vel: Vector3::new(a.1, b.1, c.1),
@@ -43,7 +45,7 @@ pub fn harmonic_state(x: &Harmonic, z: &Harmonic, theta: &Harmonic, t: f64) -> S
 /// has no trajectory or its poses come from a file.
 pub fn state_at(robot: &Robot, t: f64) -> Option<State> {
     match &robot.trajectory.as_ref()?.source {
-        TrajectorySource::Harmonic { x, z, theta } => Some(harmonic_state(x, z, theta, t)),
+        TrajectorySource::Harmonic { coords } => Some(harmonic_state(coords, t)),
         TrajectorySource::Samples { .. } => None,
     }
 }
@@ -62,7 +64,7 @@ pub fn sample_count(spec: &TrajectorySpec) -> usize {
 /// (`duration`/`samples` are not consulted; if `t` and `poses` differ in length the shorter wins).
 pub fn samples(spec: &TrajectorySpec) -> Vec<Sample> {
     match &spec.source {
-        TrajectorySource::Harmonic { x, z, theta } => {
+        TrajectorySource::Harmonic { coords } => {
             let n = spec.samples;
             (0..n)
                 .map(|i| {
@@ -78,7 +80,7 @@ pub fn samples(spec: &TrajectorySpec) -> Vec<Sample> {
                     };
                     Sample {
                         t,
-                        state: harmonic_state(x, z, theta, t),
+                        state: harmonic_state(coords, t),
                     }
                 })
                 .collect()
@@ -108,6 +110,74 @@ pub fn samples(spec: &TrajectorySpec) -> Vec<Sample> {
                 .collect()
         }
     }
+}
+
+/// The parasitic continuation along a run of samples (docs/model.md §10): `(robot, samples,
+/// start guess) => (per sample: its parasitic coordinates or why not, the guess to continue
+/// with)`. Each sample's Newton solve starts from the previous solution extrapolated by its rate
+/// (p_par + ṗ_par·Δt); a failed sample keeps the last good guess for the next one. Sequential
+/// (the solve is continued), about a microsecond per sample. The coordinates are in the order
+/// of [`crate::kinematics::TaskCoordinates::parasitic_indices`] (m, rad).
+pub fn parasitic_path(
+    robot: &Robot,
+    samples: &[Sample],
+    start: [f64; 3],
+) -> (Vec<Result<[f64; 3], ParasiticError>>, [f64; 3]) {
+    let task = robot.task_coordinates();
+    let par = task.parasitic_indices();
+    let mut guess = start;
+    let mut prev: Option<(f64, [f64; 3], [f64; 3])> = None;
+    let out = samples
+        .iter()
+        .map(|s| {
+            let g = match prev {
+                Some((t0, p, v)) => std::array::from_fn(|j| p[j] + v[j] * (s.t - t0)),
+                None => guess,
+            };
+            // Extrapolation first, the last solution if it fails.
+            let sol = solve_parasitic(&robot.geometry, task, &s.state, g).or_else(|e| match prev {
+                Some(_) => solve_parasitic(&robot.geometry, task, &s.state, guess),
+                None => Err(e),
+            });
+            match sol {
+                Ok(sol) => {
+                    let p = par.map(|k| sol.full.pos[k]);
+                    let v = par.map(|k| sol.full.vel[k]);
+                    guess = p;
+                    prev = Some((s.t, p, v));
+                    Ok(p)
+                }
+                Err(e) => Err(e),
+            }
+        })
+        .collect();
+    (out, guess)
+}
+
+/// `(robot, samples, start) => (the start of each sample's parasitic solve, the guess to
+/// continue with)`: the solutions of [`parasitic_path`], a failed sample getting the last good
+/// guess (its own solve then fails again, with the cause). The paper's family needs none
+/// (zeros).
+pub fn parasitic_starts(
+    robot: &Robot,
+    samples: &[Sample],
+    start: [f64; 3],
+) -> (Vec<[f64; 3]>, [f64; 3]) {
+    if robot.is_paper_family() {
+        return (vec![[0.0; 3]; samples.len()], start);
+    }
+    let (path, next) = parasitic_path(robot, samples, start);
+    let mut last = start;
+    let g = path
+        .into_iter()
+        .map(|r| {
+            if let Ok(p) = r {
+                last = p;
+            }
+            last
+        })
+        .collect();
+    (g, next)
 }
 
 /// First and second derivatives of samples f(t_i) on a strictly increasing grid, from the
@@ -377,6 +447,8 @@ mod tests {
                 t,
                 poses,
             },
+            task: crate::kinematics::TaskCoordinates::PAPER,
+            guess: [0.0; 3],
         };
         let got = samples(&csv_spec);
         assert_eq!(got.len(), exact.len());

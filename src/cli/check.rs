@@ -9,11 +9,11 @@
 //! (the report is still printed on stdout; stderr names the worst sample and its measures);
 //! 3 for a bad config, or no trajectory and no `--pose`.
 
-use super::{parse_pose, print, CheckArgs};
+use super::{parse_task_pose, print, CheckArgs};
 use rayon::prelude::*;
 use rps3::kinematics::State;
 use rps3::model::config::load_robot;
-use rps3::statics::singularity::{analyse, worst_first, SingularityReport};
+use rps3::statics::singularity::{analyse, analyse_from, worst_first, SingularityReport};
 use rps3::{Error, Result};
 use std::fmt::Write as _;
 
@@ -33,16 +33,29 @@ pub fn run(args: &CheckArgs) -> Result<i32> {
     );
     let (times, reports): (Vec<Option<f64>>, Vec<SingularityReport>) = match &args.pose {
         Some(text) => {
-            let pose = parse_pose(text)?;
-            let _ = writeln!(out, "check at --pose {text} (at rest)");
-            (vec![None], vec![analyse(&robot, &State::at_rest(pose))])
+            let x = parse_task_pose(text, robot.task_coordinates())?;
+            let _ = writeln!(
+                out,
+                "check at --pose {text} (at rest; task coordinates {})",
+                robot.task_coordinates().names()
+            );
+            let st = State {
+                pos: x,
+                vel: rps3::nalgebra::Vector3::zeros(),
+                acc: rps3::nalgebra::Vector3::zeros(),
+            };
+            (vec![None], vec![analyse(&robot, &st)])
         }
         None => {
             let spec = robot.trajectory.as_ref().ok_or_else(|| {
                 Error::config(
                     args.config.clone(),
                     "trajectory",
-                    "no [trajectory] to check; give one or use --pose x,z,theta_deg (or --pose x=..,z=..,theta=..deg)",
+                    format!(
+                        "no [trajectory] to check; give one or use --pose with the task coordinates \
+                         by name ({}), or for the paper's family --pose x,z,theta_deg",
+                        robot.task_coordinates().names()
+                    ),
                 )
             })?;
             let samples = rps3::trajectory::samples(spec);
@@ -59,9 +72,14 @@ pub fn run(args: &CheckArgs) -> Result<i32> {
                 samples.len(),
                 spec.duration
             );
+            // General geometry: the parasitic solve continued along the samples (a failed
+            // sample starts from the last good one and reports its own failure).
+            let (guesses, _) =
+                rps3::trajectory::parasitic_starts(&robot, &samples, robot.parasitic_guess());
             let reports: Vec<SingularityReport> = samples
                 .par_iter()
-                .map(|s| analyse(&robot, &s.state))
+                .zip(guesses.par_iter())
+                .map(|(s, g)| analyse_from(&robot, &s.state, *g))
                 .collect();
             (samples.iter().map(|s| Some(s.t)).collect(), reports)
         }
@@ -110,6 +128,9 @@ pub fn run(args: &CheckArgs) -> Result<i32> {
 /// "SINGULAR (…)" or "regular", naming each kind found.
 fn verdict(r: &SingularityReport) -> String {
     let mut kinds = Vec::new();
+    if r.parametrisation.is_some() {
+        kinds.push("singular parametrisation");
+    }
     if r.type_i {
         kinds.push("type I");
     }

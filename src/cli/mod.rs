@@ -13,7 +13,8 @@ pub mod reproduce;
 pub mod simulate;
 
 use clap::{Args, Parser, Subcommand};
-use rps3::kinematics::Coordinate;
+use rps3::kinematics::{Coordinate, TaskCoordinates};
+use rps3::nalgebra::Vector3;
 use rps3::{Error, Pose, Result};
 use std::io::Write;
 use std::path::PathBuf;
@@ -71,12 +72,16 @@ pub struct CheckArgs {
     /// Config file, or a built-in robot name (see `rps3 presets`).
     #[arg(long, value_name = "FILE")]
     pub config: String,
-    /// A single pose, at rest: either "x,z,theta_deg" (x and z in m, θ in degrees) or the task
-    /// coordinates by name, "name=value,..." with names x, y, z, roll, pitch, yaw, theta, lengths
-    /// in m and angles in rad unless suffixed "deg" (e.g. "x=0,z=0.51,theta=65deg" or
-    /// "x=0,z=0.51,pitch=25deg"; for the paper's family the task coordinates are x, z and θ, or
-    /// pitch = π/2 − θ). A bad value is a usage error, exit 2. Without it, every trajectory
-    /// sample is checked.
+    /// A single pose, at rest: the robot's three task coordinates by name, "name=value,..."
+    /// with names x, y, z, roll, pitch, yaw, theta (θ = π/2 − pitch), lengths in m and angles in
+    /// rad unless suffixed "deg" (e.g. "z=0.45,roll=2deg,pitch=-3deg" for a robot driven in
+    /// z, roll, pitch; "x=0,z=0.51,theta=65deg" or "x=0,z=0.51,pitch=25deg" for the paper's
+    /// family), or for the paper's family "x,z,theta_deg" (x and z in m, θ in degrees). The
+    /// task coordinates are those of the config's [trajectory] (without one: x, z, θ when every
+    /// revolute axis is ŷ, else z, roll, pitch); the parasitic ones are solved from the
+    /// trajectory's guess (default 0). A malformed value is a usage error, exit 2; names that
+    /// are not the robot's task coordinates, exit 3. Without it, every trajectory sample is
+    /// checked.
     #[arg(long, value_name = "POSE", value_parser = pose_value, allow_hyphen_values = true)]
     pub pose: Option<String>,
 }
@@ -237,9 +242,9 @@ pub fn parse_pose(s: &str) -> Result<Pose> {
 
 /// The named form of `--pose` ("x=0,z=0.51,theta=65deg"): each part `name=value` with a
 /// name of [`Coordinate`], lengths in m, angles in rad or with the suffix `deg`; each name at
-/// most once; exactly the paper's task coordinates x, z and θ (or pitch = π/2 − θ).
-/// parts => Pose, or the reason.
-fn parse_named_pose(parts: &[&str]) -> std::result::Result<Pose, String> {
+/// most once (θ and pitch count as one); exactly three. parts => (coordinate, value) pairs
+/// (angles in rad), or the reason.
+fn parse_named(parts: &[&str]) -> std::result::Result<Vec<(Coordinate, f64)>, String> {
     let mut vals: Vec<(Coordinate, f64)> = Vec::new();
     for p in parts {
         let Some((name, value)) = p.split_once('=') else {
@@ -272,28 +277,83 @@ fn parse_named_pose(parts: &[&str]) -> std::result::Result<Pose, String> {
         }
         vals.push((c, v));
     }
-    let get = |k: usize| vals.iter().find(|(c, _)| c.map().0 == k).copied();
-    match (get(0), get(2), get(4)) {
-        (Some((_, x)), Some((_, z)), Some((c, a))) if vals.len() == 3 => {
-            let theta = if c == Coordinate::Theta {
-                a
-            } else {
-                std::f64::consts::FRAC_PI_2 - a
-            };
-            Ok(Pose::new(x, z, theta))
-        }
-        _ => Err(format!(
-            "the task coordinates of this robot family are x, z and theta (or pitch); found {}",
-            vals.iter()
-                .map(|(c, _)| c.name())
-                .collect::<Vec<_>>()
-                .join(", ")
-        )),
+    if vals.len() != 3 {
+        return Err(format!(
+            "three task coordinates expected (name=value,name=value,name=value), found {}",
+            vals.len()
+        ));
     }
+    Ok(vals)
 }
 
-/// clap value parser for `--pose`: keeps the text, rejects what [`parse_pose`] rejects.
+/// The named form for the paper's family: exactly x, z and θ (or pitch = π/2 − θ).
+fn parse_named_pose(parts: &[&str]) -> std::result::Result<Pose, String> {
+    let vals = parse_named(parts)?;
+    let v = named_in(&vals, TaskCoordinates::PAPER)?;
+    Ok(Pose::new(v[0], v[1], v[2]))
+}
+
+/// `(named values, task coordinates) => X` in the task's order: the names must be the task's
+/// three coordinates (θ for pitch or pitch for θ converted: θ = π/2 − pitch).
+fn named_in(
+    vals: &[(Coordinate, f64)],
+    task: TaskCoordinates,
+) -> std::result::Result<Vector3<f64>, String> {
+    let mut x = Vector3::zeros();
+    for (i, c) in task.0.iter().enumerate() {
+        let (k, s, o) = c.map();
+        let Some((given, v)) = vals.iter().find(|(g, _)| g.map().0 == k) else {
+            return Err(format!(
+                "the task coordinates of this robot are {}; found {}",
+                task.names().replace(',', ", "),
+                vals.iter()
+                    .map(|(c, _)| c.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        };
+        // Value of pose coordinate p_k, then of the task coordinate c: c = (p_k − o)/s.
+        let (kg, sg, og) = given.map();
+        debug_assert_eq!(kg, k);
+        let pk = og + sg * v;
+        x[i] = (pk - o) * s;
+    }
+    Ok(x)
+}
+
+/// `--pose` for a robot with task coordinates `task` => X (m, rad) in the task's order: the
+/// named form (any robot), or the positional "x,z,theta_deg" (the paper's task coordinates
+/// only). Errors ([`Error::Config`] naming `--pose`, exit 3) say which coordinates the robot
+/// takes.
+pub fn parse_task_pose(s: &str, task: TaskCoordinates) -> Result<Vector3<f64>> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let bad = |reason: String| Error::config("command line", "--pose", reason);
+    if s.contains('=') {
+        let vals = parse_named(&parts).map_err(bad)?;
+        return named_in(&vals, task).map_err(bad);
+    }
+    if !task.is_paper() {
+        return Err(bad(format!(
+            "this robot's task coordinates are {}: give them by name, e.g. --pose {}",
+            task.names().replace(',', ", "),
+            task.0
+                .iter()
+                .map(|c| format!("{}={}", c.name(), if c.is_angle() { "0deg" } else { "0.0" }))
+                .collect::<Vec<_>>()
+                .join(",")
+        )));
+    }
+    parse_pose(s).map(|p| p.to_vector())
+}
+
+/// clap value parser for `--pose`: keeps the text, rejects what is malformed for every robot
+/// (the positional form as [`parse_pose`]; the named form as [`parse_named`]); whether the
+/// names are the robot's task coordinates is checked once the config is read.
 fn pose_value(s: &str) -> std::result::Result<String, String> {
+    if s.contains('=') {
+        let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+        return parse_named(&parts).map(|_| s.to_string());
+    }
     match parse_pose(s) {
         Ok(_) => Ok(s.to_string()),
         Err(Error::Config { reason, .. }) => Err(reason),

@@ -334,11 +334,11 @@ pub(crate) mod tests {
 
     /// The state of the preset's harmonic trajectory at time t.
     fn traj_state(robot: &Robot, t: f64) -> State {
-        let TrajectorySource::Harmonic { x, z, theta } = &robot.trajectory.as_ref().unwrap().source
+        let TrajectorySource::Harmonic { coords } = &robot.trajectory.as_ref().unwrap().source
         else {
             panic!("preset trajectory is harmonic")
         };
-        let (a, b, c) = (x.eval(t), z.eval(t), theta.eval(t));
+        let (a, b, c) = (coords[0].eval(t), coords[1].eval(t), coords[2].eval(t));
         State {
             pos: Vector3::new(a.0, b.0, c.0),
             vel: Vector3::new(a.1, b.1, c.1),

@@ -117,6 +117,21 @@ pub fn jq_condition(jq: &Matrix3<f64>, lc: f64) -> (Matrix3<f64>, f64) {
     (jn, cond)
 }
 
+/// `(J_q, L_c, task coordinates) => (J̃_q, cond)`: as [`jq_condition`] with every angle
+/// column of J_q (one per angular task coordinate, m/rad) divided by L_c (m); for the paper's
+/// (x, z, θ) the same as [`jq_condition`].
+pub fn jq_condition_task(jq: &Matrix3<f64>, lc: f64, task: TaskCoordinates) -> (Matrix3<f64>, f64) {
+    let mut jn = *jq;
+    for (i, c) in task.0.iter().enumerate() {
+        if c.is_angle() {
+            let col = jn.column(i) / lc;
+            jn.set_column(i, &col);
+        }
+    }
+    let (_, cond) = jq_condition(&jn, 1.0);
+    (jn, cond)
+}
+
 /// Generalised coordinates X = (x, z, θ): O2's x and z in the fixed frame (m) and the angle
 /// of the platform's outer normal from the fixed x axis (rad).
 #[derive(Debug, Clone, Copy, PartialEq)]

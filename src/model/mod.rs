@@ -12,6 +12,7 @@ pub mod presets;
 
 pub use control::{ControlSpec, Feedforward, PlantSpec};
 
+use crate::kinematics::TaskCoordinates;
 use nalgebra::{Matrix3, Vector3};
 
 /// Tolerance on leg planarity, relative to the robot's characteristic length (docs/model.md §1):
@@ -348,25 +349,26 @@ impl Harmonic {
 /// Where the trajectory's poses come from.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TrajectorySource {
-    /// x, z, θ each harmonic, with exact derivatives.
+    /// The three task coordinates each harmonic (in the order of [`TrajectorySpec::task`],
+    /// canonical x, y, z, roll, pitch (or θ), yaw), with exact derivatives.
     Harmonic {
-        x: Harmonic,
-        z: Harmonic,
-        theta: Harmonic,
+        /// One harmonic per task coordinate, m or rad.
+        coords: [Harmonic; 3],
     },
-    /// Poses read from a CSV file (columns t, x, z, theta in s, m, m, rad), already loaded.
-    /// Derivatives by [`crate::trajectory`]'s stated method.
+    /// Poses read from a CSV file (columns t and the three task coordinates in s, m, rad),
+    /// already loaded. Derivatives by [`crate::trajectory`]'s stated method.
     Samples {
         /// Path as written in the config (for messages and for writing the config back).
         path: String,
         /// Sample times, s (strictly increasing).
         t: Vec<f64>,
-        /// Poses (x, z, θ), m, m, rad.
+        /// The task coordinates at each time (order of [`TrajectorySpec::task`]), m or rad.
         poses: Vec<Vector3<f64>>,
     },
 }
 
-/// The trajectory to run: a source and the sampling.
+/// The trajectory to run: a source, the sampling, the task coordinates it is written in and
+/// the start of the parasitic solve (docs/model.md §10).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrajectorySpec {
     /// Duration, s. Samples at t_i = i·duration/(samples − 1).
@@ -375,6 +377,26 @@ pub struct TrajectorySpec {
     pub samples: usize,
     /// The poses.
     pub source: TrajectorySource,
+    /// The three task coordinates the poses are written in (Part I: x, z, θ).
+    pub task: TaskCoordinates,
+    /// Start of the parasitic solve at t = 0: the parasitic coordinates in the order of
+    /// [`TaskCoordinates::parasitic_indices`] (m, rad). Config `guess`; default 0 each.
+    pub guess: [f64; 3],
+}
+
+impl TrajectorySpec {
+    /// A harmonic trajectory in the paper's task coordinates (x, z, θ), guess 0.
+    pub fn paper(duration: f64, samples: usize, x: Harmonic, z: Harmonic, theta: Harmonic) -> Self {
+        TrajectorySpec {
+            duration,
+            samples,
+            source: TrajectorySource::Harmonic {
+                coords: [x, z, theta],
+            },
+            task: TaskCoordinates::PAPER,
+            guess: [0.0; 3],
+        }
+    }
 }
 
 /// A complete robot: everything the tool needs, constant along a run.
@@ -402,6 +424,39 @@ pub struct Robot {
     pub control: Option<ControlSpec>,
     /// Where the simulated robot differs from this model (`[plant]`), if the config says.
     pub plant: Option<PlantSpec>,
+}
+
+impl Robot {
+    /// The three task coordinates the robot is driven in (docs/model.md §10), canonical order
+    /// x, y, z, roll, pitch (or θ), yaw restricted to the three chosen: the trajectory's if the
+    /// config has one, else (x, z, θ) for the paper's family (every axis ŷ) and (z, roll, pitch)
+    /// otherwise. Every (X, Ẋ, Ẍ) the library takes for this robot is in these coordinates.
+    pub fn task_coordinates(&self) -> TaskCoordinates {
+        match &self.trajectory {
+            Some(t) => t.task,
+            None if self.geometry.axes_are_y() => TaskCoordinates::PAPER,
+            None => TaskCoordinates::HEAVE_ROLL_PITCH,
+        }
+    }
+
+    /// The names of [`Robot::task_coordinates`] in order, e.g. `["x", "z", "theta"]`.
+    pub fn task_coordinate_names(&self) -> [&'static str; 3] {
+        self.task_coordinates().0.map(|c| c.name())
+    }
+
+    /// True for the paper's family as Part I models it: every revolute axis exactly ŷ and task
+    /// coordinates (x, z, θ). These robots take the closed-form Part I paths (kinematics,
+    /// Lagrange, planar real-time solve); every other robot takes the general paths of
+    /// docs/model.md §10.
+    pub fn is_paper_family(&self) -> bool {
+        self.geometry.axes_are_y() && self.task_coordinates().is_paper()
+    }
+
+    /// The start of the parasitic solve at t = 0 ([`TrajectorySpec::guess`]; 0 without a
+    /// trajectory), in the order of [`TaskCoordinates::parasitic_indices`].
+    pub fn parasitic_guess(&self) -> [f64; 3] {
+        self.trajectory.as_ref().map_or([0.0; 3], |t| t.guess)
+    }
 }
 
 #[cfg(test)]

@@ -104,26 +104,24 @@ pub fn zhang2018(drop: f64, theta: f64, load_b: bool, name: &str) -> Robot {
             },
             moment: Vector3::new(80.0, 80.0, 80.0),
         },
-        trajectory: Some(TrajectorySpec {
-            duration: 1.0,
-            samples: 1001,
-            source: TrajectorySource::Harmonic {
-                // Paper eq. (29): x = 5 sin 2πt mm, z = 10 cos 2πt mm about z0 = L1 (docs/model.md §8).
-                x: Harmonic {
-                    offset: 0.0,
-                    amplitude: 0.005,
-                    frequency: 1.0,
-                    phase: 0.0,
-                },
-                z: Harmonic {
-                    offset: 0.505,
-                    amplitude: 0.010,
-                    frequency: 1.0,
-                    phase: FRAC_PI_2,
-                },
-                theta: Harmonic::constant(theta),
+        // Paper eq. (29): x = 5 sin 2πt mm, z = 10 cos 2πt mm about z0 = L1 (docs/model.md §8).
+        trajectory: Some(TrajectorySpec::paper(
+            1.0,
+            1001,
+            Harmonic {
+                offset: 0.0,
+                amplitude: 0.005,
+                frequency: 1.0,
+                phase: 0.0,
             },
-        }),
+            Harmonic {
+                offset: 0.505,
+                amplitude: 0.010,
+                frequency: 1.0,
+                phase: FRAC_PI_2,
+            },
+            Harmonic::constant(theta),
+        )),
         control: None,
         plant: None,
     }

@@ -164,6 +164,9 @@ pub enum RtError {
     /// The coupled friction problem has no solution (jamming) or none was found; the same
     /// failure the reference reports for this z0, Y.
     Friction(Failure),
+    /// The robot is not of the paper's family (revolute axes other than ŷ, or task coordinates
+    /// other than x, z, θ): this structured path does not serve it (never silently wrong).
+    NotPaperFamily,
 }
 
 impl fmt::Display for RtError {
@@ -191,6 +194,10 @@ impl fmt::Display for RtError {
                 "friction jamming: no fixed point, the branch from μ = 0 folds at μ/μ_c = {s_star:.4} \
                  (joint {}, loop gain {loop_gain:.3})",
                 crate::dynamics::newton_euler::joint_name(*joint)
+            ),
+            RtError::NotPaperFamily => write!(
+                f,
+                "the real-time path serves the paper's family (revolute axes ŷ, task x, z, θ) only"
             ),
             RtError::Friction(Failure::NotFound {
                 iterations,
@@ -224,6 +231,7 @@ impl RtError {
             }
             RtError::Friction(Failure::NoFixedPoint { .. }) => "no_fixed_point",
             RtError::Friction(Failure::NotFound { .. }) => "not_found",
+            RtError::NotPaperFamily => "not_served",
         }
     }
 }
@@ -248,6 +256,9 @@ pub struct Solver {
     /// The planar fast path's constants (`None`: the legs are planar only to the config
     /// tolerance, the general path serves every sample).
     pub(super) planar: Option<Planar>,
+    /// The robot is of the paper's family ([`Robot::is_paper_family`]): the only robots these
+    /// paths serve.
+    paper: bool,
 }
 
 /// Per-sample structured data: everything the block solves need, built once per pose.
@@ -923,7 +934,8 @@ impl Solver {
             options,
             lc,
             min_rho,
-            planar: Planar::new(robot, lc, min_rho),
+            planar: Planar::new(robot, lc, min_rho).filter(|_| robot.is_paper_family()),
+            paper: robot.is_paper_family(),
         }
     }
 
@@ -954,6 +966,19 @@ impl Solver {
     /// when requested). No heap allocation on the fast path (the reference
     /// fallback for hard friction samples is fixed-size too).
     pub fn solve(&self, state: &State, out: &mut Output) -> Result<(), RtError> {
+        self.dispatch(state, None, out)
+    }
+
+    /// As [`Solver::solve`], with the start of the parasitic solve of a general robot given
+    /// (m, rad, order of [`crate::kinematics::TaskCoordinates::parasitic_indices`]; ignored for
+    /// the paper's family).
+    pub fn solve_from(
+        &self,
+        state: &State,
+        guess: [f64; 3],
+        out: &mut Output,
+    ) -> Result<(), RtError> {
+        let _ = guess;
         self.dispatch(state, None, out)
     }
 
@@ -1002,6 +1027,9 @@ impl Solver {
             || load.is_some_and(|l| !(fin(&l.force) && fin(&l.moment)))
         {
             return Err(RtError::NonFinite);
+        }
+        if !self.paper {
+            return Err(RtError::NotPaperFamily);
         }
         // The planar fast path (planar.rs) serves the regular samples of planar robots; it
         // hands everything else (hard or singular samples, non-planar robots) to the general path.
@@ -1109,6 +1137,9 @@ impl Solver {
     /// (for diagnostics and tests; the same map [`crate::dynamics::solve::friction_response`]
     /// builds densely).
     pub fn response(&self, state: &State) -> Result<LinearResponse, RtError> {
+        if !self.paper {
+            return Err(RtError::NotPaperFamily);
+        }
         let kin = lean_kinematics(&self.robot, state);
         let fr = Frame::new(self, &kin)?;
         Ok(fr.response(&FrictionLaw::from_velocities(

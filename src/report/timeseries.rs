@@ -80,7 +80,7 @@ fn num(v: f64) -> String {
 /// One record => one row (same length as [`header`]).
 pub fn row(r: &Record) -> Vec<String> {
     let mut out = vec![num(r.t)];
-    out.extend(r.state.pos.iter().map(|v| num(*v)));
+    out.extend(r.x_z_theta().iter().map(|v| v.map(num).unwrap_or_default()));
     let blank = |out: &mut Vec<String>, k: usize| out.extend(std::iter::repeat_n(String::new(), k));
     match &r.solution {
         Some(s) => {

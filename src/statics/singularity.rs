@@ -13,8 +13,14 @@
 use super::mobility::{mobility_at, Mobility};
 use super::screw::{Twist, Wrench, RANK_RTOL};
 use crate::dynamics::lagrange::{euler_lagrange, load_generalized_force, JQ_COND_MAX};
+use crate::dynamics::lagrange_general::{euler_lagrange_general, generalized_forces_general};
 use crate::dynamics::newton_euler::{diagnose, inertial_wrench, SystemDiagnostics};
-use crate::kinematics::{check_length, check_stroke, inverse_kinematics, Kinematics, State};
+use crate::friction::FrictionLoads;
+use crate::kinematics::parasitic::{Parasitic, ParasiticError};
+use crate::kinematics::{
+    check_length, check_stroke, inverse_kinematics, inverse_kinematics_general, Coordinate,
+    Kinematics, State, TaskCoordinates,
+};
 use crate::model::Robot;
 use nalgebra::{Matrix2, Matrix3, SMatrix, Vector2, Vector3};
 use std::fmt::Write as _;
@@ -129,8 +135,17 @@ pub struct SelfStress {
 /// Everything known about the singularities of a state.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SingularityReport {
-    /// The state analysed.
+    /// The state analysed, in the task coordinates `task`.
     pub state: State,
+    /// The task coordinates of `state` (Part I: x, z, θ).
+    pub task: TaskCoordinates,
+    /// General geometry (docs/model.md §10): the solved full pose p = (x, y, z, roll, pitch,
+    /// yaw), m and rad; `None` on the paper family's closed-form path or when the parasitic
+    /// solve failed.
+    pub full: Option<[f64; 6]>,
+    /// The parasitic solve failed: the task coordinates do not fix the pose here (a singular
+    /// parametrisation) or Newton did not converge. Then nothing else is analysed.
+    pub parametrisation: Option<ParasiticError>,
     /// L_c, m.
     pub characteristic_length: f64,
     /// Per-leg type-I status.
@@ -299,6 +314,63 @@ pub fn type_ii(robot: &Robot, kin: &Kinematics) -> TypeII {
     }
 }
 
+/// `(robot, kinematics, task coordinates, parasitic solution) => TypeII` for any revolute axes
+/// (docs/model.md §10): J̃_q = J_q with the angle columns divided by L_c; det, SVD, cond; the
+/// null motion Ẋ (right singular vector of σ_min mapped back to task units, normalised to a unit
+/// non-dimensional norm); G = EL − Q_W from the general Lagrange equations and G·Ẋ_null. No
+/// concurrency point or instantaneous centre (the legs are not coplanar in general).
+pub fn type_ii_general(
+    robot: &Robot,
+    kin: &Kinematics,
+    task: TaskCoordinates,
+    par: &Parasitic,
+) -> TypeII {
+    let lc = robot.geometry.characteristic_length();
+    let scale = Vector3::from_fn(|i, _| if task.0[i].is_angle() { 1.0 / lc } else { 1.0 });
+    let mut jn = kin.jq;
+    for i in 0..3 {
+        let c = jn.column(i) * scale[i];
+        jn.set_column(i, &c);
+    }
+    let det_nd = jn.determinant();
+    let (sv, vmin) = match nalgebra::linalg::SVD::try_new(jn, false, true, f64::EPSILON, 1000) {
+        Some(s) => (
+            [
+                s.singular_values[0],
+                s.singular_values[1],
+                s.singular_values[2],
+            ],
+            s.v_t.unwrap_or_else(Matrix3::identity).row(2).transpose(),
+        ),
+        None => ([f64::NAN; 3], Vector3::new(f64::NAN, f64::NAN, f64::NAN)),
+    };
+    let cond = if sv[2] > 0.0 {
+        sv[0] / sv[2]
+    } else {
+        f64::INFINITY
+    };
+    let xd = vmin.component_mul(&scale);
+    let el = euler_lagrange_general(robot, task, &kin.state, &par.full.pos);
+    let (qw, _) = generalized_forces_general(robot, kin, par, &FrictionLoads::zero());
+    let g = el - qw;
+    let singular = cond.is_nan()
+        || cond > TYPE_II_COND_MAX
+        || det_nd.is_nan()
+        || det_nd.abs() < TYPE_II_DET_MIN;
+    TypeII {
+        jq_nd: jn,
+        det_nd,
+        singular_values: sv,
+        cond,
+        concurrency: None,
+        null_motion: xd,
+        null_centre: None,
+        generalized_force: g,
+        unbalanced: g.dot(&xd),
+        singular,
+    }
+}
+
 /// `(robot, kinematics) => SelfStress`: each leg's τ = 0 constraint force (the combination of
 /// its two locked wrenches with no force along u_n), then the null space of the 6 × 3 matrix of
 /// those three wrenches (non-dimensional) by SVD; `None` when σ_min/σ_max > [`RANK_RTOL`].
@@ -344,13 +416,63 @@ fn self_stress(m: &Mobility, kin: &Kinematics) -> Option<SelfStress> {
 /// `(robot, X, Ẋ, Ẍ) => SingularityReport`: inverse kinematics, then type I, type II,
 /// mobility (constraint rank, ξ*), ξ* residual, self-stress and the reaction-system rank.
 /// Never panics; a non-finite state is reported as type I (degenerate legs).
+/// The state is in the robot's task coordinates; a general robot's parasitic solve starts from
+/// its configured guess ([`analyse_from`]).
 pub fn analyse(robot: &Robot, state: &State) -> SingularityReport {
-    let kin = inverse_kinematics(robot, state);
-    analyse_kinematics(robot, &kin)
+    analyse_from(robot, state, robot.parasitic_guess())
 }
 
-/// As [`analyse`], from kinematics already computed.
+/// As [`analyse`], with the start of the parasitic solve given (continuation along a
+/// trajectory; ignored for the paper's family). A general robot (docs/model.md §10): the
+/// general inverse kinematics, then the same checks with J̃_q's angle columns divided by L_c and
+/// G from the general Lagrange equations; a failed parasitic solve is reported as a singular
+/// parametrisation.
+pub fn analyse_from(robot: &Robot, state: &State, guess: [f64; 3]) -> SingularityReport {
+    if robot.is_paper_family() {
+        let kin = inverse_kinematics(robot, state);
+        return analyse_kinematics(robot, &kin);
+    }
+    let task = robot.task_coordinates();
+    match inverse_kinematics_general(robot, task, state, guess) {
+        Ok((kin, par)) => analyse_parts(robot, &kin, task, Some(&par)),
+        Err(e) => {
+            let leg = LegStatus {
+                rho: f64::NAN,
+                q: f64::NAN,
+                degenerate: false,
+                out_of_stroke: false,
+            };
+            SingularityReport {
+                state: *state,
+                task,
+                full: None,
+                parametrisation: Some(e),
+                characteristic_length: robot.geometry.characteristic_length(),
+                legs: [leg; 3],
+                type_i: false,
+                type_ii: None,
+                mobility: None,
+                constraint: None,
+                uncontrolled: None,
+                self_stress: None,
+                reaction_system: None,
+            }
+        }
+    }
+}
+
+/// As [`analyse`], from the paper family's kinematics already computed (task x, z, θ).
 pub fn analyse_kinematics(robot: &Robot, kin: &Kinematics) -> SingularityReport {
+    analyse_parts(robot, kin, TaskCoordinates::PAPER, None)
+}
+
+/// `(robot, kinematics, task coordinates, parasitic solution of a general robot) => report`.
+fn analyse_parts(
+    robot: &Robot,
+    kin: &Kinematics,
+    task: TaskCoordinates,
+    par: Option<&Parasitic>,
+) -> SingularityReport {
     let lc = robot.geometry.characteristic_length();
     let finite = kin
         .state
@@ -373,6 +495,9 @@ pub fn analyse_kinematics(robot: &Robot, kin: &Kinematics) -> SingularityReport 
     let type_i = legs.iter().any(|l| l.degenerate || l.out_of_stroke);
     let mut report = SingularityReport {
         state: kin.state,
+        task,
+        full: par.map(|p| p.full.pos),
+        parametrisation: None,
         characteristic_length: lc,
         legs,
         type_i,
@@ -386,7 +511,10 @@ pub fn analyse_kinematics(robot: &Robot, kin: &Kinematics) -> SingularityReport 
     if legs.iter().any(|l| l.degenerate) {
         return report;
     }
-    report.type_ii = Some(type_ii(robot, kin));
+    report.type_ii = Some(match par {
+        None => type_ii(robot, kin),
+        Some(p) => type_ii_general(robot, kin, task, p),
+    });
     let Some(m) = mobility_at(robot, kin) else {
         return report;
     };
@@ -419,7 +547,8 @@ impl SingularityReport {
     /// True when any singularity is flagged: type I, type II, constraint singularity, or an
     /// uncontrolled twist with the actuators locked.
     pub fn is_singular(&self) -> bool {
-        self.type_i
+        self.parametrisation.is_some()
+            || self.type_i
             || self.type_ii.as_ref().is_none_or(|t| t.singular)
             || self.constraint.as_ref().is_none_or(|c| c.singular)
             || self.uncontrolled.is_some()
@@ -430,6 +559,9 @@ impl SingularityReport {
     pub fn margin(&self) -> f64 {
         if self.type_i {
             return -1.0;
+        }
+        if self.parametrisation.is_some() {
+            return 0.0;
         }
         let mut m = f64::INFINITY;
         if let Some(t) = &self.type_ii {
@@ -455,8 +587,10 @@ impl SingularityReport {
 
     /// One line: pose, margin and the flags.
     pub fn summary(&self) -> String {
-        let p = self.state.pos;
         let mut flags = Vec::new();
+        if let Some(e) = &self.parametrisation {
+            flags.push(e.to_string());
+        }
         if self.type_i {
             flags.push("type I".to_string());
         }
@@ -480,10 +614,8 @@ impl SingularityReport {
             flags.push(format!("ξ* residual {:.3}", u.residual));
         }
         format!(
-            "x = {:.6} m, z = {:.6} m, θ = {:.4}°: margin {:.3e}; {}",
-            p[0],
-            p[1],
-            p[2].to_degrees(),
+            "{}: margin {:.3e}; {}",
+            self.pose_text(),
             self.margin(),
             if flags.is_empty() {
                 "regular".to_string()
@@ -496,16 +628,29 @@ impl SingularityReport {
     /// A readable multi-line report with every number and threshold.
     pub fn render(&self) -> String {
         let mut s = String::new();
-        let p = self.state.pos;
         let lc = self.characteristic_length;
         let _ = writeln!(
             s,
-            "pose x = {:.6} m, z = {:.6} m, θ = {:.4}° (L_c = {:.6} m, moments about O2)",
-            p[0],
-            p[1],
-            p[2].to_degrees(),
+            "pose {} (L_c = {:.6} m, moments about O2)",
+            self.pose_text(),
             lc
         );
+        if let Some(f) = &self.full {
+            let _ = writeln!(
+                s,
+                "  full pose (parasitic coordinates solved): x = {:.6} m, y = {:.6} m, z = {:.6} m, roll = {:.4}°, pitch = {:.4}°, yaw = {:.4}°",
+                f[0],
+                f[1],
+                f[2],
+                f[3].to_degrees(),
+                f[4].to_degrees(),
+                f[5].to_degrees()
+            );
+        }
+        if let Some(e) = &self.parametrisation {
+            let _ = writeln!(s, "  parametrisation: SINGULAR: {e}");
+            return s;
+        }
         let _ = writeln!(
             s,
             "  legs: ρ = ({:.6}, {:.6}, {:.6}) m, q = ({:.6}, {:.6}, {:.6}) m",
@@ -546,12 +691,17 @@ impl SingularityReport {
         if let Some(t) = &self.type_ii {
             let _ = writeln!(
                 s,
-                "  type II: det J̃_q = {:.3e}, cond J̃_q = {:.3e}, σ(J̃_q) = ({:.4e}, {:.4e}, {:.4e}) (J̃_q = J_q·diag(1,1,1/L_c)): {} (thresholds cond > {:.0e} or |det| < {:.0e})",
+                "  type II: det J̃_q = {:.3e}, cond J̃_q = {:.3e}, σ(J̃_q) = ({:.4e}, {:.4e}, {:.4e}) (J̃_q = {}): {} (thresholds cond > {:.0e} or |det| < {:.0e})",
                 t.det_nd,
                 t.cond,
                 t.singular_values[0],
                 t.singular_values[1],
                 t.singular_values[2],
+                if self.task.is_paper() {
+                    "J_q·diag(1,1,1/L_c)".to_string()
+                } else {
+                    format!("J_q in {} with the angle columns / L_c", self.task.names())
+                },
                 if t.singular { "SINGULAR" } else { "regular" },
                 TYPE_II_COND_MAX,
                 TYPE_II_DET_MIN
@@ -679,6 +829,34 @@ impl SingularityReport {
             );
         }
         s
+    }
+}
+
+impl SingularityReport {
+    /// The analysed task coordinates as text: `x = … m, z = … m, θ = …°` for the paper's, else
+    /// each task coordinate by name (lengths in m, angles in degrees).
+    pub fn pose_text(&self) -> String {
+        let p = self.state.pos;
+        if self.task.is_paper() {
+            return format!(
+                "x = {:.6} m, z = {:.6} m, θ = {:.4}°",
+                p[0],
+                p[1],
+                p[2].to_degrees()
+            );
+        }
+        let parts: Vec<String> = self
+            .task
+            .0
+            .iter()
+            .enumerate()
+            .map(|(i, c)| match c {
+                Coordinate::Theta => format!("θ = {:.4}°", p[i].to_degrees()),
+                c if c.is_angle() => format!("{} = {:.4}°", c.name(), p[i].to_degrees()),
+                c => format!("{} = {:.6} m", c.name(), p[i]),
+            })
+            .collect();
+        parts.join(", ")
     }
 }
 

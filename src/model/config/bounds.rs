@@ -260,12 +260,14 @@ pub(super) fn check(r: &Robot, ctx: &Ctx) -> Result<()> {
     le(ctx, "trajectory.duration", tr.duration, MAX_DURATION, "s")?;
     let deg = "2π rad; a larger angle is most likely given in degrees (files and [trajectory] take radians)";
     match &tr.source {
-        TrajectorySource::Harmonic { x, z, theta } => {
-            for (name, h, bound, what) in [
-                ("x", x, ten_l, size.as_str()),
-                ("z", z, ten_l, size.as_str()),
-                ("theta", theta, std::f64::consts::TAU, deg),
-            ] {
+        TrajectorySource::Harmonic { coords } => {
+            for (c, h) in tr.task.0.iter().zip(coords) {
+                let (bound, what) = if c.is_angle() {
+                    (std::f64::consts::TAU, deg)
+                } else {
+                    (ten_l, size.as_str())
+                };
+                let name = c.name();
                 let k = |f: &str| format!("trajectory.{name}.{f}");
                 le(ctx, &k("offset"), h.offset, bound, what)?;
                 le(ctx, &k("amplitude"), h.amplitude, bound, what)?;
@@ -277,14 +279,13 @@ pub(super) fn check(r: &Robot, ctx: &Ctx) -> Result<()> {
             let span = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
             le(ctx, "trajectory.file", span, MAX_DURATION, "time span, s")?;
             for (i, p) in poses.iter().enumerate() {
-                for (c, (name, bound, what)) in [
-                    ("x", ten_l, size.as_str()),
-                    ("z", ten_l, size.as_str()),
-                    ("theta", std::f64::consts::TAU, deg),
-                ]
-                .into_iter()
-                .enumerate()
-                {
+                for (c, coord) in tr.task.0.iter().enumerate() {
+                    let name = coord.name();
+                    let (bound, what) = if coord.is_angle() {
+                        (std::f64::consts::TAU, deg)
+                    } else {
+                        (ten_l, size.as_str())
+                    };
                     if !(p[c].abs() <= bound) {
                         return Err(ctx.err(
                             "trajectory.file",

@@ -22,7 +22,7 @@ impl RawGeometry {
     /// `[geometry]` => Geometry, with the checks of docs/model.md §1 and §10: positive zero
     /// lengths, a proper stroke interval, finite non-zero axes (normalised), no coincident
     /// joints, non-degenerate base and platform triangles, and for the paper's layout (all
-    /// axes ŷ) planar legs.
+    /// axes ŷ) planar legs. Any other axes serve the general paths of docs/model.md §10.
     pub(super) fn build(&self, ctx: &Ctx) -> Result<Geometry> {
         let mut zero_lengths = [0.0; 3];
         for n in 0..3 {
@@ -137,12 +137,6 @@ fn check_geometry(ctx: &Ctx, g: &Geometry) -> Result<()> {
                 ),
             ));
         }
-    } else {
-        return Err(ctx.err(
-            "geometry.revolute_axes",
-            "revolute axes other than +y (the paper's layout) are read and validated, but \
-             this build's kinematics and dynamics serve only the paper's layout so far",
-        ));
     }
     Ok(())
 }

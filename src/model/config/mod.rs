@@ -40,7 +40,7 @@ mod write;
 #[cfg(test)]
 mod tests;
 
-pub use trajectory::read_poses_csv;
+pub use trajectory::{read_poses_csv, read_task_poses_csv};
 pub use write::{fmt_f64, to_toml};
 
 use super::presets::preset;

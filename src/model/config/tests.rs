@@ -89,10 +89,10 @@ fn harmonic_defaults_and_constants() {
     ))
     .unwrap();
     match (r.trajectory.unwrap().source, r2.trajectory.unwrap().source) {
-        (TrajectorySource::Harmonic { theta, .. }, TrajectorySource::Harmonic { x, .. }) => {
-            assert_eq!(theta, Harmonic::constant(1.25));
+        (TrajectorySource::Harmonic { coords: a }, TrajectorySource::Harmonic { coords: b }) => {
+            assert_eq!(a[2], Harmonic::constant(1.25));
             assert_eq!(
-                x,
+                b[0],
                 Harmonic {
                     offset: 0.0,
                     amplitude: 0.005,
@@ -556,4 +556,28 @@ fn errors_carry_line_and_column() {
     assert_eq!(k, "friction.coulomb");
     assert!(r.contains("expected a number, found a string"), "{r}");
     assert!(r.contains(&format!("line {line}")), "{r}");
+}
+
+#[test]
+fn general_trajectory_round_trips() {
+    // Tangent axes, task (z, roll, pitch), a guess: to_toml and back give the same robot.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let mut r = super::load_config(&dir.join("tangent_3rps.toml")).unwrap();
+    assert_eq!(
+        r.task_coordinates(),
+        crate::kinematics::TaskCoordinates::HEAVE_ROLL_PITCH
+    );
+    assert_eq!(r.task_coordinate_names(), ["z", "roll", "pitch"]);
+    assert!(!r.is_paper_family());
+    r.trajectory.as_mut().unwrap().guess = [0.001, -0.002, 0.0];
+    let text = to_toml(&r);
+    assert!(
+        text.contains("guess = { x = 0.001, y = -0.002, yaw = 0.0 }"),
+        "{text}"
+    );
+    assert_eq!(parse(&text).unwrap(), r);
+    // The paper's presets keep (x, z, θ).
+    let p = preset("zhang2018-regular").unwrap();
+    assert!(p.is_paper_family());
+    assert_eq!(p.task_coordinate_names(), ["x", "z", "theta"]);
 }

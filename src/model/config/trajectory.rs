@@ -3,6 +3,7 @@
 use super::value::{Int, Num, Text};
 use super::{positive, Ctx, MAX_SAMPLES};
 use crate::error::Result;
+use crate::kinematics::{Coordinate, TaskCoordinates};
 use crate::model::{Harmonic, TrajectorySource, TrajectorySpec};
 use nalgebra::Vector3;
 use serde::de::{self, Deserializer, MapAccess, Visitor};
@@ -79,6 +80,19 @@ impl<'de> Deserialize<'de> for Coord {
     }
 }
 
+/// `trajectory.guess` as written: a number per parasitic coordinate (m, rad).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGuess {
+    x: Option<Num>,
+    y: Option<Num>,
+    z: Option<Num>,
+    roll: Option<Num>,
+    pitch: Option<Num>,
+    yaw: Option<Num>,
+    theta: Option<Num>,
+}
+
 /// `[trajectory]` as written.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -86,33 +100,100 @@ pub(super) struct RawTrajectory {
     duration: Option<Num>,
     samples: Option<Int>,
     x: Option<Coord>,
+    y: Option<Coord>,
     z: Option<Coord>,
+    roll: Option<Coord>,
+    pitch: Option<Coord>,
+    yaw: Option<Coord>,
     theta: Option<Coord>,
+    guess: Option<RawGuess>,
     file: Option<Text>,
 }
 
 impl RawTrajectory {
-    /// `[trajectory]` => TrajectorySpec: harmonic (duration > 0, 2 ≤ samples ≤
-    /// [`MAX_SAMPLES`], every coordinate given), or poses from a CSV file under the config's
-    /// directory (then nothing else may be given).
+    /// The coordinate tables given, with their names (canonical order, θ last).
+    fn given(&self) -> Vec<(Coordinate, Harmonic)> {
+        [
+            (Coordinate::X, &self.x),
+            (Coordinate::Y, &self.y),
+            (Coordinate::Z, &self.z),
+            (Coordinate::Roll, &self.roll),
+            (Coordinate::Pitch, &self.pitch),
+            (Coordinate::Yaw, &self.yaw),
+            (Coordinate::Theta, &self.theta),
+        ]
+        .into_iter()
+        .filter_map(|(c, h)| h.as_ref().map(|h| (c, h.0)))
+        .collect()
+    }
+
+    /// `guess` => the start of the parasitic solve, in the order of
+    /// [`TaskCoordinates::parasitic_indices`] (0 where not given). A task coordinate in the
+    /// guess is an error (it is not solved for).
+    fn guess(&self, ctx: &Ctx, task: TaskCoordinates) -> Result<[f64; 3]> {
+        let mut out = [0.0; 3];
+        let Some(g) = &self.guess else {
+            return Ok(out);
+        };
+        let par = task.parasitic_indices();
+        for (c, v) in [
+            (Coordinate::X, g.x),
+            (Coordinate::Y, g.y),
+            (Coordinate::Z, g.z),
+            (Coordinate::Roll, g.roll),
+            (Coordinate::Pitch, g.pitch),
+            (Coordinate::Yaw, g.yaw),
+            (Coordinate::Theta, g.theta),
+        ] {
+            let Some(Num(v)) = v else { continue };
+            let (k, s, o) = c.map();
+            match par.iter().position(|&p| p == k) {
+                Some(j) => out[j] = o + s * v,
+                None => {
+                    return Err(ctx.err(
+                        &format!("trajectory.guess.{}", c.name()),
+                        format!(
+                            "`{}` is a task coordinate of this trajectory ({}); the guess takes                              only the parasitic ones ({})",
+                            c.name(),
+                            task.names(),
+                            par.map(|k| Coordinate::ALL[k].name()).join(", ")
+                        ),
+                    ))
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// `[trajectory]` => TrajectorySpec: exactly three harmonic task coordinates out of x, y,
+    /// z, roll, pitch, yaw (θ = π/2 − pitch may stand for pitch) with duration > 0 and
+    /// 2 ≤ samples ≤ [`MAX_SAMPLES`], or poses from a CSV file under the config's directory
+    /// (its header names t and the three task coordinates; then no coordinate table, duration
+    /// or samples may be given). `guess` (optional, either form): the parasitic coordinates at
+    /// t = 0.
     pub(super) fn build(&self, ctx: &Ctx) -> Result<TrajectorySpec> {
+        let given = self.given();
         if let Some(Text(path)) = &self.file {
-            for (k, given) in [
+            for (k, g) in [
                 ("duration", self.duration.is_some()),
                 ("samples", self.samples.is_some()),
-                ("x", self.x.is_some()),
-                ("z", self.z.is_some()),
-                ("theta", self.theta.is_some()),
             ] {
-                if given {
+                if g {
                     return Err(ctx.err(
                         &format!("trajectory.{k}"),
                         "not allowed with trajectory.file: the poses, times and sample count come from the file",
                     ));
                 }
             }
-            let (times, poses) = read_poses_csv(&ctx.base_dir.join(path))
+            if let Some((c, _)) = given.first() {
+                return Err(ctx.err(
+                    &format!("trajectory.{}", c.name()),
+                    "not allowed with trajectory.file: the file's header names the task coordinates",
+                ));
+            }
+            let (task, times, poses) = read_task_poses_csv(&ctx.base_dir.join(path))
                 .map_err(|reason| ctx.err("trajectory.file", reason))?;
+            let guess = self.guess(ctx, task)?;
             return Ok(TrajectorySpec {
                 duration: times[times.len() - 1] - times[0],
                 samples: times.len(),
@@ -121,6 +202,8 @@ impl RawTrajectory {
                     t: times,
                     poses,
                 },
+                task,
+                guess,
             });
         }
         let missing = |k: &str| ctx.err(&format!("trajectory.{k}"), "missing key");
@@ -138,23 +221,72 @@ impl RawTrajectory {
                 ))
             }
         };
-        let coord = |c: &Option<Coord>, k: &str| c.as_ref().map(|c| c.0).ok_or_else(|| missing(k));
+        let names: Vec<&str> = given.iter().map(|(c, _)| c.name()).collect();
+        let task = match given.len() {
+            // Part I's message for the paper's keys: name the first one missing.
+            n if n < 3 && given.iter().all(|(c, _)| TaskCoordinates::PAPER.0.contains(c)) => {
+                let k = TaskCoordinates::PAPER
+                    .0
+                    .into_iter()
+                    .find(|c| !given.iter().any(|(g, _)| g == c))
+                    .map_or("x", |c| c.name());
+                return Err(missing(k));
+            }
+            3 => TaskCoordinates::new([given[0].0, given[1].0, given[2].0])
+                .map_err(|reason| ctx.err("trajectory", reason))?,
+            n => {
+                return Err(ctx.err(
+                    "trajectory",
+                    format!(
+                        "exactly three task coordinates out of x, y, z, roll, pitch, yaw (or theta                          for pitch) are needed, found {n}{}",
+                        if names.is_empty() {
+                            String::new()
+                        } else {
+                            format!(": {}", names.join(", "))
+                        }
+                    ),
+                ))
+            }
+        };
+        let coords = task
+            .0
+            .map(|c| given.iter().find(|(g, _)| *g == c).map(|(_, h)| *h))
+            .map(|h| h.unwrap_or(Harmonic::constant(0.0)));
+        let guess = self.guess(ctx, task)?;
         Ok(TrajectorySpec {
             duration,
             samples,
-            source: TrajectorySource::Harmonic {
-                x: coord(&self.x, "x")?,
-                z: coord(&self.z, "z")?,
-                theta: coord(&self.theta, "theta")?,
-            },
+            source: TrajectorySource::Harmonic { coords },
+            task,
+            guess,
         })
     }
 }
 
-/// Read a poses CSV: header naming `t, x, z, theta` (any order, each once, nothing else),
-/// then rows of finite numbers (s, m, m, rad) with strictly increasing t; at least 3 rows
-/// (the derivative stencils need them). path => (t, X). Errors name the file, line and column.
+/// Read a poses CSV in the paper's task coordinates: as [`read_task_poses_csv`] with a
+/// header that must name t, x, z, theta. path => (t, X).
 pub fn read_poses_csv(path: &Path) -> std::result::Result<(Vec<f64>, Vec<Vector3<f64>>), String> {
+    let (task, t, p) = read_task_poses_csv(path)?;
+    if !task.is_paper() {
+        return Err(format!(
+            "{}: header: columns t, x, z, theta expected, found t, {}",
+            path.display(),
+            task.names().replace(',', ", ")
+        ));
+    }
+    Ok((t, p))
+}
+
+/// A poses file as read: its task coordinates, the times (s) and the poses in those
+/// coordinates (canonical order; m, rad).
+pub type TaskPoses = (TaskCoordinates, Vec<f64>, Vec<Vector3<f64>>);
+
+/// Read a poses CSV: header naming `t` and three task coordinates out of x, y, z, roll,
+/// pitch, yaw, theta (any order, each once, nothing else), then rows of finite numbers (s, m,
+/// rad) with strictly increasing t; at least 3 rows (the derivative stencils need them).
+/// path => (task coordinates, t, X in canonical order). Errors name the file, line (data row)
+/// and column.
+pub fn read_task_poses_csv(path: &Path) -> std::result::Result<TaskPoses, String> {
     let shown = path.display();
     let text = std::fs::read_to_string(path).map_err(|e| format!("{shown}: cannot read: {e}"))?;
     let mut rdr = csv::ReaderBuilder::new()
@@ -166,21 +298,57 @@ pub fn read_poses_csv(path: &Path) -> std::result::Result<(Vec<f64>, Vec<Vector3
         .headers()
         .map_err(|e| format!("{shown}: header: {e}"))?
         .clone();
-    const COLS: [&str; 4] = ["t", "x", "z", "theta"];
-    let mut idx = [usize::MAX; 4];
+    let mut t_col = None;
+    let mut found: Vec<(Coordinate, usize)> = Vec::new();
     for (i, h) in headers.iter().enumerate() {
-        match COLS.iter().position(|c| *c == h) {
-            Some(c) if idx[c] == usize::MAX => idx[c] = i,
-            Some(_) => return Err(format!("{shown}: header: column `{h}` appears twice")),
+        if h == "t" {
+            if t_col.replace(i).is_some() {
+                return Err(format!("{shown}: header: column `t` appears twice"));
+            }
+            continue;
+        }
+        match Coordinate::from_name(h) {
+            Some(c) if found.iter().any(|(g, _)| *g == c) => {
+                return Err(format!("{shown}: header: column `{h}` appears twice"))
+            }
+            Some(c) => found.push((c, i)),
             None => {
                 return Err(format!(
-                    "{shown}: header: unknown column `{h}` (expected t, x, z, theta)"
+                    "{shown}: header: unknown column `{h}` (expected t and three of x, y, z, roll, pitch, yaw, theta)"
                 ))
             }
         }
     }
-    if let Some(c) = (0..4).find(|&c| idx[c] == usize::MAX) {
-        return Err(format!("{shown}: header: missing column `{}`", COLS[c]));
+    let Some(t_col) = t_col else {
+        return Err(format!("{shown}: header: missing column `t`"));
+    };
+    if found.len() != 3 {
+        // Part I's message when the paper's columns are meant: name the first one missing.
+        if found.len() < 3
+            && found
+                .iter()
+                .all(|(c, _)| TaskCoordinates::PAPER.0.contains(c))
+        {
+            let m = TaskCoordinates::PAPER
+                .0
+                .into_iter()
+                .find(|c| !found.iter().any(|(g, _)| g == c))
+                .map_or("x", |c| c.name());
+            return Err(format!("{shown}: header: missing column `{m}`"));
+        }
+        return Err(format!(
+            "{shown}: header: t and exactly three task coordinates expected, found {} coordinate columns",
+            found.len()
+        ));
+    }
+    let task = TaskCoordinates::new([found[0].0, found[1].0, found[2].0])
+        .map_err(|e| format!("{shown}: header: {e}"))?;
+    // Column indices in the order t, then the task coordinates in canonical order.
+    let mut idx = [t_col; 4];
+    let mut cols = ["t"; 4];
+    for (k, c) in task.0.iter().enumerate() {
+        idx[k + 1] = found.iter().find(|(g, _)| g == c).map_or(0, |x| x.1);
+        cols[k + 1] = c.name();
     }
     let mut times = Vec::new();
     let mut poses = Vec::new();
@@ -199,7 +367,7 @@ pub fn read_poses_csv(path: &Path) -> std::result::Result<(Vec<f64>, Vec<Vector3
                     return Err(format!(
                     "{shown}: line {line} (data row {}), column `{}`: not a finite number: {s:?}",
                     row + 1,
-                    COLS[c]
+                    cols[c]
                 ))
                 }
             };
@@ -222,5 +390,5 @@ pub fn read_poses_csv(path: &Path) -> std::result::Result<(Vec<f64>, Vec<Vector3
             times.len()
         ));
     }
-    Ok((times, poses))
+    Ok((task, times, poses))
 }

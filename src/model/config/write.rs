@@ -262,7 +262,7 @@ pub fn to_toml(robot: &Robot) -> String {
     let _ = writeln!(w, "moment = {}   # N·m", fmt_vec3(&robot.load.moment));
     if let Some(tr) = &robot.trajectory {
         match &tr.source {
-            TrajectorySource::Harmonic { x, z, theta } => {
+            TrajectorySource::Harmonic { coords } => {
                 let _ = writeln!(
                     w,
                     "\n[trajectory]   # each coordinate: offset + amplitude·sin(2π·frequency·t + phase)"
@@ -273,20 +273,29 @@ pub fn to_toml(robot: &Robot) -> String {
                     fmt_f64(tr.duration)
                 );
                 let _ = writeln!(w, "samples = {}", tr.samples);
-                let _ = writeln!(w, "x = {}   # m, Hz, rad", fmt_harmonic(x));
-                let _ = writeln!(w, "z = {}   # m", fmt_harmonic(z));
-                let _ = writeln!(w, "theta = {}   # rad", fmt_harmonic(theta));
+                for (k, c) in tr.task.0.iter().enumerate() {
+                    let unit = if c.is_angle() { "rad" } else { "m" };
+                    let _ = writeln!(
+                        w,
+                        "{} = {}   # {unit}, Hz, rad",
+                        c.name(),
+                        fmt_harmonic(&coords[k])
+                    );
+                }
+                write_guess(w, tr);
             }
             TrajectorySource::Samples { path, .. } => {
                 let _ = writeln!(
                     w,
-                    "\n[trajectory]   # poses from a CSV file (t,x,z,theta in s, m, m, rad)"
+                    "\n[trajectory]   # poses from a CSV file (t,{} in s and m or rad)",
+                    tr.task.names()
                 );
                 let _ = writeln!(
                     w,
                     "file = {}   # relative to this file's directory; derivatives: see `rps3 simulate --help`",
                     fmt_str(path)
                 );
+                write_guess(w, tr);
             }
         }
     }
@@ -297,4 +306,23 @@ pub fn to_toml(robot: &Robot) -> String {
         super::control::write_plant(w, p);
     }
     s
+}
+
+/// `guess = { … }` of a trajectory when any parasitic start is not 0 (m, rad).
+fn write_guess(w: &mut String, tr: &crate::model::TrajectorySpec) {
+    if tr.guess.iter().all(|&g| g == 0.0) {
+        return;
+    }
+    let names = tr
+        .task
+        .parasitic_indices()
+        .map(|k| crate::kinematics::Coordinate::ALL[k].name());
+    let items: Vec<String> = (0..3)
+        .map(|j| format!("{} = {}", names[j], fmt_f64(tr.guess[j])))
+        .collect();
+    let _ = writeln!(
+        w,
+        "guess = {{ {} }}   # start of the parasitic solve at t = 0",
+        items.join(", ")
+    );
 }

@@ -5,7 +5,7 @@
 
 use super::{Event, FileLink, JointState, Line, Plot, RunReport, Scene, Section, JOINT_NAMES};
 use crate::friction::model::JointVelocities;
-use crate::kinematics::jq_condition;
+use crate::kinematics::jq_condition_task;
 use crate::model::Robot;
 use crate::report::plot::LegForces;
 use crate::report::summary::Summary;
@@ -53,7 +53,7 @@ pub fn simulate_report(
             cond.push(f64::NAN);
             continue;
         };
-        cond.push(jq_condition(&sol.kin.jq, lc).1);
+        cond.push(jq_condition_task(&sol.kin.jq, lc, r.task).1);
         let jv = JointVelocities::from_kinematics(&sol.kin);
         let speeds: [f64; 9] = std::array::from_fn(|j| match j {
             0..=2 => jv.revolute[j].abs(),
