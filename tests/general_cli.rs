@@ -74,15 +74,16 @@ fn tangent_robot_checks_and_simulates() {
     assert_eq!(code, 0);
     let tail = |s: &str| s.lines().skip(2).skip(2).collect::<Vec<_>>().join("\n");
     assert_eq!(tail(&out), tail(&out2));
-    // Names that are not this robot's task coordinates, or the positional form: exit 3.
+    // Names that are not this robot's task coordinates, or the positional form: a bad
+    // command line (exit 2).
     let (code, _, err) = rps3(&["check", "--config", cfg, "--pose", "x=0,z=0.45,theta=90deg"]);
-    assert_eq!(code, 3, "{err}");
+    assert_eq!(code, 2, "{err}");
     assert!(
         err.contains("--pose") && err.contains("z, roll, pitch"),
         "{err}"
     );
     let (code, _, err) = rps3(&["check", "--config", cfg, "--pose", "0,0.45,90"]);
-    assert_eq!(code, 3, "{err}");
+    assert_eq!(code, 2, "{err}");
     assert!(err.contains("by name"), "{err}");
 
     let dir = tempfile::tempdir().unwrap();

@@ -33,7 +33,15 @@ pub fn run(args: &CheckArgs) -> Result<i32> {
     );
     let (times, reports): (Vec<Option<f64>>, Vec<SingularityReport>) = match &args.pose {
         Some(text) => {
-            let x = parse_task_pose(text, robot.task_coordinates())?;
+            // Names that are not this robot's task coordinates are a bad command line (exit 2),
+            // known only once the config is read.
+            let x = match parse_task_pose(text, robot.task_coordinates()) {
+                Ok(x) => x,
+                Err(e) => {
+                    super::eprint(&format!("error: {e}\n"));
+                    return Ok(2);
+                }
+            };
             let _ = writeln!(
                 out,
                 "check at --pose {text} (at rest; task coordinates {})",

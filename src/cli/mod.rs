@@ -104,7 +104,7 @@ pub struct CheckArgs {
     /// task coordinates are those of the config's [trajectory] (without one: x, z, θ when every
     /// revolute axis is ŷ, else z, roll, pitch); the parasitic ones are solved from the
     /// trajectory's guess (default 0). A malformed value is a usage error, exit 2; names that
-    /// are not the robot's task coordinates, exit 3. Without it, every trajectory sample is
+    /// are not the robot's task coordinates, exit 2 too. Without it, every trajectory sample is
     /// checked.
     #[arg(long, value_name = "POSE", value_parser = pose_value, allow_hyphen_values = true)]
     pub pose: Option<String>,
@@ -348,8 +348,8 @@ fn named_in(
 
 /// `--pose` for a robot with task coordinates `task` => X (m, rad) in the task's order: the
 /// named form (any robot), or the positional "x,z,theta_deg" (the paper's task coordinates
-/// only). Errors ([`Error::Config`] naming `--pose`, exit 3) say which coordinates the robot
-/// takes.
+/// only). Errors ([`Error::Config`] naming `--pose`; `check` reports them as a usage error,
+/// exit 2) say which coordinates the robot takes.
 pub fn parse_task_pose(s: &str, task: TaskCoordinates) -> Result<Vector3<f64>> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let bad = |reason: String| Error::config("command line", "--pose", reason);
