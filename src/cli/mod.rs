@@ -8,6 +8,7 @@ pub mod bench;
 pub mod check;
 pub mod control;
 pub mod fk;
+pub mod forward;
 pub mod identify;
 pub mod presets;
 pub mod reproduce;
@@ -72,6 +73,25 @@ pub enum Command {
     /// DIR/tracking_error.svg; prints a table. Unstable gains: exit 3; a failing run: exit 4
     /// after writing its rows.
     Control(ControlArgs),
+    /// Forward dynamics with load-dependent stick–slip friction (docs/model.md §11): integrate
+    /// the robot under the `[forward]` drive forces (the inverse model along `[trajectory]`,
+    /// constant, or a CSV file) from the trajectory's or an explicit start. Writes
+    /// DIR/timeseries.csv (simulate's columns with τ the applied forces, stuck flags per joint,
+    /// energy balance), DIR/forward.svg, DIR/summary.json (stick/slip events, energy drift,
+    /// steps, wall time). Leaving the stroke or the workspace, a singularity or jamming stops
+    /// the run: exit 4 after writing the rows computed.
+    Forward(ForwardArgs),
+}
+
+/// `rps3 forward` arguments.
+#[derive(Debug, Args)]
+pub struct ForwardArgs {
+    /// Config file with a `[forward]` table, or a built-in robot name.
+    #[arg(long, value_name = "FILE")]
+    pub config: String,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: std::path::PathBuf,
 }
 
 /// `rps3 control` arguments.
@@ -222,6 +242,7 @@ pub fn dispatch(command: &Command) -> Result<i32> {
         Command::Identify(a) => identify::run(a),
         Command::Validate(a) => validate(a),
         Command::Control(a) => control::run(a),
+        Command::Forward(a) => forward::run(a),
     }
 }
 

@@ -149,8 +149,6 @@ impl InverseDrive {
             let rs = self.robot.friction.spherical_radius;
             vel.spherical[n] = if rs * w.norm() > BALL_REVERSAL_SPEED {
                 w / w.norm()
-            } else if w.norm() > 0.0 && w.dot(&d) != 0.0 {
-                w * s(w.dot(&d)) / w.norm()
             } else {
                 d / d.norm().max(f64::MIN_POSITIVE)
             };

@@ -46,20 +46,12 @@ pub const EVENT_TOL: f64 = 1e-13;
 /// Events this close before a break of the drive (s, relative to max(1, t)) are decided at
 /// the break, under the drive's next piece.
 pub const BREAK_SNAP: f64 = 1e-7;
+/// Sliding joints this slow at an event (m/s at the sliding surface) are decided with it.
+pub const GROUP_SPEED: f64 = 1e-9;
 /// Shortest step before a failing evaluation stops the run, s (relative to max(1, t)).
 pub const MIN_STEP: f64 = 1e-12;
 
-/// Stiction model (`[forward] stiction`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Stiction {
-    /// Set-valued Coulomb with event-driven switching.
-    Exact,
-    /// ADAMS-style smooth law with transition velocity v_s (m/s at the sliding surface).
-    Regularized {
-        /// v_s, m/s.
-        transition_velocity: f64,
-    },
-}
+pub use crate::model::forward::Stiction;
 
 /// Integration settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -299,12 +291,25 @@ impl Simulator {
         })?;
         let law = FrictionLaw::new(&self.robot.friction, &af.kin);
         let viscous = load_vector(&law.viscous);
+        // Sliding joints at zero speed together with the event's are decided with it (e.g. a
+        // revolute and a ball joint whose speeds the platform's rotation ties).
+        let p = &self.robot.friction;
+        let undecided: [bool; 9] = std::array::from_fn(|j| {
+            let r = match j / 3 {
+                0 => p.revolute_radius,
+                1 => 1.0,
+                _ => p.spherical_radius,
+            };
+            undecided[j]
+                || matches!(self.states[j], JointState::Slip { .. })
+                    && r * crate::friction::stiction::part(&af.v, j).norm() <= GROUP_SPEED
+        });
         let (new, _) = decide(
             &af,
             &tau,
             &self.robot.friction,
             &self.states,
-            undecided,
+            &undecided,
             &viscous,
             self.warm.as_ref(),
         )
@@ -555,7 +560,8 @@ impl Simulator {
             if let JointState::Slip { dir } = self.states[j] {
                 let w = crate::friction::stiction::part(&self.current.af.v, j);
                 let nw = w.norm();
-                if nw > 0.0 && w.dot(&dir) > 0.0 {
+                let rs = self.robot.friction.spherical_radius;
+                if rs * nw > crate::friction::stiction::BALL_DIRECTION_SPEED && w.dot(&dir) > 0.0 {
                     let d = w / nw;
                     self.states[j] = JointState::Slip { dir: d };
                     self.current.g[j] = nw;

@@ -5,6 +5,7 @@ pub mod energy;
 pub mod forward;
 pub mod forward_affine;
 pub mod forward_drive;
+pub mod forward_job;
 pub mod forward_run;
 pub mod lagrange;
 pub mod lagrange_general;

@@ -35,6 +35,10 @@ pub const CONE_TOL: f64 = 1e-9;
 /// it slides on rather than sticking for an instant.
 pub const STICK_MARGIN: f64 = 1e-6;
 
+/// Below this ball-joint sliding speed (m/s at the surface) the direction of ω_rel is taken as
+/// noise and a sliding ball joint keeps its mode's direction.
+pub const BALL_DIRECTION_SPEED: f64 = 1e-9;
+
 /// Largest number of solve rounds of one decision.
 pub const DECIDE_MAX_ITER: usize = 20;
 
@@ -100,9 +104,11 @@ pub fn solver_modes(p: &Friction, states: &[JointState; 9], v: &LoadVector) -> M
         JointState::Slip { dir } => {
             let (mu_c, _) = cone_coefficients(p, j);
             let d = if j / 3 == 2 {
+                // ω̂_rel oriented along dir, unless the speed is at round-off (at a reversal,
+                // where ω_rel's direction is noise): then dir itself.
                 let w = part(v, j);
                 let nw = w.norm();
-                if nw > 0.0 && w.dot(&dir) != 0.0 {
+                if p.spherical_radius * nw > BALL_DIRECTION_SPEED && w.dot(&dir) != 0.0 {
                     w * (w.dot(&dir).signum() / nw)
                 } else {
                     dir
@@ -247,10 +253,14 @@ pub fn decide(
             if modes[j].is_stuck() {
                 let (_, mu_s) = cone_coefficients(p, j);
                 let lam = part(&fw.loads, j);
-                // A joint arriving from sliding sticks only strictly inside its cone.
+                // A joint arriving from sliding sticks only strictly inside its cone; one being
+                // decided (its cone margin crossed zero) only inside it; the others keep a
+                // round-off tolerance.
                 let arriving = undecided[j] && matches!(states[j], JointState::Slip { .. });
                 let k = if arriving {
                     1.0 - STICK_MARGIN
+                } else if undecided[j] {
+                    1.0
                 } else {
                     1.0 + CONE_TOL
                 };

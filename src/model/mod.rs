@@ -8,6 +8,7 @@
 
 pub mod config;
 pub mod control;
+pub mod forward;
 pub mod presets;
 
 pub use control::{ControlSpec, Feedforward, PlantSpec};
@@ -424,6 +425,8 @@ pub struct Robot {
     pub control: Option<ControlSpec>,
     /// Where the simulated robot differs from this model (`[plant]`), if the config says.
     pub plant: Option<PlantSpec>,
+    /// Forward-dynamics settings (`[forward]`, docs/model.md §11), if the config has them.
+    pub forward: Option<forward::ForwardSpec>,
 }
 
 impl Robot {

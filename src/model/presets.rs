@@ -124,5 +124,6 @@ pub fn zhang2018(drop: f64, theta: f64, load_b: bool, name: &str) -> Robot {
         )),
         control: None,
         plant: None,
+        forward: None,
     }
 }

@@ -9,6 +9,8 @@ pub mod control_plot;
 pub mod control_run;
 pub mod control_summary;
 #[cfg(feature = "cli")]
+pub mod forward_run;
+#[cfg(feature = "cli")]
 pub mod html;
 #[cfg(feature = "cli")]
 pub mod identification;

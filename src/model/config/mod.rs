@@ -30,6 +30,7 @@
 mod bodies;
 mod bounds;
 mod control;
+mod forward;
 mod friction;
 mod geometry;
 mod load;
@@ -40,6 +41,7 @@ mod write;
 #[cfg(test)]
 mod tests;
 
+pub use forward::read_forces_csv;
 pub use trajectory::{read_poses_csv, read_task_poses_csv};
 pub use write::{fmt_f64, to_toml};
 
@@ -85,6 +87,7 @@ struct RawConfig {
     trajectory: Option<trajectory::RawTrajectory>,
     control: Option<control::RawControl>,
     plant: Option<control::RawPlant>,
+    forward: Option<forward::RawForward>,
 }
 
 impl RawConfig {
@@ -136,7 +139,14 @@ impl RawConfig {
             trajectory,
             control,
             plant,
+            forward: None,
         };
+        let forward = match &self.forward {
+            Some(f) => Some(f.build(ctx, robot.task_coordinates(), robot.trajectory.as_ref())?),
+            None => None,
+        };
+        let robot = Robot { forward, ..robot };
+
         bounds::check(&robot, ctx)?;
         Ok(robot)
     }

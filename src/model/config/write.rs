@@ -305,6 +305,9 @@ pub fn to_toml(robot: &Robot) -> String {
     if let Some(p) = &robot.plant {
         super::control::write_plant(w, p);
     }
+    if let Some(f) = &robot.forward {
+        super::forward::write_forward(w, f, robot.task_coordinates());
+    }
     s
 }
 
