@@ -214,7 +214,13 @@ fn identified_toml_loads_and_reproduces_the_fit() {
     let meas = measurements(&truth, 2.0, 1000.0, &noise).unwrap();
     let (prep, id) = identify(&nom, &meas, &Prepare::default(), ParamSet::Friction).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    rps3::report::identification::write(dir.path(), &nom, &prep, &id).unwrap();
+    rps3::report::identification::write(
+        &rps3::report::out_dir::OutDir::open(dir.path()).unwrap(),
+        &nom,
+        &prep,
+        &id,
+    )
+    .unwrap();
     let loaded = rps3::model::config::load_config(&dir.path().join("identified.toml")).unwrap();
     for e in &id.parameters {
         assert_eq!(e.param.get(&loaded), e.estimate, "{}", e.param.name());

@@ -65,19 +65,25 @@ def rss_bytes():
 
 
 def test_no_memory_growth():
-    robot = rps3.Robot.preset("zhang2018-near-singular")
+    # 10^4 single-state calls per round on the regular robot (the fast path, ~µs each), an
+    # error, and batches with failed samples on the near-singular robot (its samples take the
+    # general path, ~0.25 ms each: a few batches are enough to exercise the failure records).
+    robot = rps3.Robot.preset("zhang2018-regular")
     t = robot.trajectory()
     x, xd, xdd = t["X"][500], t["Xd"][500], t["Xdd"][500]
     bad = np.array([np.nan, 0.5, 1.0])
-    X, Xd, Xdd = t["X"][:100], t["Xd"][:100], t["Xdd"][:100]
+    hard = rps3.Robot.preset("zhang2018-near-singular")
+    h = hard.trajectory()
+    X, Xd, Xdd = h["X"][:10], h["Xd"][:10], h["Xdd"][:10]  # t = 0 jams
 
     def round_():
         for _ in range(10_000):
             r = robot.inverse(x, xd, xdd)
         robot.inverse(bad)
-        for _ in range(100):
-            r = robot.inverse(X, Xd, Xdd)
+        for _ in range(20):
+            r = hard.inverse(X, Xd, Xdd)
             _ = (r.tau, r.status, r.failures)
+            assert not r.ok.all()
         return r
 
     round_()

@@ -7,12 +7,13 @@
 use super::IdentifyArgs;
 use rps3::identify::{identify, read_measurements, ParamSet, Prepare};
 use rps3::model::config::load_robot;
-use rps3::report::identification;
+use rps3::report::{identification, out_dir::OutDir};
 use rps3::Result;
 
 /// args => exit code.
 pub fn run(args: &IdentifyArgs) -> Result<i32> {
     let robot = load_robot(&args.config)?;
+    let out = OutDir::open(&args.out)?;
     let meas = read_measurements(&args.data)?;
     let set = ParamSet::parse(&args.params).unwrap_or(ParamSet::Friction);
     let settings = Prepare {
@@ -22,7 +23,7 @@ pub fn run(args: &IdentifyArgs) -> Result<i32> {
         guess: None,
     };
     let (prep, id) = identify(&robot, &meas, &settings, set)?;
-    identification::write(&args.out, &robot, &prep, &id)?;
+    identification::write(&out, &robot, &prep, &id)?;
     super::print(&identification::table(&prep, &id))?;
     super::print(&format!(
         "wrote {0}/identification.json, {0}/identified.toml, {0}/identification.svg\n",

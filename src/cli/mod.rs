@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod check;
+pub mod excite;
 pub mod fk;
 pub mod identify;
 pub mod presets;
@@ -61,6 +62,11 @@ pub enum Command {
     /// the samples, Savitzky–Golay rates, one-pass least squares then Levenberg–Marquardt on the
     /// coupled model. Writes DIR/identification.json, DIR/identified.toml, DIR/identification.svg.
     Identify(IdentifyArgs),
+    /// Design an exciting trajectory for `identify` (docs/model.md §13): a Fourier series in the
+    /// task coordinates optimised (Nelder–Mead) for a low cond of the scaled coupled
+    /// identification Jacobian within the strokes and a singularity margin. Writes
+    /// DIR/excitation.csv (a pose file) and DIR/excitation.json (cond, margins, record).
+    Excite(ExciteArgs),
     /// Only load and validate a config file (or preset); prints a one-line summary, exit 0 or 3.
     Validate(ValidateArgs),
 }
@@ -165,6 +171,45 @@ pub struct IdentifyArgs {
     pub reversal_fraction: f64,
 }
 
+/// `rps3 excite` arguments.
+#[derive(Debug, Args)]
+pub struct ExciteArgs {
+    /// Config file, or a built-in robot name: the nominal model; the centre of its
+    /// [trajectory] is the centre of the excitation.
+    #[arg(long, value_name = "FILE")]
+    pub config: String,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Harmonics N of the Fourier series (1 … 10).
+    #[arg(long, default_value_t = 3)]
+    pub harmonics: usize,
+    /// Base frequency f₀, Hz (the period 1/f₀ is the motion's period).
+    #[arg(long, default_value_t = 0.5)]
+    pub base_frequency: f64,
+    /// Periods written to excitation.csv.
+    #[arg(long, default_value_t = 5)]
+    pub periods: usize,
+    /// Output rate, Hz (≥ 1000).
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate: f64,
+    /// Samples per period at which the objective's Jacobian is evaluated.
+    #[arg(long, default_value_t = 100)]
+    pub grid: usize,
+    /// Evaluation budget of the optimiser.
+    #[arg(long, default_value_t = 400)]
+    pub evaluations: usize,
+    /// Fraction of the stroke range kept free at each end.
+    #[arg(long, default_value_t = 0.05)]
+    pub stroke_margin: f64,
+    /// Singularity margin: the largest cond(J̃_q) allowed along the motion.
+    #[arg(long, default_value_t = 100.0)]
+    pub max_jq_cond: f64,
+    /// The parameters whose Jacobian is conditioned.
+    #[arg(long, default_value = "friction", value_parser = ["friction", "friction+payload"])]
+    pub params: String,
+}
+
 /// `rps3 validate` arguments.
 #[derive(Debug, Args)]
 pub struct ValidateArgs {
@@ -191,6 +236,7 @@ pub fn dispatch(command: &Command) -> Result<i32> {
         Command::Fk(a) => fk::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Identify(a) => identify::run(a),
+        Command::Excite(a) => excite::run(a),
         Command::Validate(a) => validate(a),
     }
 }

@@ -4,12 +4,16 @@
 //! Data flow: [`data`] (the measurement CSV, validated) → [`prepare`] (forward kinematics along
 //! the samples, zero-phase [`filter`] for the rates, velocity-reversal handling) → [`estimate`]
 //! (one-pass linear least squares, then Levenberg–Marquardt [`lm`] on the coupled model; std,
-//! identifiability, cond) over the parameters of [`params`].
+//! identifiability, cond) over the parameters of [`params`]. [`excite`] designs a [`fourier`]
+//! trajectory that makes the estimator's Jacobian well conditioned ([`nelder_mead`]).
 
 pub mod data;
 pub mod estimate;
+pub mod excite;
 pub mod filter;
+pub mod fourier;
 pub mod lm;
+pub mod nelder_mead;
 pub mod params;
 pub mod prepare;
 pub mod synthetic;

@@ -83,6 +83,28 @@ pub fn measurements(
     noise: &Noise,
 ) -> Result<Measurements> {
     let n = (duration * rate).round() as usize + 1;
+    let times: Vec<f64> = (0..n).map(|i| i as f64 / rate).collect();
+    measurements_along(truth, &times, noise, &|t| {
+        crate::trajectory::state_at(truth, t).ok_or_else(|| {
+            Error::config(
+                &truth.name,
+                "trajectory",
+                "synthetic measurements need a harmonic [trajectory]",
+            )
+        })
+    })
+}
+
+/// `(truth, times s, noise, exact state at t) => measurements` along any motion with exact
+/// states (e.g. an excitation, [`super::fourier::Fourier::state_at`]); noise as in the module
+/// doc. Errors: those of `state`, a sample where the model has no drive forces (exit 4, names t).
+pub fn measurements_along(
+    truth: &Robot,
+    times: &[f64],
+    noise: &Noise,
+    state: &dyn Fn(f64) -> Result<crate::kinematics::State>,
+) -> Result<Measurements> {
+    let n = times.len();
     let sv = Solver::new(truth);
     let mut out = Output::default();
     let mut g = Gaussian::new(noise.seed);
@@ -92,15 +114,8 @@ pub fn measurements(
         q: Vec::with_capacity(n),
         tau: Vec::with_capacity(n),
     };
-    for i in 0..n {
-        let t = i as f64 / rate;
-        let st = crate::trajectory::state_at(truth, t).ok_or_else(|| {
-            Error::config(
-                &truth.name,
-                "trajectory",
-                "synthetic measurements need a harmonic [trajectory]",
-            )
-        })?;
+    for &t in times {
+        let st = state(t)?;
         let kin = inverse_kinematics(truth, &st);
         sv.solve(&st, &mut out)
             .map_err(|e| Error::Infeasible(format!("synthetic measurements: t = {t} s: {e}")))?;

@@ -212,12 +212,17 @@ pub fn identified_toml(nominal: &Robot, id: &Identification) -> String {
     s
 }
 
-/// Write `identification.json`, `identified.toml`, `identification.svg` into `dir` (created).
-pub fn write(dir: &Path, nominal: &Robot, prep: &Prepared, id: &Identification) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::output(dir.display(), e))?;
-    let p = dir.join("identification.json");
-    std::fs::write(&p, to_json(prep, id) + "\n").map_err(|e| Error::output(p.display(), e))?;
-    let p = dir.join("identified.toml");
-    std::fs::write(&p, identified_toml(nominal, id)).map_err(|e| Error::output(p.display(), e))?;
-    svg(&dir.join("identification.svg"), &nominal.name, prep, id)
+/// Write `identified.toml`, `identification.svg`, then `identification.json` (the run marker,
+/// last) into `out` ([`crate::report::out_dir::OutDir`]: temporary names, renamed).
+pub fn write(
+    out: &crate::report::out_dir::OutDir,
+    nominal: &Robot,
+    prep: &Prepared,
+    id: &Identification,
+) -> Result<()> {
+    out.write("identified.toml", identified_toml(nominal, id).as_bytes())?;
+    out.write_with("identification.svg", |p| {
+        svg(p, &nominal.name, prep, id).map_err(|e| e.to_string())
+    })?;
+    out.write("identification.json", (to_json(prep, id) + "\n").as_bytes())
 }

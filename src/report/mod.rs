@@ -6,6 +6,7 @@ pub mod control_csv;
 #[cfg(feature = "cli")]
 pub mod control_plot;
 pub mod control_summary;
+pub mod excitation;
 #[cfg(feature = "cli")]
 pub mod html;
 #[cfg(feature = "cli")]

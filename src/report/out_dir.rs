@@ -5,9 +5,16 @@
 //! - [`OutDir::open`] checks the path first and names the real cause: a regular file, a
 //!   dangling symbolic link, a parent that is not a directory, a directory that cannot be
 //!   written. All are [`Error::Output`] (exit 1).
-//! - It takes an exclusive lock on `DIR/.rps3.lock` (an advisory `flock`, released by the
-//!   operating system when the process ends, also on SIGKILL): a second concurrent writer to the
-//!   same directory fails at once with a clear message instead of interleaving rows.
+//! - It takes an exclusive lock on `DIR/.rps3.lock`: a second concurrent writer to the same
+//!   directory fails at once with a clear message instead of interleaving rows. Between
+//!   processes the lock is a POSIX record lock (`fcntl(F_SETLK)`, released by the operating
+//!   system when the process ends, also on SIGKILL); inside one process a table of the locked
+//!   directories (device, inode) refuses a second [`OutDir`] on the same directory. A record
+//!   lock belongs to the process and is *not* inherited by a child created with `fork`:
+//!   with `flock` (a lock on the open file description) a child spawned by another thread
+//!   held a copy of the lock between its fork and its exec, so the directory still looked
+//!   locked for a moment after the [`OutDir`] was dropped (seen as a second run refused after
+//!   the first had finished, in a program that spawns processes from several threads).
 //! - It removes the previous run's files ([`RUN_FILES`]), the run marker `summary.json`
 //!   first, so that a run that dies part-way never leaves a complete-looking previous summary
 //!   beside its own partial files.
@@ -15,9 +22,11 @@
 //!   flushes it to disk and renames it to `NAME` (atomic on one file system).
 
 use crate::{Error, Result};
+use std::collections::HashSet;
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// The lock file's name inside the output directory.
 pub const LOCK_FILE: &str = ".rps3.lock";
@@ -32,14 +41,90 @@ pub const RUN_FILES: &[&str] = &[
     "tracking_error.svg",
     "report.html",
     "report.md",
+    "excitation.csv",
+    "excitation.json",
+    "identification.json",
+    "identified.toml",
+    "identification.svg",
 ];
 
 /// A checked, locked output directory.
 #[derive(Debug)]
 pub struct OutDir {
     dir: PathBuf,
-    /// Held for the life of the value; the lock goes with the file descriptor.
-    _lock: File,
+    /// The lock file, open (and locked) for the life of the value; `None` only while dropping.
+    lock: Option<File>,
+    /// The directory's identity in [`LOCKED`].
+    key: DirKey,
+}
+
+/// A directory's identity: (device, inode) on Unix, the canonical path elsewhere.
+#[cfg(unix)]
+type DirKey = (u64, u64);
+#[cfg(not(unix))]
+type DirKey = PathBuf;
+
+/// The directories locked by this process (module doc).
+static LOCKED: Mutex<Option<HashSet<DirKey>>> = Mutex::new(None);
+
+/// `directory => its identity` (no file descriptor is opened: closing one on the lock file
+/// would release this process's record lock).
+fn dir_key(path: &Path) -> std::io::Result<DirKey> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        let m = std::fs::metadata(path)?;
+        Ok((m.dev(), m.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        std::fs::canonicalize(path)
+    }
+}
+
+/// `file => Ok(true)` if this process now holds an exclusive lock on it, `Ok(false)` if another
+/// process holds one (module doc: a POSIX record lock on Unix).
+fn try_lock_file(file: &File) -> std::io::Result<bool> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::io::AsRawFd;
+        // SAFETY: `flock` is plain data (all-zero is a valid value), and fcntl(F_SETLK) only
+        // reads it; the descriptor is open for the duration of the call.
+        let mut fl: libc::flock = unsafe { std::mem::zeroed() };
+        fl.l_type = libc::F_WRLCK as libc::c_short;
+        fl.l_whence = libc::SEEK_SET as libc::c_short;
+        fl.l_start = 0;
+        fl.l_len = 0; // the whole file
+        let rc = unsafe { libc::fcntl(file.as_raw_fd(), libc::F_SETLK, &fl) };
+        if rc == 0 {
+            return Ok(true);
+        }
+        let e = std::io::Error::last_os_error();
+        match e.raw_os_error() {
+            Some(libc::EAGAIN) | Some(libc::EACCES) => Ok(false),
+            _ => Err(e),
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        match file.try_lock() {
+            Ok(()) => Ok(true),
+            Err(std::fs::TryLockError::WouldBlock) => Ok(false),
+            Err(std::fs::TryLockError::Error(e)) => Err(e),
+        }
+    }
+}
+
+impl Drop for OutDir {
+    /// Close the lock file (releasing the record lock), then forget the directory.
+    fn drop(&mut self) {
+        drop(self.lock.take());
+        if let Ok(mut g) = LOCKED.lock() {
+            if let Some(set) = g.as_mut() {
+                set.remove(&self.key);
+            }
+        }
+    }
 }
 
 /// `(path, what the OS said) => Error::Output` with the cause in words.
@@ -110,22 +195,59 @@ impl OutDir {
             }
         }
         let lock_path = path.join(LOCK_FILE);
-        let lock = OpenOptions::new()
+        let busy = || {
+            bad(format!(
+                "another rps3 run is writing to this directory (it holds {}); wait for it or choose another --out",
+                lock_path.display()
+            ))
+        };
+        let key = dir_key(path).map_err(|e| cause(path, &e))?;
+        // In this process: refuse before opening the lock file at all (module doc).
+        {
+            let mut g = LOCKED.lock().unwrap_or_else(|p| p.into_inner());
+            #[allow(clippy::clone_on_copy)] // DirKey is Copy on Unix only
+            let k = key.clone();
+            if !g.get_or_insert_with(HashSet::new).insert(k) {
+                return Err(busy());
+            }
+        }
+        let unregister = |key: &DirKey| {
+            let mut g = LOCKED.lock().unwrap_or_else(|p| p.into_inner());
+            if let Some(set) = g.as_mut() {
+                set.remove(key);
+            }
+        };
+        let lock = match OpenOptions::new()
             .create(true)
             .truncate(false)
             .write(true)
             .open(&lock_path)
-            .map_err(|e| cause(path, &e))?;
-        match lock.try_lock() {
-            Ok(()) => {}
-            Err(std::fs::TryLockError::WouldBlock) => {
-                return Err(bad(format!(
-                    "another rps3 run is writing to this directory (it holds {}); wait for it or choose another --out",
-                    lock_path.display()
-                )))
+        {
+            Ok(f) => f,
+            Err(e) => {
+                unregister(&key);
+                return Err(cause(path, &e));
             }
-            Err(std::fs::TryLockError::Error(e)) => return Err(cause(&lock_path, &e)),
+        };
+        match try_lock_file(&lock) {
+            Ok(true) => {}
+            Ok(false) => {
+                drop(lock);
+                unregister(&key);
+                return Err(busy());
+            }
+            Err(e) => {
+                drop(lock);
+                unregister(&key);
+                return Err(cause(&lock_path, &e));
+            }
         }
+        // From here on the value owns the lock: an early return drops it (Drop unregisters).
+        let out = OutDir {
+            dir: path.to_path_buf(),
+            lock: Some(lock),
+            key,
+        };
         for name in RUN_FILES {
             let p = path.join(name);
             match std::fs::remove_file(&p) {
@@ -134,10 +256,7 @@ impl OutDir {
                 Err(e) => return Err(cause(&p, &e)),
             }
         }
-        Ok(OutDir {
-            dir: path.to_path_buf(),
-            _lock: lock,
-        })
+        Ok(out)
     }
 
     /// The directory.
@@ -233,6 +352,42 @@ mod tests {
         assert!(e.contains("another rps3 run"), "{e}");
         drop(first);
         OutDir::open(d.path()).unwrap();
+    }
+
+    /// Regression: with `flock`, a child spawned by another thread between this process's
+    /// open and drop held the lock until its exec, and a reopen right after the drop failed
+    /// (30 of 300 here). A record lock is not inherited by fork: every reopen succeeds.
+    #[cfg(unix)]
+    #[test]
+    fn the_lock_is_free_at_once_after_drop_while_other_threads_spawn_processes() {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        use std::sync::Arc;
+        let stop = Arc::new(AtomicBool::new(false));
+        let spawner = {
+            let stop = stop.clone();
+            std::thread::spawn(move || {
+                let mut n = 0;
+                while !stop.load(Ordering::Relaxed) {
+                    let _ = std::process::Command::new("true").output();
+                    n += 1;
+                }
+                n
+            })
+        };
+        let mut refused = 0;
+        for _ in 0..300 {
+            let d = tempfile::tempdir().unwrap();
+            let held = OutDir::open(d.path()).unwrap();
+            std::thread::sleep(std::time::Duration::from_millis(1));
+            drop(held);
+            if OutDir::open(d.path()).is_err() {
+                refused += 1;
+            }
+        }
+        stop.store(true, Ordering::Relaxed);
+        let spawned = spawner.join().unwrap();
+        assert!(spawned > 0);
+        assert_eq!(refused, 0, "a freed directory refused ({spawned} spawns)");
     }
 
     #[test]
