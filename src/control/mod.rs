@@ -4,6 +4,7 @@
 //! - [`plant`]: the [`Plant`] interface (hold τ over a period, report state, friction, stuck
 //!   joints);
 //! - [`rigid`]: a frictionless rigid-body plant (tests, cross-checks);
+//! - [`bench`]: the controller's cost per period and the closed-loop wall time;
 //! - [`bound`]: the zero-order-hold bound of the tracking error with a perfect model;
 //! - [`gains`]: the joint-space model, default gains and the discrete stability check;
 //! - [`measure`]: encoder noise and the velocity estimate;
@@ -11,8 +12,10 @@
 //! - [`row`]: one row of a run;
 //! - [`run`]: one run of one law, rows at t_k = k/f_c;
 //! - [`session`]: a whole job: gains once, the configured law or every law;
+//! - [`select`]: the plant a job runs on (the model with its `[plant]` overrides);
 //! - [`metrics`]: RMS/max tracking error, effort, platform errors, improvement.
 
+pub mod bench;
 pub mod bound;
 pub mod gains;
 pub mod law;
@@ -22,6 +25,7 @@ pub mod plant;
 pub mod rigid;
 pub mod row;
 pub mod run;
+pub mod select;
 pub mod session;
 
 pub use gains::Gains;
@@ -31,4 +35,5 @@ pub use plant::{Plant, PlantFailure, PlantSample};
 pub use rigid::RigidPlant;
 pub use row::Row;
 pub use run::{run_law, LawRun, Settings};
+pub use select::plant_for;
 pub use session::{run_session, Session};
