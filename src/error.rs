@@ -14,7 +14,7 @@ pub const EXIT_OTHER: i32 = 1;
 #[derive(Debug, Error)]
 pub enum Error {
     /// An input file is invalid: names the file, the key and the reason. Exit 3.
-    #[error("{file}: {}{reason}", if key.is_empty() { String::new() } else { format!("key `{key}`: ") })]
+    #[error("{}: {}{}", cut(file), if key.is_empty() { String::new() } else { format!("key `{}`: ", cut(key)) }, cut(reason))]
     Config {
         /// The file (or `preset NAME`).
         file: String,
@@ -25,10 +25,10 @@ pub enum Error {
     },
     /// The request cannot be met: unreachable pose, singular configuration, jamming. Exit 4.
     /// The message names the time, leg or joint and the measure.
-    #[error("{0}")]
+    #[error("{}", cut(.0))]
     Infeasible(String),
     /// Writing an output failed. Exit 1.
-    #[error("{path}: {reason}")]
+    #[error("{}: {}", cut(path), cut(reason))]
     Output {
         /// The file or directory.
         path: String,
@@ -69,5 +69,55 @@ impl Error {
     }
 }
 
+/// Longest part of a message shown whole, bytes: a file name, key, reason or message beyond it
+/// (e.g. a 5 MB string value echoed back) is cut in the middle ([`cut`]).
+pub const MESSAGE_PART_MAX: usize = 1000;
+
+/// `text => text` if at most [`MESSAGE_PART_MAX`] bytes, else its first 600 and last 300 bytes
+/// (on character boundaries) around "… [N bytes cut] …".
+pub fn cut(text: &str) -> std::borrow::Cow<'_, str> {
+    if text.len() <= MESSAGE_PART_MAX {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut a = 600;
+    while !text.is_char_boundary(a) {
+        a -= 1;
+    }
+    let mut b = text.len() - 300;
+    while !text.is_char_boundary(b) {
+        b += 1;
+    }
+    std::borrow::Cow::Owned(format!(
+        "{}… [{} bytes cut] …{}",
+        &text[..a],
+        b - a,
+        &text[b..]
+    ))
+}
+
 /// Result with [`enum@Error`].
 pub type Result<T> = std::result::Result<T, Error>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_parts_are_cut_in_the_middle() {
+        let long = format!("start{}é{}end", "y".repeat(5_000_000), "z".repeat(10));
+        let e = Error::config(long.clone(), "name", long.clone());
+        let m = e.to_string();
+        assert!(m.len() < 2 * MESSAGE_PART_MAX + 100, "{}", m.len());
+        assert!(
+            m.starts_with("start") && m.ends_with("zzzzzzzzzzend"),
+            "{m:.80}"
+        );
+        assert!(m.contains("bytes cut]"));
+        assert!(Error::Infeasible(long).to_string().len() <= MESSAGE_PART_MAX + 50);
+        // Short messages are untouched.
+        assert_eq!(
+            Error::config("f.toml", "a.b", "bad").to_string(),
+            "f.toml: key `a.b`: bad"
+        );
+    }
+}

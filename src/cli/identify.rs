@@ -23,6 +23,9 @@ pub fn run(args: &IdentifyArgs) -> Result<i32> {
         guess: None,
     };
     let (prep, id) = identify(&robot, &meas, &settings, set)?;
+    for w in &prep.warnings {
+        super::eprint(&format!("warning: {w}\n"));
+    }
     identification::write(&out, &robot, &prep, &id)?;
     super::print(&identification::table(&prep, &id))?;
     super::print(&format!(

@@ -101,9 +101,10 @@ pub struct CheckArgs {
     /// Config file, or a built-in robot name (see `rps3 presets`).
     #[arg(long, value_name = "FILE")]
     pub config: String,
-    /// A single pose, at rest: either "x,z,theta_deg" (x and z in m, θ in degrees) or the task
-    /// coordinates by name, "name=value,..." with names x, y, z, roll, pitch, yaw, theta, lengths
-    /// in m and angles in rad unless suffixed "deg" (e.g. "x=0,z=0.51,theta=65deg" or
+    /// A single pose, at rest: either "x,z,theta" (x and z in m, θ in degrees, or with an
+    /// explicit unit: "0,0.51,65deg", "0,0.51,1.134rad") or the task coordinates by name,
+    /// "name=value,..." with names x, y, z, roll, pitch, yaw, theta, lengths in m and angles in
+    /// rad unless suffixed "deg" ("rad" may be written) (e.g. "x=0,z=0.51,theta=65deg" or
     /// "x=0,z=0.51,pitch=25deg"; for the paper's family the task coordinates are x, z and θ, or
     /// pitch = π/2 − θ). A bad value is a usage error, exit 2. Without it, every trajectory
     /// sample is checked.
@@ -281,7 +282,8 @@ fn validate(args: &ValidateArgs) -> Result<i32> {
     Ok(0)
 }
 
-/// A pose from "x,z,theta_deg" (x, z in m; θ in degrees, converted to rad). text => Pose.
+/// A pose from "x,z,theta_deg" (x, z in m; θ in degrees, converted to rad; or with an explicit
+/// unit, "65deg" or "1.134rad"). text => Pose.
 /// Errors (wrong count, not a finite number) are [`Error::Config`] naming `--pose`; on the
 /// command line they are caught earlier by clap (exit 2).
 pub fn parse_pose(s: &str) -> Result<Pose> {
@@ -298,12 +300,20 @@ pub fn parse_pose(s: &str) -> Result<Pose> {
     }
     let mut v = [0.0; 3];
     for (i, (p, what)) in parts.iter().zip(["x", "z", "theta_deg"]).enumerate() {
-        v[i] = match p.parse::<f64>() {
+        // θ takes an explicit unit: "65deg" or "1.134rad" (a plain number is degrees).
+        let (num, deg) = match (i, p.strip_suffix("deg"), p.strip_suffix("rad")) {
+            (2, Some(n), _) => (n.trim(), true),
+            (2, None, Some(n)) => (n.trim(), false),
+            (2, None, None) => (*p, true),
+            _ => (*p, false),
+        };
+        v[i] = match num.parse::<f64>() {
+            Ok(x) if x.is_finite() && deg => x.to_radians(),
             Ok(x) if x.is_finite() => x,
             _ => return Err(bad(format!("{what}: not a finite number: {p:?}"))),
         };
     }
-    Ok(Pose::new(v[0], v[1], v[2].to_radians()))
+    Ok(Pose::new(v[0], v[1], v[2]))
 }
 
 /// The named form of `--pose` ("x=0,z=0.51,theta=65deg"): each part `name=value` with a
@@ -321,10 +331,13 @@ fn parse_named_pose(parts: &[&str]) -> std::result::Result<Pose, String> {
             format!("unknown coordinate {name:?} (expected x, y, z, roll, pitch, yaw or theta)")
         })?;
         let value = value.trim();
-        let (num, deg) = match value.strip_suffix("deg") {
-            Some(n) if c.is_angle() => (n.trim(), true),
-            Some(_) => return Err(format!("{name}: a length (m) takes no \"deg\" suffix")),
-            None => (value, false),
+        let (num, deg) = match (value.strip_suffix("deg"), value.strip_suffix("rad")) {
+            (Some(n), _) if c.is_angle() => (n.trim(), true),
+            (None, Some(n)) if c.is_angle() => (n.trim(), false),
+            (Some(_), _) | (None, Some(_)) => {
+                return Err(format!("{name}: a length (m) takes no angle unit"))
+            }
+            (None, None) => (value, false),
         };
         let v = match num.parse::<f64>() {
             Ok(x) if x.is_finite() => {
@@ -402,7 +415,24 @@ mod tests {
         assert!((p.theta - 65f64.to_radians()).abs() < 1e-15);
         let p = parse_pose("-0.01,0.5,90").unwrap();
         assert!((p.theta - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
-        for bad in ["", "1,2", "1,2,3,4", "a,2,3", "1,nan,3", "1,2,inf"] {
+        // Explicit units on θ: degrees or radians.
+        let p = parse_pose("0.01,0.5,65deg").unwrap();
+        assert!((p.theta - 65f64.to_radians()).abs() < 1e-15);
+        let p = parse_pose("0.01,0.5, 1.134rad").unwrap();
+        assert_eq!(p.theta, 1.134);
+        let p = parse_pose("x=0,z=0.5,theta=1.134rad").unwrap();
+        assert_eq!(p.theta, 1.134);
+        for bad in [
+            "",
+            "1,2",
+            "1,2,3,4",
+            "a,2,3",
+            "1,nan,3",
+            "1,2,inf",
+            "1deg,2,3",
+            "1,2,3grad",
+            "x=0rad,z=0.5,theta=1",
+        ] {
             assert!(
                 matches!(parse_pose(bad), Err(Error::Config { .. })),
                 "{bad}"

@@ -78,6 +78,8 @@ pub struct Prepared {
     pub dropped_reversal: usize,
     /// The filter used (`None`: exact states were given, [`select`]).
     pub filter: Option<SavitzkyGolay>,
+    /// Warnings about the data that do not stop the fit (e.g. derivative noise, [`noise_warnings`]).
+    pub warnings: Vec<String>,
     /// The reversal threshold of each joint (R1..R3, P1..P3, S1..S3), m/s at the sliding surface.
     pub reversal_speeds: [f64; 9],
 }
@@ -201,8 +203,62 @@ pub fn prepare(robot: &Robot, meas: &Measurements, settings: &Prepare) -> Result
     )?;
     out.samples_total = n;
     out.dropped_edges = 2 * m;
+    out.warnings = noise_warnings(file, &meas.q, &filter);
     out.filter = Some(filter);
     Ok(out)
+}
+
+/// A leg's derivative noise above this fraction of its RMS filtered rate or acceleration is
+/// warned about ([`noise_warnings`]).
+pub const NOISE_WARNING_FRACTION: f64 = 0.1;
+
+/// `(q samples, filter) => warnings` when the encoder noise, carried through the filter, is a
+/// large part of a leg's rate or acceleration. Per leg n: σ̂_q = RMS(q − q̂)/√(1 − ‖w₀‖²), q̂ the
+/// filter's smoothed value (its residual has variance σ²(1 − ‖w₀‖²) for white noise σ, the
+/// filter being a projection; motion faster than the window's polynomial follows counts as
+/// noise too), then σ_q̇ = σ̂_q‖w₁‖₂ and σ_q̈ = σ̂_q‖w₂‖₂ against the RMS of the filtered q̇_n and
+/// q̈_n: above [`NOISE_WARNING_FRACTION`] the warning states the filter and the numbers (noisy
+/// accelerations bias the inertial forces, noisy rates the friction signs near reversals).
+pub fn noise_warnings(file: &str, q: &[Vector3<f64>], filter: &SavitzkyGolay) -> Vec<String> {
+    let m = filter.half_width;
+    let h = filter.weights[0][m];
+    let mut out = Vec::new();
+    for leg in 0..3 {
+        let f: Vec<f64> = q.iter().map(|v| v[leg]).collect();
+        let sm = filter.apply(&f);
+        if sm.is_empty() || !(h < 1.0) {
+            continue;
+        }
+        let k = sm.len() as f64;
+        let rms = |j: usize| (sm.iter().map(|s| s[j] * s[j]).sum::<f64>() / k).sqrt();
+        let res = (sm
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (f[i + m] - s[0]).powi(2))
+            .sum::<f64>()
+            / k)
+            .sqrt()
+            / (1.0 - h).sqrt();
+        for (j, what, unit) in [(1, "rate", "m/s"), (2, "acceleration", "m/s²")] {
+            let noise = res * filter.noise_gain(j);
+            let signal = rms(j);
+            if noise > NOISE_WARNING_FRACTION * signal {
+                out.push(format!(
+                    "{file}: leg {}: the {what} noise after the Savitzky–Golay filter (order {}, \
+                     window {} samples = {:.4} s) is about {noise:.3e} {unit}, {:.0} % of the RMS \
+                     {what} {signal:.3e} {unit} (encoder noise σ_q ≈ {res:.3e} m from the fit's \
+                     residual, or motion faster than the window follows); the estimates may be \
+                     biased: use a longer --window, a higher --order for fast motion, or smoother data",
+                    leg + 1,
+                    filter.order,
+                    2 * m + 1,
+                    2.0 * m as f64 * filter.dt,
+                    100.0 * noise / signal.max(f64::MIN_POSITIVE)
+                ));
+            }
+        }
+    }
+    out
 }
 
 /// `(robot, t, states, τ) => prepared samples`: steps 3–4 of the module doc (velocity
@@ -253,6 +309,7 @@ pub fn select(
         dropped_edges: 0,
         dropped_reversal: 0,
         filter: None,
+        warnings: Vec::new(),
         reversal_speeds: thresholds,
     };
     for k in 0..kept {
@@ -279,4 +336,52 @@ pub fn select(
         ));
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::identify::synthetic::{measurements, Noise};
+    use crate::model::presets::preset;
+
+    #[test]
+    fn derivative_noise_is_warned_about_with_the_filter_stated() {
+        let robot = preset("zhang2018-regular").unwrap();
+        let filter = SavitzkyGolay::with_duration(0.16, 5, 1e-3, "--window").unwrap();
+        let warn = |q_noise: f64| {
+            let m = measurements(
+                &robot,
+                2.0,
+                1000.0,
+                &Noise {
+                    tau: 0.0,
+                    q: q_noise,
+                    seed: 5,
+                },
+            )
+            .unwrap();
+            noise_warnings("m.csv", &m.q, &filter)
+        };
+        // 1 µm encoder noise: the filtered rates and accelerations are clean.
+        assert!(warn(1e-6).is_empty(), "{:?}", warn(1e-6));
+        // 0.1 mm (a rounded log): the acceleration noise dominates; the filter is named.
+        let w = warn(1e-4);
+        assert!(!w.is_empty());
+        assert!(
+            w[0].contains("Savitzky–Golay filter (order 5, window 161 samples"),
+            "{w:?}"
+        );
+        assert!(w.iter().any(|m| m.contains("acceleration")), "{w:?}");
+        // The noise estimate is close to the injected σ_q.
+        let s: f64 = w[0]
+            .split("σ_q ≈ ")
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!((s / 1e-4 - 1.0).abs() < 0.1, "{s}");
+    }
 }

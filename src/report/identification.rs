@@ -51,6 +51,7 @@ pub fn to_json(prep: &Prepared, id: &Identification) -> String {
         "dropped_edges": prep.dropped_edges,
         "dropped_reversal": prep.dropped_reversal,
         "method": id.method,
+        "warnings": prep.warnings,
         "coupling": id.robot.friction.coupling.as_str(),
         "identifiable_rule": format!(
             "std < {} x plausible magnitude (μ_c: {}, f_v: {} N·s/m, mass: nominal, COM: L_c); \

@@ -66,7 +66,8 @@ pub fn write_stream(
     let mut builder = SummaryBuilder::new(robot);
     let mut plotted = Vec::new();
     let mut i = 0usize;
-    crate::simulate::stream(robot, policy, progress, &mut |r, line| {
+    let streamed = crate::simulate::stream(robot, policy, progress, &mut |r, line| {
+        super::timeseries::check_finite(i, line)?;
         w.write_all(line.as_bytes()).map_err(io)?;
         builder.push(r);
         if i.is_multiple_of(every) || i + 1 == n {
@@ -74,7 +75,13 @@ pub fn write_stream(
         }
         i += 1;
         Ok(())
-    })?;
+    });
+    if let Err(e) = streamed {
+        // Nothing half-written: the temporary file goes, no final name appears.
+        drop(w);
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
     w.flush().map_err(io)?;
     drop(w);
     out.commit(csv_name)?;

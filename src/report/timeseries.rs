@@ -163,6 +163,25 @@ pub fn row(r: &Record) -> Vec<String> {
     out
 }
 
+/// The final guard before a row is written: `(sample index, line) => Ok` when every cell is
+/// empty, a tag or a finite number; else [`crate::Error::Infeasible`] (exit 4) naming the
+/// sample, its time and the column (docs/interface.md: non-finite results are errors).
+pub fn check_finite(i: usize, line: &str) -> crate::Result<()> {
+    for (k, cell) in line.trim_end_matches('\n').split(',').enumerate() {
+        if matches!(cell, "NaN" | "inf" | "-inf") {
+            let h = header();
+            let col = h.get(k).map(String::as_str).unwrap_or("?");
+            let t = line.split(',').next().unwrap_or("?");
+            return Err(crate::Error::Infeasible(format!(
+                "timeseries.csv: sample {i} (t = {t} s), column {col}: the result is not finite \
+                 ({cell}); the run is refused and the file not written (a numerical overflow or \
+                 a singular configuration the checks did not catch)"
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// One record => one CSV line (with its newline), as [`write`] writes it. No field needs
 /// quoting (numbers and status tags).
 pub fn line(r: &Record) -> String {
@@ -175,8 +194,12 @@ pub fn line(r: &Record) -> String {
 pub fn write<W: Write>(w: W, records: &[Record]) -> csv::Result<()> {
     let mut wr = csv::Writer::from_writer(w);
     wr.write_record(header())?;
-    for r in records {
-        wr.write_record(row(r))?;
+    for (i, r) in records.iter().enumerate() {
+        let cells = row(r);
+        if let Err(e) = check_finite(i, &cells.join(",")) {
+            return Err(std::io::Error::other(e.to_string()).into());
+        }
+        wr.write_record(cells)?;
     }
     wr.flush()?;
     Ok(())
@@ -186,6 +209,24 @@ pub fn write<W: Write>(w: W, records: &[Record]) -> csv::Result<()> {
 mod tests {
     use super::*;
     use crate::model::presets::preset;
+
+    #[test]
+    fn a_non_finite_cell_is_refused_naming_sample_and_column() {
+        let mut robot = preset("zhang2018-regular").unwrap();
+        robot.trajectory.as_mut().unwrap().samples = 3;
+        let recs = crate::simulate::run(&robot, &|| {}).unwrap();
+        let good = line(&recs[1]);
+        check_finite(1, &good).unwrap();
+        let mut cells: Vec<String> = good.trim_end().split(',').map(String::from).collect();
+        let k = header().iter().position(|h| h == "tau_2").unwrap();
+        cells[k] = format!("{}", f64::NAN);
+        let e = check_finite(1, &cells.join(",")).unwrap_err();
+        assert_eq!(e.exit_code(), 4);
+        let m = e.to_string();
+        assert!(m.contains("sample 1") && m.contains("column tau_2"), "{m}");
+        cells[k] = format!("{}", f64::NEG_INFINITY);
+        assert!(check_finite(1, &cells.join(",")).is_err());
+    }
 
     #[test]
     fn rows_match_header_and_parse_back() {
