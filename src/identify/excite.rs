@@ -4,17 +4,17 @@
 //! margin`, with the optimiser's record.
 //!
 //! - **Trajectory**: X_k(t) = c_k + Σ_{l=1..N} (a_kl sin lω₀t + b_kl cos lω₀t) in the task
-//!   coordinates (x, z, θ), centre c = the config trajectory's centre (the offsets of a harmonic
+//!   coordinates of the config's `[trajectory]` (x, z, θ for the paper's family), centre c = the config trajectory's centre (the offsets of a harmonic
 //!   `[trajectory]`, the mean pose of a pose file). Decision variables φ: a_kl = φ·h_k/l and
-//!   b_kl likewise, h_k the coordinate's excursion scale (for x and z the half stroke range h,
-//!   for θ h/L_c), so that every harmonic reaches similar speeds.
+//!   b_kl likewise, h_k the coordinate's excursion scale (for a length the half stroke range h,
+//!   for an angle h/L_c), so that every harmonic reaches similar speeds.
 //! - **Objective**: log₁₀ cond(J·diag(s)) over one period sampled at `grid` points (the motion
 //!   is periodic: more periods scale JᵀJ, not its cond), J = ∂τ/∂θ of the coupled model at the
 //!   nominal parameters by central differences (as `identify`'s [`super::lm::jacobian`], step
 //!   1e-4 in φ = θ/s), the same scaled Jacobian whose cond `identify` reports.
 //! - **Constraints** (penalties, every penalised value > 10³ > any feasible objective): every
 //!   q_n within its stroke [q_min + m, q_max − m] (m = `stroke_margin`·(q_max − q_min)), and
-//!   cond(J̃_q) ≤ `max_jq_cond` (type-II singularity margin, [`crate::kinematics::jq_condition`])
+//!   cond(J̃_q) ≤ `max_jq_cond` (type-II singularity margin, [`crate::kinematics::jq_condition_task`])
 //!   at every grid sample. Without a configured `[geometry] stroke`, each leg gets
 //!   q_n,centre ± [`DEFAULT_EXCURSION`]·L_c (stated in `excitation.json`). A sample where the
 //!   model has no drive forces (unreachable, singular, jamming) makes the point infeasible.
@@ -26,7 +26,7 @@ use super::fourier::Fourier;
 use super::lm;
 use super::nelder_mead;
 use super::params::{with_values, Param, ParamSet};
-use crate::kinematics::{inverse_kinematics, jq_condition, State};
+use crate::kinematics::{inverse_kinematics, jq_condition_task, State, TaskCoordinates};
 use crate::model::{Robot, TrajectorySource};
 use crate::{Error, Result};
 use nalgebra::{DVector, Vector3};
@@ -93,6 +93,8 @@ pub struct Margins {
 pub struct Excitation {
     /// The trajectory.
     pub trajectory: Fourier,
+    /// The task coordinates it is written in (those of the config's `[trajectory]`).
+    pub task: TaskCoordinates,
     /// The settings used.
     pub settings: Settings,
     /// Stroke limits used per leg [q_min, q_max], m.
@@ -144,9 +146,11 @@ fn centre(robot: &Robot) -> Result<Vector3<f64>> {
         )
     };
     match &robot.trajectory.as_ref().ok_or_else(need)?.source {
-        TrajectorySource::Harmonic { x, z, theta } => {
-            Ok(Vector3::new(x.offset, z.offset, theta.offset))
-        }
+        TrajectorySource::Harmonic { coords } => Ok(Vector3::new(
+            coords[0].offset,
+            coords[1].offset,
+            coords[2].offset,
+        )),
         TrajectorySource::Samples { poses, .. } if !poses.is_empty() => {
             Ok(poses.iter().fold(Vector3::zeros(), |s, p| s + p) / poses.len() as f64)
         }
@@ -217,6 +221,7 @@ struct Problem<'a> {
     scale: [f64; 3],
     stroke: [[f64; 2]; 3],
     lc: f64,
+    task: TaskCoordinates,
 }
 
 impl Problem<'_> {
@@ -260,7 +265,7 @@ impl Problem<'_> {
                     penalty += (need - d) / range;
                 }
             }
-            let (_, c) = jq_condition(&kin.jq, self.lc);
+            let (_, c) = jq_condition_task(&kin.jq, self.lc, self.task);
             jq_max = jq_max.max(c);
             if !(c <= self.settings.max_jq_cond) {
                 penalty += if c.is_finite() {
@@ -315,9 +320,17 @@ pub fn design(robot: &Robot, settings: &Settings) -> Result<Excitation> {
             1.0
         }
     };
+    let task = robot
+        .trajectory
+        .as_ref()
+        .map_or(TaskCoordinates::PAPER, |t| t.task);
     let at_centre = inverse_kinematics(
         robot,
-        &State::at_rest(crate::kinematics::Pose::from_vector(&c)),
+        &State {
+            pos: c,
+            vel: Vector3::zeros(),
+            acc: Vector3::zeros(),
+        },
     );
     let (stroke, configured) = match robot.geometry.stroke {
         Some(s) => ([s; 3], true),
@@ -343,9 +356,10 @@ pub fn design(robot: &Robot, settings: &Settings) -> Result<Excitation> {
         settings,
         params: settings.params.params(),
         centre: c,
-        scale: [h, h, h / lc],
+        scale: std::array::from_fn(|k| if task.0[k].is_angle() { h / lc } else { h }),
         stroke,
         lc,
+        task,
     };
     let n = settings.harmonics;
     // The fixed start: every coordinate in every harmonic, a different phase pattern per
@@ -407,6 +421,7 @@ pub fn design(robot: &Robot, settings: &Settings) -> Result<Excitation> {
     });
     Ok(Excitation {
         trajectory: traj,
+        task,
         settings: settings.clone(),
         stroke,
         stroke_configured: configured,

@@ -1,8 +1,8 @@
 //! `rps3 excite`'s outputs (docs/interface.md): `excitation => excitation.csv, excitation.json`
 //! through [`OutDir`] (temporary names, renamed; `excitation.json` last).
 //!
-//! - `excitation.csv`: header `t,x,z,theta` (the task coordinates named as in `[trajectory]`),
-//!   one row per output sample t_i = i/rate (s, m, m, rad), every number in Rust's shortest
+//! - `excitation.csv`: header `t` and the task coordinates named as in `[trajectory]` (e.g.
+//!   `t,x,z,theta`), one row per output sample t_i = i/rate (s; m or rad), every number in Rust's shortest
 //!   round-trip form (full f64 precision): a pose file `simulate` and `check` accept as
 //!   `[trajectory] file`.
 //! - `excitation.json`: cond (and at the start, and on the config's own trajectory), the
@@ -18,12 +18,15 @@ use serde_json::{json, Value};
 use std::fmt::Write as _;
 
 /// The task-coordinate column names of excitation.csv, in the order of the state vector.
-pub const COORDINATES: [&str; 3] = ["x", "z", "theta"];
+fn coordinates(e: &Excitation) -> [&'static str; 3] {
+    std::array::from_fn(|k| e.task.0[k].name())
+}
 
 /// `excitation => excitation.csv text`, or the first non-finite value (sample, column).
 pub fn csv(e: &Excitation) -> Result<String> {
+    let names = coordinates(e);
     let mut s = String::from("t");
-    for c in COORDINATES {
+    for c in names {
         s.push(',');
         s.push_str(c);
     }
@@ -33,7 +36,7 @@ pub fn csv(e: &Excitation) -> Result<String> {
         let row = [t, st.pos[0], st.pos[1], st.pos[2]];
         for (k, v) in row.iter().enumerate() {
             if !v.is_finite() {
-                let col = if k == 0 { "t" } else { COORDINATES[k - 1] };
+                let col = if k == 0 { "t" } else { names[k - 1] };
                 return Err(Error::Infeasible(format!(
                     "excitation.csv: sample {i} (t = {t} s), column {col}: not finite ({v}); nothing written"
                 )));
@@ -59,8 +62,9 @@ fn num(key: &str, v: f64) -> Result<Value> {
 pub fn to_json(e: &Excitation) -> Result<Value> {
     let s = &e.settings;
     let f = &e.trajectory;
+    let names = coordinates(e);
     let mut coef = serde_json::Map::new();
-    for (k, name) in COORDINATES.iter().enumerate() {
+    for (k, name) in names.iter().enumerate() {
         let sine: Result<Vec<Value>> = f.sine[k]
             .iter()
             .map(|v| num(&format!("coefficients.{name}.sine"), *v))
@@ -88,7 +92,7 @@ pub fn to_json(e: &Excitation) -> Result<Value> {
             None => Value::Null,
         },
         "parameters": e.params.iter().map(|p| p.name()).collect::<Vec<_>>(),
-        "columns": std::iter::once("t").chain(COORDINATES).collect::<Vec<_>>(),
+        "columns": std::iter::once("t").chain(names).collect::<Vec<_>>(),
         "harmonics": s.harmonics,
         "base_frequency": num("base_frequency", f.base_frequency)?,
         "period": num("period", f.period())?,
