@@ -103,8 +103,9 @@ class Robot:
         """The robot's name (free text from the config)."""
     @property
     def coordinates(self) -> List[Tuple[str, str]]:
-        """The task coordinates of X in order with their units, e.g.
-        [("x", "m"), ("z", "m"), ("theta", "rad")]."""
+        """The task coordinates of X in order with their units: those of the config's
+        [trajectory] (without one: x, z, theta for the paper's family, else z, roll, pitch),
+        e.g. [("x", "m"), ("z", "m"), ("theta", "rad")]."""
     @property
     def coupling(self) -> str:
         """The config's friction coupling: "coupled" (fixed point of normals and friction) or

@@ -87,6 +87,9 @@ fn rt_err(e: &RtError, prefix: &str) -> PyErr {
             SingularError::new_err(msg)
         }
         RtError::Friction(_) => JammingError::new_err(msg),
+        // The robot is outside the real-time path's family (general revolute axes or task
+        // coordinates): not a state's fault, the base class.
+        RtError::NotPaperFamily => Error::new_err(msg),
     }
 }
 
@@ -443,10 +446,17 @@ impl Robot {
         &self.robot.name
     }
 
-    /// The task coordinates of X, in order, with their units.
+    /// The task coordinates of X, in order, with their units: the library's
+    /// `Robot::task_coordinates` (the trajectory's; without one (x, z, θ) for the paper's family,
+    /// else (z, roll, pitch)).
     #[getter]
     fn coordinates(&self) -> Vec<(&'static str, &'static str)> {
-        vec![("x", "m"), ("z", "m"), ("theta", "rad")]
+        self.robot
+            .task_coordinates()
+            .0
+            .iter()
+            .map(|c| (c.name(), if c.is_angle() { "rad" } else { "m" }))
+            .collect()
     }
 
     /// The config's friction coupling, 'coupled' or 'one-pass'.

@@ -320,10 +320,7 @@ pub fn design(robot: &Robot, settings: &Settings) -> Result<Excitation> {
             1.0
         }
     };
-    let task = robot
-        .trajectory
-        .as_ref()
-        .map_or(TaskCoordinates::PAPER, |t| t.task);
+    let task = robot.task_coordinates();
     let at_centre = inverse_kinematics(
         robot,
         &State {
