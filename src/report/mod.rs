@@ -8,6 +8,7 @@ pub mod control_plot;
 #[cfg(feature = "cli")]
 pub mod control_run;
 pub mod control_summary;
+pub mod excitation;
 #[cfg(feature = "cli")]
 pub mod forward_run;
 #[cfg(feature = "cli")]
