@@ -23,7 +23,10 @@ fn pass(b: divan::Bencher, law: Feedforward) {
     let states: Vec<_> = (0..periods)
         .map(|k| rps3::trajectory::state_at(&robot, k as f64 / spec.rate).expect("harmonic"))
         .collect();
-    let legs: Vec<_> = states.iter().map(|s| ctl.reference_legs(s)).collect();
+    let legs: Vec<_> = states
+        .iter()
+        .map(|s| ctl.reference_legs(s).expect("reference legs"))
+        .collect();
     b.counter(divan::counter::ItemsCount::new(periods))
         .bench_local(|| {
             for (k, s) in states.iter().enumerate() {

@@ -57,7 +57,7 @@ pub fn period_ns(robot: &Robot, budget_s: f64) -> Result<f64> {
     };
     let mut q: Vec<Vector3<f64>> = Vec::with_capacity(periods);
     for k in 0..periods {
-        q.push(ctl.reference_legs(&reference(k as f64 / spec.rate)?).0);
+        q.push(ctl.reference_legs(&reference(k as f64 / spec.rate)?)?.0);
     }
     let start = Instant::now();
     let mut per = Vec::new();

@@ -14,10 +14,9 @@
 //! velocity reversal) enters as one large Δτ*: the bound then covers a pulse shorter than one
 //! period with the step it would cause if held, which it is not (conservative).
 
+use super::model_eval::ModelEval;
 use super::run::Settings;
-use crate::kinematics::inverse_kinematics;
 use crate::model::Robot;
-use crate::realtime::{Output, Solver};
 use crate::Result;
 
 /// `(model robot, settings) => B_n` per leg, m (module doc), with τ* the coupled inverse model
@@ -25,25 +24,29 @@ use crate::Result;
 pub fn zoh_bound(robot: &Robot, settings: &Settings) -> Result<[f64; 3]> {
     let mut r = robot.clone();
     r.friction.coupling = crate::model::Coupling::Coupled;
-    let solver = Solver::new(&r);
+    let mut tau_model = ModelEval::new(&r, true);
+    let mut kin_model = ModelEval::new(robot, false);
     let periods = (settings.duration * settings.rate).round() as usize;
     let (mut dtau, mut qdd) = ([0.0f64; 3], [0.0f64; 3]);
     let mut prev: Option<nalgebra::Vector3<f64>> = None;
-    let mut out = Output::default();
     for k in 0..=periods {
         let t = k as f64 / settings.rate;
         let st = crate::trajectory::state_at(robot, t).ok_or_else(|| {
             crate::Error::Infeasible("the bound needs a harmonic [trajectory]".into())
         })?;
-        solver.solve(&st, &mut out)?;
-        let kin = inverse_kinematics(robot, &st);
+        let tau = tau_model
+            .tau(&st)
+            .map_err(|e| crate::Error::Infeasible(format!("ZOH bound at t = {t} s: {e}")))?;
+        let kin = kin_model
+            .kinematics(&st)
+            .map_err(|e| crate::Error::Infeasible(format!("ZOH bound at t = {t} s: {e}")))?;
         for n in 0..3 {
             qdd[n] = qdd[n].max(kin.legs[n].qdd.abs());
             if let Some(p) = prev {
-                dtau[n] = dtau[n].max((out.tau[n] - p[n]).abs());
+                dtau[n] = dtau[n].max((tau[n] - p[n]).abs());
             }
         }
-        prev = Some(out.tau);
+        prev = Some(tau);
     }
     let g = &settings.gains;
     Ok(std::array::from_fn(|n| {

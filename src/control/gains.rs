@@ -24,9 +24,9 @@
 //! 9 × 9 matrix; the loop is stable when its spectral radius is < 1. The poses: every
 //! [`CHECK_POSES`]-th part of the trajectory (both ends included).
 
-use crate::kinematics::{inverse_kinematics, State};
+use super::model_eval::ModelEval;
+use crate::kinematics::State;
 use crate::model::Robot;
-use crate::realtime::{Options, Output, Solver};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 /// Number of reference poses (uniform in time, both ends) at which the mass matrix is taken
@@ -62,16 +62,15 @@ pub struct Gains {
     pub worst_t: f64,
 }
 
-/// `(solver with friction off, X) => (A, b)` with τ_ideal = A Ẍ + b at rest (Ẋ = 0).
-fn affine(solver: &Solver, pos: &Vector3<f64>) -> Option<(Matrix3<f64>, Vector3<f64>)> {
-    let mut out = Output::default();
+/// `(evaluator with friction off, X) => (A, b)` with τ_ideal = A Ẍ + b at rest (Ẋ = 0).
+fn affine(eval: &mut ModelEval, pos: &Vector3<f64>) -> Option<(Matrix3<f64>, Vector3<f64>)> {
     let mut at = |acc: Vector3<f64>| {
         let st = State {
             pos: *pos,
             vel: Vector3::zeros(),
             acc,
         };
-        solver.solve(&st, &mut out).ok().map(|_| out.tau_ideal)
+        eval.tau(&st).ok()
     };
     let b = at(Vector3::zeros())?;
     let mut a = Matrix3::zeros();
@@ -82,33 +81,31 @@ fn affine(solver: &Solver, pos: &Vector3<f64>) -> Option<(Matrix3<f64>, Vector3<
 }
 
 /// `(robot, X, t) => M_q, K_q` (module doc), or `None` where the inverse model has no solution
-/// or J_q is singular.
+/// or J_q is singular. X in the robot's task coordinates (docs/model.md §10).
 pub fn joint_model(robot: &Robot, pos: &Vector3<f64>, t: f64) -> Option<JointModel> {
-    let solver = Solver::with_options(
-        robot,
-        Options {
-            friction: false,
-            reactions: false,
-        },
-    );
-    let (a, _) = affine(&solver, pos)?;
-    let jq = inverse_kinematics(
-        robot,
-        &State::at_rest(crate::kinematics::Pose::from_vector(pos)),
-    )
-    .jq;
+    let mut eval = ModelEval::new(robot, false);
+    let (a, _) = affine(&mut eval, pos)?;
+    let jq = eval
+        .kinematics(&State {
+            pos: *pos,
+            vel: Vector3::zeros(),
+            acc: Vector3::zeros(),
+        })
+        .ok()?
+        .jq;
     let jinv = jq.try_inverse()?;
     let mass = a * jinv;
     let mass = (mass + mass.transpose()) * 0.5;
     let lc = robot.geometry.characteristic_length();
+    let task = eval.task();
     let mut db = Matrix3::zeros();
     for i in 0..3 {
-        let h = FD_REL * if i == 2 { 1.0 } else { lc };
+        let h = FD_REL * if task.0[i].is_angle() { 1.0 } else { lc };
         let mut p = *pos;
         p[i] += h;
-        let (_, bp) = affine(&solver, &p)?;
+        let (_, bp) = affine(&mut eval, &p)?;
         p[i] -= 2.0 * h;
-        let (_, bm) = affine(&solver, &p)?;
+        let (_, bm) = affine(&mut eval, &p)?;
         db.set_column(i, &((bp - bm) / (2.0 * h)));
     }
     let m = JointModel {
@@ -299,14 +296,14 @@ mod tests {
         let eig = m.mass.symmetric_eigenvalues();
         assert!(eig.min() > 0.0, "{eig}");
         // M_X = J_qᵀ M_q J_q is the task-space mass matrix: ½ẊᵀM_XẊ = T at the pose.
-        let jq = inverse_kinematics(
+        let jq = crate::kinematics::inverse_kinematics(
             &robot,
             &State::at_rest(crate::kinematics::Pose::from_vector(&st.pos)),
         )
         .jq;
         let mx = jq.transpose() * m.mass * jq;
         let xd = Vector3::new(0.01, -0.02, 0.05);
-        let kin = inverse_kinematics(
+        let kin = crate::kinematics::inverse_kinematics(
             &robot,
             &State {
                 pos: st.pos,

@@ -1,23 +1,25 @@
 //! The control laws (docs/model.md §12): joint PD with a feedforward, and computed torque.
 //!
 //! Per period, `(reference X_ref, Ẋ_ref, Ẍ_ref; measured q_meas, q̇_est) => τ`:
-//! - q_ref, q̇_ref from the reference by the inverse kinematics (real-time lean kinematics);
+//! - q_ref, q̇_ref from the reference by the inverse kinematics (real-time lean kinematics for
+//!   the paper's family);
 //! - PD + feedforward: τ = τ_ff + K_p (q_ref − q_meas) + K_d (q̇_ref − q̇_est) with τ_ff one of
 //!   none (0), ideal (τ_ideal at the reference), one-pass (τ with one-pass friction at the
 //!   reference), coupled (τ with coupled friction at the reference);
 //! - computed torque: τ = τ_coupled(X̂, X̂̇, Ẍ_ref) + K_p e + K_d ė, with X̂ the forward
-//!   kinematics of q_meas (Newton continued from the previous period's X̂) and
+//!   kinematics of q_meas (Newton continued from the previous period's X̂,
+//!   [`ModelEval::forward`]) and
 //!   X̂̇ = J_q(X̂)⁻¹ q̇_est.
 //!
-//! Every feedforward is computed inside the loop by the real-time solver
-//! ([`crate::realtime::Solver`], built once per law with the law's coupling), as a controller
-//! would; the PD + feedforward path allocates nothing.
+//! Every feedforward is computed inside the loop, as a controller would, by the model
+//! evaluator ([`super::model_eval`], built once per law with the law's coupling): the real-time
+//! solver for the paper's family (the PD + feedforward path allocates nothing), the dense
+//! reference path for other geometries.
 
 use super::gains::Gains;
-use crate::kinematics::{forward::forward_newton, inverse_kinematics, Pose, State};
+use super::model_eval::ModelEval;
+use crate::kinematics::State;
 use crate::model::{Coupling, Feedforward, Robot};
-use crate::realtime::kin::{lean_kinematics_into, Lean};
-use crate::realtime::{Options, Output, Solver};
 use crate::{Error, Result};
 use nalgebra::Vector3;
 
@@ -40,28 +42,20 @@ pub struct Controller {
     law: Feedforward,
     kp: Vector3<f64>,
     kd: Vector3<f64>,
-    /// The real-time solver of the law's feedforward (`None` for `none`).
-    solver: Option<Solver>,
-    /// The model (reference kinematics, forward kinematics).
-    model: Robot,
+    /// The model's kinematics (reference legs, forward kinematics of the measured q).
+    kin: ModelEval,
+    /// The model's drive forces of the law's feedforward (`None` for `none`).
+    ff: Option<ModelEval>,
     /// Last X̂ (computed torque's forward-kinematics continuation).
     xhat: Vector3<f64>,
-    out: Output,
-    lean: Lean,
 }
 
 impl Controller {
-    /// `(model robot, law, gains) => controller`; the solver is built here (once).
+    /// `(model robot, law, gains) => controller`; the solvers are built here (once).
     pub fn new(model: &Robot, law: Feedforward, gains: &Gains) -> Self {
-        let solver = match law {
+        let ff = match law {
             Feedforward::None => None,
-            Feedforward::Ideal => Some(Solver::with_options(
-                model,
-                Options {
-                    friction: false,
-                    reactions: false,
-                },
-            )),
+            Feedforward::Ideal => Some(ModelEval::new(model, false)),
             Feedforward::OnePass | Feedforward::Coupled | Feedforward::ComputedTorque => {
                 let mut r = model.clone();
                 r.friction.coupling = if law == Feedforward::OnePass {
@@ -69,18 +63,16 @@ impl Controller {
                 } else {
                     Coupling::Coupled
                 };
-                Some(Solver::new(&r))
+                Some(ModelEval::new(&r, true))
             }
         };
         Controller {
             law,
             kp: Vector3::from(gains.kp),
             kd: Vector3::from(gains.kd),
-            solver,
-            model: model.clone(),
+            kin: ModelEval::new(model, false),
+            ff,
             xhat: Vector3::zeros(),
-            out: Output::default(),
-            lean: Lean::default(),
         }
     }
 
@@ -94,14 +86,12 @@ impl Controller {
         self.xhat = *x0;
     }
 
-    /// `(t, reference state) => (q_ref, q̇_ref)` by the lean inverse kinematics.
-    pub fn reference_legs(&mut self, reference: &State) -> (Vector3<f64>, Vector3<f64>) {
-        lean_kinematics_into(&self.model, reference, &mut self.lean);
-        let l = &self.lean.legs;
-        (
-            Vector3::new(l[0].q, l[1].q, l[2].q),
-            Vector3::new(l[0].qd, l[1].qd, l[2].qd),
-        )
+    /// `reference state => (q_ref, q̇_ref)` by the model's inverse kinematics (lean kinematics
+    /// for the paper's family). Errors (exit 4): no parasitic solution at the reference.
+    pub fn reference_legs(&mut self, reference: &State) -> Result<(Vector3<f64>, Vector3<f64>)> {
+        self.kin
+            .legs(reference)
+            .map_err(|e| Error::Infeasible(format!("controller reference: {e}")))
     }
 
     /// `(t, reference, q_meas, q̇_est) => command` (module doc). Errors (exit 4) name the time:
@@ -114,15 +104,24 @@ impl Controller {
         q_meas: &Vector3<f64>,
         qd_est: &Vector3<f64>,
     ) -> Result<Command> {
-        let (q_ref, qd_ref) = self.reference_legs(reference);
+        let (q_ref, qd_ref) = self.reference_legs(reference)?;
         let at = |e: String| Error::Infeasible(format!("controller at t = {t:.6} s: {e}"));
-        let tau_ff = match (&self.solver, self.law) {
+        let tau_ff = match (&mut self.ff, self.law) {
             (None, _) => Vector3::zeros(),
-            (Some(s), Feedforward::ComputedTorque) => {
-                let pose = forward_newton(&self.model, q_meas, Pose::from_vector(&self.xhat))
+            (Some(ff), Feedforward::ComputedTorque) => {
+                let xhat = self
+                    .kin
+                    .forward(q_meas, &self.xhat)
                     .map_err(|e| at(format!("forward kinematics of the measured q: {e}")))?;
-                let xhat = pose.to_vector();
-                let jq = inverse_kinematics(&self.model, &State::at_rest(pose)).jq;
+                let jq = self
+                    .kin
+                    .kinematics(&State {
+                        pos: xhat,
+                        vel: Vector3::zeros(),
+                        acc: Vector3::zeros(),
+                    })
+                    .map_err(|e| at(format!("kinematics at the estimated pose: {e}")))?
+                    .jq;
                 let xdhat = jq
                     .lu()
                     .solve(qd_est)
@@ -133,14 +132,12 @@ impl Controller {
                     vel: xdhat,
                     acc: reference.acc,
                 };
-                s.solve(&st, &mut self.out).map_err(|e| at(e.to_string()))?;
-                self.out.tau
+                ff.tau(&st)
+                    .map_err(|e| at(format!("inverse model at the estimated state: {e}")))?
             }
-            (Some(s), _) => {
-                s.solve(reference, &mut self.out)
-                    .map_err(|e| at(format!("inverse model at the reference: {e}")))?;
-                self.out.tau
-            }
+            (Some(ff), _) => ff
+                .tau(reference)
+                .map_err(|e| at(format!("inverse model at the reference: {e}")))?,
         };
         let tau = tau_ff
             + self.kp.component_mul(&(q_ref - q_meas))

@@ -7,6 +7,8 @@
 //! - [`bench`]: the controller's cost per period and the closed-loop wall time;
 //! - [`bound`]: the zero-order-hold bound of the tracking error with a perfect model;
 //! - [`gains`]: the joint-space model, default gains and the discrete stability check;
+//! - [`model_eval`]: the model at a state for every geometry (real-time paths for the paper's
+//!   family, general kinematics and the dense path otherwise);
 //! - [`measure`]: encoder noise and the velocity estimate;
 //! - [`law`]: the PD + feedforward laws and computed torque, feedforward by the real-time solver;
 //! - [`row`]: one row of a run;
@@ -21,6 +23,7 @@ pub mod gains;
 pub mod law;
 pub mod measure;
 pub mod metrics;
+pub mod model_eval;
 pub mod plant;
 pub mod rigid;
 pub mod row;

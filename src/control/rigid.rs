@@ -3,14 +3,15 @@
 //! that need no friction, and a cross-check of the forward-dynamics plant at μ = 0.
 //!
 //! The ideal drive forces are affine in Ẍ (docs/model.md §5–6, paper eq. 21):
-//! τ_ideal(X, Ẋ, Ẍ) = A(X) Ẍ + b(X, Ẋ), A = J_q⁻ᵀ M(X). Four real-time solves (friction off)
+//! τ_ideal(X, Ẋ, Ẍ) = A(X) Ẍ + b(X, Ẋ), A = J_q⁻ᵀ M(X). Four solves of the model evaluator
+//! ([`super::model_eval`], friction off: real-time for the paper's family)
 //! give b and the columns of A, then Ẍ = A⁻¹ (τ − b). RK4 with steps h ≤ [`MAX_STEP`]: local
 //! error O(h⁵), the state at the period's end to ≈ 1e-12 relative on the presets.
 
+use super::model_eval::ModelEval;
 use super::plant::{Plant, PlantFailure, PlantSample};
 use crate::kinematics::State;
 use crate::model::Robot;
-use crate::realtime::{Options, Output, Solver};
 use nalgebra::{Matrix3, Vector3};
 
 /// Largest RK4 step, s.
@@ -19,7 +20,7 @@ pub const MAX_STEP: f64 = 1e-4;
 /// The frictionless rigid-body plant (see the module doc).
 #[derive(Debug, Clone)]
 pub struct RigidPlant {
-    solver: Solver,
+    model: ModelEval,
     t: f64,
     pos: Vector3<f64>,
     vel: Vector3<f64>,
@@ -30,13 +31,7 @@ impl RigidPlant {
     /// `robot => plant` (its friction is ignored; gravity and the load act).
     pub fn new(robot: &Robot) -> Self {
         RigidPlant {
-            solver: Solver::with_options(
-                robot,
-                Options {
-                    friction: false,
-                    reactions: false,
-                },
-            ),
+            model: ModelEval::new(robot, false),
             t: 0.0,
             pos: Vector3::zeros(),
             vel: Vector3::zeros(),
@@ -46,7 +41,7 @@ impl RigidPlant {
 
     /// `(t, X, Ẋ, τ) => Ẍ = A⁻¹(τ − b)` (module doc).
     pub fn acceleration(
-        &self,
+        &mut self,
         t: f64,
         pos: &Vector3<f64>,
         vel: &Vector3<f64>,
@@ -57,17 +52,14 @@ impl RigidPlant {
             cause,
             jamming: false,
         };
-        let mut out = Output::default();
+        let model = &mut self.model;
         let mut at = |acc: Vector3<f64>| -> Result<Vector3<f64>, PlantFailure> {
             let st = State {
                 pos: *pos,
                 vel: *vel,
                 acc,
             };
-            self.solver
-                .solve(&st, &mut out)
-                .map_err(|e| fail(e.to_string()))?;
-            Ok(out.tau_ideal)
+            model.tau(&st).map_err(fail)
         };
         let b = at(Vector3::zeros())?;
         let mut a = Matrix3::zeros();
@@ -141,7 +133,8 @@ impl Plant for RigidPlant {
             self.vel = v + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
         }
         self.t = t_next;
-        self.acc = self.acceleration(t_next, &self.pos, &self.vel, tau)?;
+        let (x, v) = (self.pos, self.vel);
+        self.acc = self.acceleration(t_next, &x, &v, tau)?;
         Ok(self.sample())
     }
 }
@@ -150,13 +143,14 @@ impl Plant for RigidPlant {
 mod tests {
     use super::*;
     use crate::model::presets::preset;
+    use crate::realtime::{Options, Output, Solver};
 
     /// τ = τ_ideal of a smooth motion held constant is not that motion, but the acceleration
     /// map must invert the inverse model exactly: A⁻¹(τ_ideal(X, Ẋ, Ẍ) − b) = Ẍ.
     #[test]
     fn acceleration_inverts_the_inverse_model() {
         let robot = preset("zhang2018-regular").unwrap();
-        let p = RigidPlant::new(&robot);
+        let mut p = RigidPlant::new(&robot);
         let st = crate::trajectory::state_at(&robot, 0.3).unwrap();
         let acc = Vector3::new(0.3, -0.7, 0.4);
         let mut out = Output::default();

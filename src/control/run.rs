@@ -17,12 +17,12 @@ use super::gains::Gains;
 use super::law::Controller;
 use super::measure::Encoder;
 use super::metrics::{metrics, Metrics};
+use super::model_eval::ModelEval;
 use super::plant::{Plant, PlantSample};
 use super::row::PlatformState;
 pub use super::row::Row;
 use crate::kinematics::{inverse_kinematics, Kinematics, Pose, State};
 use crate::model::{Feedforward, Robot};
-use crate::realtime::kin::{lean_kinematics_into, Lean};
 use crate::{Error, Result};
 use nalgebra::Vector3;
 use std::time::Instant;
@@ -118,7 +118,9 @@ pub fn run_law<P: Plant + ?Sized>(
     let lc = model.geometry.characteristic_length();
     let mut ctl = Controller::new(model, law, &settings.gains);
     let mut enc = Encoder::new(settings.noise, settings.seed, rate);
-    let mut lean = Lean::default();
+    // The plant's and the reference's kinematics in the model (separate parasitic continuations).
+    let mut plant_kin = ModelEval::new(model, false);
+    let mut ref_kin = ModelEval::new(model, false);
     let mut rows: Vec<Row> = Vec::with_capacity(periods + 1);
     let (mut ns_sum, mut ns_max) = (0.0f64, 0.0f64);
     let ref0 = reference(0.0)?;
@@ -138,11 +140,15 @@ pub fn run_law<P: Plant + ?Sized>(
             vel: sample.vel,
             acc: sample.acc,
         };
-        lean_kinematics_into(model, &plant_state, &mut lean);
-        let q = Vector3::from_fn(|n, _| lean.legs[n].q);
-        let qd = Vector3::from_fn(|n, _| lean.legs[n].qd);
+        let (q, qd) = match plant_kin.legs(&plant_state) {
+            Ok(v) => v,
+            Err(e) => {
+                failure = Some(format!("plant state at t = {t:.6} s: {e}"));
+                break;
+            }
+        };
         let (q_meas, qd_est) = if k == 0 {
-            let (_, qd_ref0) = ctl.reference_legs(&rf);
+            let (_, qd_ref0) = ctl.reference_legs(&rf)?;
             enc.first(&q, &qd_ref0)
         } else {
             enc.next(&q)
@@ -169,15 +175,20 @@ pub fn run_law<P: Plant + ?Sized>(
             }
         }
         let e = cmd.q_ref - q;
-        let kin = inverse_kinematics(
-            model,
-            &State {
+        let kins = plant_kin
+            .kinematics(&State {
                 pos: sample.pos,
                 vel: sample.vel,
                 acc: sample.acc,
-            },
-        );
-        let kin_ref = inverse_kinematics(model, &State::at_rest(Pose::from_vector(&rf.pos)));
+            })
+            .and_then(|k| ref_kin.kinematics(&rf).map(|r| (k, r)));
+        let (kin, kin_ref) = match kins {
+            Ok(v) => v,
+            Err(e) => {
+                failure = Some(format!("kinematics at t = {t:.6} s: {e}"));
+                break;
+            }
+        };
         let (pe, oe) = kin_errors(&kin_ref, &kin);
         rows.push(Row {
             t,
