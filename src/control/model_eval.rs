@@ -9,13 +9,16 @@
 //! - Any other robot (e.g. revolute axes tangent to the base circle): the general inverse
 //!   kinematics with the parasitic solve continued from the previous call
 //!   ([`crate::kinematics::inverse_kinematics_general`]) and the dense reference path
-//!   ([`crate::dynamics::solve::solve_kinematics`]: 42 × 42 SVD, ≈ 0.3 ms) for τ — the real-time
+//!   ([`crate::dynamics::solve::solve_kinematics`]: 42 × 42 SVD, ≈ 0.3 ms) for τ with friction,
+//!   Lagrange in the task coordinates ([`drive_forces_general`]) for τ_ideal — the real-time
 //!   solver serves the paper's family only so far; X̂ by Newton on q(X) = q_meas in the task
 //!   coordinates, X ← X + J_q⁻¹(q_meas − q(X)), from the previous estimate.
 
+use crate::dynamics::lagrange_general::drive_forces_general;
 use crate::dynamics::newton_euler::joint_name;
 use crate::dynamics::solve::solve_kinematics;
 use crate::friction::coupled::Failure;
+use crate::friction::FrictionLoads;
 use crate::kinematics::forward::forward_newton;
 use crate::kinematics::{inverse_kinematics, inverse_kinematics_general, Kinematics, Pose};
 use crate::kinematics::{State, TaskCoordinates};
@@ -43,20 +46,11 @@ pub struct ModelEval {
     lean: Lean,
 }
 
-/// `robot => (its task coordinates, the start of its parasitic solve)`.
-pub fn task_of(robot: &Robot) -> (TaskCoordinates, [f64; 3]) {
-    if robot.geometry.axes_are_y() {
-        (TaskCoordinates::PAPER, [0.0; 3])
-    } else {
-        (TaskCoordinates::HEAVE_ROLL_PITCH, [0.0; 3])
-    }
-}
-
 impl ModelEval {
     /// `(robot, friction on?) => evaluator`; with friction, the robot's coupling is used.
     pub fn new(robot: &Robot, friction: bool) -> Self {
-        let (task, guess) = task_of(robot);
-        let paper = robot.geometry.axes_are_y() && task.is_paper();
+        let (task, guess) = (robot.task_coordinates(), robot.parasitic_guess());
+        let paper = robot.is_paper_family();
         ModelEval {
             robot: robot.clone(),
             task,
@@ -132,30 +126,46 @@ impl ModelEval {
                 self.out.tau_ideal
             });
         }
+        if !self.friction {
+            // Lagrange in the task coordinates (≈ 25 µs; the dense path would solve the friction
+            // problem too).
+            return drive_forces_general(
+                &self.robot,
+                self.task,
+                st,
+                self.guess,
+                &FrictionLoads::zero(),
+            )
+            .map_err(|e| e.to_string());
+        }
         let k = self.kinematics(st)?;
         let sol = solve_kinematics(&self.robot, k).map_err(|e| e.to_string())?;
-        if self.friction {
-            sol.friction.map(|f| f.reactions.drive()).map_err(|e| match e {
-                Failure::NoFixedPoint { s_star, joint, .. } => format!(
-                    "friction jamming: no fixed point beyond μ* = {:.4}·μ_c (joint {})",
-                    s_star,
-                    joint_name(joint)
-                ),
-                Failure::NotFound {
-                    iterations, joint, ..
-                } => format!(
-                    "friction fixed point not found in {iterations} iterations (joint {})",
-                    joint_name(joint)
-                ),
-            })
-        } else {
-            Ok(sol.ideal.drive())
+        {
+            sol.friction
+                .map(|f| f.reactions.drive())
+                .map_err(|e| match e {
+                    Failure::NoFixedPoint { s_star, joint, .. } => format!(
+                        "friction jamming: no fixed point beyond μ* = {:.4}·μ_c (joint {})",
+                        s_star,
+                        joint_name(joint)
+                    ),
+                    Failure::NotFound {
+                        iterations, joint, ..
+                    } => format!(
+                        "friction fixed point not found in {iterations} iterations (joint {})",
+                        joint_name(joint)
+                    ),
+                })
         }
     }
 
     /// `(q_meas, X near the answer) => X̂` with q(X̂) = q_meas (module doc). Errors: no
     /// convergence, singular J_q.
-    pub fn forward(&mut self, q: &Vector3<f64>, guess: &Vector3<f64>) -> Result<Vector3<f64>, String> {
+    pub fn forward(
+        &mut self,
+        q: &Vector3<f64>,
+        guess: &Vector3<f64>,
+    ) -> Result<Vector3<f64>, String> {
         if self.paper {
             return forward_newton(&self.robot, q, Pose::from_vector(guess))
                 .map(|p| p.to_vector())
@@ -173,15 +183,52 @@ impl ModelEval {
             if r.amax() <= tol {
                 return Ok(x);
             }
-            x += k
-                .jq
-                .lu()
-                .solve(&r)
-                .ok_or_else(|| "J_q singular in the forward kinematics".to_string())?;
+            x +=
+                k.jq.lu()
+                    .solve(&r)
+                    .ok_or_else(|| "J_q singular in the forward kinematics".to_string())?;
         }
         Err(format!(
             "forward kinematics of q = ({}, {}, {}) m did not converge in {FK_MAX_ITER} Newton steps",
             q[0], q[1], q[2]
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::config::load_robot;
+    use crate::model::presets::preset;
+
+    /// Forward kinematics inverts the legs (general Newton on the tangent layout; Part I's on
+    /// the paper's family), from a guess 1 mm / 10 mrad away; τ_ideal of the general path by
+    /// Lagrange equals the dense Newton–Euler path's.
+    #[test]
+    fn forward_inverts_legs_and_paths_agree() {
+        for robot in [
+            load_robot("tests/data/tangent_3rps.toml").unwrap(),
+            preset("zhang2018-regular").unwrap(),
+        ] {
+            let mut m = ModelEval::new(&robot, false);
+            let st = crate::trajectory::state_at(&robot, 0.3).unwrap();
+            let (q, _) = m.legs(&st).unwrap();
+            let guess = st.pos + Vector3::new(1e-3, 1e-2, -1e-2);
+            let x = m.forward(&q, &guess).unwrap();
+            assert!(
+                (x - st.pos).amax() < 1e-10,
+                "{}: {x} vs {}",
+                robot.name,
+                st.pos
+            );
+            let tau = m.tau(&st).unwrap();
+            let k = m.kinematics(&st).unwrap();
+            let dense = solve_kinematics(&robot, k).unwrap().ideal.drive();
+            assert!(
+                (tau - dense).amax() <= 1e-9 * dense.amax(),
+                "{}: {tau} vs {dense}",
+                robot.name
+            );
+        }
     }
 }

@@ -63,23 +63,6 @@ pub fn run_session<P: Plant + ?Sized>(
             "rps3 control needs a [trajectory] as its reference",
         ));
     };
-    if !model.is_paper_family() {
-        // The controller's forward kinematics and reference kinematics are Part I's (x, z, θ).
-        return Err(Error::config(
-            file,
-            "geometry.revolute_axes",
-            format!(
-                "rps3 control serves the paper's family so far (every revolute axis ŷ, task \
-                 coordinates x, z, theta); this robot has task coordinates {}{}",
-                model.task_coordinates().names(),
-                if model.geometry.axes_are_y() {
-                    ""
-                } else {
-                    " and revolute axes other than ŷ"
-                }
-            ),
-        ));
-    }
     if crate::trajectory::state_at(model, 0.0).is_none() {
         return Err(Error::config(
             file,
