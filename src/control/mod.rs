@@ -4,6 +4,7 @@
 //! - [`plant`]: the [`Plant`] interface (hold τ over a period, report state, friction, stuck
 //!   joints);
 //! - [`rigid`]: a frictionless rigid-body plant (tests, cross-checks);
+//! - [`forward_plant`]: the forward-dynamics plant with coupled friction and stiction;
 //! - [`bench`]: the controller's cost per period and the closed-loop wall time;
 //! - [`bound`]: the zero-order-hold bound of the tracking error with a perfect model;
 //! - [`gains`]: the joint-space model, default gains and the discrete stability check;
@@ -19,6 +20,7 @@
 
 pub mod bench;
 pub mod bound;
+pub mod forward_plant;
 pub mod gains;
 pub mod law;
 pub mod measure;
@@ -31,6 +33,7 @@ pub mod run;
 pub mod select;
 pub mod session;
 
+pub use forward_plant::ForwardPlant;
 pub use gains::Gains;
 pub use law::{Command, Controller};
 pub use metrics::{improvement, Metrics};
