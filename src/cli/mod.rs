@@ -7,6 +7,7 @@
 pub mod bench;
 pub mod check;
 pub mod control;
+pub mod excite;
 pub mod fk;
 pub mod identify;
 pub mod presets;
@@ -63,6 +64,11 @@ pub enum Command {
     /// the samples, Savitzky–Golay rates, one-pass least squares then Levenberg–Marquardt on the
     /// coupled model. Writes DIR/identification.json, DIR/identified.toml, DIR/identification.svg.
     Identify(IdentifyArgs),
+    /// Design an exciting trajectory for `identify` (docs/model.md §13): a Fourier series in the
+    /// task coordinates optimised (Nelder–Mead) for a low cond of the scaled coupled
+    /// identification Jacobian within the strokes and a singularity margin. Writes
+    /// DIR/excitation.csv (a pose file) and DIR/excitation.json (cond, margins, record).
+    Excite(ExciteArgs),
     /// Only load and validate a config file (or preset); prints a one-line summary, exit 0 or 3.
     Validate(ValidateArgs),
     /// Closed-loop control with friction compensation (docs/model.md §12): a discrete PD +
@@ -100,7 +106,8 @@ pub struct CheckArgs {
     /// with names x, y, z, roll, pitch, yaw, theta (θ = π/2 − pitch), lengths in m and angles in
     /// rad unless suffixed "deg" (e.g. "z=0.45,roll=2deg,pitch=-3deg" for a robot driven in
     /// z, roll, pitch; "x=0,z=0.51,theta=65deg" or "x=0,z=0.51,pitch=25deg" for the paper's
-    /// family), or for the paper's family "x,z,theta_deg" (x and z in m, θ in degrees). The
+    /// family; "rad" may be written), or for the paper's family "x,z,theta_deg" (x and z in m, θ in
+    /// degrees, or with an explicit unit: "0,0.51,65deg", "0,0.51,1.134rad"). The
     /// task coordinates are those of the config's [trajectory] (without one: x, z, θ when every
     /// revolute axis is ŷ, else z, roll, pitch); the parasitic ones are solved from the
     /// trajectory's guess (default 0). A malformed value is a usage error, exit 2; names that
@@ -194,6 +201,45 @@ pub struct IdentifyArgs {
     pub reversal_fraction: f64,
 }
 
+/// `rps3 excite` arguments.
+#[derive(Debug, Args)]
+pub struct ExciteArgs {
+    /// Config file, or a built-in robot name: the nominal model; the centre of its
+    /// [trajectory] is the centre of the excitation.
+    #[arg(long, value_name = "FILE")]
+    pub config: String,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Harmonics N of the Fourier series (1 … 10).
+    #[arg(long, default_value_t = 3)]
+    pub harmonics: usize,
+    /// Base frequency f₀, Hz (the period 1/f₀ is the motion's period).
+    #[arg(long, default_value_t = 0.5)]
+    pub base_frequency: f64,
+    /// Periods written to excitation.csv.
+    #[arg(long, default_value_t = 5)]
+    pub periods: usize,
+    /// Output rate, Hz (≥ 1000).
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate: f64,
+    /// Samples per period at which the objective's Jacobian is evaluated.
+    #[arg(long, default_value_t = 100)]
+    pub grid: usize,
+    /// Evaluation budget of the optimiser.
+    #[arg(long, default_value_t = 400)]
+    pub evaluations: usize,
+    /// Fraction of the stroke range kept free at each end.
+    #[arg(long, default_value_t = 0.05)]
+    pub stroke_margin: f64,
+    /// Singularity margin: the largest cond(J̃_q) allowed along the motion.
+    #[arg(long, default_value_t = 100.0)]
+    pub max_jq_cond: f64,
+    /// The parameters whose Jacobian is conditioned.
+    #[arg(long, default_value = "friction", value_parser = ["friction", "friction+payload"])]
+    pub params: String,
+}
+
 /// `rps3 validate` arguments.
 #[derive(Debug, Args)]
 pub struct ValidateArgs {
@@ -220,6 +266,7 @@ pub fn dispatch(command: &Command) -> Result<i32> {
         Command::Fk(a) => fk::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Identify(a) => identify::run(a),
+        Command::Excite(a) => excite::run(a),
         Command::Validate(a) => validate(a),
         Command::Control(a) => control::run(a),
     }
@@ -240,7 +287,8 @@ fn validate(args: &ValidateArgs) -> Result<i32> {
     Ok(0)
 }
 
-/// A pose from "x,z,theta_deg" (x, z in m; θ in degrees, converted to rad). text => Pose.
+/// A pose from "x,z,theta_deg" (x, z in m; θ in degrees, converted to rad; or with an explicit
+/// unit, "65deg" or "1.134rad"). text => Pose.
 /// Errors (wrong count, not a finite number) are [`Error::Config`] naming `--pose`; on the
 /// command line they are caught earlier by clap (exit 2).
 pub fn parse_pose(s: &str) -> Result<Pose> {
@@ -257,12 +305,20 @@ pub fn parse_pose(s: &str) -> Result<Pose> {
     }
     let mut v = [0.0; 3];
     for (i, (p, what)) in parts.iter().zip(["x", "z", "theta_deg"]).enumerate() {
-        v[i] = match p.parse::<f64>() {
+        // θ takes an explicit unit: "65deg" or "1.134rad" (a plain number is degrees).
+        let (num, deg) = match (i, p.strip_suffix("deg"), p.strip_suffix("rad")) {
+            (2, Some(n), _) => (n.trim(), true),
+            (2, None, Some(n)) => (n.trim(), false),
+            (2, None, None) => (*p, true),
+            _ => (*p, false),
+        };
+        v[i] = match num.parse::<f64>() {
+            Ok(x) if x.is_finite() && deg => x.to_radians(),
             Ok(x) if x.is_finite() => x,
             _ => return Err(bad(format!("{what}: not a finite number: {p:?}"))),
         };
     }
-    Ok(Pose::new(v[0], v[1], v[2].to_radians()))
+    Ok(Pose::new(v[0], v[1], v[2]))
 }
 
 /// The named form of `--pose` ("x=0,z=0.51,theta=65deg"): each part `name=value` with a
@@ -280,10 +336,13 @@ fn parse_named(parts: &[&str]) -> std::result::Result<Vec<(Coordinate, f64)>, St
             format!("unknown coordinate {name:?} (expected x, y, z, roll, pitch, yaw or theta)")
         })?;
         let value = value.trim();
-        let (num, deg) = match value.strip_suffix("deg") {
-            Some(n) if c.is_angle() => (n.trim(), true),
-            Some(_) => return Err(format!("{name}: a length (m) takes no \"deg\" suffix")),
-            None => (value, false),
+        let (num, deg) = match (value.strip_suffix("deg"), value.strip_suffix("rad")) {
+            (Some(n), _) if c.is_angle() => (n.trim(), true),
+            (None, Some(n)) if c.is_angle() => (n.trim(), false),
+            (Some(_), _) | (None, Some(_)) => {
+                return Err(format!("{name}: a length (m) takes no angle unit"))
+            }
+            (None, None) => (value, false),
         };
         let v = match num.parse::<f64>() {
             Ok(x) if x.is_finite() => {
@@ -416,7 +475,24 @@ mod tests {
         assert!((p.theta - 65f64.to_radians()).abs() < 1e-15);
         let p = parse_pose("-0.01,0.5,90").unwrap();
         assert!((p.theta - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
-        for bad in ["", "1,2", "1,2,3,4", "a,2,3", "1,nan,3", "1,2,inf"] {
+        // Explicit units on θ: degrees or radians.
+        let p = parse_pose("0.01,0.5,65deg").unwrap();
+        assert!((p.theta - 65f64.to_radians()).abs() < 1e-15);
+        let p = parse_pose("0.01,0.5, 1.134rad").unwrap();
+        assert_eq!(p.theta, 1.134);
+        let p = parse_pose("x=0,z=0.5,theta=1.134rad").unwrap();
+        assert_eq!(p.theta, 1.134);
+        for bad in [
+            "",
+            "1,2",
+            "1,2,3,4",
+            "a,2,3",
+            "1,nan,3",
+            "1,2,inf",
+            "1deg,2,3",
+            "1,2,3grad",
+            "x=0rad,z=0.5,theta=1",
+        ] {
             assert!(
                 matches!(parse_pose(bad), Err(Error::Config { .. })),
                 "{bad}"
