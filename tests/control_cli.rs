@@ -18,10 +18,12 @@ fn rps3(args: &[&str]) -> (i32, String, String) {
     )
 }
 
-/// The regular preset with its trajectory cut to `duration` s, `extra` TOML appended and the
-/// geometry's stroke set if given.
+/// The regular preset without friction (the exact-stiction plant stops closed-loop runs with
+/// friction by jamming for now: tests/control_compare.rs), its trajectory cut to `duration` s,
+/// `extra` TOML appended and the geometry's stroke set if given.
 fn config(dir: &Path, name: &str, duration: f64, stroke: Option<[f64; 2]>, extra: &str) -> String {
     let mut r = rps3::model::presets::preset("zhang2018-regular").unwrap();
+    r.friction = rps3::model::Friction::none();
     r.trajectory.as_mut().unwrap().duration = duration;
     r.geometry.stroke = stroke;
     let text = rps3::model::config::to_toml(&r);

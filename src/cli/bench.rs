@@ -7,7 +7,8 @@
 //! `threads` (rayon batch over 10^6 samples on all cores), `batch_speedup` (vs one thread),
 //! `control_period_ns` (median ns per controller period: reference, measurement, coupled
 //! feedforward and PD, [`rps3::control::bench::period_ns`]) and `control_wall_s` (wall time of
-//! a 2 s closed-loop run at 1 kHz on the default plant, [`rps3::control::bench::run_wall_s`]).
+//! a 2 s closed-loop run at 1 kHz on the default plant, robot without friction,
+//! [`rps3::control::bench::run_wall_s`]; with `RPS3_BENCH_BUDGET_S=0`, 0.02 s scaled to 2 s).
 //! Without it, a table. Hidden knobs for fast tests (environment): `RPS3_BENCH_BATCH` (batch
 //! samples, default 10^6) and `RPS3_BENCH_BUDGET_S` (time budget per path, default 2 s).
 
@@ -92,7 +93,7 @@ pub fn to_table(name: &str, r: &BenchReport, c: &ControlFigures) -> String {
         c.period_ns
     );
     s += &format!(
-        "  closed loop, 2 s at 1 kHz on the plant (control_wall_s): {:.4} s wall\n",
+        "  closed loop, 2 s at 1 kHz on the plant, frictionless (control_wall_s): {:.4} s wall\n",
         c.wall_s
     );
     s
@@ -106,7 +107,15 @@ pub fn run(args: &super::BenchArgs) -> Result<i32> {
     let r = bench_run(&robot, &st)?;
     let c = ControlFigures {
         period_ns: rps3::control::bench::period_ns(&robot, st.budget_s)?,
-        wall_s: rps3::control::bench::run_wall_s(&robot)?,
+        // A quick check (budget 0) runs 0.02 s of closed loop and scales it to 2 s.
+        wall_s: rps3::control::bench::run_wall_s(
+            &robot,
+            if st.budget_s > 0.0 {
+                rps3::control::bench::WALL_DURATION
+            } else {
+                0.02
+            },
+        )?,
     };
     if args.json {
         super::print(&to_json(&r, &c))?;

@@ -10,8 +10,10 @@
 //!   the plant). One round = all periods; the figure is the median over rounds of round time /
 //!   periods, at least [`MIN_ROUNDS`] rounds and until the budget is spent.
 //! - `control_wall_s`: the wall time of one closed-loop run of the `coupled` law on the default
-//!   plant ([`super::plant_for`]) over [`WALL_DURATION`] s at [`WALL_RATE`] Hz: controller,
-//!   plant, metrics and rows, no file output.
+//!   plant ([`super::plant_for`]) of the robot **without friction** (the exact-stiction plant
+//!   stops closed-loop runs with friction for now, docs/model.md §12) at [`WALL_RATE`] Hz,
+//!   scaled to [`WALL_DURATION`] s of motion (the run itself lasts `duration` s: 2 s normally,
+//!   less for quick checks): controller, plant, metrics and rows, no file output.
 
 use super::gains::choose;
 use super::law::Controller;
@@ -83,13 +85,15 @@ pub fn period_ns(robot: &Robot, budget_s: f64) -> Result<f64> {
     Ok(per[per.len() / 2])
 }
 
-/// `robot => wall time (s) of one closed-loop run` (module doc): the trajectory cut or
-/// extended to [`WALL_DURATION`], [`WALL_RATE`]. Errors: as `rps3 control`, and a run that
-/// fails part-way (exit 4, with its cause).
-pub fn run_wall_s(robot: &Robot) -> Result<f64> {
+/// `(robot, duration in s) => wall time (s) per [`WALL_DURATION`] s of closed loop` (module
+/// doc): the frictionless robot, the trajectory cut or extended to `duration`, [`WALL_RATE`].
+/// Errors: as `rps3 control`, and a run that fails part-way (exit 4, with its cause).
+pub fn run_wall_s(robot: &Robot, duration: f64) -> Result<f64> {
     let mut r = robot.clone();
+    r.friction = crate::model::Friction::none();
+    r.plant = None;
     if let Some(t) = r.trajectory.as_mut() {
-        t.duration = WALL_DURATION;
+        t.duration = duration;
     }
     let mut spec = r.control.clone().unwrap_or_default();
     spec.rate = WALL_RATE;
@@ -97,7 +101,7 @@ pub fn run_wall_s(robot: &Robot) -> Result<f64> {
     let (spec, gains) = setup(&r)?;
     let settings = Settings {
         rate: spec.rate,
-        duration: WALL_DURATION,
+        duration,
         gains,
         noise: spec.noise,
         seed: spec.seed,
@@ -108,7 +112,7 @@ pub fn run_wall_s(robot: &Robot) -> Result<f64> {
     let s = wall.elapsed().as_secs_f64();
     match run.failure {
         Some(f) => Err(Error::Infeasible(format!("control bench run: {f}"))),
-        None => Ok(s),
+        None => Ok(s * WALL_DURATION / duration),
     }
 }
 
