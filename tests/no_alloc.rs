@@ -2,7 +2,7 @@
 //! allocator counts allocations made on this thread while `Solver::solve` runs, over a whole
 //! trajectory with coupled friction and reactions (planar fast path), the same without
 //! reactions, a robot that only the general path serves, the one-pass coupling, error samples
-//! (singular robot, non-finite input) and the hard samples of the near-singular robot (fallback
+//! (singular robot, non-finite input), the general path of a tangent-axes robot and the hard samples of the near-singular robot (fallback
 //! to the reference continuation, jamming).
 
 use rps3::model::presets::preset;
@@ -120,6 +120,22 @@ fn solve_allocates_nothing() {
     let near = preset("zhang2018-near-singular").unwrap();
     run(&Solver::with_options(&near, all), &states(&near, 101));
     run(&Solver::new(&near), &states(&near, 101));
+    // A general robot (revolute axes tangent to the base circle, task z, roll, pitch): the
+    // general structured path (parasitic solve, 6 × 6 platform system), coupled and one-pass,
+    // with reactions, and a singular parametrisation (error samples).
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let tangent = rps3::model::config::load_config(&dir.join("tangent_3rps.toml")).unwrap();
+    let tsts = states(&tangent, 2001);
+    run(&Solver::with_options(&tangent, all), &tsts);
+    run(&Solver::new(&tangent), &tsts);
+    let mut tone = tangent.clone();
+    tone.friction.coupling = Coupling::OnePass;
+    run(&Solver::new(&tone), &tsts);
+    let mut sing_par = tangent.clone();
+    let spec = sing_par.trajectory.as_mut().unwrap();
+    use rps3::kinematics::{Coordinate, TaskCoordinates};
+    spec.task = TaskCoordinates::new([Coordinate::X, Coordinate::Y, Coordinate::Yaw]).unwrap();
+    run(&Solver::new(&sing_par), &[State::at_rest(rps3::Pose::new(0.0, 0.0, 0.0)); 10]);
     assert!(ok > 10000 && err > 100, "ok {ok}, err {err}");
     // The reference inverse kinematics (used by the dense path) is fixed-size too.
     let n = count(|| {

@@ -1,7 +1,8 @@
 //! A rayon batch over many samples: `[(X, Ẋ, Ẍ)] => [τ_ideal, τ, iterations, ok]`, one shared
 //! [`Solver`] (it is `Sync`), results written in place, nothing allocated per sample.
 
-use super::solver::{Output, Solver};
+use super::common::Output;
+use super::solver::Solver;
 use crate::kinematics::State;
 use nalgebra::Vector3;
 use rayon::prelude::*;

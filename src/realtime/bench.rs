@@ -16,7 +16,8 @@ use super::batch::{solve_batch, BatchOutput};
 
 /// Timed runs of each side (one thread, all cores) of the batch measurement; the best counts.
 pub const BATCH_RUNS: usize = 4;
-use super::solver::{Options, Output, Solver};
+use super::common::{Options, Output};
+use super::solver::Solver;
 use crate::dynamics::lagrange::drive_forces;
 use crate::dynamics::solve::solve_sample;
 use crate::friction::FrictionLoads;

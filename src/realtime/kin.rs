@@ -4,7 +4,7 @@
 //! R_y(π/2 − φ_n) is built from d_n directly (cos φ = d_x/h, sin φ = d_z/h, h = |d_xz|), so a
 //! sample costs one sin_cos and three square roots.
 
-use crate::kinematics::{axis, platform_rotation, State};
+use crate::kinematics::{axis, platform_rotation, FullState, State};
 use crate::model::Robot;
 use nalgebra::{Matrix3, Vector3};
 
@@ -133,6 +133,64 @@ pub fn lean_kinematics_into(robot: &Robot, state: &State, k: &mut Lean) {
     }
 }
 
+/// `(robot, full state p, ṗ, p̈) => lean kinematics` for any revolute axes (docs/model.md §10):
+/// O2 = (x, y, z), R = R_z(yaw) R_y(pitch) R_x(roll), (ω, α) from the ZYX rates; then per leg the
+/// formulas of [`lean_kinematics`] with the leg frame x = a_n × u_n, y = a_n, z = u_n. Written in
+/// place into `k`; no heap.
+pub fn lean_general_into(robot: &Robot, full: &FullState, k: &mut Lean) {
+    let g = &robot.geometry;
+    let pose = full.pose();
+    let rp = pose.rotation();
+    let o2 = pose.position;
+    let (v_o2, a_o2) = full.linear();
+    let (w_p, al_p) = full.angular();
+    let rc = rp * robot.platform.com;
+    let (_, pa) = rigid(&w_p, &al_p, &rc);
+    k.o2 = o2;
+    k.platform = Body {
+        pos: o2 + rc,
+        acc: a_o2 + pa,
+        rot: rp,
+        omega: w_p,
+        alpha: al_p,
+    };
+    let (p, m) = (robot.base.com_offset, robot.rod.com_offset);
+    for (n, leg) in k.legs.iter_mut().enumerate() {
+        let an = g.revolute_axes[n];
+        let r = rp * g.platform_joints[n];
+        let s = o2 + r;
+        let (rv, ra) = rigid(&w_p, &al_p, &r);
+        let s_vel = v_o2 + rv;
+        let s_acc = a_o2 + ra;
+        let d = s - g.base_joints[n];
+        let rho = d.norm();
+        let u = d / rho;
+        let qd = u.dot(&s_vel);
+        let qdd = u.dot(&s_acc) + (s_vel.norm_squared() - qd * qd) / rho;
+        let w_l = u.cross(&s_vel) / rho;
+        let al_l = (u.cross(&s_acc) - 2.0 * qd * w_l) / rho;
+        let rot = Matrix3::from_columns(&[an.cross(&u), an, u]);
+        let (_, ba) = rigid(&w_l, &al_l, &(p * u));
+        let (_, ra0) = rigid(&w_l, &al_l, &((rho - m) * u));
+        leg.s = s;
+        leg.d = d;
+        leg.rho = rho;
+        leg.u = u;
+        leg.q = rho - g.zero_lengths[n];
+        leg.qd = qd;
+        leg.base.pos = g.base_joints[n] + p * u;
+        leg.base.acc = ba;
+        leg.base.rot = rot;
+        leg.base.omega = w_l;
+        leg.base.alpha = al_l;
+        leg.rod.pos = s - m * u;
+        leg.rod.acc = ra0 + qdd * u + 2.0 * qd * w_l.cross(&u);
+        leg.rod.rot = rot;
+        leg.rod.omega = w_l;
+        leg.rod.alpha = al_l;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -178,3 +236,4 @@ mod tests {
         }
     }
 }
+

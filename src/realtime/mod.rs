@@ -11,15 +11,27 @@
 //! - [`planar`]: the fast path for planar legs (every body rotates about ŷ): the same solve in
 //!   the leg bases (u, ŷ × u, ŷ), the friction entering through four scalars, the chord through a
 //!   4 × 4 matrix. Agrees with the general path to 1e-12.
-//! - [`kin`]: lean kinematics for the general path.
+//! - [`general`]: the general structured path for any revolute axes and task coordinates
+//!   (docs/model.md §10): lean parasitic solve, one 6 × 6 platform system per sample, the same
+//!   friction driver. Serves every robot outside the paper's family.
+//! - [`structured`]: what the ŷ-axis path of `solver.rs` and [`general`] share: the reduced
+//!   normal map, the chord / Newton fixed point and the per-sample driver.
+//! - [`common`]: options, output, status and errors of a sample, the small LU and 3 × 3
+//!   inverse, norms and the loop-gain bound (the planar, ŷ and general paths stand side by
+//!   side over it; none of them imports another).
+//! - [`kin`]: lean kinematics for the structured paths.
 //! - [`batch`]: a rayon batch over many samples.
 //! - [`mod@bench`]: the timing harness behind `rps3 bench` (median ns per sample).
 
 pub mod batch;
 pub mod bench;
+pub mod common;
+pub mod general;
 pub mod kin;
 pub mod planar;
 pub mod solver;
+pub mod structured;
 
 pub use batch::{solve_batch, BatchOutput};
-pub use solver::{Options, Output, RtError, Solver, Status};
+pub use common::{Options, Output, RtError, Status};
+pub use solver::Solver;

@@ -34,7 +34,7 @@
 //! [`PLANAR_TOL`]) — is handed to the general structured path in `solver.rs`, which gives the
 //! result or the error exactly as before.
 
-use super::solver::{
+use super::common::{
     amax6, gain_bound, inverse3, norm6, Lu, Options, Output, Status, BLOCK_COND_MAX, CHORD_MAX_ITER,
 };
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};

@@ -43,205 +43,26 @@
 //! the reference [`LinearResponse::solve`] (continuation with fold detection) decides on the full
 //! z0, Y (built densely by `Frame::response`): the same fixed point, or the same failure.
 
-use super::kin::{lean_kinematics, lean_kinematics_into, Body, Lean};
-use super::planar::Planar;
-use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
-use crate::friction::coupled::{
-    group, norms, spectral_radius, Failure, LinearResponse, Method, NormalComponents, NormalVector,
-    Response, FP_TOL, NEWTON_MAX_ITER,
+pub use super::common::{
+    Options, Output, RtError, Status, BLOCK_COND_MAX, CHORD_MAX_ITER, MIN_AXIS_LEVER,
+    MIN_LEG_LENGTH_REL,
 };
+use super::common::inverse3;
+use super::general::General;
+use super::kin::{lean_kinematics, lean_kinematics_into, Lean};
+use super::planar::Planar;
+use super::structured::{finish, inertial_wrench, Reduced, Structured, ACTIVE_ROWS, ACTIVE};
+use crate::dynamics::newton_euler::{LegReactions, Reactions};
+use crate::friction::coupled::{LinearResponse, NormalComponents, Response};
 use crate::friction::model::FrictionLaw;
 use crate::friction::model::JointVelocities;
 use crate::friction::FrictionLoads;
-use crate::kinematics::{axis, check_leg, ReachError, State};
-use crate::model::{Coupling, Load, Robot};
-use nalgebra::{Matrix3, SMatrix, Vector3};
-use std::fmt;
+use crate::kinematics::{axis, check_leg, State};
+use crate::model::{Load, Robot};
+use nalgebra::{Matrix3, Vector3};
 
 type V3 = Vector3<f64>;
 type M3 = Matrix3<f64>;
-
-/// Largest admissible 1-norm condition number κ₁ = ‖B‖₁‖B⁻¹‖₁ of each non-dimensionalised
-/// platform block (moment rows divided by L_c). Above it the in-plane block is reported as a
-/// type-II (parallel) singularity and the out-of-plane block as a constraint singularity
-/// (docs/model.md §4). The dense path's rank threshold 1e-9 corresponds to κ₂ ≈ 1e9 of the whole
-/// 42 × 42 system; 1e8 on the 3 × 3 blocks (κ₁ ≤ 3 κ₂) refuses at least as early.
-pub const BLOCK_COND_MAX: f64 = 1e8;
-
-/// Smallest admissible |w_n·a_n| / ρ_n (the leg's axis lever, dimensionless: 1 for a leg ⟂ ŷ).
-/// Below it the leg is along its revolute axis and the axis balance cannot fix F_S.
-pub const MIN_AXIS_LEVER: f64 = 1e-9;
-
-/// Smallest admissible leg length as a fraction of L_c (type-I singularity below it), the same
-/// as the dense path's [`crate::dynamics::solve::MIN_LEG_LENGTH_REL`].
-pub const MIN_LEG_LENGTH_REL: f64 = crate::dynamics::solve::MIN_LEG_LENGTH_REL;
-
-/// What the per-sample call computes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Options {
-    /// Solve the friction problem (the robot's configured coupling). When false only τ_ideal
-    /// (and the ideal reactions) are computed; `tau` is set equal to `tau_ideal`.
-    pub friction: bool,
-    /// Fill [`Output::reactions_ideal`] and [`Output::reactions`] (all 42 unknowns).
-    pub reactions: bool,
-}
-
-impl Default for Options {
-    /// Friction on, reactions off.
-    fn default() -> Self {
-        Options {
-            friction: true,
-            reactions: false,
-        }
-    }
-}
-
-/// How the friction result of a sample was obtained.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Status {
-    /// Friction not requested ([`Options::friction`] false): `tau` = `tau_ideal`.
-    #[default]
-    Frictionless,
-    /// The paper's one-pass procedure (normals from the frictionless reactions).
-    OnePass,
-    /// Fast path (chord iteration, or full Newton if the chord stalls), accepted by the
-    /// induced-norm bound on the loop gain.
-    Newton,
-    /// Fast path as [`Status::Newton`], accepted by the exact spectral radius (bound ≥ 1,
-    /// radius < 1).
-    NewtonSpectral,
-    /// The reference [`LinearResponse::solve`] decided (continuation from μ = 0).
-    Reference(Method),
-}
-
-/// One sample's result (all SI; fixed size, no heap).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Output {
-    /// Frictionless drive forces τ_ideal, N (paper eq. 21).
-    pub tau_ideal: V3,
-    /// Drive forces with friction under the configured coupling, N (paper eq. 28).
-    pub tau: V3,
-    /// The normals used by the friction law, N (zero when friction is off).
-    pub normals: Normals,
-    /// The friction loads applied (zero when friction is off).
-    pub loads: FrictionLoads,
-    /// Fixed-point steps (chord steps; Newton steps if the chord stalled; the reference's
-    /// iterations when it decided); 0 for one-pass.
-    pub iterations: usize,
-    /// How the friction result was obtained.
-    pub status: Status,
-    /// An upper bound on the loop gain at the returned normals (an induced norm of ∂g/∂N, or the
-    /// spectral radius itself when the bound was not below 1); 0 when friction is off.
-    pub loop_gain_bound: f64,
-    /// Frictionless reactions (only with [`Options::reactions`]).
-    pub reactions_ideal: Reactions,
-    /// Reactions with friction (only with [`Options::reactions`] and [`Options::friction`]).
-    pub reactions: Reactions,
-}
-
-/// Why a sample has no drive forces.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum RtError {
-    /// A component of X, Ẋ or Ẍ is not finite, or the result was not finite.
-    NonFinite,
-    /// Unreachable: a leg at zero length or outside its stroke (type I).
-    Reach(ReachError),
-    /// A leg along its revolute axis (|w·a|/ρ below [`MIN_AXIS_LEVER`]).
-    LegAlongAxis {
-        /// Leg index 0..3.
-        leg: usize,
-    },
-    /// The in-plane block (F_x, F_z, M_y in α) is singular: parallel (type-II) singularity.
-    TypeII {
-        /// κ₁ of the non-dimensionalised block (∞ if exactly singular).
-        cond: f64,
-    },
-    /// The out-of-plane block (F_y, M_x, M_z in γ) is singular: constraint singularity.
-    Constraint {
-        /// κ₁ of the non-dimensionalised block (∞ if exactly singular).
-        cond: f64,
-    },
-    /// The coupled friction problem has no solution (jamming) or none was found; the same
-    /// failure the reference reports for this z0, Y.
-    Friction(Failure),
-    /// The robot is not of the paper's family (revolute axes other than ŷ, or task coordinates
-    /// other than x, z, θ): this structured path does not serve it (never silently wrong).
-    NotPaperFamily,
-}
-
-impl fmt::Display for RtError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            RtError::NonFinite => write!(f, "non-finite state or result"),
-            RtError::Reach(e) => write!(f, "{e}"),
-            RtError::LegAlongAxis { leg } => {
-                write!(f, "leg {}: along its revolute axis", leg + 1)
-            }
-            RtError::TypeII { cond } => write!(
-                f,
-                "type-II (parallel) singularity: in-plane block condition κ₁ = {cond:.3e} > {BLOCK_COND_MAX:.0e} (docs/model.md §4a)"
-            ),
-            RtError::Constraint { cond } => write!(
-                f,
-                "constraint singularity: out-of-plane block condition κ₁ = {cond:.3e} > {BLOCK_COND_MAX:.0e} (docs/model.md §4b)"
-            ),
-            RtError::Friction(Failure::NoFixedPoint {
-                s_star,
-                joint,
-                loop_gain,
-            }) => write!(
-                f,
-                "friction jamming: no fixed point, the branch from μ = 0 folds at μ/μ_c = {s_star:.4} \
-                 (joint {}, loop gain {loop_gain:.3})",
-                crate::dynamics::newton_euler::joint_name(*joint)
-            ),
-            RtError::NotPaperFamily => write!(
-                f,
-                "the real-time path serves the paper's family (revolute axes ŷ, task x, z, θ) only"
-            ),
-            RtError::Friction(Failure::NotFound {
-                iterations,
-                residual,
-                joint,
-                loop_gain,
-            }) => write!(
-                f,
-                "friction fixed point not found after {iterations} iterations (residual {residual:.2e}, \
-                 joint {}, loop gain {loop_gain:.3})",
-                crate::dynamics::newton_euler::joint_name(*joint)
-            ),
-        }
-    }
-}
-
-impl std::error::Error for RtError {}
-
-impl RtError {
-    /// The short tag of this failure, spelled as the `status` column of `timeseries.csv`
-    /// ([`crate::simulate::Status::tag`]): `non_finite` (a non-finite state or result; the CSV
-    /// never has it), `leg_length`, `stroke`, `singular` (leg along its axis, type II,
-    /// constraint), `no_fixed_point` (jamming), `not_found`.
-    pub fn tag(&self) -> &'static str {
-        match self {
-            RtError::NonFinite => "non_finite",
-            RtError::Reach(ReachError::LegLength { .. }) => "leg_length",
-            RtError::Reach(ReachError::Stroke { .. }) => "stroke",
-            RtError::LegAlongAxis { .. } | RtError::TypeII { .. } | RtError::Constraint { .. } => {
-                "singular"
-            }
-            RtError::Friction(Failure::NoFixedPoint { .. }) => "no_fixed_point",
-            RtError::Friction(Failure::NotFound { .. }) => "not_found",
-            RtError::NotPaperFamily => "not_served",
-        }
-    }
-}
-
-impl From<RtError> for crate::Error {
-    /// Every real-time failure is an infeasible request (exit 4).
-    fn from(e: RtError) -> Self {
-        crate::Error::Infeasible(e.to_string())
-    }
-}
 
 /// The real-time solver: robot constants precomputed once, then [`Solver::solve`] per sample.
 /// `Sync`: one solver can serve many threads.
@@ -256,14 +77,17 @@ pub struct Solver {
     /// The planar fast path's constants (`None`: the legs are planar only to the config
     /// tolerance, the general path serves every sample).
     pub(super) planar: Option<Planar>,
-    /// The robot is of the paper's family ([`Robot::is_paper_family`]): the only robots these
-    /// paths serve.
-    paper: bool,
+    /// Every robot outside the paper's family ([`Robot::is_paper_family`]: revolute axes other
+    /// than ŷ or task coordinates other than x, z, θ) is served by the general path
+    /// ([`super::general`]) alone; the planar and ŷ-axis paths serve the paper's family only.
+    general: Option<General>,
 }
 
 /// Per-sample structured data: everything the block solves need, built once per pose.
 struct Frame<'k> {
     kin: &'k Lean,
+    /// R_n, m.
+    rn: [V3; 3],
     /// Per leg: u_n, a_n = ŷ × u_n, dual t_n, r_n × u_n, r_n × a_n.
     u: [V3; 3],
     a: [V3; 3],
@@ -288,17 +112,6 @@ struct Frame<'k> {
     inv_lc: f64,
 }
 
-/// Inertial minus gravity force and Euler moment of a body, `(m, I, motion, g) =>
-/// (m (a − g), I_w α + ω × I_w ω)` with I_w v = R (I (Rᵀ v)) (no 3 × 3 products; the same
-/// quantities as [`crate::dynamics::newton_euler::inertial_wrench`]).
-#[inline]
-fn inertial_wrench(m: f64, inertia: &M3, b: &Body, g: &V3) -> (V3, V3) {
-    let rt = b.rot.transpose();
-    let iw = b.rot * (inertia * (rt * b.omega));
-    let ia = b.rot * (inertia * (rt * b.alpha));
-    (m * (b.acc - g), ia + b.omega.cross(&iw))
-}
-
 /// `lean kinematics => joint velocities` (as [`JointVelocities::from_kinematics`]).
 #[inline]
 fn joint_velocities(k: &Lean) -> JointVelocities {
@@ -307,37 +120,6 @@ fn joint_velocities(k: &Lean) -> JointVelocities {
         prismatic: std::array::from_fn(|n| k.legs[n].qd),
         spherical: std::array::from_fn(|n| k.platform.omega - k.legs[n].base.omega),
     }
-}
-
-/// Explicit inverse of a 3 × 3 matrix by cofactors, with κ₁ = ‖B‖₁‖B⁻¹‖₁; `None` if det = 0 or
-/// anything is non-finite. B => (B⁻¹, κ₁).
-pub(super) fn inverse3(b: &M3) -> Option<(M3, f64)> {
-    let c00 = b[(1, 1)] * b[(2, 2)] - b[(1, 2)] * b[(2, 1)];
-    let c01 = b[(1, 2)] * b[(2, 0)] - b[(1, 0)] * b[(2, 2)];
-    let c02 = b[(1, 0)] * b[(2, 1)] - b[(1, 1)] * b[(2, 0)];
-    let det = b[(0, 0)] * c00 + b[(0, 1)] * c01 + b[(0, 2)] * c02;
-    if det == 0.0 || !det.is_finite() {
-        return None;
-    }
-    let id = 1.0 / det;
-    let inv = M3::new(
-        c00 * id,
-        (b[(0, 2)] * b[(2, 1)] - b[(0, 1)] * b[(2, 2)]) * id,
-        (b[(0, 1)] * b[(1, 2)] - b[(0, 2)] * b[(1, 1)]) * id,
-        c01 * id,
-        (b[(0, 0)] * b[(2, 2)] - b[(0, 2)] * b[(2, 0)]) * id,
-        (b[(0, 2)] * b[(1, 0)] - b[(0, 0)] * b[(1, 2)]) * id,
-        c02 * id,
-        (b[(0, 1)] * b[(2, 0)] - b[(0, 0)] * b[(2, 1)]) * id,
-        (b[(0, 0)] * b[(1, 1)] - b[(0, 1)] * b[(1, 0)]) * id,
-    );
-    let norm1 = |m: &M3| {
-        (0..3)
-            .map(|j| m.column(j).abs().sum())
-            .fold(0.0_f64, f64::max)
-    };
-    let cond = norm1(b) * norm1(&inv);
-    cond.is_finite().then_some((inv, cond))
 }
 
 impl<'k> Frame<'k> {
@@ -364,6 +146,7 @@ impl<'k> Frame<'k> {
         let z3 = [V3::zeros(); 3];
         let mut f = Frame {
             kin,
+            rn: robot.geometry.base_joints,
             u: z3,
             a: z3,
             t: z3,
@@ -518,7 +301,7 @@ impl<'k> Frame<'k> {
     }
 
     /// `(F_S, friction loads) => all 42 reactions` (docs/model.md §6 layout, physical units).
-    fn reactions(&self, sv: &Solver, fs: &[V3; 3], fl: &FrictionLoads) -> Reactions {
+    fn reactions(&self, fs: &[V3; 3], fl: &FrictionLoads) -> Reactions {
         let y = axis();
         Reactions {
             legs: std::array::from_fn(|n| {
@@ -528,7 +311,7 @@ impl<'k> Frame<'k> {
                 let mr = self.mr[n] + fl.spherical[n];
                 let mb = self.mb[n] - fl.revolute[n] * y;
                 let mpm = mr + (lk.s - lk.rod.pos).cross(&fs[n]);
-                let rn = sv.robot.geometry.base_joints[n];
+                let rn = self.rn[n];
                 let mut mrv = mb - (rn - lk.base.pos).cross(&fr)
                     + mpm
                     + (lk.rod.pos - lk.base.pos).cross(&fpv);
@@ -630,291 +413,22 @@ impl<'k> Frame<'k> {
     }
 }
 
-/// The joints that feed back (revolute and spherical, R1..R3, S1..S3 in the reference order);
-/// the prismatic columns of Y are exactly zero (see the module comment).
-const ACTIVE: [usize; 6] = [0, 1, 2, 6, 7, 8];
-
-/// The affine normal map restricted to the active joints: z = z0 + Ya·x with x = N_active.
-struct Reduced {
-    /// The 15 active rows of z0 (per leg: F_R,x, F_R,z, F_S,x, F_S,y, F_S,z), contiguous.
-    z0a: [f64; 15],
-    /// The 15 active rows × 6 active columns of Y, contiguous.
-    ya: [[f64; 6]; 15],
-}
-
-/// 6 × 6 matrices and vectors of the reduced fixed point.
-type M6 = [[f64; 6]; 6];
-
-/// The z rows of the active groups: per leg the revolute pair then the ball force.
-const ACTIVE_ROWS: [usize; 15] = [0, 1, 5, 6, 7, 8, 9, 13, 14, 15, 16, 17, 21, 22, 23];
-
-impl Reduced {
-    /// `(z0, Y) => the active block`, copied into contiguous arrays (tests).
-    #[cfg(test)]
-    fn from_response(r: &LinearResponse) -> Self {
-        let mut z0a = [0.0; 15];
-        let mut ya = [[0.0; 6]; 15];
-        for (k, &row) in ACTIVE_ROWS.iter().enumerate() {
-            z0a[k] = r.z0[row];
-            for (c, &jc) in ACTIVE.iter().enumerate() {
-                ya[k][c] = r.y[(row, jc)];
-            }
-        }
-        Reduced { z0a, ya }
+impl Structured for Frame<'_> {
+    fn solve_loads(&self, fl: &FrictionLoads) -> (V3, NormalComponents, [V3; 3]) {
+        Frame::solve_loads(self, fl)
     }
-
-    /// The frictionless start g(z0) on the active joints.
-    fn start(&self) -> [f64; 6] {
-        let mut g = [0.0; 6];
-        self.norms(&[0.0; 6], &mut g);
-        g
+    fn reduced(&self, law: &FrictionLaw) -> Reduced {
+        Frame::reduced(self, law)
     }
-
-    /// `x => z = z0a + Ya·x`: the 15 active normal components.
-    #[inline]
-    fn z(&self, x: &[f64; 6]) -> [f64; 15] {
-        let mut z = [0.0; 15];
-        for r in 0..15 {
-            let row = &self.ya[r];
-            let mut v = self.z0a[r];
-            for c in 0..6 {
-                v += row[c] * x[c];
-            }
-            z[r] = v;
-        }
-        z
+    fn response(&self, law: &FrictionLaw) -> LinearResponse {
+        Frame::response(self, law)
     }
-
-    /// `x => g(z(x))` on the active joints (norms only).
-    #[inline]
-    fn norms(&self, x: &[f64; 6], g: &mut [f64; 6]) {
-        let z = self.z(x);
-        for l in 0..3 {
-            let b = 5 * l;
-            g[l] = (z[b] * z[b] + z[b + 1] * z[b + 1]).sqrt();
-            g[3 + l] = (z[b + 2] * z[b + 2] + z[b + 3] * z[b + 3] + z[b + 4] * z[b + 4]).sqrt();
-        }
+    fn reactions(&self, fs: &[V3; 3], fl: &FrictionLoads) -> Reactions {
+        Frame::reactions(self, fs, fl)
     }
-
-    /// `x => (g(z(x)), ∂g/∂x)` on the active joints: the norms of their groups and G·Ya
-    /// (G sparse: ≤ 3 non-zeros per row; the derivative of a zero norm is 0, as in the reference).
-    /// Active order (R1, R2, R3, S1, S2, S3); leg l's rows are 5l, 5l+1 (R) and 5l+2..5l+5 (S).
-    #[inline]
-    fn eval(&self, x: &[f64; 6], g: &mut [f64; 6], m: &mut M6) {
-        let z = self.z(x);
-        for l in 0..3 {
-            for (i, lo, len) in [(l, 5 * l, 2), (3 + l, 5 * l + 2, 3)] {
-                let mut s = 0.0;
-                for k in 0..len {
-                    s += z[lo + k] * z[lo + k];
-                }
-                let nrm = s.sqrt();
-                g[i] = nrm;
-                let mi = &mut m[i];
-                *mi = [0.0; 6];
-                if nrm > 0.0 {
-                    let inv = 1.0 / nrm;
-                    for k in 0..len {
-                        let w = z[lo + k] * inv;
-                        let row = &self.ya[lo + k];
-                        for c in 0..6 {
-                            mi[c] += w * row[c];
-                        }
-                    }
-                }
-            }
-        }
+    fn joint_velocities(&self) -> JointVelocities {
+        joint_velocities(self.kin)
     }
-}
-
-/// ‖v‖∞ that propagates NaN, so that a NaN residual never passes a convergence test.
-pub(super) fn amax6(v: &[f64; 6]) -> f64 {
-    v.iter().fold(0.0_f64, |m, x| {
-        if x.is_nan() || m.is_nan() {
-            f64::NAN
-        } else {
-            m.max(x.abs())
-        }
-    })
-}
-
-pub(super) fn norm6(v: &[f64; 6]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
-}
-
-/// A cheap upper bound on the spectral radius of M: min(‖M‖∞, ‖D⁻¹ M D‖∞) with D = diag(x)
-/// (every induced norm bounds ρ(M); the x-weighted one is tight near the Perron vector).
-pub(super) fn gain_bound(m: &M6, x: &[f64; 6]) -> f64 {
-    let all_pos = x.iter().all(|&v| v > 0.0);
-    let mut plain = 0.0_f64;
-    let mut weighted = 0.0_f64;
-    for (i, row) in m.iter().enumerate() {
-        let s: f64 = row.iter().map(|v| v.abs()).sum();
-        plain = plain.max(s);
-        if all_pos {
-            let w: f64 = row.iter().zip(x).map(|(v, xj)| v.abs() * xj).sum();
-            weighted = weighted.max(w / x[i]);
-        }
-    }
-    if all_pos {
-        plain.min(weighted)
-    } else {
-        plain
-    }
-}
-
-/// LU factors of an N × N matrix with partial pivoting (row permutation `perm`).
-pub(super) struct Lu<const N: usize> {
-    a: [[f64; N]; N],
-    perm: [usize; N],
-}
-
-impl<const N: usize> Lu<N> {
-    /// `A => L U` (unit lower L and U packed in `a`); `None` for a zero or non-finite pivot.
-    pub(super) fn new(mut a: [[f64; N]; N]) -> Option<Self> {
-        let mut perm: [usize; N] = std::array::from_fn(|i| i);
-        for k in 0..N {
-            let mut p = k;
-            let mut mx = a[k][k].abs();
-            for (i, row) in a.iter().enumerate().skip(k + 1) {
-                if row[k].abs() > mx {
-                    mx = row[k].abs();
-                    p = i;
-                }
-            }
-            if !(mx > 0.0 && mx.is_finite()) {
-                return None;
-            }
-            a.swap(k, p);
-            perm.swap(k, p);
-            let inv = 1.0 / a[k][k];
-            let pivot_row = a[k];
-            for row in a.iter_mut().skip(k + 1) {
-                let f = row[k] * inv;
-                row[k] = f;
-                for j in k + 1..N {
-                    row[j] -= f * pivot_row[j];
-                }
-            }
-        }
-        Some(Lu { a, perm })
-    }
-
-    /// `b => A⁻¹ b` by forward and back substitution.
-    pub(super) fn solve(&self, b: &[f64; N]) -> [f64; N] {
-        let mut x = [0.0; N];
-        for (xi, &pi) in x.iter_mut().zip(&self.perm) {
-            *xi = b[pi];
-        }
-        for i in 1..N {
-            let mut v = x[i];
-            for j in 0..i {
-                v -= self.a[i][j] * x[j];
-            }
-            x[i] = v;
-        }
-        for i in (0..N).rev() {
-            let mut v = x[i];
-            for j in i + 1..N {
-                v -= self.a[i][j] * x[j];
-            }
-            x[i] = v / self.a[i][i];
-        }
-        x
-    }
-}
-
-/// `∂g/∂x => I − ∂g/∂x`, the Jacobian of F(x) = x − g(z0 + Ya x).
-#[inline]
-fn identity_minus(m: &M6) -> M6 {
-    let mut j = [[0.0; 6]; 6];
-    for (i, row) in j.iter_mut().enumerate() {
-        for (c, v) in row.iter_mut().enumerate() {
-            *v = -m[i][c];
-        }
-        row[i] += 1.0;
-    }
-    j
-}
-
-/// Iteration cap of the chord (simplified Newton) iteration before full Newton takes over.
-pub const CHORD_MAX_ITER: usize = 30;
-
-/// Chord (simplified Newton) iteration on F(x) = x − g(z0 + Ya x): the Jacobian I − ∂g/∂x is
-/// factored once at the frictionless normals and reused, x ← x − J0⁻¹ F(x). It converges
-/// linearly with the rate ‖J0⁻¹(∂g/∂x(x) − ∂g/∂x(x0))‖, tiny when the normals move little.
-/// Stops at ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞) (the reference's test); gives up (None) when ‖F‖ fails
-/// to halve in a step or after [`CHORD_MAX_ITER`] steps. `response => Some((x, steps, ∂g/∂x at x))`.
-fn chord(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
-    let mut x = red.start();
-    let mut g = [0.0; 6];
-    let mut m = [[0.0; 6]; 6];
-    red.eval(&x, &mut g, &mut m);
-    let mut f: [f64; 6] = std::array::from_fn(|i| x[i] - g[i]);
-    let lu = Lu::new(identity_minus(&m))?;
-    let mut fn_prev = f64::INFINITY;
-    for k in 0..=CHORD_MAX_ITER {
-        if amax6(&f) <= FP_TOL * amax6(&x).max(1.0) {
-            if k > 0 {
-                red.eval(&x, &mut g, &mut m);
-            }
-            return Some((x, k, m));
-        }
-        let fnorm = norm6(&f);
-        if !(fnorm < 0.5 * fn_prev) || k == CHORD_MAX_ITER {
-            return None;
-        }
-        fn_prev = fnorm;
-        let step = lu.solve(&f);
-        for i in 0..6 {
-            x[i] -= step[i];
-        }
-        red.norms(&x, &mut g);
-        f = std::array::from_fn(|i| x[i] - g[i]);
-    }
-    None
-}
-
-/// Newton on F(x) = x − g(z0 + Ya x) over the six active normals from the frictionless
-/// normals g(z0), with the reference's backtracking (sufficient decrease 1e-4, halving to
-/// 1e-6) and convergence test ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞), at most NEWTON_MAX_ITER steps.
-/// `response => Some((x, steps, ∂g/∂x at x))`, `None` when not converged.
-fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
-    let mut x = red.start();
-    let mut g = [0.0; 6];
-    let mut m = [[0.0; 6]; 6];
-    red.eval(&x, &mut g, &mut m);
-    let mut f: [f64; 6] = std::array::from_fn(|i| x[i] - g[i]);
-    let mut mc = [[0.0; 6]; 6];
-    for k in 0..NEWTON_MAX_ITER {
-        if amax6(&f) <= FP_TOL * amax6(&x).max(1.0) {
-            return Some((x, k, m));
-        }
-        let step = Lu::new(identity_minus(&m))?.solve(&f);
-        if !step.iter().all(|v| v.is_finite()) {
-            return None;
-        }
-        let mut lambda = 1.0;
-        let f0 = norm6(&f);
-        loop {
-            let cand: [f64; 6] = std::array::from_fn(|i| x[i] - step[i] * lambda);
-            red.eval(&cand, &mut g, &mut mc);
-            let fc: [f64; 6] = std::array::from_fn(|i| cand[i] - g[i]);
-            if norm6(&fc) < (1.0 - 1e-4 * lambda) * f0
-                || amax6(&fc) <= FP_TOL * amax6(&cand).max(1.0)
-            {
-                x = cand;
-                f = fc;
-                std::mem::swap(&mut m, &mut mc);
-                break;
-            }
-            lambda *= 0.5;
-            if lambda < 1e-6 {
-                return None;
-            }
-        }
-    }
-    (amax6(&f) <= FP_TOL * amax6(&x).max(1.0)).then_some((x, NEWTON_MAX_ITER, m))
 }
 
 impl Solver {
@@ -935,7 +449,7 @@ impl Solver {
             lc,
             min_rho,
             planar: Planar::new(robot, lc, min_rho).filter(|_| robot.is_paper_family()),
-            paper: robot.is_paper_family(),
+            general: (!robot.is_paper_family()).then(|| General::new(robot, lc, min_rho)),
         }
     }
 
@@ -965,8 +479,12 @@ impl Solver {
     /// point. Writes `out` only on success (fields are overwritten in place; the reactions only
     /// when requested). No heap allocation on the fast path (the reference
     /// fallback for hard friction samples is fixed-size too).
+    ///
+    /// The state is in the robot's task coordinates ([`Robot::task_coordinates`]); a general
+    /// robot's parasitic solve starts from its configured guess ([`Robot::parasitic_guess`];
+    /// continue along a trajectory with [`Solver::solve_from`]).
     pub fn solve(&self, state: &State, out: &mut Output) -> Result<(), RtError> {
-        self.dispatch(state, None, out)
+        self.dispatch(state, None, None, out)
     }
 
     /// As [`Solver::solve`], with the start of the parasitic solve of a general robot given
@@ -978,8 +496,7 @@ impl Solver {
         guess: [f64; 3],
         out: &mut Output,
     ) -> Result<(), RtError> {
-        let _ = guess;
-        self.dispatch(state, None, out)
+        self.dispatch(state, Some(guess), None, out)
     }
 
     /// `(X, Ẋ, Ẍ, W) => out`: as [`Solver::solve`], with the external wrench W = (F, M) on the
@@ -1011,14 +528,16 @@ impl Solver {
         load: &Load,
         out: &mut Output,
     ) -> Result<(), RtError> {
-        self.dispatch(state, Some(load), out)
+        self.dispatch(state, None, Some(load), out)
     }
 
-    /// `(state, this sample's wrench or the robot's) => out`: checks the input, then the fast
-    /// path, then the general path.
+    /// `(state, start of the parasitic solve, this sample's wrench or the robot's) => out`:
+    /// checks the input; a general robot goes to the general path; the paper's family to the
+    /// planar fast path, then the ŷ-axis structured path.
     fn dispatch(
         &self,
         state: &State,
+        guess: Option<[f64; 3]>,
         load: Option<&Load>,
         out: &mut Output,
     ) -> Result<(), RtError> {
@@ -1028,9 +547,30 @@ impl Solver {
         {
             return Err(RtError::NonFinite);
         }
-        if !self.paper {
-            return Err(RtError::NotPaperFamily);
+        if let Some(gen) = &self.general {
+            let guess = guess.unwrap_or_else(|| self.robot.parasitic_guess());
+            let load = load.unwrap_or(&self.robot.load);
+            return gen.solve(&self.robot, &self.options, state, guess, load, out);
         }
+        self.dispatch_paper(state, load, out)?;
+        out.pose = [
+            state.pos[0],
+            self.robot.geometry.platform_y(),
+            state.pos[1],
+            0.0,
+            std::f64::consts::FRAC_PI_2 - state.pos[2],
+            0.0,
+        ];
+        Ok(())
+    }
+
+    /// The paper's family: the planar fast path, then the ŷ-axis structured path.
+    fn dispatch_paper(
+        &self,
+        state: &State,
+        load: Option<&Load>,
+        out: &mut Output,
+    ) -> Result<(), RtError> {
         // The planar fast path (planar.rs) serves the regular samples of planar robots; it
         // hands everything else (hard or singular samples, non-planar robots) to the general path.
         if let Some(pl) = &self.planar {
@@ -1048,8 +588,9 @@ impl Solver {
         }
     }
 
-    /// The general structured path of [`Solver::solve`] (module comment): any robot with ŷ
-    /// revolute axes, the spectral and reference fallbacks, and every error.
+    /// The ŷ-axis structured path of [`Solver::solve`] (module comment): any robot of the
+    /// paper's family (legs planar to the config tolerance), the spectral and reference
+    /// fallbacks, and every error.
     pub(super) fn solve_general(&self, state: &State, out: &mut Output) -> Result<(), RtError> {
         self.solve_general_with_load(state, &self.robot.load, out)
     }
@@ -1061,7 +602,6 @@ impl Solver {
         load: &Load,
         out: &mut Output,
     ) -> Result<(), RtError> {
-        let fin = |v: &V3| v.iter().all(|a| a.is_finite());
         let mut kin = Lean::default();
         lean_kinematics_into(&self.robot, state, &mut kin);
         for (n, l) in kin.legs.iter().enumerate() {
@@ -1069,76 +609,15 @@ impl Solver {
                 .map_err(RtError::Reach)?;
         }
         let fr = Frame::with_load(self, &kin, load)?;
-        let zero = FrictionLoads::zero();
-        let (tau_ideal, z_ideal, fs_ideal) = fr.solve_loads(&zero);
-        if !fin(&tau_ideal) {
-            return Err(RtError::NonFinite);
-        }
-        if !self.options.friction {
-            out.tau_ideal = tau_ideal;
-            out.tau = tau_ideal;
-            out.normals = Normals::default();
-            out.loads = zero;
-            out.iterations = 0;
-            out.status = Status::Frictionless;
-            out.loop_gain_bound = 0.0;
-            if self.options.reactions {
-                out.reactions_ideal = fr.reactions(self, &fs_ideal, &zero);
-                out.reactions = out.reactions_ideal;
-            }
-            return Ok(());
-        }
-        let law = FrictionLaw::from_velocities(&self.robot.friction, joint_velocities(fr.kin));
-        let (normals, iterations, status, bound, prismatic_after) =
-            match self.robot.friction.coupling {
-                Coupling::OnePass => {
-                    let n = norms(&z_ideal);
-                    let red = fr.reduced(&law);
-                    let x = ACTIVE.map(|j| n[j]);
-                    let (mut g, mut m) = ([0.0; 6], [[0.0; 6]; 6]);
-                    red.eval(&x, &mut g, &mut m);
-                    (n, 0, Status::OnePass, gain_bound(&m, &x), false)
-                }
-                Coupling::Coupled => self.fixed_point(&fr, &law)?,
-            };
-        let mut nrm = Normals::from_array(&normals.into());
-        let mut loads = law.loads(&nrm);
-        let (mut tau, z, fs) = fr.solve_loads(&loads);
-        if prismatic_after {
-            // The fast path leaves N_P = 0: prismatic friction changes neither F_S nor z, so
-            // N_P = |lateral force| of this solve, and τ_n changes by −c_P,n·N_P,n exactly.
-            for n in 0..3 {
-                let (o, len) = group(3 + n);
-                let np = z.rows(o, len).norm();
-                nrm.prismatic[n] = np;
-                let df = law.per_normal.prismatic[n] * np;
-                loads.prismatic[n] += df;
-                tau[n] -= df;
-            }
-        }
-        if !fin(&tau) {
-            return Err(RtError::NonFinite);
-        }
-        out.tau_ideal = tau_ideal;
-        out.tau = tau;
-        out.normals = nrm;
-        out.loads = loads;
-        out.iterations = iterations;
-        out.status = status;
-        out.loop_gain_bound = bound;
-        if self.options.reactions {
-            out.reactions_ideal = fr.reactions(self, &fs_ideal, &zero);
-            out.reactions = fr.reactions(self, &fs, &loads);
-        }
-        Ok(())
+        finish(&fr, &self.robot.friction, &self.options, out)
     }
 
     /// `(X, Ẋ, Ẍ) => z(N) = z0 + Y·N`: the structured path's affine normal map at a state
     /// (for diagnostics and tests; the same map [`crate::dynamics::solve::friction_response`]
     /// builds densely).
     pub fn response(&self, state: &State) -> Result<LinearResponse, RtError> {
-        if !self.paper {
-            return Err(RtError::NotPaperFamily);
+        if let Some(gen) = &self.general {
+            return gen.response(&self.robot, state, self.robot.parasitic_guess());
         }
         let kin = lean_kinematics(&self.robot, state);
         let fr = Frame::new(self, &kin)?;
@@ -1146,53 +625,6 @@ impl Solver {
             &self.robot.friction,
             joint_velocities(fr.kin),
         )))
-    }
-
-    /// `(frame, law) => (N, iterations, status, loop-gain bound, N_P still to fill)`: the chord
-    /// iteration (then full Newton) on the six active normals, accepted by the induced-norm
-    /// bound, else by the spectral radius; else the reference [`LinearResponse::solve`] decides
-    /// on the full z0, Y (continuation, fold detection).
-    fn fixed_point(
-        &self,
-        fr: &Frame,
-        law: &FrictionLaw,
-    ) -> Result<(NormalVector, usize, Status, f64, bool), RtError> {
-        let red = fr.reduced(law);
-        let active = |x: &[f64; 6]| {
-            let mut n = NormalVector::zeros();
-            for (c, &jc) in ACTIVE.iter().enumerate() {
-                n[jc] = x[c];
-            }
-            n
-        };
-        if let Some((x, k, m)) = chord(&red).or_else(|| newton(&red)) {
-            let b = gain_bound(&m, &x);
-            if b < 1.0 {
-                return Ok((active(&x), k, Status::Newton, b, true));
-            }
-            // The full 9 × 9 ∂g/∂N has the reduced block and zero prismatic columns: the same
-            // non-zero spectrum.
-            let mut m9 = SMatrix::<f64, 9, 9>::zeros();
-            for (i, &ji) in ACTIVE.iter().enumerate() {
-                for (c, &jc) in ACTIVE.iter().enumerate() {
-                    m9[(ji, jc)] = m[i][c];
-                }
-            }
-            let rho = spectral_radius(&m9);
-            if rho < 1.0 {
-                return Ok((active(&x), k, Status::NewtonSpectral, rho, true));
-            }
-        }
-        match fr.response(law).solve() {
-            Ok(fp) => Ok((
-                fp.normals,
-                fp.iterations,
-                Status::Reference(fp.method),
-                fp.loop_gain,
-                false,
-            )),
-            Err(e) => Err(RtError::Friction(e)),
-        }
     }
 }
 
@@ -1202,6 +634,7 @@ mod tests {
     use crate::dynamics::solve::{friction_response, solve_sample};
     use crate::kinematics::inverse_kinematics;
     use crate::model::presets::preset;
+    use crate::model::Coupling;
 
     fn traj_state(robot: &Robot, t: f64) -> State {
         crate::trajectory::state_at(robot, t).expect("harmonic trajectory")
