@@ -135,7 +135,10 @@ fn solve_allocates_nothing() {
     let spec = sing_par.trajectory.as_mut().unwrap();
     use rps3::kinematics::{Coordinate, TaskCoordinates};
     spec.task = TaskCoordinates::new([Coordinate::X, Coordinate::Y, Coordinate::Yaw]).unwrap();
-    run(&Solver::new(&sing_par), &[State::at_rest(rps3::Pose::new(0.0, 0.0, 0.0)); 10]);
+    run(
+        &Solver::new(&sing_par),
+        &[State::at_rest(rps3::Pose::new(0.0, 0.0, 0.0)); 10],
+    );
     assert!(ok > 10000 && err > 100, "ok {ok}, err {err}");
     // The reference inverse kinematics (used by the dense path) is fixed-size too.
     let n = count(|| {

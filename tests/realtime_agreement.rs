@@ -354,11 +354,15 @@ fn bench_json_has_exactly_the_keys() {
             "batch_speedup",
             "control_period_ns",
             "control_wall_s",
+            "dense_general_ns",
             "dense_ns",
+            "fk_general_ns",
             "fk_ns",
             "friction_ns",
             "ideal_ns",
             "lagrange_ns",
+            "solve_general_ideal_ns",
+            "solve_general_ns",
             "threads"
         ]
     );

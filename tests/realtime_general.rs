@@ -90,7 +90,13 @@ fn general_robot(
     let p0a = pose0.to_array();
     let guess = task.parasitic_indices().map(|k| p0a[k]);
     spec.guess = guess;
-    let sol = solve(&robot.geometry, task, &State::at_rest(rps3::Pose::from_vector(&x0)), guess).ok()?;
+    let sol = solve(
+        &robot.geometry,
+        task,
+        &State::at_rest(rps3::Pose::from_vector(&x0)),
+        guess,
+    )
+    .ok()?;
     if sol.cond > 1e3 || sol.dp_dx.amax() > 10.0 {
         return None;
     }
@@ -251,7 +257,12 @@ fn paper_family_keeps_its_paths() {
     // The regular variant's parasitic y, roll, yaw are regular: the general path (6 × 6
     // platform system, any axes) gives the planar fast path's forces.
     sg.solve(&st2, &mut o2).unwrap();
-    assert!((o2.tau - out.tau).amax() <= 1e-10 * out.tau.amax(), "{} {}", o2.tau, out.tau);
+    assert!(
+        (o2.tau - out.tau).amax() <= 1e-10 * out.tau.amax(),
+        "{} {}",
+        o2.tau,
+        out.tau
+    );
     assert!((o2.tau_ideal - out.tau_ideal).amax() <= 1e-10 * out.tau.amax());
     assert!((o2.pose[1] - robot.geometry.platform_y()).abs() < 1e-12);
     assert!(o2.pose[3].abs() < 1e-12 && o2.pose[5].abs() < 1e-12);

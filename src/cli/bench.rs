@@ -7,7 +7,10 @@
 //! `threads` (rayon batch over 10^6 samples on all cores), `batch_speedup` (vs one thread),
 //! `control_period_ns` (median ns per controller period: reference, measurement, coupled
 //! feedforward and PD, [`rps3::control::bench::period_ns`]) and `control_wall_s` (wall time of
-//! a 2 s closed-loop run at 1 kHz on the default plant, [`rps3::control::bench::run_wall_s`]).
+//! a 2 s closed-loop run at 1 kHz on the default plant, [`rps3::control::bench::run_wall_s`]),
+//! and the general structured path (any revolute axes) on the `tsai-3rps` preset:
+//! `solve_general_ideal_ns`, `solve_general_ns` (coupled friction), `dense_general_ns` and
+//! `fk_general_ns` ([`rps3::realtime::bench::GeneralBench`]).
 //! Without it, a table. Hidden knobs for fast tests (environment): `RPS3_BENCH_BATCH` (batch
 //! samples, default 10^6) and `RPS3_BENCH_BUDGET_S` (time budget per path, default 2 s).
 
@@ -58,6 +61,10 @@ pub fn to_json(r: &BenchReport, c: &ControlFigures) -> String {
         "batch_speedup": r.batch_speedup,
         "control_period_ns": c.period_ns,
         "control_wall_s": c.wall_s,
+        "solve_general_ideal_ns": r.general.ideal_ns,
+        "solve_general_ns": r.general.friction_ns,
+        "dense_general_ns": r.general.dense_ns,
+        "fk_general_ns": r.general.fk_ns,
     });
     format!("{v}\n")
 }
@@ -76,6 +83,30 @@ pub fn to_table(name: &str, r: &BenchReport, c: &ControlFigures) -> String {
         ("dense 42x42 SVD, coupled (dense_ns)", r.dense_ns),
         ("Lagrange AD, frictionless (lagrange_ns)", r.lagrange_ns),
         ("forward kinematics, all modes (fk_ns, per call)", r.fk_ns),
+    ] {
+        s += &format!("  {what:<44} {v:>12.1}\n");
+    }
+    s += &format!(
+        "  general path on `{}` (revolute axes tangent to the base circle):\n",
+        rps3::realtime::bench::GENERAL_BENCH_ROBOT
+    );
+    for (what, v) in [
+        (
+            "real-time, frictionless (solve_general_ideal_ns)",
+            r.general.ideal_ns,
+        ),
+        (
+            "real-time, coupled friction (solve_general_ns)",
+            r.general.friction_ns,
+        ),
+        (
+            "dense 42x42 SVD, coupled (dense_general_ns)",
+            r.general.dense_ns,
+        ),
+        (
+            "forward kinematics, all modes (fk_general_ns)",
+            r.general.fk_ns,
+        ),
     ] {
         s += &format!("  {what:<44} {v:>12.1}\n");
     }

@@ -47,6 +47,22 @@ pub fn run(args: &ReproduceArgs) -> Result<i32> {
         );
         let _ = writeln!(out, "{}", metrics_table(&run.summary));
     }
+    let c = &r.tsai_check;
+    let _ = writeln!(
+        out,
+        "The textbook 3-RPS (tsai-3rps, revolute axes tangent to the base circle): {} of {} samples \
+         singular, constraint rank {}–{}, margin ≥ {:.3}; the same friction model:\n",
+        c.singular, c.samples, c.constraint_rank.0, c.constraint_rank.1, c.margin.0
+    );
+    for run in &r.tsai {
+        let _ = writeln!(
+            out,
+            "{} — friction coupling: {}",
+            run.robot,
+            run.coupling.as_str()
+        );
+        let _ = writeln!(out, "{}", metrics_table(&run.summary));
+    }
     let _ = writeln!(
         out,
         "wrote {0}/report.md and {0}/report.html (links to each run's report.html)",

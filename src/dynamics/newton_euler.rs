@@ -35,6 +35,10 @@ pub const N_UNKNOWNS: usize = 42;
 /// (non-dimensionalised system).
 pub const RANK_TOL: f64 = 1e-9;
 
+/// Largest accepted relative residual |Ã ỹ − b̃|/|b̃| of the SVD solution of a regular reaction
+/// system before [`DenseSystem::solve`] re-solves it by LU (dimensionless).
+pub const SOLVE_RESIDUAL_TOL: f64 = 1e-10;
+
 /// Iteration cap of the reaction system's SVD (nalgebra's implicit QR steps; a finite 42 × 42
 /// system needs a few hundred).
 pub const SVD_MAX_ITER: usize = 100_000;
@@ -309,6 +313,8 @@ impl SystemDiagnostics {
 /// right-hand side (`solve` is cheap after `new`).
 pub struct DenseSystem {
     svd: nalgebra::SVD<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    /// The non-dimensionalised A (for the residual check of [`DenseSystem::solve`]).
+    scaled: DMatrix<f64>,
     /// Row scale (1 for force rows, 1/L_c for moment rows).
     row_scale: DVector<f64>,
     /// Column scale (1 for forces, L_c for moments): y = col_scale ∘ ỹ.
@@ -355,6 +361,7 @@ impl DenseSystem {
             let zero = DMatrix::zeros(N_UNKNOWNS, N_UNKNOWNS);
             return DenseSystem {
                 svd: zero.svd(true, true),
+                scaled,
                 row_scale,
                 col_scale,
                 rank: 0,
@@ -367,6 +374,7 @@ impl DenseSystem {
         let rank = sv.iter().filter(|&&s| s > RANK_TOL * smax).count();
         DenseSystem {
             svd,
+            scaled,
             row_scale,
             col_scale,
             rank,
@@ -381,13 +389,27 @@ impl DenseSystem {
 
     /// `b => y`: the minimum-norm least-squares solution of A y = b in physical units
     /// (y = col_scale ∘ Ã⁺ (row_scale ∘ b), singular values below RANK_TOL·σ_max dropped).
+    ///
+    /// On a regular system the solution is checked: if the scaled residual |Ã ỹ − b̃| exceeds
+    /// [`SOLVE_RESIDUAL_TOL`]·|b̃| (nalgebra's SVD occasionally returns inaccurate singular
+    /// vectors on a regular 42 × 42 system: found on the `tsai-3rps` trajectory at t = 0.872 s,
+    /// residual 6.4 N of |b̃| = 185 N), the system is solved again by LU with full pivoting.
+    /// Where the SVD solution passes the check it is returned unchanged.
     pub fn solve(&self, b: &DVector<f64>) -> DVector<f64> {
         let bs = b.component_mul(&self.row_scale);
         let smax = self.singular_values[0];
-        let ys = self
+        let mut ys = self
             .svd
             .solve(&bs, RANK_TOL * smax)
             .unwrap_or_else(|_| DVector::zeros(N_UNKNOWNS));
+        if self.rank == N_UNKNOWNS {
+            let resid = (&self.scaled * &ys - &bs).norm();
+            if !(resid <= SOLVE_RESIDUAL_TOL * bs.norm()) {
+                if let Some(y) = self.scaled.clone().full_piv_lu().solve(&bs) {
+                    ys = y;
+                }
+            }
+        }
         ys.component_mul(&self.col_scale)
     }
 

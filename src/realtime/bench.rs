@@ -3,7 +3,10 @@
 //!
 //! `ideal_ns` times `Options { friction: false, reactions: false }`, `friction_ns` the
 //! controller's call `Options::default()` (coupled friction, reactions off), `reactions_ns`
-//! friction plus all 42 reactions.
+//! friction plus all 42 reactions. [`GeneralBench`] times the general structured path (any
+//! revolute axes) on the `tsai-3rps` preset, whatever robot the rest times. A general robot
+//! given to [`run`] is timed on its own paths (general real-time, dense and Lagrange), each
+//! sample continued from the previous one's parasitic coordinates.
 //!
 //! Method: the trajectory's samples (t_i, X_i, Ẋ_i, Ẍ_i) are evaluated in one pass per round;
 //! a round's time divided by the sample count is one per-sample figure; the reported value is
@@ -19,7 +22,8 @@ pub const BATCH_RUNS: usize = 4;
 use super::common::{Options, Output};
 use super::solver::Solver;
 use crate::dynamics::lagrange::drive_forces;
-use crate::dynamics::solve::solve_sample;
+use crate::dynamics::lagrange_general::drive_forces_general;
+use crate::dynamics::solve::{solve_sample, solve_sample_general};
 use crate::friction::FrictionLoads;
 use crate::kinematics::State;
 use crate::model::Robot;
@@ -82,6 +86,27 @@ pub struct BenchReport {
     pub failed: usize,
     /// Mean fixed-point iterations per sample on the real-time path.
     pub mean_iterations: f64,
+    /// The general structured path ([`super::general`], any revolute axes), always on the
+    /// [`GENERAL_BENCH_ROBOT`] preset's trajectory whatever robot the rest times.
+    pub general: GeneralBench,
+}
+
+/// The robot the general-path figures are measured on: the textbook 3-RPS, revolute axes
+/// tangent to the base circle, task (z, roll, pitch).
+pub const GENERAL_BENCH_ROBOT: &str = "tsai-3rps";
+
+/// Median ns of the general path on [`GENERAL_BENCH_ROBOT`] (each sample continued from the
+/// previous one's parasitic coordinates, as `simulate` and a controller call it).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GeneralBench {
+    /// Frictionless (`solve_general_ideal_ns`), ns per sample.
+    pub ideal_ns: f64,
+    /// Coupled friction, reactions off (`solve_general_ns`), ns per sample.
+    pub friction_ns: f64,
+    /// Dense 42 × 42 reference path of the same robot, coupled (`dense_general_ns`).
+    pub dense_ns: f64,
+    /// Forward kinematics, every real assembly mode (`fk_general_ns`), ns per call.
+    pub fk_ns: f64,
 }
 
 /// Median of a non-empty list (the mean of the two middle values for even length).
@@ -121,10 +146,10 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
             "`rps3 bench` needs a trajectory to time",
         )
     })?;
-    let states: Vec<State> = crate::trajectory::samples(spec)
-        .iter()
-        .map(|s| s.state)
-        .collect();
+    let smp = crate::trajectory::samples(spec);
+    let states: Vec<State> = smp.iter().map(|s| s.state).collect();
+    let (guess, _) = crate::trajectory::parasitic_starts(robot, &smp, robot.parasitic_guess());
+    let task = robot.task_coordinates();
     if states.is_empty() {
         return Err(Error::config(
             &robot.name,
@@ -151,16 +176,16 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
     let mut out = Output::default();
     let mut failed = 0;
     let mut iters = 0usize;
-    for s in &states {
-        match fric.solve(s, &mut out) {
+    for (s, g) in states.iter().zip(&guess) {
+        match fric.solve_from(s, *g, &mut out) {
             Ok(()) => iters += out.iterations,
             Err(_) => failed += 1,
         }
     }
     let ideal_ns = time_pass(
         || {
-            for s in &states {
-                let _ = black_box(ideal.solve(black_box(s), &mut out));
+            for (s, g) in states.iter().zip(&guess) {
+                let _ = black_box(ideal.solve_from(black_box(s), *g, &mut out));
             }
             black_box(&out);
         },
@@ -169,8 +194,8 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
     );
     let friction_ns = time_pass(
         || {
-            for s in &states {
-                let _ = black_box(fric.solve(black_box(s), &mut out));
+            for (s, g) in states.iter().zip(&guess) {
+                let _ = black_box(fric.solve_from(black_box(s), *g, &mut out));
             }
             black_box(&out);
         },
@@ -179,8 +204,8 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
     );
     let reactions_ns = time_pass(
         || {
-            for s in &states {
-                let _ = black_box(full.solve(black_box(s), &mut out));
+            for (s, g) in states.iter().zip(&guess) {
+                let _ = black_box(full.solve_from(black_box(s), *g, &mut out));
             }
             black_box(&out);
         },
@@ -189,8 +214,12 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
     );
     let dense_ns = time_pass(
         || {
-            for s in &states {
-                let _ = black_box(solve_sample(robot, black_box(s)));
+            for (s, g) in states.iter().zip(&guess) {
+                if robot.is_paper_family() {
+                    let _ = black_box(solve_sample(robot, black_box(s)));
+                } else {
+                    let _ = black_box(solve_sample_general(robot, task, black_box(s), *g));
+                }
             }
         },
         ns,
@@ -199,8 +228,12 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
     let zero = FrictionLoads::zero();
     let lagrange_ns = time_pass(
         || {
-            for s in &states {
-                let _ = black_box(drive_forces(robot, black_box(s), &zero));
+            for (s, g) in states.iter().zip(&guess) {
+                if robot.is_paper_family() {
+                    let _ = black_box(drive_forces(robot, black_box(s), &zero));
+                } else {
+                    let _ = black_box(drive_forces_general(robot, task, black_box(s), *g, &zero));
+                }
             }
         },
         ns,
@@ -210,12 +243,9 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
     let legs = crate::kinematics::forward::general::LegData::from_robot(robot);
     let rhos: Vec<[f64; 3]> = states
         .iter()
+        .zip(&guess)
         .step_by(10)
-        .map(|s| {
-            crate::kinematics::inverse_kinematics(robot, s)
-                .legs
-                .map(|l| l.rho)
-        })
+        .filter_map(|(s, g)| leg_lengths(robot, s, *g))
         .collect();
     let fk_ns = time_pass(
         || {
@@ -226,9 +256,10 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
                 ));
             }
         },
-        rhos.len(),
+        rhos.len().max(1),
         st,
     );
+    let general = run_general(st)?;
     // Batch: the trajectory repeated up to batch_samples states.
     let nb = st.batch_samples.max(1);
     let batch: Vec<State> = (0..nb).map(|i| states[i % ns]).collect();
@@ -267,6 +298,85 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
         batch_samples: nb,
         failed,
         mean_iterations: iters as f64 / (ns - failed).max(1) as f64,
+        general,
+    })
+}
+
+/// `(robot, X, guess) => ρ_1..3` (m) by the robot's inverse kinematics (closed form for the
+/// paper's family, general otherwise); `None` where the parasitic solve fails.
+fn leg_lengths(robot: &Robot, s: &State, guess: [f64; 3]) -> Option<[f64; 3]> {
+    if robot.is_paper_family() {
+        return Some(
+            crate::kinematics::inverse_kinematics(robot, s)
+                .legs
+                .map(|l| l.rho),
+        );
+    }
+    crate::kinematics::inverse_kinematics_general(robot, robot.task_coordinates(), s, guess)
+        .ok()
+        .map(|(k, _)| k.legs.map(|l| l.rho))
+}
+
+/// `settings => GeneralBench` on [`GENERAL_BENCH_ROBOT`]: the general path frictionless and
+/// with coupled friction, the dense path, and the all-modes forward kinematics at every 10th
+/// sample.
+pub fn run_general(st: &BenchSettings) -> Result<GeneralBench> {
+    let robot = crate::model::presets::preset(GENERAL_BENCH_ROBOT)
+        .ok_or_else(|| Error::Infeasible(format!("no preset {GENERAL_BENCH_ROBOT}")))?;
+    let spec = robot.trajectory.as_ref().expect("preset trajectory");
+    let smp = crate::trajectory::samples(spec);
+    let (guess, _) = crate::trajectory::parasitic_starts(&robot, &smp, robot.parasitic_guess());
+    let task = robot.task_coordinates();
+    let ns = smp.len();
+    let ideal = Solver::with_options(
+        &robot,
+        Options {
+            friction: false,
+            reactions: false,
+        },
+    );
+    let fric = Solver::new(&robot);
+    let mut out = Output::default();
+    let mut pass = |sv: &Solver| {
+        for (s, g) in smp.iter().zip(&guess) {
+            let _ = black_box(sv.solve_from(black_box(&s.state), *g, &mut out));
+        }
+    };
+    let ideal_ns = time_pass(|| pass(&ideal), ns, st);
+    let friction_ns = time_pass(|| pass(&fric), ns, st);
+    let dense_ns = time_pass(
+        || {
+            for (s, g) in smp.iter().zip(&guess).step_by(10) {
+                let _ = black_box(solve_sample_general(&robot, task, black_box(&s.state), *g));
+            }
+        },
+        ns.div_ceil(10),
+        st,
+    );
+    let legs = crate::kinematics::forward::general::LegData::from_robot(&robot);
+    let rhos: Vec<[f64; 3]> = smp
+        .iter()
+        .zip(&guess)
+        .step_by(10)
+        .filter_map(|(s, g)| leg_lengths(&robot, &s.state, *g))
+        .collect();
+    let fk_ns = time_pass(
+        || {
+            for r in &rhos {
+                let _ = black_box(crate::kinematics::forward::general::solve(
+                    &legs,
+                    black_box(r),
+                ));
+            }
+        },
+        rhos.len().max(1),
+        st,
+    );
+    Ok(GeneralBench {
+        ideal_ns,
+        friction_ns,
+        dense_ns,
+        fk_ns,
     })
 }
 
@@ -299,6 +409,10 @@ mod tests {
             r.lagrange_ns,
             r.fk_ns,
             r.batch_samples_per_s,
+            r.general.ideal_ns,
+            r.general.friction_ns,
+            r.general.dense_ns,
+            r.general.fk_ns,
         ] {
             assert!(v > 0.0 && v.is_finite());
         }

@@ -829,6 +829,8 @@ mod tests {
             let pl = sv.planar.as_ref().unwrap();
             if pl.solve(&st, &sv.options(), &mut c).is_some() {
                 fast_hits += 1;
+                // The dispatcher adds the pose column; everything else is the fast path's.
+                c.pose = a.pose;
                 assert_eq!(c, a);
             }
         }

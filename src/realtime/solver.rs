@@ -43,15 +43,15 @@
 //! the reference [`LinearResponse::solve`] (continuation with fold detection) decides on the full
 //! z0, Y (built densely by `Frame::response`): the same fixed point, or the same failure.
 
+use super::common::inverse3;
 pub use super::common::{
     Options, Output, RtError, Status, BLOCK_COND_MAX, CHORD_MAX_ITER, MIN_AXIS_LEVER,
     MIN_LEG_LENGTH_REL,
 };
-use super::common::inverse3;
 use super::general::General;
 use super::kin::{lean_kinematics, lean_kinematics_into, Lean};
 use super::planar::Planar;
-use super::structured::{finish, inertial_wrench, Reduced, Structured, ACTIVE_ROWS, ACTIVE};
+use super::structured::{finish, inertial_wrench, Reduced, Structured, ACTIVE, ACTIVE_ROWS};
 use crate::dynamics::newton_euler::{LegReactions, Reactions};
 use crate::friction::coupled::{LinearResponse, NormalComponents, Response};
 use crate::friction::model::FrictionLaw;

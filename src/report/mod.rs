@@ -20,5 +20,7 @@ pub mod outputs;
 pub mod plot;
 #[cfg(feature = "cli")]
 pub mod reproduce;
+#[cfg(feature = "cli")]
+pub mod reproduce_tsai;
 pub mod summary;
 pub mod timeseries;

@@ -9,6 +9,9 @@
 //! 3. The documented regular variants under both load readings and both couplings, with the
 //!    paper's 18.1 / 12.6 / 16.5 % beside the four metrics of docs/model.md §8, and their plots.
 //! 4. The near-singular variant, to show jamming (no friction fixed point) being reported.
+//! 5. The same friction model on the textbook 3-RPS (`tsai-3rps`, revolute axes tangent to the
+//!    base circle): check diagnostics, drive forces with and without friction
+//!    ([`super::reproduce_tsai`]).
 
 use super::plot::{
     self,
@@ -120,6 +123,10 @@ pub struct Reproduction {
     pub evidence: Vec<SingularEvidence>,
     /// The regular runs.
     pub runs: Vec<VariantRun>,
+    /// The textbook 3-RPS (`tsai-3rps`, section 5): its runs (coupled, one-pass) and check.
+    pub tsai: Vec<VariantRun>,
+    /// `tsai-3rps`'s singularity check along its trajectory.
+    pub tsai_check: super::reproduce_tsai::TsaiCheck,
     /// The markdown report text (also written to `report.md`).
     pub markdown: String,
 }
@@ -561,6 +568,8 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
         let _ = writeln!(md, "- {}", f.message);
     }
     md += "\n";
+    let (tsai_md, tsai, tsai_check) = super::reproduce_tsai::tsai_section(out, progress)?;
+    md += &tsai_md;
     md += &conclusion_text(&evidence, &runs, &s);
     md.insert_str(intro_len, &(in_short_text(&evidence, &runs) + TERMS));
     top.write("report.md", md.as_bytes())?;
@@ -570,6 +579,8 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
     Ok(Reproduction {
         evidence,
         runs,
+        tsai,
+        tsai_check,
         markdown: md,
     })
 }

@@ -54,7 +54,7 @@ impl RawGeometry {
                         ctx.err(
                             &format!("geometry.revolute_axes[{n}]"),
                             format!(
-                                "not a usable direction: {:?} (zero length, or its length is not a finite number)",
+                                "not a usable direction: {:?} (zero length, a length that is not a finite number, or a component above {AXIS_COMPONENT_MAX:e})",
                                 [raw[n].x, raw[n].y, raw[n].z]
                             ),
                         )
@@ -76,10 +76,15 @@ impl RawGeometry {
     }
 }
 
-/// a/|a| if |a| is finite and non-zero (an axis read as exactly ŷ stays bit-exact ŷ).
+/// Largest accepted |component| of a revolute axis as written (only its direction matters; a
+/// larger number is most likely a slip, and its square would overflow).
+pub const AXIS_COMPONENT_MAX: f64 = 1e6;
+
+/// a/|a| if |a| is finite and non-zero and no component exceeds [`AXIS_COMPONENT_MAX`] (an
+/// axis read as exactly ŷ stays bit-exact ŷ).
 fn unit_axis(a: Vector3<f64>) -> Option<Vector3<f64>> {
     let n = a.norm();
-    if n.is_finite() && n > 0.0 {
+    if n.is_finite() && n > 0.0 && a.amax() <= AXIS_COMPONENT_MAX {
         Some(a / n)
     } else {
         None
