@@ -44,6 +44,10 @@ fn every_numeric_key_of_every_preset_rejects_absurd_magnitudes() {
             let Some((key, value)) = code.split_once(" = ") else {
                 continue;
             };
+            // Strings are not numbers (a preset's name may hold digits: `tsai-3rps`).
+            if value.trim_start().starts_with('"') {
+                continue;
+            }
             let off = key.len() + 3;
             for (a, b) in numbers(value) {
                 for m in ["1e20", "-1e20", "1e154", "-1e154", "1e308", "-1e308"] {

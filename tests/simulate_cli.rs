@@ -152,4 +152,25 @@ fn reproduce_writes_the_report() {
         assert!(out.join(d).join("drive_forces.svg").exists(), "{d}");
         assert!(md.contains(&format!("{d}/drive_forces.svg")));
     }
+    // Section 5: the textbook 3-RPS, regular, with and without friction under both couplings.
+    assert!(md.contains("## 5. The same friction model on the textbook 3-RPS"));
+    assert!(md.contains("0 of 2001 samples singular"), "{md}");
+    assert!(stdout.contains("tsai-3rps"));
+    for d in ["tsai-3rps-coupled", "tsai-3rps-one-pass"] {
+        assert!(out.join(d).join("drive_forces.svg").exists(), "{d}");
+        assert!(md.contains(&format!("{d}/drive_forces.svg")));
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(d).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(json["failed"], 0, "{d}");
+        assert!(
+            json["audit_worst_relative"].as_f64().unwrap() <= 1e-9,
+            "{d}"
+        );
+        assert!(
+            json["ne_vs_lagrange_worst"].as_f64().unwrap() <= 1e-9,
+            "{d}"
+        );
+    }
 }

@@ -159,7 +159,9 @@ impl General {
             iterations += 1;
             let prev = res;
             (c, jac) = constraints(g, &p);
-            if c.amax() >= prev && c.amax() <= CONSTRAINT_TOL {
+            // At round-off Newton no longer halves the residual: stop there (below the
+            // tolerance) instead of stepping on noise.
+            if c.amax() > 0.5 * prev && c.amax() <= CONSTRAINT_TOL {
                 break;
             }
         }

@@ -81,11 +81,17 @@ impl RawGeometry {
 pub const AXIS_COMPONENT_MAX: f64 = 1e6;
 
 /// a/|a| if |a| is finite and non-zero and no component exceeds [`AXIS_COMPONENT_MAX`] (an
-/// axis read as exactly ŷ stays bit-exact ŷ).
+/// axis read as exactly ŷ stays bit-exact ŷ; one of unit length to 4ε is kept as written).
 fn unit_axis(a: Vector3<f64>) -> Option<Vector3<f64>> {
     let n = a.norm();
     if n.is_finite() && n > 0.0 && a.amax() <= AXIS_COMPONENT_MAX {
-        Some(a / n)
+        // A unit vector to round-off is kept as written, so that a written-back config reads
+        // back bit for bit (normalising is not idempotent in floating point).
+        if (n - 1.0).abs() <= 4.0 * f64::EPSILON {
+            Some(a)
+        } else {
+            Some(a / n)
+        }
     } else {
         None
     }
