@@ -87,9 +87,9 @@ fn rt_err(e: &RtError, prefix: &str) -> PyErr {
             SingularError::new_err(msg)
         }
         RtError::Friction(_) => JammingError::new_err(msg),
-        // The robot is outside the real-time path's family (general revolute axes or task
-        // coordinates): not a state's fault, the base class.
-        RtError::NotPaperFamily => Error::new_err(msg),
+        // General geometry: the task coordinates do not fix the pose (singular
+        // parametrisation) or the parasitic solve failed.
+        RtError::Parametrisation(_) => SingularError::new_err(msg),
     }
 }
 
