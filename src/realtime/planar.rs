@@ -34,7 +34,7 @@
 //! [`PLANAR_TOL`]) — is handed to the general structured path in `solver.rs`, which gives the
 //! result or the error exactly as before.
 
-use super::solver::{
+use super::common::{
     amax6, gain_bound, inverse3, norm6, Lu, Options, Output, Status, BLOCK_COND_MAX, CHORD_MAX_ITER,
 };
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
@@ -829,6 +829,8 @@ mod tests {
             let pl = sv.planar.as_ref().unwrap();
             if pl.solve(&st, &sv.options(), &mut c).is_some() {
                 fast_hits += 1;
+                // The dispatcher adds the pose column; everything else is the fast path's.
+                c.pose = a.pose;
                 assert_eq!(c, a);
             }
         }
