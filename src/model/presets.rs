@@ -220,5 +220,6 @@ pub fn tsai_3rps(name: &str) -> Robot {
         }),
         control: None,
         plant: None,
+        forward: None,
     }
 }
