@@ -11,10 +11,15 @@
 //! [`rps3::control::bench::run_wall_s`]; with `RPS3_BENCH_BUDGET_S=0`, 0.02 s scaled to 2 s),
 //! and the general structured path (any revolute axes) on the `tsai-3rps` preset:
 //! `solve_general_ideal_ns`, `solve_general_ns` (coupled friction), `dense_general_ns` and
-//! `fk_general_ns` ([`rps3::realtime::bench::GeneralBench`]).
+//! `fk_general_ns` ([`rps3::realtime::bench::GeneralBench`]); forward dynamics on the robot
+//! ([`rps3::dynamics::forward_bench`]): `forward_step_ns` (one coupled acceleration
+//! evaluation), `forward_affine_ns` (its affine build), `forward_1s_wall_s` (wall time of 1 s
+//! of motion, exact stiction, rtol 1e-9; with `RPS3_BENCH_BUDGET_S=0`, 0.02 s scaled to 1 s)
+//! and `forward_realtime_factor` (1 s / that wall time).
 //! Without it, a table. Hidden knobs for fast tests (environment): `RPS3_BENCH_BATCH` (batch
 //! samples, default 10^6) and `RPS3_BENCH_BUDGET_S` (time budget per path, default 2 s).
 
+use rps3::dynamics::forward_bench::ForwardFigures;
 use rps3::realtime::bench::{run as bench_run, BenchReport, BenchSettings};
 use rps3::Result;
 
@@ -50,7 +55,7 @@ fn settings() -> BenchSettings {
 }
 
 /// `report => JSON object` with exactly the keys of the module notes.
-pub fn to_json(r: &BenchReport, c: &ControlFigures) -> String {
+pub fn to_json(r: &BenchReport, c: &ControlFigures, f: &ForwardFigures) -> String {
     let v = serde_json::json!({
         "ideal_ns": r.ideal_ns,
         "friction_ns": r.friction_ns,
@@ -66,12 +71,16 @@ pub fn to_json(r: &BenchReport, c: &ControlFigures) -> String {
         "solve_general_ns": r.general.friction_ns,
         "dense_general_ns": r.general.dense_ns,
         "fk_general_ns": r.general.fk_ns,
+        "forward_step_ns": f.step_ns,
+        "forward_affine_ns": f.affine_ns,
+        "forward_1s_wall_s": f.wall_s,
+        "forward_realtime_factor": f.realtime_factor,
     });
     format!("{v}\n")
 }
 
 /// `report => table` for people.
-pub fn to_table(name: &str, r: &BenchReport, c: &ControlFigures) -> String {
+pub fn to_table(name: &str, r: &BenchReport, c: &ControlFigures, f: &ForwardFigures) -> String {
     let mut s = format!(
         "rps3 bench: robot `{name}`, {} trajectory samples per round, median per sample\n",
         r.samples
@@ -127,6 +136,18 @@ pub fn to_table(name: &str, r: &BenchReport, c: &ControlFigures) -> String {
         "  closed loop, 2 s at 1 kHz on the plant, frictionless (control_wall_s): {:.4} s wall\n",
         c.wall_s
     );
+    s += &format!(
+        "  forward dynamics, one coupled evaluation (forward_step_ns)     {:>10.1}\n",
+        f.step_ns
+    );
+    s += &format!(
+        "  forward dynamics, affine build (forward_affine_ns)             {:>10.1}\n",
+        f.affine_ns
+    );
+    s += &format!(
+        "  forward dynamics, 1 s of motion, exact stiction, rtol 1e-9 (forward_1s_wall_s): {:.4} s wall, {:.1}x real time ({} steps, {} evaluations)\n",
+        f.wall_s, f.realtime_factor, f.steps, f.evaluations
+    );
     s
 }
 
@@ -148,10 +169,11 @@ pub fn run(args: &super::BenchArgs) -> Result<i32> {
             },
         )?,
     };
+    let f = rps3::dynamics::forward_bench::figures(&robot, st.budget_s)?;
     if args.json {
-        super::print(&to_json(&r, &c))?;
+        super::print(&to_json(&r, &c, &f))?;
     } else {
-        super::print(&to_table(&robot.name, &r, &c))?;
+        super::print(&to_table(&robot.name, &r, &c, &f))?;
     }
     Ok(0)
 }

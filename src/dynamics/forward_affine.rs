@@ -16,6 +16,7 @@
 //! Part I kinematics, any revolute axes through the parasitic solve (docs/model.md §10), so
 //! the parasitic coordinates and all body motions follow from (X, Ẋ) and cannot drift.
 
+use super::forward_structured::{coefficients, PlatformJacobian};
 use super::newton_euler::{right_hand_side, DenseSystem, Reactions, N_UNKNOWNS};
 use super::solve::{check_reach, normal_components, SampleError};
 use crate::friction::coupled::NormalComponents;
@@ -79,6 +80,29 @@ pub fn kinematics_at(
         .map_err(SampleError::Parametrisation)?;
     let idx = task.parasitic_indices();
     Ok((kin, idx.map(|k| par.full.pos[k])))
+}
+
+/// `(robot, task, X, Ẋ, Ẍ, guess) => (kinematics, solved parasitic coordinates, platform
+/// acceleration Jacobians)`: as [`kinematics_at`], with ∂a_O2/∂Ẍ and ∂α/∂Ẍ for the structured
+/// build ([`PlatformJacobian`]).
+pub fn kinematics_with_jacobian(
+    robot: &Robot,
+    task: TaskCoordinates,
+    state: &State,
+    guess: [f64; 3],
+) -> Result<(Kinematics, [f64; 3], PlatformJacobian), SampleError> {
+    if robot.geometry.axes_are_y() && task.is_paper() {
+        return Ok((
+            inverse_kinematics(robot, state),
+            guess,
+            PlatformJacobian::paper(),
+        ));
+    }
+    let (kin, par) = inverse_kinematics_general(robot, task, state, guess)
+        .map_err(SampleError::Parametrisation)?;
+    let idx = task.parasitic_indices();
+    let jac = PlatformJacobian::general(&par.dp_dx, par.full.pos[4], par.full.pos[5]);
+    Ok((kin, idx.map(|k| par.full.pos[k]), jac))
 }
 
 /// The affine data of one (X, Ẋ) (module doc). Units: τ in N, Ẍ in m/s² or rad/s² per task
@@ -153,9 +177,11 @@ fn solve_rhs(
 }
 
 impl Affine {
-    /// `(robot, task, X, Ẋ, guess) => affine data` (module doc). Errors: the parasitic solve,
-    /// type I (leg length, stroke), a rank-deficient reaction system (singular), a singular
-    /// mass map.
+    /// `(robot, task, X, Ẋ, guess) => affine data` (module doc): the structured build
+    /// ([`super::forward_structured`]) where it serves the pose, else the dense build
+    /// ([`Affine::new_dense`]), which also gives the diagnosis of a singular pose. Errors: the
+    /// parasitic solve, type I (leg length, stroke), a rank-deficient reaction system
+    /// (singular), a singular mass map.
     pub fn new(
         robot: &Robot,
         task: TaskCoordinates,
@@ -163,13 +189,74 @@ impl Affine {
         vel: &Vector3<f64>,
         guess: [f64; 3],
     ) -> Result<Affine, SampleError> {
+        let st = State {
+            pos: *pos,
+            vel: *vel,
+            acc: Vector3::zeros(),
+        };
+        let (kin, parasitic, jac) = kinematics_with_jacobian(robot, task, &st, guess)?;
+        check_reach(robot, &kin).map_err(SampleError::Reach)?;
+        let Some(c) = coefficients(robot, &kin, &jac) else {
+            return Self::dense_from(robot, task, pos, vel, kin, parasitic);
+        };
+        let Some(a_inv) =
+            c.a.try_inverse()
+                .filter(|m| m.iter().all(|v| v.is_finite()))
+        else {
+            return Self::dense_from(robot, task, pos, vel, kin, parasitic);
+        };
+        let v = joint_velocity_vector(&kin);
+        let w_b = joint_acceleration_vector(&kin);
+        Ok(Affine {
+            kin,
+            parasitic,
+            tau_b: c.tau_b,
+            a: c.a,
+            a_inv,
+            t: c.t,
+            z_b: c.z_b,
+            z_a: c.z_a,
+            z_f: c.z_f,
+            w: c.w,
+            v,
+            w_b,
+        })
+    }
+
+    /// `(robot, task, X, Ẋ, guess) => affine data` by the dense build (module doc): one SVD of
+    /// the 42 × 42 system and 19 solves. The reference of the structured build, and its
+    /// fallback near singularities. Errors as [`Affine::new`].
+    pub fn new_dense(
+        robot: &Robot,
+        task: TaskCoordinates,
+        pos: &Vector3<f64>,
+        vel: &Vector3<f64>,
+        guess: [f64; 3],
+    ) -> Result<Affine, SampleError> {
+        let st = State {
+            pos: *pos,
+            vel: *vel,
+            acc: Vector3::zeros(),
+        };
+        let (kin, parasitic) = kinematics_at(robot, task, &st, guess)?;
+        check_reach(robot, &kin).map_err(SampleError::Reach)?;
+        Self::dense_from(robot, task, pos, vel, kin, parasitic)
+    }
+
+    /// The dense build from the kinematics at (X, Ẋ, Ẍ = 0) (reach already checked).
+    fn dense_from(
+        robot: &Robot,
+        task: TaskCoordinates,
+        pos: &Vector3<f64>,
+        vel: &Vector3<f64>,
+        kin: Kinematics,
+        parasitic: [f64; 3],
+    ) -> Result<Affine, SampleError> {
         let st = |acc: Vector3<f64>| State {
             pos: *pos,
             vel: *vel,
             acc,
         };
-        let (kin, parasitic) = kinematics_at(robot, task, &st(Vector3::zeros()), guess)?;
-        check_reach(robot, &kin).map_err(SampleError::Reach)?;
         let sys = DenseSystem::new(robot, &kin);
         if sys.rank() < N_UNKNOWNS {
             let b = right_hand_side(robot, &kin, &FrictionLoads::zero());

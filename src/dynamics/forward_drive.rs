@@ -7,18 +7,20 @@
 //! - [`Drive::Table`]: linear in t between the rows of a table (t, τ₁, τ₂, τ₃); held constant
 //!   outside it; every row is a break.
 //! - [`Drive::Inverse`]: the inverse model with coupled friction along a reference motion,
-//!   evaluated at any t (the round trip): the dense Newton–Euler solve and the coupled fixed
-//!   point ([`crate::dynamics::solve`]), with the friction directions of the segment. Its breaks
+//!   evaluated at any t (the round trip): the Newton–Euler reactions' affine data
+//!   ([`super::forward_affine::Affine`], structured, the dense build near singularities) and the
+//!   coupled fixed point ([`super::forward_inverse`]), with the friction directions of the
+//!   segment. Its breaks
 //!   are the reference's sliding-speed reversals (each joint's speed sampled on a grid, sign
 //!   changes refined by bisection to round-off), where the Coulomb terms flip.
 
-use super::forward_affine::{joint_velocity_vector, kinematics_at};
-use super::newton_euler::{DenseSystem, Normals, N_UNKNOWNS};
-use super::solve::{check_reach, friction_response};
+use super::forward_affine::{joint_velocity_vector, kinematics_at, Affine};
+use super::forward_inverse::coupled_tau;
+use super::solve::SampleError;
 use crate::friction::model::FrictionLaw;
 use crate::friction::stiction::part;
 use crate::kinematics::{State, TaskCoordinates};
-use crate::model::{Coupling, Robot};
+use crate::model::Robot;
 use nalgebra::Vector3;
 use std::sync::Mutex;
 
@@ -120,23 +122,22 @@ impl InverseDrive {
             .guess
             .lock()
             .map_err(|_| "poisoned guess".to_string())?;
-        let (kin, p) = kinematics_at(&self.robot, self.task, &st, guess)
-            .map_err(|e| format!("inverse drive at t = {t} s: {e}"))?;
+        let af =
+            Affine::new(&self.robot, self.task, &st.pos, &st.vel, guess).map_err(|e| match e {
+                SampleError::Singular(_) => {
+                    format!("inverse drive at t = {t} s: singular reaction system")
+                }
+                e => format!("inverse drive at t = {t} s: {e}"),
+            })?;
         if let Ok(mut g) = self.guess.lock() {
-            *g = p;
+            *g = af.parasitic;
         }
-        check_reach(&self.robot, &kin).map_err(|e| format!("inverse drive at t = {t} s: {e}"))?;
-        let sys = DenseSystem::new(&self.robot, &kin);
-        if sys.rank() < N_UNKNOWNS {
-            return Err(format!(
-                "inverse drive at t = {t} s: singular reaction system"
-            ));
-        }
-        let mut law = FrictionLaw::new(&self.robot.friction, &kin);
+        let kin = &af.kin;
+        let mut law = FrictionLaw::new(&self.robot.friction, kin);
         // Coulomb directions of this segment: the law at the velocities oriented like the
         // segment's midpoint (continuous ball-joint directions, fixed signs elsewhere).
         let dirs = &self.directions[seg.min(self.directions.len() - 1)];
-        let v = joint_velocity_vector(&kin);
+        let v = af.v;
         let mut vel = law.velocities;
         for n in 0..3 {
             let s = |x: f64| if x != 0.0 { x.signum() } else { 0.0 };
@@ -155,16 +156,11 @@ impl InverseDrive {
         }
         let coulomb = FrictionLaw::from_velocities(&self.robot.friction, vel);
         law.per_normal = coulomb.per_normal;
-        let resp = friction_response(&self.robot, &kin, &sys, &law);
-        let fp = match self.robot.friction.coupling {
-            Coupling::OnePass => Ok(resp.one_pass(&super::solve::normal_components(
-                &sys.reactions(&self.robot, &kin, &Default::default()),
-            ))),
-            Coupling::Coupled => resp.solve(),
-        }
-        .map_err(|e| format!("inverse drive at t = {t} s: no friction solution ({e:?})"))?;
-        let loads = law.loads(&Normals::from_array(&fp.normals.into()));
-        Ok(sys.reactions(&self.robot, &kin, &loads).drive())
+        // The coupled (or one-pass) inverse model on the affine data (the dense path's z0, Y and
+        // fixed point, docs/model.md §7).
+        let (tau, _) = coupled_tau(&af, &st.acc, &law, self.robot.friction.coupling)
+            .map_err(|e| format!("inverse drive at t = {t} s: no friction solution ({e:?})"))?;
+        Ok(tau)
     }
 }
 

@@ -4,9 +4,12 @@
 pub mod energy;
 pub mod forward;
 pub mod forward_affine;
+pub mod forward_bench;
 pub mod forward_drive;
+pub mod forward_inverse;
 pub mod forward_job;
 pub mod forward_run;
+pub mod forward_structured;
 pub mod lagrange;
 pub mod lagrange_general;
 pub mod newton_euler;

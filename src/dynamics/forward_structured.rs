@@ -1,0 +1,399 @@
+//! The structured build of the affine forward-dynamics data (docs/model.md §6, §11): the
+//! coefficients of `τ = τ_b + A Ẍ + T f`, `z = z_b + Z_a Ẍ + Z_f f` and the joint-velocity
+//! Jacobian W at one (X, Ẋ), from the structure of the Newton–Euler reactions instead of the
+//! 42 × 42 system:
+//! `(robot, kinematics at (X, Ẋ, Ẍ = 0), platform acceleration Jacobians) => coefficients`.
+//!
+//! The elimination is the real-time solver's (docs/model.md §6, `crate::realtime`): per leg n,
+//! with the body right-hand sides (inertial minus gravity) f_b, m_b (base), f_r, m_r (rod) and
+//! the ball force F_S,n = α_n u_n + β_n b_n + γ_n a_n (b_n = a_n × u_n),
+//!
+//! - the leg's moment balance about its revolute axis fixes β_n = −c_n/(w_n·b_n), w_n = a_n × d_n,
+//!   c_n = a_n·[m_b + m_r + (c_b − R_n) × f_b + (c_r − R_n) × f_r];
+//! - the platform's six equations Σ F_S = F_p, Σ r_n × F_S = M_p (r_n = S_n − c_p) give (α, γ)
+//!   through one 6 × 6 matrix K (columns [u_n; r_n × u_n/L_c], [a_n; r_n × a_n/L_c]);
+//! - τ_n = t_n·F_P with F_P = F_S + f_r − f_P u_n and the dual t_n = (u_n − (u_n·a_n) a_n)/
+//!   (1 − (u_n·a_n)²); the lateral prismatic force F_P − τ_n u_n; F_R = F_S + f_r + f_b.
+//!
+//! Everything is linear in the nine "platform inputs" g = (c_1..3, F_p, M_p) and the per-leg
+//! f_r, f_b, f_P, so F_S = B g with one 9 × 9 matrix B per pose (K⁻¹ and the β columns). The
+//! columns of the coefficients follow from the inputs of each cause:
+//!
+//! - Ẍ = 0 and f = 0: the body wrenches at the kinematics given (velocity products, gravity,
+//!   the load at O2) => τ_b, z_b;
+//! - Ẍ = e_i: the wrenches of the accelerations' linear part (m a_lin, I_w α_lin; the body
+//!   accelerations are affine in Ẍ, their Ẍ-part the accelerations at Ẋ = 0) => column i of
+//!   A, Z_a, and of W (the joint accelerations at Ẋ = 0: a_joint = W Ẍ + w_b);
+//! - a unit revolute torque T_R,n: c_n −1; a unit ball torque T_S,n along e_k: c_n + a_n[k],
+//!   M_p − e_k; a unit prismatic force f_P,n: f_r −u_n, f_b +u_n (c_n unchanged: both leg COMs
+//!   are on the leg axis, docs/model.md §5) => the columns of T and Z_f.
+//!
+//! Not served (the caller falls back to the dense [`crate::dynamics::newton_euler::DenseSystem`],
+//! which diagnoses): a leg near its revolute axis (|w_n·b_n|/ρ_n below [`MIN_LEVER`]), a platform
+//! matrix K with κ₁ above [`K_COND_MAX`], a singular A or anything non-finite.
+
+use super::forward_affine::{LoadVector, NF};
+use crate::friction::coupled::NormalComponents;
+use crate::kinematics::{leg_plane_basis, BodyMotion, Kinematics};
+use crate::model::Robot;
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+type V3 = Vector3<f64>;
+type M3 = Matrix3<f64>;
+
+/// Largest 1-norm condition number κ₁(K̃) = ‖K̃‖₁‖K̃⁻¹‖₁ of the non-dimensionalised platform
+/// matrix (moment rows / L_c) the structured build serves. Far below the dense path's rank
+/// threshold (relative singular value 1e-9, κ₂ ≈ 1e9 of the whole system): near a singularity
+/// the dense build decides, and its diagnosis is the error.
+pub const K_COND_MAX: f64 = 1e6;
+
+/// Smallest |w_n·b_n|/ρ_n (the leg's axis lever, m; 1 for a leg ⟂ its axis) the structured
+/// build serves; below it the dense build decides.
+pub const MIN_LEVER: f64 = 1e-6;
+
+/// The platform's acceleration Jacobians at (X, Ẋ): a_O2 = J_O2 Ẍ + …, α = J_α Ẍ + …
+/// (fixed frame; m/s² and rad/s² per unit task acceleration).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlatformJacobian {
+    /// ∂a_O2/∂Ẍ.
+    pub o2: M3,
+    /// ∂α/∂Ẍ.
+    pub alpha: M3,
+}
+
+impl PlatformJacobian {
+    /// The paper's family with task coordinates (x, z, θ): a_O2 = (ẍ, 0, z̈), α = −θ̈ ŷ.
+    pub fn paper() -> Self {
+        let mut o2 = M3::zeros();
+        o2[(0, 0)] = 1.0;
+        o2[(2, 1)] = 1.0;
+        let mut alpha = M3::zeros();
+        alpha[(1, 2)] = -1.0;
+        PlatformJacobian { o2, alpha }
+    }
+
+    /// Any axes (docs/model.md §10): `(∂p/∂X (6 × 3), pitch, yaw) =>` J_O2 = the position rows
+    /// of ∂p/∂X, J_α = E(pitch, yaw)·(its angle rows), ω = E·(roll̇, pitcḣ, yaẇ).
+    pub fn general(dp_dx: &SMatrix<f64, 6, 3>, pitch: f64, yaw: f64) -> Self {
+        let e = crate::kinematics::pose::euler_rate_matrix(pitch, yaw);
+        let o2 = dp_dx.fixed_rows::<3>(0).into_owned();
+        let alpha = e * dp_dx.fixed_rows::<3>(3);
+        PlatformJacobian { o2, alpha }
+    }
+}
+
+/// The coefficients of one (X, Ẋ) (units as [`super::forward_affine::Affine`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coefficients {
+    /// τ at Ẍ = 0, f = 0, N.
+    pub tau_b: V3,
+    /// ∂τ/∂Ẍ.
+    pub a: M3,
+    /// ∂τ/∂f (3 × 15).
+    pub t: SMatrix<f64, 3, NF>,
+    /// z at Ẍ = 0, f = 0, N.
+    pub z_b: NormalComponents,
+    /// ∂z/∂Ẍ (24 × 3).
+    pub z_a: SMatrix<f64, 24, 3>,
+    /// ∂z/∂f (24 × 15).
+    pub z_f: SMatrix<f64, 24, NF>,
+    /// Joint velocities v = W Ẋ (15 × 3).
+    pub w: SMatrix<f64, NF, 3>,
+}
+
+/// `(robot, body, motion) => I_w = R I Rᵀ` of one body (fixed-frame inertia about its COM).
+#[inline]
+fn world_inertia(inertia: &M3, b: &BodyMotion) -> M3 {
+    b.rot * inertia * b.rot.transpose()
+}
+
+/// Per-leg constants of the elimination.
+struct Leg {
+    /// u_n, a_n, t_n (dual of u_n), the in-plane basis (e1, e2) of a_n.
+    u: V3,
+    axis: V3,
+    t: V3,
+    e1: V3,
+    e2: V3,
+    /// c_b − R_n, c_r − R_n, m.
+    lb: V3,
+    lr: V3,
+    /// Fixed-frame inertias of base and rod, kg·m².
+    ib: M3,
+    ir: M3,
+}
+
+/// `(robot, kinematics, platform Jacobians) => coefficients` (module doc), or `None` when the
+/// structured build does not serve the pose (module doc: the dense build decides).
+pub fn coefficients(
+    robot: &Robot,
+    kin: &Kinematics,
+    jac: &PlatformJacobian,
+) -> Option<Coefficients> {
+    let g = robot.gravity;
+    let lc = robot.geometry.characteristic_length();
+    if !(lc > 0.0 && lc.is_finite()) {
+        return None;
+    }
+    let il = 1.0 / lc;
+    let cp = kin.platform.pos;
+    let ip = world_inertia(&robot.platform.inertia, &kin.platform);
+    // Per-leg constants and the platform matrix K̃ (rows force, moment/L_c; columns α, γ).
+    let mut k = SMatrix::<f64, 6, 6>::zeros();
+    let mut bvec = [V3::zeros(); 3];
+    let mut inv_wb = [0.0; 3];
+    let mut legs: [Option<Leg>; 3] = [None, None, None];
+    let mut rb = [V3::zeros(); 3];
+    for n in 0..3 {
+        let lk = &kin.legs[n];
+        let a = kin.axes[n];
+        let u = lk.u;
+        let b = a.cross(&u);
+        let w = a.cross(&lk.d);
+        let wb = w.dot(&b);
+        if !(wb.abs() > MIN_LEVER * lk.rho) {
+            return None;
+        }
+        let ua = u.dot(&a);
+        let t = (u - ua * a) / (1.0 - ua * ua);
+        let r = lk.s - cp;
+        let (ru, ra) = (r.cross(&u), r.cross(&a));
+        for i in 0..3 {
+            k[(i, n)] = u[i];
+            k[(3 + i, n)] = ru[i] * il;
+            k[(i, 3 + n)] = a[i];
+            k[(3 + i, 3 + n)] = ra[i] * il;
+        }
+        bvec[n] = b;
+        inv_wb[n] = 1.0 / wb;
+        rb[n] = r.cross(&b);
+        let rn = robot.geometry.base_joints[n];
+        let (e1, e2) = leg_plane_basis(&a);
+        legs[n] = Some(Leg {
+            u,
+            axis: a,
+            t,
+            e1,
+            e2,
+            lb: lk.base.pos - rn,
+            lr: lk.rod.pos - rn,
+            ib: world_inertia(&robot.base.inertia, &lk.base),
+            ir: world_inertia(&robot.rod.inertia, &lk.rod),
+        });
+    }
+    let legs: [Leg; 3] = legs.map(|l| l.expect("every leg set above"));
+    let kinv = k.try_inverse()?;
+    let norm1 = |m: &SMatrix<f64, 6, 6>| {
+        (0..6)
+            .map(|j| m.column(j).iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max)
+    };
+    let cond = norm1(&k) * norm1(&kinv);
+    if !(cond <= K_COND_MAX) {
+        return None;
+    }
+    // B (9 × 9): F_S (rows leg n components 3n..3n+3) per platform input g = (c_1..3, F_p,
+    // M_p). (α, γ) = K̃⁻¹ [F_p − Σ β b; (M_p − Σ β r × b)/L_c], F_S,n = α_n u_n + β_n b_n + γ_n a_n.
+    let mut bm = SMatrix::<f64, 9, 9>::zeros();
+    let put_fs = |bm: &mut SMatrix<f64, 9, 9>, col: usize, x: &SVector<f64, 6>| {
+        for n in 0..3 {
+            let v = x[n] * legs[n].u + x[3 + n] * legs[n].axis;
+            for i in 0..3 {
+                bm[(3 * n + i, col)] += v[i];
+            }
+        }
+    };
+    for j in 0..3 {
+        put_fs(&mut bm, 3 + j, &kinv.column(j).into_owned());
+        put_fs(&mut bm, 6 + j, &(kinv.column(3 + j) * il));
+    }
+    for m in 0..3 {
+        // Unit c_m: β_m = −1/(w_m·b_m); the platform sees F_p − β_m b_m and M_p − β_m r_m × b_m.
+        let beta = -inv_wb[m];
+        let rhs = SVector::<f64, 6>::from_fn(|i, _| {
+            if i < 3 {
+                -beta * bvec[m][i]
+            } else {
+                -beta * rb[m][i - 3] * il
+            }
+        });
+        let x = kinv * rhs;
+        put_fs(&mut bm, m, &x);
+        for i in 0..3 {
+            bm[(3 * m + i, m)] += beta * bvec[m][i];
+        }
+    }
+    let body = Bodies {
+        robot,
+        kin,
+        legs: &legs,
+        ip,
+    };
+    let mut out = Coefficients {
+        tau_b: V3::zeros(),
+        a: M3::zeros(),
+        t: SMatrix::zeros(),
+        z_b: NormalComponents::zeros(),
+        z_a: SMatrix::zeros(),
+        z_f: SMatrix::zeros(),
+        w: SMatrix::zeros(),
+    };
+    // Ẍ = 0, f = 0: the full body wrenches.
+    let (gin, fr, fb) = body.full(&g);
+    let (tau, z) = outputs(&legs, &(bm * gin), &fr, &fb, &[0.0; 3]);
+    out.tau_b = tau;
+    out.z_b = z;
+    // Ẍ = e_i: the wrenches of the accelerations' linear part; W from the same accelerations.
+    for i in 0..3 {
+        let (gin, fr, fb, wcol) = body.linear(jac, i);
+        let (tau, z) = outputs(&legs, &(bm * gin), &fr, &fb, &[0.0; 3]);
+        out.a.set_column(i, &tau);
+        out.z_a.set_column(i, &z);
+        out.w.set_column(i, &wcol);
+    }
+    // Friction loads: unit revolute torque, prismatic force, ball torque components.
+    let zero3 = [V3::zeros(); 3];
+    for n in 0..3 {
+        let fs = -bm.column(n).into_owned();
+        let (tau, z) = outputs(&legs, &fs, &zero3, &zero3, &[0.0; 3]);
+        out.t.set_column(n, &tau);
+        out.z_f.set_column(n, &z);
+        let mut fp = [0.0; 3];
+        fp[n] = 1.0;
+        let (tau, z) = outputs(&legs, &SVector::zeros(), &zero3, &zero3, &fp);
+        out.t.set_column(3 + n, &tau);
+        out.z_f.set_column(3 + n, &z);
+        for kk in 0..3 {
+            let fs = bm.column(n) * legs[n].axis[kk] - bm.column(6 + kk);
+            let (tau, z) = outputs(&legs, &fs, &zero3, &zero3, &[0.0; 3]);
+            out.t.set_column(6 + 3 * n + kk, &tau);
+            out.z_f.set_column(6 + 3 * n + kk, &z);
+        }
+    }
+    let fin = out
+        .tau_b
+        .iter()
+        .chain(out.a.iter())
+        .chain(out.t.iter())
+        .all(|v| v.is_finite())
+        && out
+            .z_b
+            .iter()
+            .chain(out.z_a.iter())
+            .chain(out.z_f.iter())
+            .all(|v| v.is_finite())
+        && out.w.iter().all(|v| v.is_finite());
+    fin.then_some(out)
+}
+
+/// What the body right-hand sides need: the robot, the kinematics, the legs' constants and the
+/// platform's fixed-frame inertia.
+struct Bodies<'a> {
+    robot: &'a Robot,
+    kin: &'a Kinematics,
+    legs: &'a [Leg; 3],
+    ip: M3,
+}
+
+impl Bodies<'_> {
+    /// `gravity => (g = (c, F_p, M_p), f_r, f_b)` at the kinematics given: inertial minus
+    /// gravity wrenches (m (a − g), I_w α + ω × I_w ω), the load at O2 moved to the platform's
+    /// right-hand side (as [`crate::dynamics::newton_euler::right_hand_side`]).
+    fn full(&self, g: &V3) -> (SVector<f64, 9>, [V3; 3], [V3; 3]) {
+        let (robot, kin) = (self.robot, self.kin);
+        let p = &kin.platform;
+        let fp = robot.platform.mass * (p.acc - g) - robot.load.force;
+        let mp = self.ip * p.alpha + p.omega.cross(&(self.ip * p.omega))
+            - robot.load.moment
+            - (kin.o2 - p.pos).cross(&robot.load.force);
+        let mut gin = SVector::<f64, 9>::zeros();
+        let mut fr = [V3::zeros(); 3];
+        let mut fb = [V3::zeros(); 3];
+        for n in 0..3 {
+            let (l, lk) = (&self.legs[n], &kin.legs[n]);
+            let (b, r) = (&lk.base, &lk.rod);
+            fb[n] = robot.base.mass * (b.acc - g);
+            fr[n] = robot.rod.mass * (r.acc - g);
+            let mb = l.ib * b.alpha + b.omega.cross(&(l.ib * b.omega));
+            let mr = l.ir * r.alpha + r.omega.cross(&(l.ir * r.omega));
+            gin[n] = l
+                .axis
+                .dot(&(mb + mr + l.lb.cross(&fb[n]) + l.lr.cross(&fr[n])));
+        }
+        gin.fixed_rows_mut::<3>(3).copy_from(&fp);
+        gin.fixed_rows_mut::<3>(6).copy_from(&mp);
+        (gin, fr, fb)
+    }
+
+    /// `(platform Jacobians, i) => (g, f_r, f_b, column i of W)` for Ẍ = e_i at Ẋ = 0 (the
+    /// accelerations' linear part): platform a_c = J_O2 e_i + α × (c_p − O2), α = J_α e_i; leg
+    /// S̈ = (∂S/∂X) e_i, q̈ = u·S̈, α_leg = u × S̈/ρ, base COM α_leg × p u, rod COM
+    /// α_leg × (ρ − m) u + q̈ u; W: (α_leg·a_n, q̈, α − α_leg).
+    fn linear(
+        &self,
+        jac: &PlatformJacobian,
+        i: usize,
+    ) -> (SVector<f64, 9>, [V3; 3], [V3; 3], LoadVector) {
+        let (robot, kin) = (self.robot, self.kin);
+        let p = &kin.platform;
+        let alpha = jac.alpha.column(i).into_owned();
+        let a_c = jac.o2.column(i) + alpha.cross(&(p.pos - kin.o2));
+        let mut gin = SVector::<f64, 9>::zeros();
+        gin.fixed_rows_mut::<3>(3)
+            .copy_from(&(robot.platform.mass * a_c));
+        gin.fixed_rows_mut::<3>(6).copy_from(&(self.ip * alpha));
+        let mut fr = [V3::zeros(); 3];
+        let mut fb = [V3::zeros(); 3];
+        let mut w = LoadVector::zeros();
+        let (pc, mc) = (robot.base.com_offset, robot.rod.com_offset);
+        for n in 0..3 {
+            let (l, lk) = (&self.legs[n], &kin.legs[n]);
+            let s_acc = lk.js.column(i).into_owned();
+            let qdd = l.u.dot(&s_acc);
+            let al = l.u.cross(&s_acc) / lk.rho;
+            let ab = al.cross(&(pc * l.u));
+            let ar = al.cross(&((lk.rho - mc) * l.u)) + qdd * l.u;
+            fb[n] = robot.base.mass * ab;
+            fr[n] = robot.rod.mass * ar;
+            let mb = l.ib * al;
+            let mr = l.ir * al;
+            gin[n] = l
+                .axis
+                .dot(&(mb + mr + l.lb.cross(&fb[n]) + l.lr.cross(&fr[n])));
+            w[n] = al.dot(&l.axis);
+            w[3 + n] = qdd;
+            w.fixed_rows_mut::<3>(6 + 3 * n).copy_from(&(alpha - al));
+        }
+        (gin, fr, fb, w)
+    }
+}
+
+/// `(legs, F_S (9), f_r, f_b, f_P) => (τ, z)`: F_P = F_S + f_r − f_P u, τ = t·F_P, lateral
+/// F_P − τ u, F_R = F_S + f_r + f_b; z per leg (F_R·e1, F_R·e2, lateral, F_S) in the layout of
+/// [`crate::dynamics::solve::normal_components`].
+#[inline]
+fn outputs(
+    legs: &[Leg; 3],
+    fs: &SVector<f64, 9>,
+    fr: &[V3; 3],
+    fb: &[V3; 3],
+    fpris: &[f64; 3],
+) -> (V3, NormalComponents) {
+    let mut tau = V3::zeros();
+    let mut z = NormalComponents::zeros();
+    for n in 0..3 {
+        let l = &legs[n];
+        let f_s = fs.fixed_rows::<3>(3 * n).into_owned();
+        let fpv = f_s + fr[n] - fpris[n] * l.u;
+        let t = l.t.dot(&fpv);
+        let lat = fpv - t * l.u;
+        let f_r = f_s + fr[n] + fb[n];
+        tau[n] = t;
+        let o = 8 * n;
+        z[o] = f_r.dot(&l.e1);
+        z[o + 1] = f_r.dot(&l.e2);
+        z.fixed_rows_mut::<3>(o + 2).copy_from(&lat);
+        z.fixed_rows_mut::<3>(o + 5).copy_from(&f_s);
+    }
+    (tau, z)
+}

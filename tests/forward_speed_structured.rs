@@ -1,0 +1,241 @@
+//! The structured build of the forward-dynamics affine data (`src/dynamics/forward_structured.rs`,
+//! docs/model.md §11) against the dense build (`Affine::new_dense`: one SVD of the 42 × 42
+//! Newton–Euler system and 19 solves) at random states: every coefficient (τ_b, A, A⁻¹, T, z_b,
+//! Z_a, Z_f, W, the joint velocities and w_b) agrees to 1e-9 relative to its matrix's largest
+//! entry, on `zhang2018-regular` (the paper's family), `tsai-3rps` (tangent axes, task
+//! z, roll, pitch) and random general robots (random axes, non-equilateral triangles, off-centre
+//! COM, full inertias, a load, random task coordinates). Near singularities the dense build
+//! decides, with the same error.
+
+use nalgebra::{Matrix3, Vector3};
+use proptest::prelude::*;
+use rps3::dynamics::forward_affine::{kinematics_with_jacobian, Affine};
+use rps3::dynamics::forward_structured::coefficients;
+use rps3::dynamics::solve::SampleError;
+use rps3::kinematics::parasitic::solve;
+use rps3::kinematics::{Coordinate, FullPose, State, TaskCoordinates};
+use rps3::model::presets::preset;
+use rps3::model::{ClassFriction, Harmonic, TrajectorySource};
+use rps3::Robot;
+
+/// Relative tolerance of the comparison (of each matrix's largest entry, floor 1).
+const TOL: f64 = 1e-9;
+
+/// `(structured, dense) =>` the worst relative difference over all coefficients.
+fn worst(s: &Affine, d: &Affine) -> f64 {
+    fn rel<const R: usize, const C: usize>(
+        a: &nalgebra::SMatrix<f64, R, C>,
+        b: &nalgebra::SMatrix<f64, R, C>,
+    ) -> f64 {
+        (a - b).amax() / b.amax().max(1e-300)
+    }
+    [
+        rel(&s.tau_b, &d.tau_b),
+        rel(&s.a, &d.a),
+        rel(&s.a_inv, &d.a_inv),
+        rel(&s.t, &d.t),
+        rel(&s.z_b, &d.z_b),
+        rel(&s.z_a, &d.z_a),
+        rel(&s.z_f, &d.z_f),
+        rel(&s.w, &d.w),
+        rel(&s.v, &d.v),
+        rel(&s.w_b, &d.w_b),
+    ]
+    .into_iter()
+    .fold(0.0, f64::max)
+}
+
+/// Both builds at (X, Ẋ): `Some(worst relative difference)`, `None` when both refuse with the
+/// same error; a panic when only one refuses or they refuse differently.
+fn compare(robot: &Robot, pos: Vector3<f64>, vel: Vector3<f64>, guess: [f64; 3]) -> Option<f64> {
+    let task = robot.task_coordinates();
+    let s = Affine::new(robot, task, &pos, &vel, guess);
+    let d = Affine::new_dense(robot, task, &pos, &vel, guess);
+    match (s, d) {
+        (Ok(s), Ok(d)) => {
+            // The structured build served this pose (no silent dense fallback).
+            let st = State {
+                pos,
+                vel,
+                acc: Vector3::zeros(),
+            };
+            let (kin, _, jac) = kinematics_with_jacobian(robot, task, &st, guess).unwrap();
+            assert!(coefficients(robot, &kin, &jac).is_some());
+            assert_eq!(s.parasitic, d.parasitic);
+            assert_eq!(s.kin, d.kin);
+            Some(worst(&s, &d))
+        }
+        (Err(a), Err(b)) => {
+            assert_eq!(a.to_string(), b.to_string());
+            None
+        }
+        (s, d) => panic!(
+            "structured {:?} vs dense {:?}",
+            s.map(|_| ()).map_err(|e| e.to_string()),
+            d.map(|_| ()).map_err(|e| e.to_string())
+        ),
+    }
+}
+
+/// A random general robot assembled at the pose p0 (axes normal to each leg there, otherwise in
+/// the directions `dirs`), driven in task coordinates number `which`, with a full platform
+/// inertia, an off-centre COM and a load. `None` when the draw is degenerate. Returns (robot,
+/// X at p0, the parasitic guess at p0).
+fn general_robot(
+    base: [(f64, f64); 3],
+    plat: [(f64, f64, f64); 3],
+    p0: [f64; 6],
+    dirs: [(f64, f64, f64); 3],
+    which: usize,
+    com: (f64, f64, f64),
+) -> Option<(Robot, Vector3<f64>, [f64; 3])> {
+    let mut robot = preset("zhang2018-regular").unwrap();
+    let ang = |n: usize, d: f64| (120.0 * n as f64).to_radians() + d;
+    let g = &mut robot.geometry;
+    g.base_joints = std::array::from_fn(|n| {
+        let (r, d) = base[n];
+        Vector3::new(r * ang(n, d).cos(), r * ang(n, d).sin(), 0.0)
+    });
+    g.platform_joints = std::array::from_fn(|n| {
+        let (r, d, zz) = plat[n];
+        Vector3::new(r * ang(n, d).cos(), r * ang(n, d).sin(), zz)
+    });
+    let pose0 = FullPose::from_array(p0);
+    for n in 0..3 {
+        let d = pose0.position + pose0.rotation() * g.platform_joints[n] - g.base_joints[n];
+        let v = Vector3::new(dirs[n].0, dirs[n].1, dirs[n].2);
+        let a = v - d * (v.dot(&d) / d.norm_squared());
+        if !(a.norm() > 0.1 * v.norm() && v.norm() > 0.1) {
+            return None;
+        }
+        g.revolute_axes[n] = a.normalize();
+    }
+    g.zero_lengths = std::array::from_fn(|n| {
+        (pose0.position + pose0.rotation() * g.platform_joints[n] - g.base_joints[n]).norm()
+    });
+    robot.platform.com = Vector3::new(com.0, com.1, com.2);
+    robot.platform.inertia = Matrix3::new(
+        0.03, 0.002, -0.001, 0.002, 0.025, 0.0015, -0.001, 0.0015, 0.04,
+    );
+    robot.base.inertia = Matrix3::new(0.05, 0.001, 0.0, 0.001, 0.048, -0.002, 0.0, -0.002, 0.01);
+    robot.rod.inertia = Matrix3::new(0.02, -0.001, 0.0005, -0.001, 0.021, 0.0, 0.0005, 0.0, 0.004);
+    robot.load.force = Vector3::new(30.0, -20.0, -80.0);
+    robot.load.moment = Vector3::new(5.0, -3.0, 8.0);
+    robot.friction.prismatic = ClassFriction::new(0.1, 30.0);
+    robot.friction.revolute = ClassFriction::new(0.15, 0.02);
+    robot.friction.spherical = ClassFriction::new(0.08, 0.01);
+    use Coordinate::*;
+    let task = [
+        TaskCoordinates::HEAVE_ROLL_PITCH,
+        TaskCoordinates::PAPER,
+        TaskCoordinates::new([X, Y, Yaw]).unwrap(),
+        TaskCoordinates::new([Z, Pitch, Yaw]).unwrap(),
+    ][which];
+    let spec = robot.trajectory.as_mut().unwrap();
+    spec.task = task;
+    let x0 = Vector3::from_fn(|i, _| pose0.get(task.0[i]));
+    spec.source = TrajectorySource::Harmonic {
+        coords: [0, 1, 2].map(|i| Harmonic::constant(x0[i])),
+    };
+    let p0a = pose0.to_array();
+    let guess = task.parasitic_indices().map(|k| p0a[k]);
+    spec.guess = guess;
+    let sol = solve(
+        &robot.geometry,
+        task,
+        &State::at_rest(rps3::Pose::from_vector(&x0)),
+        guess,
+    )
+    .ok()?;
+    if sol.cond > 1e3 || sol.dp_dx.amax() > 10.0 {
+        return None;
+    }
+    Some((robot, x0, guess))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0xf0_5eed), ..ProptestConfig::default() })]
+
+    #[test]
+    fn structured_equals_dense_on_the_regular_preset(
+        t in 0.0f64..1.0,
+        dx in prop::array::uniform3(-1.0f64..1.0),
+        dv in prop::array::uniform3(-1.0f64..1.0),
+    ) {
+        let robot = preset("zhang2018-regular").unwrap();
+        let st = rps3::trajectory::state_at(&robot, t).unwrap();
+        let pos = st.pos + Vector3::new(0.01 * dx[0], 0.01 * dx[1], 0.05 * dx[2]);
+        let vel = st.vel + Vector3::new(0.2 * dv[0], 0.2 * dv[1], 1.0 * dv[2]);
+        let w = compare(&robot, pos, vel, [0.0; 3]);
+        prop_assert!(w.is_some(), "the regular preset refused at t = {t}");
+        let w = w.unwrap();
+        prop_assert!(w <= TOL, "structured vs dense {w:e} at t = {t}");
+    }
+
+    #[test]
+    fn structured_equals_dense_on_tsai(
+        t in 0.0f64..1.0,
+        dv in prop::array::uniform3(-1.0f64..1.0),
+    ) {
+        let robot = preset("tsai-3rps").unwrap();
+        let st = rps3::trajectory::state_at(&robot, t).unwrap();
+        let vel = st.vel + Vector3::new(0.05 * dv[0], 0.3 * dv[1], 0.3 * dv[2]);
+        let w = compare(&robot, st.pos, vel, robot.parasitic_guess());
+        prop_assert!(w.is_some(), "tsai-3rps refused at t = {t}");
+        let w = w.unwrap();
+        prop_assert!(w <= TOL, "structured vs dense {w:e} at t = {t}");
+    }
+
+    #[test]
+    fn structured_equals_dense_on_random_general_robots(
+        base in prop::array::uniform3((0.15f64..0.45, -0.3f64..0.3)),
+        plat in prop::array::uniform3((0.06f64..0.2, -0.3f64..0.3, -0.05f64..0.05)),
+        p0 in (-0.03f64..0.03, -0.03f64..0.03, 0.35f64..0.6, -0.2f64..0.2, -0.2f64..0.2, -0.2f64..0.2),
+        dirs in prop::array::uniform3((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0)),
+        com in (-0.02f64..0.02, -0.02f64..0.02, -0.02f64..0.02),
+        which in 0usize..4,
+        vel in prop::array::uniform3(-0.3f64..0.3),
+    ) {
+        let p0 = [p0.0, p0.1, p0.2, p0.3, p0.4, p0.5];
+        let made = general_robot(base, plat, p0, dirs, which, com);
+        prop_assume!(made.is_some());
+        let (robot, x0, guess) = made.unwrap();
+        prop_assume!(!robot.is_paper_family());
+        let w = compare(&robot, x0, Vector3::from(vel), guess);
+        prop_assume!(w.is_some());
+        let w = w.unwrap();
+        prop_assert!(w <= TOL, "structured vs dense {w:e}");
+    }
+}
+
+#[test]
+fn the_dense_build_decides_at_a_singular_pose() {
+    // zhang2018 is rank deficient at every pose (docs/model.md §4): the structured build
+    // defers, and the error is the dense build's diagnosis, word for word.
+    let robot = preset("zhang2018").unwrap();
+    let st = rps3::trajectory::state_at(&robot, 0.2).unwrap();
+    let task = robot.task_coordinates();
+    let s = Affine::new(&robot, task, &st.pos, &st.vel, [0.0; 3]).unwrap_err();
+    let d = Affine::new_dense(&robot, task, &st.pos, &st.vel, [0.0; 3]).unwrap_err();
+    assert!(matches!(s, SampleError::Singular(_)), "{s}");
+    assert_eq!(s.to_string(), d.to_string());
+}
+
+#[test]
+fn structured_equals_dense_along_the_preset_trajectories() {
+    // Every 10 ms of each preset's trajectory (velocity included); prints the worst difference.
+    for name in ["zhang2018-regular", "tsai-3rps", "zhang2018-near-singular"] {
+        let robot = preset(name).unwrap();
+        let mut w = 0.0f64;
+        let mut guess = robot.parasitic_guess();
+        for i in 0..=100 {
+            let st = rps3::trajectory::state_at(&robot, 0.01 * i as f64).unwrap();
+            let task = robot.task_coordinates();
+            let af = Affine::new(&robot, task, &st.pos, &st.vel, guess).unwrap();
+            w = w.max(compare(&robot, st.pos, st.vel, guess).unwrap());
+            guess = af.parasitic;
+        }
+        eprintln!("{name}: structured vs dense, worst relative difference {w:.2e}");
+        assert!(w <= TOL, "{name}: {w:e}");
+    }
+}
