@@ -156,6 +156,40 @@ fn compare_run_writes_consistent_files() {
     assert!(json["controller_ns_mean"].as_f64().unwrap() > 0.0);
 }
 
+/// `[forward]` sets the plant's stiction model and tolerances: the friction preset on the
+/// regularized plant runs, and summary.json's `plant` says so.
+#[test]
+fn forward_table_sets_the_plant() {
+    let d = tempfile::tempdir().unwrap();
+    let mut r = rps3::model::presets::preset("zhang2018-regular").unwrap();
+    r.trajectory.as_mut().unwrap().duration = 0.1;
+    let cfg = d.path().join("p.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "{}\n[forward]\nstiction = \"regularized\"\ntransition_velocity = 1e-3\nrtol = 1e-8\n",
+            rps3::model::config::to_toml(&r)
+        ),
+    )
+    .unwrap();
+    let out = d.path().join("out");
+    let (code, stdout, stderr) = rps3(&[
+        "control",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let plant = json["plant"].as_str().unwrap();
+    assert!(
+        plant.contains("regularized stiction, v_s = 1e-3") && plant.contains("rtol 1e-8"),
+        "{plant}"
+    );
+}
+
 #[test]
 fn unstable_gains_exit_3_before_any_output() {
     let d = tempfile::tempdir().unwrap();
