@@ -240,7 +240,7 @@ pub fn solve(
     let fnorm = c + l;
     let response = LinearResponse {
         z0: af.z_b + af.z_a * acc0 + k * f0,
-        y: k * fnorm,
+        y: super::forward_inverse::mul_sparse(&k, &fnorm),
     };
     let fixed_point = match warm.and_then(|n0| response.newton(n0, 1.0)) {
         Some((n, it)) => FixedPoint {

@@ -11,7 +11,9 @@
 
 use super::forward_affine::{components, load_vector, Affine, LoadVector, NF};
 use crate::dynamics::newton_euler::Normals;
-use crate::friction::coupled::{Failure, FixedPoint, LinearResponse, Response};
+use crate::friction::coupled::{
+    Failure, FixedPoint, LinearResponse, Method, NormalVector, Response,
+};
 use crate::friction::model::FrictionLaw;
 use crate::model::Coupling;
 use nalgebra::{SMatrix, Vector3};
@@ -30,6 +32,71 @@ pub fn coulomb_matrix(law: &FrictionLaw) -> SMatrix<f64, NF, 9> {
     m
 }
 
+/// `z(N) = z0 + Y N => the fixed point of` [`LinearResponse::solve`], cheaper: Newton from the
+/// frictionless normals, accepted when an induced norm of ∂g/∂N (min of ‖M‖∞ and ‖D⁻¹ M D‖∞,
+/// D = diag(N)) is below 1 — it bounds the spectral radius, so `solve` accepts the same Newton
+/// point — with the loop gain then not computed (NaN); otherwise `solve` decides (its spectral
+/// radius, continuation and fold detection).
+pub fn coupled_fixed_point(resp: &LinearResponse) -> Result<FixedPoint, Failure> {
+    let finite = resp.z0.iter().chain(resp.y.iter()).all(|v| v.is_finite());
+    if finite {
+        if let Some((n, k)) = resp.newton(&resp.start(), 1.0) {
+            if gain_bound(&resp.map_jacobian(&n, 1.0), &n) < 1.0 {
+                return Ok(FixedPoint {
+                    normals: n,
+                    iterations: k,
+                    loop_gain: f64::NAN,
+                    method: Method::Newton,
+                });
+            }
+        }
+    }
+    resp.solve()
+}
+
+/// `(M, x) => min(‖M‖∞, ‖D⁻¹ M D‖∞)` with D = diag(x) (the weighted norm only when every
+/// x_i > 0): an upper bound on the spectral radius of M (every induced norm bounds it).
+pub fn gain_bound(m: &SMatrix<f64, 9, 9>, x: &NormalVector) -> f64 {
+    let all_pos = x.iter().all(|&v| v > 0.0);
+    let mut plain = 0.0_f64;
+    let mut weighted = 0.0_f64;
+    for i in 0..9 {
+        let (mut s, mut w) = (0.0, 0.0);
+        for j in 0..9 {
+            s += m[(i, j)].abs();
+            w += m[(i, j)].abs() * x[j];
+        }
+        plain = plain.max(s);
+        if all_pos {
+            weighted = weighted.max(w / x[i]);
+        }
+    }
+    if all_pos {
+        plain.min(weighted)
+    } else {
+        plain
+    }
+}
+
+/// `(K (24 × 15), C (15 × 9)) => K C` from the non-zero entries of C alone (the Coulomb map
+/// has at most 15 of 135; the forward solve's C + L is sparse too unless many joints stick):
+/// column j = Σ_i K_i C_ij over C_ij ≠ 0, in ascending i (the dense product's terms and order,
+/// without the zero ones).
+pub fn mul_sparse(k: &SMatrix<f64, 24, NF>, c: &SMatrix<f64, NF, 9>) -> Response {
+    let mut y = Response::zeros();
+    for j in 0..9 {
+        for i in 0..NF {
+            let cij = c[(i, j)];
+            if cij != 0.0 {
+                for r in 0..24 {
+                    y[(r, j)] += k[(r, i)] * cij;
+                }
+            }
+        }
+    }
+    y
+}
+
 /// `(affine data, Ẍ, law, coupling) => (τ (N), fixed point)` (module doc). Errors: the
 /// friction problem has no solution (jamming) or none was found.
 pub fn coupled_tau(
@@ -40,14 +107,15 @@ pub fn coupled_tau(
 ) -> Result<(Vector3<f64>, FixedPoint), Failure> {
     let fv: LoadVector = load_vector(&law.viscous);
     let z_ideal = af.z_b + af.z_a * acc;
-    let y: Response = af.z_f * coulomb_matrix(law);
+    // Y = Z_f C with C's ≤ 15 non-zeros (joint j's own components) used alone.
+    let y: Response = mul_sparse(&af.z_f, &coulomb_matrix(law));
     let resp = LinearResponse {
         z0: z_ideal + af.z_f * fv,
         y,
     };
     let fp = match coupling {
         Coupling::OnePass => resp.one_pass(&z_ideal),
-        Coupling::Coupled => resp.solve()?,
+        Coupling::Coupled => coupled_fixed_point(&resp)?,
     };
     let loads = law.loads(&Normals::from_array(&fp.normals.into()));
     Ok((af.tau(acc, &load_vector(&loads)), fp))
@@ -57,12 +125,14 @@ pub fn coupled_tau(
 mod tests {
     use super::*;
     use crate::dynamics::solve::solve_sample;
+    use crate::friction::coupled::spectral_radius;
     use crate::kinematics::TaskCoordinates;
     use crate::model::presets::preset;
 
     #[test]
     fn equals_the_dense_inverse_model() {
-        // Coupled and one-pass τ and normals on the affine data = the dense sample's.
+        // Coupled and one-pass τ and normals on the affine data = the dense sample's; the
+        // bound's acceptance = the reference solve's.
         for coupling in [Coupling::Coupled, Coupling::OnePass] {
             let mut robot = preset("zhang2018-regular").unwrap();
             robot.friction.coupling = coupling;
@@ -78,9 +148,37 @@ mod tests {
                     (tau - want).amax() <= 1e-9 * want.amax(),
                     "{coupling:?} t = {t}: {tau} vs {want}"
                 );
-                let n = crate::friction::coupled::NormalVector::from(d.normals.to_array());
+                let n = NormalVector::from(d.normals.to_array());
                 assert!((fp.normals - n).amax() <= 1e-9 * n.amax());
+                // The bound accepted what the spectral radius accepts.
+                if coupling == Coupling::Coupled {
+                    let z0 = af.z_b + af.z_a * st.acc + af.z_f * load_vector(&law.viscous);
+                    let resp = LinearResponse {
+                        z0,
+                        y: af.z_f * coulomb_matrix(&law),
+                    };
+                    let m = resp.map_jacobian(&fp.normals, 1.0);
+                    let (b, rho) = (gain_bound(&m, &fp.normals), spectral_radius(&m));
+                    assert!(rho <= b * (1.0 + 1e-12) && b < 1.0, "{rho} {b}");
+                    // The reference solve on the dense product Z_f C: the same normals.
+                    let full = resp.solve().unwrap().normals;
+                    assert!((full - fp.normals).amax() <= 1e-12 * full.amax());
+                }
             }
         }
+    }
+
+    #[test]
+    fn sparse_product_equals_the_dense_product() {
+        let k = SMatrix::<f64, 24, NF>::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
+        let mut c = SMatrix::<f64, NF, 9>::zeros();
+        c[(0, 0)] = 0.3;
+        c[(4, 4)] = -1.5;
+        c[(9, 7)] = 0.25;
+        c[(10, 7)] = -0.75;
+        c[(14, 2)] = 2.0;
+        assert_eq!(mul_sparse(&k, &c), k * c);
+        let dense = SMatrix::<f64, NF, 9>::from_fn(|i, j| (i as f64 - 7.0) * (j as f64 + 0.5));
+        assert!((mul_sparse(&k, &dense) - k * dense).amax() <= 1e-12 * (k * dense).amax());
     }
 }

@@ -184,9 +184,15 @@ pub fn coefficients(
     let legs: [Leg; 3] = legs.map(|l| l.expect("every leg set above"));
     let kinv = k.try_inverse()?;
     let norm1 = |m: &SMatrix<f64, 6, 6>| {
-        (0..6)
-            .map(|j| m.column(j).iter().map(|v| v.abs()).sum::<f64>())
-            .fold(0.0, f64::max)
+        let mut mx = 0.0_f64;
+        for j in 0..6 {
+            let mut s = 0.0;
+            for i in 0..6 {
+                s += m[(i, j)].abs();
+            }
+            mx = mx.max(s);
+        }
+        mx
     };
     let cond = norm1(&k) * norm1(&kinv);
     if !(cond <= K_COND_MAX) {
@@ -270,19 +276,16 @@ pub fn coefficients(
             out.z_f.set_column(6 + 3 * n + kk, &z);
         }
     }
-    let fin = out
-        .tau_b
-        .iter()
-        .chain(out.a.iter())
-        .chain(out.t.iter())
-        .all(|v| v.is_finite())
-        && out
-            .z_b
-            .iter()
-            .chain(out.z_a.iter())
-            .chain(out.z_f.iter())
-            .all(|v| v.is_finite())
-        && out.w.iter().all(|v| v.is_finite());
+    // Finite iff the sum of every entry is (a NaN or ±∞ anywhere propagates; finite entries
+    // large enough to overflow the sum are refused too, and the dense build decides).
+    let total = out.tau_b.sum()
+        + out.a.sum()
+        + out.t.sum()
+        + out.z_b.sum()
+        + out.z_a.sum()
+        + out.z_f.sum()
+        + out.w.sum();
+    let fin = total.is_finite();
     fin.then_some(out)
 }
 

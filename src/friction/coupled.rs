@@ -171,9 +171,25 @@ impl LinearResponse {
         max_abs(&self.residual(n, s)) / max_abs(n).max(1.0)
     }
 
-    /// `N => ∂g/∂N = s·G·Y` (9 × 9).
+    /// `N => ∂g/∂N = s·G·Y` (9 × 9), with G's ≤ 3 non-zeros per row (joint j's own
+    /// components) used alone: row j = s·Σ_k (z_k/|z_j|) Y_k over the group of joint j.
     pub fn map_jacobian(&self, n: &NormalVector, s: f64) -> SMatrix<f64, 9, 9> {
-        norm_jacobian(&self.z(n, s)) * self.y * s
+        let z = self.z(n, s);
+        let mut m = SMatrix::<f64, 9, 9>::zeros();
+        for j in 0..9 {
+            let (o, len) = group(j);
+            let nrm = z.rows(o, len).norm();
+            if nrm > 0.0 {
+                for c in 0..9 {
+                    let mut acc = 0.0;
+                    for i in 0..len {
+                        acc += z[o + i] / nrm * self.y[(o + i, c)];
+                    }
+                    m[(j, c)] = acc * s;
+                }
+            }
+        }
+        m
     }
 
     /// Spectral radius of ∂g/∂N at N.
@@ -470,6 +486,18 @@ mod tests {
                 assert_eq!(joint, 0);
             }
             other => panic!("expected a fold, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn sparse_map_jacobian_equals_the_dense_product() {
+        // map_jacobian (G's non-zeros only) = s·G·Y with the full 9 × 24 G, to round-off.
+        let r = synthetic(0.7);
+        let n = r.solve().unwrap().normals;
+        for s in [0.3, 1.0] {
+            let dense = norm_jacobian(&r.z(&n, s)) * r.y * s;
+            let sparse = r.map_jacobian(&n, s);
+            assert!((dense - sparse).amax() <= 1e-15 * dense.amax());
         }
     }
 }
