@@ -62,6 +62,62 @@ fn regular_robot_writes_all_outputs_and_exits_0() {
         .contains("<svg"));
 }
 
+/// (width, height) of a PNG file from its IHDR chunk, after checking the signature.
+fn png_size(path: &std::path::Path) -> (u32, u32) {
+    let b = std::fs::read(path).unwrap();
+    assert_eq!(
+        &b[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        path.display()
+    );
+    let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+    (be(16), be(20))
+}
+
+#[test]
+fn png_figures_on_request_are_three_times_the_svg_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = short_config(dir.path(), "zhang2018-regular", 51);
+    let plain = dir.path().join("plain");
+    let (code, _, stderr) = rps3(&[
+        "simulate",
+        "--config",
+        &cfg,
+        "--out",
+        plain.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        !plain.join("drive_forces.png").exists(),
+        "PNG only on request"
+    );
+    let out = dir.path().join("png");
+    let (code, _, stderr) = rps3(&[
+        "simulate",
+        "--config",
+        &cfg,
+        "--out",
+        out.to_str().unwrap(),
+        "--png",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let svg = std::fs::read_to_string(out.join("drive_forces.svg")).unwrap();
+    let attr = |name: &str| -> u32 {
+        let i = svg.find(&format!("{name}=\"")).unwrap() + name.len() + 2;
+        svg[i..].split('"').next().unwrap().parse().unwrap()
+    };
+    assert_eq!(
+        png_size(&out.join("drive_forces.png")),
+        (3 * attr("width"), 3 * attr("height"))
+    );
+    // The same figure with and without --png.
+    assert_eq!(
+        std::fs::read_to_string(plain.join("drive_forces.svg")).unwrap(),
+        svg
+    );
+}
+
 #[test]
 fn paper_robot_is_refused_with_the_explanation() {
     let dir = tempfile::tempdir().unwrap();
@@ -137,7 +193,7 @@ fn bad_inputs_have_distinct_exit_codes() {
 fn reproduce_writes_the_report() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("rep");
-    let (code, stdout, stderr) = rps3(&["reproduce", "--out", out.to_str().unwrap()]);
+    let (code, stdout, stderr) = rps3(&["reproduce", "--out", out.to_str().unwrap(), "--png"]);
     assert_eq!(code, 0, "{stderr}");
     assert!(stdout.contains("18.1 %") && stdout.contains("no drive forces exist"));
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
@@ -151,6 +207,10 @@ fn reproduce_writes_the_report() {
     ] {
         assert!(out.join(d).join("drive_forces.svg").exists(), "{d}");
         assert!(md.contains(&format!("{d}/drive_forces.svg")));
+        png_size(&out.join(d).join("drive_forces.png"));
+    }
+    for f in ["singular_pose.png", "paper_vs_ours.png"] {
+        png_size(&out.join(f));
     }
     // Section 5: the textbook 3-RPS, regular, with and without friction under both couplings.
     assert!(md.contains("## 5. The same friction model on the textbook 3-RPS"));

@@ -9,7 +9,7 @@
 use super::ControlArgs;
 use rps3::control::{plant_for, run_session};
 use rps3::model::config::load_robot;
-use rps3::report::{control_run, control_summary, out_dir::OutDir};
+use rps3::report::{control_run, control_summary};
 use rps3::{Error, Result};
 
 /// args => exit code.
@@ -17,7 +17,7 @@ pub fn run(args: &ControlArgs) -> Result<i32> {
     let robot = load_robot(&args.config)?;
     let spec = robot.control.clone().unwrap_or_default();
     // The output directory is checked, created, locked and cleaned before any computation.
-    let out = OutDir::open(&args.out)?;
+    let out = super::open_out(&args.out, &args.figures)?;
     let mut plant = plant_for(&robot)?;
     let session = run_session(&robot, &spec, &args.config, args.compare, plant.as_mut())?;
     control_run::write(&out, &robot, &session, args.compare)?;

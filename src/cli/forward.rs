@@ -18,7 +18,7 @@ pub fn run(args: &ForwardArgs) -> Result<i32> {
             "missing: `rps3 forward` needs a [forward] table",
         ));
     }
-    let out = report::out_dir::OutDir::open(&args.out)?;
+    let out = super::open_out(&args.out, &args.figures)?;
     let n = robot.forward.as_ref().map_or(0, |f| f.samples);
     let bar = super::simulate::progress_bar(n as u64, "forward dynamics");
     let run = forward_job::run(&robot, &|| bar.inc(1))?;

@@ -7,13 +7,13 @@
 use super::IdentifyArgs;
 use rps3::identify::{identify, read_measurements, ParamSet, Prepare};
 use rps3::model::config::load_robot;
-use rps3::report::{identification, out_dir::OutDir};
+use rps3::report::identification;
 use rps3::Result;
 
 /// args => exit code.
 pub fn run(args: &IdentifyArgs) -> Result<i32> {
     let robot = load_robot(&args.config)?;
-    let out = OutDir::open(&args.out)?;
+    let out = super::open_out(&args.out, &args.figures)?;
     let meas = read_measurements(&args.data)?;
     let set = ParamSet::parse(&args.params).unwrap_or(ParamSet::Friction);
     let settings = Prepare {

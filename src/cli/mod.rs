@@ -18,6 +18,7 @@ pub mod simulate;
 use clap::{Args, Parser, Subcommand};
 use rps3::kinematics::{Coordinate, TaskCoordinates};
 use rps3::nalgebra::Vector3;
+use rps3::report::out_dir::OutDir;
 use rps3::{Error, Pose, Result};
 use std::io::Write;
 use std::path::PathBuf;
@@ -89,6 +90,25 @@ pub enum Command {
     Forward(ForwardArgs),
 }
 
+/// Figure options shared by every command that draws figures.
+#[derive(Debug, Args)]
+pub struct FigureArgs {
+    /// Also write every figure as PNG beside its SVG (NAME.png, 3 pixels per SVG pixel: 1440 px
+    /// wide for a single-column figure; text in the DejaVu Sans font shipped with rps3).
+    #[arg(long)]
+    pub png: bool,
+}
+
+/// `path, figure options => OutDir` checked, created, locked and cleaned
+/// ([`rps3::report::out_dir::OutDir::open`]), rendering PNGs when `--png` is given.
+pub fn open_out(path: &std::path::Path, figures: &FigureArgs) -> Result<OutDir> {
+    let mut out = OutDir::open(path)?;
+    if figures.png {
+        out.set_rasterizer(Some(rps3::report::plot::png::svg_to_png));
+    }
+    Ok(out)
+}
+
 /// `rps3 forward` arguments.
 #[derive(Debug, Args)]
 pub struct ForwardArgs {
@@ -98,6 +118,9 @@ pub struct ForwardArgs {
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: std::path::PathBuf,
+    /// Figure formats.
+    #[command(flatten)]
+    pub figures: FigureArgs,
 }
 
 /// `rps3 control` arguments.
@@ -110,6 +133,9 @@ pub struct ControlArgs {
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: std::path::PathBuf,
+    /// Figure formats.
+    #[command(flatten)]
+    pub figures: FigureArgs,
     /// Run every feedforward (none, ideal, one-pass, coupled, computed-torque) from the same
     /// start on the same plant; summary.json gains `compare`.
     #[arg(long)]
@@ -146,6 +172,9 @@ pub struct SimulateArgs {
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Figure formats.
+    #[command(flatten)]
+    pub figures: FigureArgs,
     /// Cross-check every sample against the dense 42 × 42 reference path and Lagrange's
     /// equations (≈ 0.25 ms per sample). Default: 1001 evenly spaced samples and every sample
     /// the real-time path refuses; the others take the real-time path (≈ 1 µs).
@@ -159,6 +188,9 @@ pub struct ReproduceArgs {
     /// Output directory for the report (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Figure formats.
+    #[command(flatten)]
+    pub figures: FigureArgs,
 }
 
 /// `rps3 preset` arguments.
@@ -207,6 +239,9 @@ pub struct IdentifyArgs {
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Figure formats.
+    #[command(flatten)]
+    pub figures: FigureArgs,
     /// What to estimate: the six friction coefficients, or those plus the platform mass and COM.
     #[arg(long, default_value = "friction", value_parser = ["friction", "friction+payload"])]
     pub params: String,

@@ -3,7 +3,7 @@
 //! report was written.
 
 use super::{eprint, print, ReproduceArgs};
-use rps3::report::reproduce::{metrics_table, reproduce};
+use rps3::report::reproduce::{metrics_table, reproduce_into};
 use rps3::Result;
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -11,7 +11,7 @@ use std::io::IsTerminal;
 /// args => exit code.
 pub fn run(args: &ReproduceArgs) -> Result<i32> {
     let tty = std::io::stderr().is_terminal();
-    let r = reproduce(&args.out, &|stage| {
+    let r = reproduce_into(&super::open_out(&args.out, &args.figures)?, &|stage| {
         if tty {
             eprint(&format!("… {stage}\n"));
         }

@@ -12,7 +12,7 @@ use std::io::IsTerminal;
 pub fn run(args: &SimulateArgs) -> Result<i32> {
     let robot = load_robot(&args.config)?;
     // The output directory is checked, created, locked and cleaned before any computation.
-    let out = report::out_dir::OutDir::open(&args.out)?;
+    let out = super::open_out(&args.out, &args.figures)?;
     let n = robot
         .trajectory
         .as_ref()

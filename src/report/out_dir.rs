@@ -20,6 +20,9 @@
 //!   beside its own partial files.
 //! - [`OutDir::create`] gives a file at a temporary name (`.NAME.tmp`); [`OutDir::commit`]
 //!   flushes it to disk and renames it to `NAME` (atomic on one file system).
+//! - With a [`Rasterizer`] set ([`OutDir::set_rasterizer`], the command line's `--png`),
+//!   every committed `NAME.svg` also gets `NAME.png`, rendered from the same SVG and
+//!   committed first (the same temporary-name rule), so a figure's two forms never disagree.
 
 use crate::{Error, Result};
 use std::collections::HashSet;
@@ -39,6 +42,9 @@ pub const RUN_FILES: &[&str] = &[
     "drive_forces.svg",
     "drive_forces.png",
     "tracking_error.svg",
+    "tracking_error.png",
+    "forward.svg",
+    "forward.png",
     "report.html",
     "report.md",
     "excitation.csv",
@@ -46,7 +52,16 @@ pub const RUN_FILES: &[&str] = &[
     "identification.json",
     "identified.toml",
     "identification.svg",
+    "identification.png",
+    "singular_pose.svg",
+    "singular_pose.png",
+    "paper_vs_ours.svg",
+    "paper_vs_ours.png",
 ];
+
+/// `SVG bytes => PNG bytes`: renders a figure (the CLI's is `report::plot::png::svg_to_png`,
+/// which needs the `cli` feature; the library keeps only the hook).
+pub type Rasterizer = fn(&[u8]) -> std::result::Result<Vec<u8>, String>;
 
 /// A checked, locked output directory.
 #[derive(Debug)]
@@ -56,6 +71,8 @@ pub struct OutDir {
     lock: Option<File>,
     /// The directory's identity in [`LOCKED`].
     key: DirKey,
+    /// Renders `NAME.png` beside every committed `NAME.svg` (module doc); default `None`.
+    raster: Option<Rasterizer>,
 }
 
 /// A directory's identity: (device, inode) on Unix, the canonical path elsewhere.
@@ -247,6 +264,7 @@ impl OutDir {
             dir: path.to_path_buf(),
             lock: Some(lock),
             key,
+            raster: None,
         };
         for name in RUN_FILES {
             let p = path.join(name);
@@ -280,10 +298,37 @@ impl OutDir {
         File::create(&p).map_err(|e| cause(&p, &e))
     }
 
-    /// Flush `name`'s temporary file to disk and rename it to `name`.
+    /// Render a PNG beside every SVG committed from now on (module doc).
+    pub fn set_rasterizer(&mut self, r: Option<Rasterizer>) {
+        self.raster = r;
+    }
+
+    /// `name => OutDir of the subdirectory name` ([`OutDir::open`]), with this directory's
+    /// rasterizer.
+    pub fn child(&self, name: &str) -> Result<OutDir> {
+        let mut c = OutDir::open(&self.join(name))?;
+        c.raster = self.raster;
+        Ok(c)
+    }
+
+    /// Flush `name`'s temporary file to disk and rename it to `name`; for `NAME.svg` with a
+    /// rasterizer set, write `NAME.png` first.
     pub fn commit(&self, name: &str) -> Result<()> {
         let tmp = self.temp_path(name);
         let fin = self.join(name);
+        if let (Some(raster), Some(stem)) = (self.raster, name.strip_suffix(".svg")) {
+            let png_name = format!("{stem}.png");
+            let written = std::fs::read(&tmp)
+                .map_err(|e| cause(&tmp, &e))
+                .and_then(|svg| {
+                    raster(&svg).map_err(|why| Error::output(self.join(&png_name).display(), why))
+                })
+                .and_then(|png| self.write(&png_name, &png));
+            if let Err(e) = written {
+                let _ = std::fs::remove_file(&tmp);
+                return Err(e);
+            }
+        }
         if let Ok(f) = File::open(&tmp) {
             f.sync_all().map_err(|e| cause(&tmp, &e))?;
         }
@@ -388,6 +433,47 @@ mod tests {
         let spawned = spawner.join().unwrap();
         assert!(spawned > 0);
         assert_eq!(refused, 0, "a freed directory refused ({spawned} spawns)");
+    }
+
+    #[test]
+    fn a_rasterizer_writes_a_png_beside_every_svg_and_a_failure_leaves_neither() {
+        fn ok(svg: &[u8]) -> std::result::Result<Vec<u8>, String> {
+            Ok([b"PNG of ".as_slice(), svg].concat())
+        }
+        fn fail(_: &[u8]) -> std::result::Result<Vec<u8>, String> {
+            Err("no pixels".into())
+        }
+        let d = tempfile::tempdir().unwrap();
+        let mut out = OutDir::open(d.path()).unwrap();
+        out.write("a.svg", b"<svg/>").unwrap();
+        assert!(
+            !d.path().join("a.png").exists(),
+            "no PNG without a rasterizer"
+        );
+        out.set_rasterizer(Some(ok));
+        out.write("b.svg", b"<svg/>").unwrap();
+        out.write("c.csv", b"t\n").unwrap();
+        assert_eq!(
+            std::fs::read(d.path().join("b.png")).unwrap(),
+            b"PNG of <svg/>"
+        );
+        assert!(!d.path().join("c.png").exists(), "only SVGs are rendered");
+        let child = out.child("sub").unwrap();
+        child
+            .write_with("f.svg", |p| {
+                std::fs::write(p, "<svg/>").map_err(|e| e.to_string())
+            })
+            .unwrap();
+        assert!(
+            d.path().join("sub/f.png").exists(),
+            "a child directory inherits --png"
+        );
+        out.set_rasterizer(Some(fail));
+        let e = msg(out.write("e.svg", b"<svg/>").unwrap_err());
+        assert!(e.contains("e.png") && e.contains("no pixels"), "{e}");
+        for n in ["e.svg", "e.png", ".e.svg.tmp", ".e.png.tmp"] {
+            assert!(!d.path().join(n).exists(), "{n} left behind");
+        }
     }
 
     #[test]

@@ -439,7 +439,16 @@ fn conclusion_text(evidence: &[SingularEvidence], runs: &[VariantRun], near: &Su
 
 /// `out => report.md + one directory per regular run`. `progress(label)` is called at each stage.
 pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
-    let top = super::out_dir::OutDir::open(out)?;
+    reproduce_into(&super::out_dir::OutDir::open(out)?, progress)
+}
+
+/// [`reproduce`] into an opened output directory (its rasterizer, if any, renders every figure
+/// of every run as PNG too).
+pub fn reproduce_into(
+    top: &super::out_dir::OutDir,
+    progress: &dyn Fn(&str),
+) -> Result<Reproduction> {
+    let out = top.path();
     let mut md = String::new();
     md += "# Reproducing Zhang et al. 2018, \"Dynamic modeling of 3-RPS parallel robot considering joint friction\"\n\n";
     md += "The paper reports that friction changes the drive forces of legs 1, 2, 3 by **18.1 %, 12.6 %, 16.5 %** \
@@ -519,7 +528,7 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
             let dir = format!("{name}-{}", coupling.as_str());
             progress(&format!("simulating {dir}"));
             let recs = simulate::run(&robot, &|| {})?;
-            let run_dir = super::out_dir::OutDir::open(&out.join(&dir))?;
+            let run_dir = top.child(&dir)?;
             let summary = super::outputs::write_run(&run_dir, &robot, &recs)?;
             let _ = write!(
                 md,
@@ -568,7 +577,7 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Reproduction> {
         let _ = writeln!(md, "- {}", f.message);
     }
     md += "\n";
-    let (tsai_md, tsai, tsai_check) = super::reproduce_tsai::tsai_section(out, progress)?;
+    let (tsai_md, tsai, tsai_check) = super::reproduce_tsai::tsai_section(top, progress)?;
     md += &tsai_md;
     md += &conclusion_text(&evidence, &runs, &s);
     md.insert_str(intro_len, &(in_short_text(&evidence, &runs) + TERMS));

@@ -11,7 +11,6 @@ use crate::statics::singularity::analyse_from;
 use crate::{simulate, trajectory, Result};
 use rayon::prelude::*;
 use std::fmt::Write as _;
-use std::path::Path;
 
 /// The preset this section runs.
 pub const TSAI: &str = "tsai-3rps";
@@ -35,7 +34,7 @@ pub struct TsaiCheck {
 
 /// `(output directory, progress) => (section 5 markdown, runs, check)`.
 pub fn tsai_section(
-    out: &Path,
+    out: &OutDir,
     progress: &dyn Fn(&str),
 ) -> Result<(String, Vec<VariantRun>, TsaiCheck)> {
     let robot = preset(TSAI).expect("preset");
@@ -116,7 +115,7 @@ pub fn tsai_section(
         let dir = format!("{TSAI}-{}", coupling.as_str());
         progress(&format!("simulating {dir}"));
         let recs = simulate::run(&r, &|| {})?;
-        let run_dir = OutDir::open(&out.join(&dir))?;
+        let run_dir = out.child(&dir)?;
         let summary = super::outputs::write_run(&run_dir, &r, &recs)?;
         let _ = write!(
             md,

@@ -17,6 +17,7 @@
 pub mod drive_forces;
 pub mod panels;
 pub mod paper_chart;
+pub mod png;
 pub mod singular_pose;
 
 pub use drive_forces::{drive_forces_figure, drive_forces_svg, sign_changes, LegForces, Switch};
