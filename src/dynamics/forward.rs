@@ -181,6 +181,22 @@ pub fn solve(
     viscous: &LoadVector,
     warm: Option<&NormalVector>,
 ) -> Result<Forward, ForwardError> {
+    solve_weighted(af, tau, modes, viscous, warm, None)
+}
+
+/// [`solve`] with the stuck friction distributed by a weighted minimum norm: among the
+/// friction loads λ that hold the stuck constraints, the one minimising Σ_i (λ_i/d_i)² over the
+/// stuck components i (N or N·m; d_i > 0, e.g. the joint's static capacity μ_s r N:
+/// docs/model.md §11.2). With D = diag(d): λ = D (D G D)⁺ D r, still affine in the normals.
+/// `None` (or all d_i equal) is the plain minimum norm of [`solve`].
+pub fn solve_weighted(
+    af: &Affine,
+    tau: &Vector3<f64>,
+    modes: &Modes,
+    viscous: &LoadVector,
+    warm: Option<&NormalVector>,
+    weights: Option<&LoadVector>,
+) -> Result<Forward, ForwardError> {
     // C (15 × 9): the Coulomb load per normal of each sliding joint; the stuck mask.
     let mut c = SMatrix::<f64, NF, 9>::zeros();
     let mut mask = [false; NF];
@@ -224,13 +240,32 @@ pub fn solve(
                 0.0
             }
         });
-        let pinv = symmetric_pinv(&g);
-        let lambda0 = pinv * r0;
+        // The (weighted) pseudo-inverse D (D G D)⁺ D, D = I without weights.
+        let pinv = match weights {
+            None => symmetric_pinv(&g),
+            Some(w) => {
+                let d = LoadVector::from_fn(|i, _| {
+                    if mask[i] && w[i] > 0.0 && w[i].is_finite() {
+                        w[i]
+                    } else {
+                        1.0
+                    }
+                });
+                let dm = SMatrix::<f64, NF, NF>::from_diagonal(&d);
+                dm * symmetric_pinv(&(dm * g * dm)) * dm
+            }
+        };
+        let mut lambda0 = pinv * r0;
+        let mut l = -(pinv * hc);
+        if weights.is_some() {
+            // One step of iterative refinement (the scaled matrix is worse conditioned).
+            lambda0 += pinv * (r0 - g * lambda0);
+            l -= pinv * (hc + g * l);
+        }
         let resid = (g * lambda0 - r0).amax() / r0.amax().max(1.0);
         if !(resid <= 1e-8) {
             return Err(ForwardError::StuckInconsistent { residual: resid });
         }
-        let l = -(pinv * hc);
         (sel(&lambda0), l)
     } else {
         (LoadVector::zeros(), SMatrix::<f64, NF, 9>::zeros())

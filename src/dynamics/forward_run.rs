@@ -14,7 +14,7 @@
 //! or stuck), so the right-hand side is smooth; after each accepted step the switching
 //! functions ([`crate::friction::stiction::switching`]) are checked and a sign change is
 //! located by re-stepping ([`crate::integrate::event::locate`], to [`EVENT_TOL`]); there the
-//! modes are decided again ([`crate::friction::stiction::decide`]), the rates of newly stuck
+//! modes are decided again ([`crate::friction::stiction_search::decide`]), the rates of newly stuck
 //! joints are projected to exactly zero sliding speed, and integration restarts. `regularized`:
 //! the smooth law ([`crate::friction::stiction_regularized`]), no events.
 //!
@@ -22,15 +22,14 @@
 //! reaction system, a singular parametrisation) is retried shorter; below [`MIN_STEP`] the run
 //! stops with the time and the cause.
 
-use super::forward::{solve, Forward, ForwardError};
+use super::forward::{solve_weighted, Forward, ForwardError};
 use super::forward_affine::{load_vector, Affine, LoadVector, NF};
 use super::forward_drive::Drive;
 use crate::friction::coupled::NormalVector;
 use crate::friction::model::FrictionLaw;
-use crate::friction::stiction::{
-    decide, initial_states, solver_modes, switching, DecideError, JointState,
-};
+use crate::friction::stiction::{initial_states, solver_modes, switching, JointState};
 use crate::friction::stiction_regularized;
+use crate::friction::stiction_search::decide;
 use crate::integrate::{event, Dopri5, Tolerances};
 use crate::kinematics::TaskCoordinates;
 use crate::model::Robot;
@@ -150,6 +149,9 @@ pub struct Simulator {
     t: f64,
     y: Y,
     states: [JointState; 9],
+    /// Weights of the stuck friction distribution chosen at the last decision (None: the
+    /// plain minimum norm), kept while the mode lasts.
+    weights: Option<LoadVector>,
     guess: [f64; 3],
     warm: Option<NormalVector>,
     seg: usize,
@@ -190,6 +192,7 @@ impl Simulator {
             t: t0,
             y,
             states: [JointState::Free; 9],
+            weights: None,
             guess,
             warm: None,
             seg,
@@ -261,6 +264,7 @@ impl Simulator {
             self.task,
             &self.settings,
             &self.states,
+            self.weights.as_ref(),
             self.guess,
             self.warm.as_ref(),
             t,
@@ -304,7 +308,7 @@ impl Simulator {
                 || matches!(self.states[j], JointState::Slip { .. })
                     && r * crate::friction::stiction::part(&af.v, j).norm() <= GROUP_SPEED
         });
-        let (new, _) = decide(
+        let (new, _, weights) = decide(
             &af,
             &tau,
             &self.robot.friction,
@@ -313,21 +317,13 @@ impl Simulator {
             &viscous,
             self.warm.as_ref(),
         )
-        .map_err(|e| match e {
-            DecideError::Solve(err) => SimError {
-                t: self.t,
-                cause: err.to_string(),
-                jamming: matches!(err, ForwardError::Friction(_)),
-            },
-            DecideError::Jamming { joints } => SimError {
-                t: self.t,
-                cause: format!(
-                    "friction jamming: no consistent stick/slip mode for joints {} (undecided: {})",
-                    joint_list(&joints),
-                    joint_list(&(0..9).filter(|&j| undecided[j]).collect::<Vec<_>>())
-                ),
-                jamming: true,
-            },
+        .map_err(|e| SimError {
+            t: self.t,
+            cause: format!(
+                "{e} (at zero speed or past the cone: {})",
+                joint_list(&(0..9).filter(|&j| undecided[j]).collect::<Vec<_>>())
+            ),
+            jamming: true,
         })?;
         for j in 0..9 {
             let (a, b) = (self.states[j], new[j]);
@@ -349,6 +345,7 @@ impl Simulator {
             }
         }
         self.states = new;
+        self.weights = weights;
         self.project_stuck(&af);
         Ok(())
     }
@@ -369,13 +366,16 @@ impl Simulator {
         }
         let ws = SMatrix::<f64, NF, 3>::from_fn(|i, k| if mask[i] { af.w[(i, k)] } else { 0.0 });
         let vel = self.y.fixed_rows::<3>(3).into_owned();
-        // Projector onto the row space of W_S: the eigenvectors of W_Sᵀ W_S with non-zero
-        // eigenvalues.
+        // Projector onto the row space of W_S: the eigenvectors of W_Sᵀ W_S with eigenvalues
+        // above STUCK_RANK_TOL·max, the threshold of the stuck constraints in the solve (rows
+        // that are zero by the geometry, e.g. the out-of-plane rotations of a ball joint of the
+        // paper's family, come out of the affine build at round-off, ~1e-8 relative, and must
+        // not count as constraints here either).
         let eig = nalgebra::SymmetricEigen::new(ws.transpose() * ws);
         let emax = eig.eigenvalues.amax();
         let mut dv = Vector3::zeros();
         for i in 0..3 {
-            if eig.eigenvalues[i] > 1e-20 * emax && emax > 0.0 {
+            if eig.eigenvalues[i] > super::forward::STUCK_RANK_TOL * emax && emax > 0.0 {
                 let v = eig.eigenvectors.column(i);
                 dv += v * v.dot(&vel);
             }
@@ -630,6 +630,7 @@ fn placeholder_eval(
         task,
         &settings,
         &[JointState::Free; 9],
+        None,
         guess,
         None,
         0.0,
@@ -638,14 +639,16 @@ fn placeholder_eval(
     )
 }
 
-/// `(robot, task, settings, joint states, parasitic guess, warm normals, t, y, τ) => evaluation`
-/// (module doc): affine build, modes, coupled solve, switching functions and powers.
+/// `(robot, task, settings, joint states, weights of the stuck friction distribution,
+/// parasitic guess, warm normals, t, y, τ) => evaluation` (module doc): affine build, modes,
+/// coupled solve, switching functions and powers.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     robot: &Robot,
     task: TaskCoordinates,
     settings: &Settings,
     states: &[JointState; 9],
+    weights: Option<&LoadVector>,
     guess: [f64; 3],
     warm: Option<&NormalVector>,
     t: f64,
@@ -667,7 +670,7 @@ pub fn evaluate(
             transition_velocity,
         } => stiction_regularized::modes(&robot.friction, transition_velocity, &af.v),
     };
-    let fw = solve(&af, &tau, &modes, &viscous, warm).map_err(|e| SimError {
+    let fw = solve_weighted(&af, &tau, &modes, &viscous, warm, weights).map_err(|e| SimError {
         t,
         cause: e.to_string(),
         jamming: matches!(e, ForwardError::Friction(_)),

@@ -6,6 +6,7 @@ pub mod coupled;
 pub mod model;
 pub mod stiction;
 pub mod stiction_regularized;
+pub mod stiction_search;
 
 use nalgebra::Vector3;
 
