@@ -259,7 +259,7 @@ impl Simulator {
 
     /// `(t, y, τ) => evaluation` under the current joint states.
     fn eval(&self, t: f64, y: &Y, tau: Vector3<f64>) -> Result<Eval, SimError> {
-        evaluate(
+        evaluate_weighted(
             &self.robot,
             self.task,
             &self.settings,
@@ -630,7 +630,6 @@ fn placeholder_eval(
         task,
         &settings,
         &[JointState::Free; 9],
-        None,
         guess,
         None,
         0.0,
@@ -639,11 +638,29 @@ fn placeholder_eval(
     )
 }
 
+/// `(robot, task, settings, joint states, parasitic guess, warm normals, t, y, τ) => evaluation`
+/// (module doc): affine build, modes, coupled solve, switching functions and powers; the stuck
+/// friction by the plain minimum norm ([`evaluate_weighted`] with `None`).
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate(
+    robot: &Robot,
+    task: TaskCoordinates,
+    settings: &Settings,
+    states: &[JointState; 9],
+    guess: [f64; 3],
+    warm: Option<&NormalVector>,
+    t: f64,
+    y: &Y,
+    tau: Vector3<f64>,
+) -> Result<Eval, SimError> {
+    evaluate_weighted(robot, task, settings, states, None, guess, warm, t, y, tau)
+}
+
 /// `(robot, task, settings, joint states, weights of the stuck friction distribution,
 /// parasitic guess, warm normals, t, y, τ) => evaluation` (module doc): affine build, modes,
 /// coupled solve, switching functions and powers.
 #[allow(clippy::too_many_arguments)]
-pub fn evaluate(
+pub fn evaluate_weighted(
     robot: &Robot,
     task: TaskCoordinates,
     settings: &Settings,
