@@ -391,11 +391,16 @@ pub fn stream_sample(
     r
 }
 
+/// One computed sample of a streamed run: the record, its CSV line, whether the line is finite.
+type Computed = (Record, String, bool);
+
 /// `(robot, policy) => records, streamed`: the robot's trajectory in chunks of [`CHUNK`]
 /// samples (computed in parallel, handed to `sink` in order with their CSV line, then
 /// dropped), so memory stays bounded for any number of samples. Per sample
-/// [`stream_sample`]. `progress` is called once per finished sample. A `sink` error stops
-/// the run.
+/// [`stream_sample`]. While `sink` takes one chunk (on the calling thread), the next chunk is
+/// computed (on the rayon pool). `progress` is called once per finished sample. A line with a
+/// non-finite number stops the run with [`crate::report::timeseries::check_finite`]'s error
+/// before `sink` sees it; a `sink` error stops the run.
 pub fn stream(
     robot: &Robot,
     policy: CheckPolicy,
@@ -418,27 +423,51 @@ pub fn stream(
             reactions: true,
         },
     );
-    let mut start = robot.parasitic_guess();
-    for (c, chunk) in samples.chunks(CHUNK).enumerate() {
-        let (guess, next) = trajectory::parasitic_starts(robot, chunk, start);
-        start = next;
-        let done: Vec<(Record, String)> = chunk
+    let compute = |c: usize, chunk: &[trajectory::Sample], guess: &[[f64; 3]]| {
+        chunk
             .par_iter()
             .zip(guess.par_iter())
             .enumerate()
             .map(|(j, (s, g))| {
                 let i = c * CHUNK + j;
                 let r = stream_sample(robot, &solver, s.t, &s.state, *g, is_checked(i, n, policy));
-                let line = crate::report::timeseries::line(&r);
+                let (line, finite) = crate::report::timeseries::line_checked(&r);
                 progress();
-                (r, line)
+                (r, line, finite)
             })
-            .collect();
-        for (r, line) in &done {
+            .collect::<Vec<Computed>>()
+    };
+    let mut deliver = |c: usize, done: Vec<Computed>| -> crate::Result<()> {
+        for (j, (r, line, finite)) in done.iter().enumerate() {
+            if !finite {
+                crate::report::timeseries::check_finite(c * CHUNK + j, line)?;
+            }
             sink(r, line)?;
         }
-    }
-    Ok(())
+        Ok(())
+    };
+    let mut start = robot.parasitic_guess();
+    let mut pending: Option<(usize, Vec<Computed>)> = None;
+    std::thread::scope(|scope| {
+        for (c, chunk) in samples.chunks(CHUNK).enumerate() {
+            let (guess, next) = trajectory::parasitic_starts(robot, chunk, start);
+            start = next;
+            let worker = scope.spawn(move || compute(c, chunk, &guess));
+            let delivered = match pending.take() {
+                Some((pc, done)) => deliver(pc, done),
+                None => Ok(()),
+            };
+            let done = worker
+                .join()
+                .unwrap_or_else(|p| std::panic::resume_unwind(p));
+            delivered?;
+            pending = Some((c, done));
+        }
+        match pending.take() {
+            Some((pc, done)) => deliver(pc, done),
+            None => Ok(()),
+        }
+    })
 }
 
 #[cfg(test)]

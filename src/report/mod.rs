@@ -9,6 +9,7 @@ pub mod control_plot;
 pub mod control_run;
 pub mod control_summary;
 pub mod excitation;
+pub mod float_text;
 #[cfg(feature = "cli")]
 pub mod forward_run;
 #[cfg(feature = "cli")]

@@ -67,7 +67,7 @@ pub fn write_stream(
     let mut plotted = Vec::new();
     let mut i = 0usize;
     let streamed = crate::simulate::stream(robot, policy, progress, &mut |r, line| {
-        super::timeseries::check_finite(i, line)?;
+        // (stream refuses a line with a non-finite number before it gets here.)
         w.write_all(line.as_bytes()).map_err(io)?;
         builder.push(r);
         if i.is_multiple_of(every) || i + 1 == n {

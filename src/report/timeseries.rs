@@ -73,93 +73,153 @@ pub const FULL_STATE_COLUMNS: [&str; 16] = [
     "alpha_y", "alpha_z",
 ];
 
-fn num(v: f64) -> String {
-    format!("{v}")
+/// Where the cells of a row go: a vector of strings ([`row`]) or one CSV line ([`line`]).
+trait Cells {
+    fn num(&mut self, v: f64);
+    fn text(&mut self, s: &str);
+    fn blank(&mut self, k: usize) {
+        for _ in 0..k {
+            self.text("");
+        }
+    }
+    fn nums(&mut self, vs: impl IntoIterator<Item = f64>) {
+        for v in vs {
+            self.num(v);
+        }
+    }
+}
+
+impl Cells for Vec<String> {
+    fn num(&mut self, v: f64) {
+        self.push(super::float_text::text(v));
+    }
+    fn text(&mut self, s: &str) {
+        self.push(s.to_string());
+    }
+}
+
+/// One CSV line under construction; `finite` is false once a non-finite number was written.
+struct Line {
+    s: String,
+    first: bool,
+    finite: bool,
+}
+
+impl Line {
+    fn sep(&mut self) {
+        if !self.first {
+            self.s.push(',');
+        }
+        self.first = false;
+    }
+}
+
+impl Cells for Line {
+    fn num(&mut self, v: f64) {
+        self.sep();
+        self.finite &= v.is_finite();
+        super::float_text::push(&mut self.s, v);
+    }
+    fn text(&mut self, t: &str) {
+        self.sep();
+        self.s.push_str(t);
+    }
+}
+
+/// One record => its cells in the order of [`header`] (numbers as Rust's `Display` writes
+/// them, [`super::float_text`]).
+fn cells(r: &Record, out: &mut impl Cells) {
+    out.num(r.t);
+    for v in r.x_z_theta() {
+        match v {
+            Some(v) => out.num(v),
+            None => out.text(""),
+        }
+    }
+    match &r.solution {
+        Some(s) => {
+            out.nums(s.kin.legs.iter().map(|l| l.q));
+            out.nums(s.kin.legs.iter().map(|l| l.qd));
+            out.nums(s.kin.legs.iter().map(|l| l.qdd));
+            out.nums(s.ideal.drive().iter().copied());
+        }
+        None => out.blank(12),
+    }
+    let fr = r.solution.as_ref().and_then(|s| s.friction.as_ref().ok());
+    match fr {
+        Some(f) => out.nums(f.reactions.drive().iter().copied()),
+        None => out.blank(3),
+    }
+    out.text(r.status.tag());
+    match fr {
+        Some(f) => {
+            out.nums(f.normals.to_array());
+            out.nums(f.loads.revolute.iter().copied());
+            out.nums(f.loads.prismatic.iter().copied());
+            for t in &f.loads.spherical {
+                out.nums(t.iter().copied());
+            }
+            for l in &f.reactions.legs {
+                let rf = l.revolute_force;
+                out.nums([rf.x, rf.y, rf.z, l.revolute_moment.x, l.revolute_moment.z]);
+                out.nums(l.prismatic_force.iter().copied());
+                out.nums(l.prismatic_moment.iter().copied());
+                out.nums(l.ball_force.iter().copied());
+            }
+        }
+        None => out.blank(9 + 3 + 3 + 9 + 3 * 14),
+    }
+    match &r.audit {
+        Some(a) => out.nums([
+            a.drive,
+            a.load,
+            a.friction,
+            a.viscous,
+            a.energy_rate,
+            a.residual,
+            a.relative,
+        ]),
+        None => out.blank(7),
+    }
+    match r.ne_vs_lagrange {
+        Some(v) => out.num(v),
+        None => out.text(""),
+    }
+    match fr {
+        Some(f) => {
+            let mut it = String::new();
+            use std::fmt::Write as _;
+            let _ = write!(it, "{}", f.fixed_point.iterations);
+            out.text(&it);
+            out.num(f.fixed_point.loop_gain);
+            out.text(f.fixed_point.method.as_str());
+        }
+        None => out.blank(3),
+    }
+    match r.realtime_vs_dense {
+        Some(v) => out.num(v),
+        None => out.text(""),
+    }
+    match &r.solution {
+        Some(s) => {
+            let (pose, v, w, a, al) = s.kin.platform_state();
+            out.nums([pose.position.y, pose.roll, pose.pitch, pose.yaw]);
+            out.nums(
+                v.iter()
+                    .chain(w.iter())
+                    .chain(a.iter())
+                    .chain(al.iter())
+                    .copied(),
+            );
+        }
+        None => out.blank(FULL_STATE_COLUMNS.len()),
+    }
 }
 
 /// One record => one row (same length as [`header`]).
 pub fn row(r: &Record) -> Vec<String> {
-    let mut out = vec![num(r.t)];
-    out.extend(r.x_z_theta().iter().map(|v| v.map(num).unwrap_or_default()));
-    let blank = |out: &mut Vec<String>, k: usize| out.extend(std::iter::repeat_n(String::new(), k));
-    match &r.solution {
-        Some(s) => {
-            out.extend(s.kin.legs.iter().map(|l| num(l.q)));
-            out.extend(s.kin.legs.iter().map(|l| num(l.qd)));
-            out.extend(s.kin.legs.iter().map(|l| num(l.qdd)));
-            out.extend(s.ideal.drive().iter().map(|v| num(*v)));
-        }
-        None => blank(&mut out, 12),
-    }
-    let fr = r.solution.as_ref().and_then(|s| s.friction.as_ref().ok());
-    match fr {
-        Some(f) => out.extend(f.reactions.drive().iter().map(|v| num(*v))),
-        None => blank(&mut out, 3),
-    }
-    out.push(r.status.tag().into());
-    match fr {
-        Some(f) => {
-            out.extend(f.normals.to_array().iter().map(|v| num(*v)));
-            out.extend(f.loads.revolute.iter().map(|v| num(*v)));
-            out.extend(f.loads.prismatic.iter().map(|v| num(*v)));
-            for t in &f.loads.spherical {
-                out.extend(t.iter().map(|v| num(*v)));
-            }
-            for l in &f.reactions.legs {
-                let rf = l.revolute_force;
-                out.extend(
-                    [rf.x, rf.y, rf.z, l.revolute_moment.x, l.revolute_moment.z]
-                        .iter()
-                        .map(|v| num(*v)),
-                );
-                out.extend(l.prismatic_force.iter().map(|v| num(*v)));
-                out.extend(l.prismatic_moment.iter().map(|v| num(*v)));
-                out.extend(l.ball_force.iter().map(|v| num(*v)));
-            }
-        }
-        None => blank(&mut out, 9 + 3 + 3 + 9 + 3 * 14),
-    }
-    match &r.audit {
-        Some(a) => out.extend(
-            [
-                a.drive,
-                a.load,
-                a.friction,
-                a.viscous,
-                a.energy_rate,
-                a.residual,
-                a.relative,
-            ]
-            .iter()
-            .map(|v| num(*v)),
-        ),
-        None => blank(&mut out, 7),
-    }
-    out.push(r.ne_vs_lagrange.map(num).unwrap_or_default());
-    match fr {
-        Some(f) => {
-            out.push(f.fixed_point.iterations.to_string());
-            out.push(num(f.fixed_point.loop_gain));
-            out.push(f.fixed_point.method.as_str().into());
-        }
-        None => blank(&mut out, 3),
-    }
-    out.push(r.realtime_vs_dense.map(num).unwrap_or_default());
-    match &r.solution {
-        Some(s) => {
-            let (pose, v, w, a, al) = s.kin.platform_state();
-            out.extend(
-                [pose.position.y, pose.roll, pose.pitch, pose.yaw]
-                    .iter()
-                    .chain(v.iter())
-                    .chain(w.iter())
-                    .chain(a.iter())
-                    .chain(al.iter())
-                    .map(|v| num(*v)),
-            );
-        }
-        None => blank(&mut out, FULL_STATE_COLUMNS.len()),
-    }
+    let mut out = Vec::with_capacity(128);
+    cells(r, &mut out);
     out
 }
 
@@ -185,9 +245,20 @@ pub fn check_finite(i: usize, line: &str) -> crate::Result<()> {
 /// One record => one CSV line (with its newline), as [`write`] writes it. No field needs
 /// quoting (numbers and status tags).
 pub fn line(r: &Record) -> String {
-    let mut s = row(r).join(",");
-    s.push('\n');
-    s
+    line_checked(r).0
+}
+
+/// One record => (its CSV line with the newline, whether every number in it is finite):
+/// [`line`] without a second pass over the text for [`check_finite`].
+pub fn line_checked(r: &Record) -> (String, bool) {
+    let mut l = Line {
+        s: String::with_capacity(2048),
+        first: true,
+        finite: true,
+    };
+    cells(r, &mut l);
+    l.s.push('\n');
+    (l.s, l.finite)
 }
 
 /// Write all records as CSV to `w`.
