@@ -177,3 +177,40 @@ class Robot:
         t s; x, z m; theta rad; q m; tau N; N_* N; friction torques N·m, forces N; powers W —
         with NaN for empty cells; text columns such as ``status`` as lists of str), plus
         ``summary``: the dict of ``summary.json``. No [trajectory]: ConfigError."""
+    def forward(self, raise_on_error: bool = False) -> Dict[str, Any]:
+        """The CLI's ``forward`` in memory (docs/model.md §11): integrate the robot under the
+        config's ``[forward]`` drive forces (the inverse model along ``[trajectory]``, constant,
+        or a CSV file) with load-dependent stick–slip friction, the GIL released. Returns every
+        column of ``rps3 forward``'s ``timeseries.csv`` by its CSV name — simulate's columns
+        (t s; x, z m; theta rad; q m, qd m/s, qdd m/s²; ``tau_1..3`` the applied drive forces N;
+        ``tau_ideal_*`` the frictionless forces of the computed motion N; N_* N; friction
+        torques N·m and forces N; reactions N and N·m; powers W), then ``stuck_P1..S3`` (1.0
+        while a joint is held at zero sliding speed), ``energy`` T + V (J), ``work`` (J),
+        ``energy_balance`` (J) and ``tau_residual`` (N) — as float64 (N,) arrays parsed from
+        the CSV text (bit for bit the CLI's numbers; NaN for empty cells; text columns as lists
+        of str), plus ``summary``: the dict of its ``summary.json`` (stick/slip events, energy
+        drift, steps, ``failure``; ``wall_time_s`` is this call's).
+
+        No ``[forward]`` (or a drive or start the config cannot supply): ConfigError. A run that
+        stops early (stroke, workspace, singularity, jamming) returns the rows computed with
+        ``summary["failure"]`` set; with ``raise_on_error=True`` it raises instead, with the
+        CLI's message: JammingError for friction jamming (no consistent stick/slip mode),
+        Error otherwise."""
+    def control(self, compare: bool = False, raise_on_error: bool = False) -> Dict[str, Any]:
+        """The CLI's ``control`` in memory (docs/model.md §12): the discrete PD + feedforward
+        controller at ``[control] rate`` (defaults without the table) on the simulated plant
+        (the config with its ``[plant]`` overrides) tracking the harmonic ``[trajectory]``, the
+        GIL released. Returns every column of ``rps3 control``'s ``timeseries.csv`` for the
+        configured law, one row per controller period — t s; the plant's x, z m and theta rad;
+        q m, qd m/s; q_ref, qd_ref; q_meas (encoder) m, qd_est m/s; e = q_ref − q m; tau_ff,
+        tau_cmd, tau N; friction torques N·m and forces N; stuck flags; position_error m,
+        orientation_error rad; the platform's full state — as float64 (N,) arrays (bit for bit
+        the CLI's numbers), plus ``summary``: the dict of its ``summary.json`` (RMS and maximum
+        tracking errors, the controller's cost per period in ns, wall time: this call's). With
+        ``compare=True`` every feedforward law is run and ``laws`` maps each law's name to its
+        columns (the summary compares them, as ``--compare``).
+
+        No harmonic ``[trajectory]`` or unstable gains: ConfigError (the CLI exits 3). A run
+        that fails part-way (stroke, singularity, jamming, a diverging loop) returns the rows
+        computed with the failure in ``summary``; with ``raise_on_error=True`` it raises Error
+        with the CLI's message (naming the law, the time and the cause)."""

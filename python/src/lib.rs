@@ -9,8 +9,12 @@
 //!   one state on the calling thread, a batch on the rayon pool with the GIL released;
 //! - `Robot.fk`: `rps3::kinematics::forward` (all assembly modes, or the one nearest a guess);
 //! - `Robot.check`: `rps3::statics::singularity::analyse` (the CLI's `check`);
-//! - `Robot.simulate`: `rps3::simulate::run` with the columns of `timeseries.csv`
-//!   (`rps3::report::timeseries`) and `summary.json` (`rps3::report::summary`).
+//! - `Robot.simulate`: `rps3::simulate::stream` with the columns of `timeseries.csv`
+//!   (`rps3::report::timeseries`) and `summary.json` (`rps3::report::summary`);
+//! - `Robot.forward`: `rps3::dynamics::forward_job::run` with the columns and summary of
+//!   `rps3 forward` (`rps3::report::forward_run`);
+//! - `Robot.control`: `rps3::control::{plant_for, run_session}` with the columns and summary of
+//!   `rps3 control` (`rps3::report::{control_csv, control_summary}`).
 
 use numpy::{
     ndarray::Array2, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods,
@@ -806,28 +810,126 @@ impl Robot {
                 Ok((timeseries::header(), rows, builder.finish().to_json()))
             })
             .map_err(|e| lib_err(e, Error::new_err))?;
-        let d = PyDict::new(py);
-        for (c, name) in header.iter().enumerate() {
-            let cells: Vec<&str> = rows.iter().map(|r| r[c].as_str()).collect();
-            let nums: Option<Vec<f64>> = cells
-                .iter()
-                .map(|v| {
-                    if v.is_empty() {
-                        Some(f64::NAN)
-                    } else {
-                        v.parse().ok()
-                    }
-                })
-                .collect();
-            match nums {
-                Some(v) => d.set_item(name, PyArray1::from_vec(py, v))?,
-                None => d.set_item(name, cells)?,
-            }
-        }
-        let json = py.import("json")?;
-        d.set_item("summary", json.call_method1("loads", (summary,))?)?;
+        let d = columns(py, &header, &rows)?;
+        d.set_item("summary", json_loads(py, &summary)?)?;
         Ok(d)
     }
+
+    /// The CLI's `forward` run in memory: every `timeseries.csv` column and `summary.json`.
+    #[pyo3(signature = (raise_on_error = false))]
+    fn forward<'py>(&self, py: Python<'py>, raise_on_error: bool) -> PyResult<Bound<'py, PyDict>> {
+        use rps3::report::forward_run;
+        let robot = &self.robot;
+        if robot.forward.is_none() {
+            return Err(ConfigError::new_err(format!(
+                "{}: key `forward`: missing: forward dynamics needs a [forward] table",
+                robot.name
+            )));
+        }
+        let run = py
+            .detach(|| rps3::dynamics::forward_job::run(robot, &|| {}))
+            .map_err(|e| lib_err(e, Error::new_err))?;
+        if let (true, Some((i, e))) = (raise_on_error, &run.failure) {
+            // The CLI's message (`rps3 forward`, exit 4).
+            let (dur, n) = robot
+                .forward
+                .as_ref()
+                .map_or((0.0, 2), |f| (f.duration, f.samples));
+            let ti = dur * *i as f64 / (n.max(2) - 1) as f64;
+            let msg = format!("sample {i} (t = {ti:.6} s) not reached: {e}");
+            return Err(if e.jamming {
+                JammingError::new_err(msg)
+            } else {
+                Error::new_err(msg)
+            });
+        }
+        let rows: Vec<Vec<String>> = run.rows.iter().map(forward_run::row).collect();
+        let d = columns(py, &forward_run::header(), &rows)?;
+        d.set_item(
+            "summary",
+            json_loads(py, &forward_run::summary_json(robot, &run))?,
+        )?;
+        Ok(d)
+    }
+
+    /// The CLI's `control` run in memory: every `timeseries.csv` column and `summary.json`.
+    #[pyo3(signature = (compare = false, raise_on_error = false))]
+    fn control<'py>(
+        &self,
+        py: Python<'py>,
+        compare: bool,
+        raise_on_error: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        use rps3::report::{control_csv, control_summary};
+        let robot = &self.robot;
+        let spec = robot.control.clone().unwrap_or_default();
+        let session = py
+            .detach(|| -> rps3::Result<_> {
+                let mut plant = rps3::control::plant_for(robot)?;
+                rps3::control::run_session(robot, &spec, &robot.name, compare, plant.as_mut())
+            })
+            .map_err(|e| lib_err(e, Error::new_err))?;
+        if let (true, Some(f)) = (raise_on_error, session.failure()) {
+            return Err(Error::new_err(f));
+        }
+        let table = |rows: &[rps3::control::Row]| -> Vec<Vec<String>> {
+            rows.iter().map(control_csv::cells).collect()
+        };
+        let header = control_csv::header();
+        let d = columns(py, &header, &table(&session.main().rows))?;
+        if compare {
+            let laws = PyDict::new(py);
+            for r in &session.runs {
+                laws.set_item(r.law.as_str(), columns(py, &header, &table(&r.rows))?)?;
+            }
+            d.set_item("laws", laws)?;
+        }
+        d.set_item(
+            "summary",
+            json_loads(
+                py,
+                &control_summary::to_json(&session, &robot.name, compare),
+            )?,
+        )?;
+        Ok(d)
+    }
+}
+
+/// `(header, rows of CSV cells) => {column name: float64 (N,) array, NaN for an empty cell}`;
+/// a column with any non-numeric cell (e.g. `status`) becomes a list of str. The numbers are
+/// parsed from the CSV text, so they equal what the CLI writes bit for bit.
+fn columns<'py>(
+    py: Python<'py>,
+    header: &[String],
+    rows: &[Vec<String>],
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (c, name) in header.iter().enumerate() {
+        let cells: Vec<&str> = rows
+            .iter()
+            .map(|r| r.get(c).map_or("", String::as_str))
+            .collect();
+        let nums: Option<Vec<f64>> = cells
+            .iter()
+            .map(|v| {
+                if v.is_empty() {
+                    Some(f64::NAN)
+                } else {
+                    v.parse().ok()
+                }
+            })
+            .collect();
+        match nums {
+            Some(v) => d.set_item(name, PyArray1::from_vec(py, v))?,
+            None => d.set_item(name, cells)?,
+        }
+    }
+    Ok(d)
+}
+
+/// JSON text => the Python object (`json.loads`).
+fn json_loads<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.call_method1("loads", (text,))
 }
 
 /// `rps3.presets()`: the built-in robots as (name, description) pairs.

@@ -3,14 +3,18 @@
 //! `forward.svg` (motion and friction state), then `summary.json` last, each through the
 //! [`OutDir`] (temporary name, then rename). `(out dir, robot, run) => files`.
 
+#[cfg(feature = "cli")]
 use super::out_dir::OutDir;
+#[cfg(feature = "cli")]
 use super::plot::panels::{panels_svg, Panel};
 use super::timeseries;
-use crate::dynamics::forward_job::Run;
+use crate::dynamics::forward_job::{Row, Run};
 use crate::dynamics::newton_euler::joint_name;
 use crate::model::Robot;
+#[cfg(feature = "cli")]
 use crate::{Error, Result};
 use serde_json::json;
+#[cfg(feature = "cli")]
 use std::io::Write;
 
 /// The columns after simulate's: stuck flags (1 while held at zero sliding speed by friction)
@@ -36,19 +40,25 @@ pub fn header() -> Vec<String> {
     h
 }
 
+/// One row of a run => its CSV cells (same length as [`header`]).
+pub fn row(r: &Row) -> Vec<String> {
+    let mut row = timeseries::row(&r.record);
+    // Stuck flags in the order P, R, S (the run's joints are R, P, S).
+    for j in [3, 4, 5, 0, 1, 2, 6, 7, 8] {
+        row.push(if r.stuck[j] { "1" } else { "0" }.into());
+    }
+    for v in [r.energy, r.work, r.balance, r.tau_residual] {
+        row.push(format!("{v}"));
+    }
+    row
+}
+
+#[cfg(feature = "cli")]
 fn write_csv<W: Write>(w: W, run: &Run) -> csv::Result<()> {
     let mut wr = csv::Writer::from_writer(w);
     wr.write_record(header())?;
     for r in &run.rows {
-        let mut row = timeseries::row(&r.record);
-        // Stuck flags in the order P, R, S (the run's joints are R, P, S).
-        for j in [3, 4, 5, 0, 1, 2, 6, 7, 8] {
-            row.push(if r.stuck[j] { "1" } else { "0" }.into());
-        }
-        for v in [r.energy, r.work, r.balance, r.tau_residual] {
-            row.push(format!("{v}"));
-        }
-        wr.write_record(row)?;
+        wr.write_record(row(r))?;
     }
     wr.flush()?;
     Ok(())
@@ -104,6 +114,7 @@ pub fn summary_json(robot: &Robot, run: &Run) -> String {
 }
 
 /// `(out, robot, run) => timeseries.csv, forward.svg, summary.json` (module doc).
+#[cfg(feature = "cli")]
 pub fn write(out: &OutDir, robot: &Robot, run: &Run) -> Result<()> {
     let name = "timeseries.csv";
     let f = out.create(name)?;

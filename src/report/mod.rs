@@ -10,7 +10,8 @@ pub mod control_run;
 pub mod control_summary;
 pub mod excitation;
 pub mod float_text;
-#[cfg(feature = "cli")]
+// The CSV rows and summary of a forward run are library (the Python binding uses them); its
+// `write` (with the plot) needs the `cli` feature.
 pub mod forward_run;
 #[cfg(feature = "cli")]
 pub mod html;
