@@ -1,7 +1,8 @@
 // Real-browser test of report.html: Debian's chromium (/usr/bin/chromium) driven by
 // playwright-core (no browser download). Run by .ci/run after `rps3 simulate` wrote the
 // reports named in RPS3_REPORTS (comma-separated absolute paths; the first is a regular run,
-// the second a run that exits 4). Screenshots go to RPS3_SHOTS.
+// the second a run that exits 4) and, in RPS3_FORWARD, the report of `rps3 forward`.
+// Screenshots go to RPS3_SHOTS.
 import { test } from "node:test";
 import assert from "node:assert/strict";
 import { mkdirSync } from "node:fs";
@@ -147,6 +148,61 @@ test("report.html of a run that exits 4 shows its failures", { timeout: 120000 }
     await page.screenshot({ path: join(shots, "report-failed.png"), fullPage: true });
     assert.deepEqual(problems, []);
     assert.deepEqual(blocked, []);
+  } finally {
+    await browser.close();
+  }
+});
+
+// The forward-dynamics report (RPS3_FORWARD: report.html of `rps3 forward`): offline, no
+// errors, the 3D view renders and follows the slider, the joints open coloured by stuck /
+// sliding, the plots include motion, drive forces, friction and the stuck flags, and the
+// stick/slip events are listed with their times and joints.
+test("report.html of a forward run: stuck/sliding joints, motion and friction plots, events", { timeout: 180000 }, async (t) => {
+  const path = process.env.RPS3_FORWARD;
+  if (!path) return t.skip("RPS3_FORWARD not given");
+  const { browser, page, problems, blocked } = await open(path);
+  try {
+    const st = await page.evaluate(() => ({ ...window.rps3Report }));
+    assert.equal(st.webgl, true, "WebGL context");
+    assert.equal(await page.locator("#colour").inputValue(), "state", "joints coloured by stuck/sliding");
+    const titles = await page.locator("#plots").textContent();
+    for (const w of ["Motion", "Drive forces", "Prismatic friction", "Stuck joints", "Energy balance"]) {
+      assert.ok(titles.includes(w), `plot "${w}" present`);
+    }
+    const view = page.locator("#view3d canvas");
+    const plot = page.locator("#plot-0 canvas");
+    const v0 = await view.screenshot();
+    const p0 = await plot.screenshot();
+    const s0 = await pixels(page, v0);
+    assert.ok(s0.nonBackground > 0.03 && s0.colours > 50, `3D canvas rendered: ${JSON.stringify(s0)}`);
+    const slider = page.locator('input[type=range][aria-label="time"]');
+    const max = parseInt(await slider.getAttribute("max"), 10);
+    const k = Math.round(max * 0.6);
+    await slider.evaluate((el, k) => {
+      el.value = String(k);
+      el.dispatchEvent(new Event("input", { bubbles: true }));
+    }, k);
+    assert.equal(await page.evaluate(() => window.rps3Report.frame), k);
+    const dv = await pixels(page, v0, await view.screenshot());
+    const dp = await pixels(page, p0, await plot.screenshot());
+    assert.ok(dv.changed > 0.0005, `the 3D view moved with the slider: ${JSON.stringify(dv)}`);
+    assert.ok(dp.changed > 0.0005, `the plot cursor moved with the slider: ${JSON.stringify(dp)}`);
+    // Events: a table of t, joint, kind (stick/slip/reverse or failure) with joint names.
+    const rows = page.locator("#events tr.seek");
+    const n = await rows.count();
+    assert.ok(n > 0, "stick/slip events listed");
+    const first = await rows.nth(0).locator("td").allTextContents();
+    assert.match(first[0], /^-?\d/, "event time");
+    assert.match(first[1] + first[2], /(R|P|S)[123]|failure/, "event joint or failure");
+    // Clicking an event moves the slider to its time (within one drawn row).
+    const last = await rows.nth(n - 1).locator("td").allTextContents();
+    await rows.nth(n - 1).click();
+    const tnow = parseFloat((await page.locator("#tnow").textContent()).replace(/^t = /, ""));
+    const dt = (parseFloat(await page.evaluate(() => window.rps3Report.tEnd)) || 1) / Math.max(max, 1);
+    assert.ok(Math.abs(tnow - parseFloat(last[0])) <= 2 * dt + 1e-3, `slider at the event: ${tnow} vs ${last[0]}`);
+    await page.screenshot({ path: join(shots, "report-forward.png"), fullPage: true });
+    assert.deepEqual(problems, [], "no console or page errors");
+    assert.deepEqual(blocked, [], "nothing fetched from the network");
   } finally {
     await browser.close();
   }

@@ -1,5 +1,6 @@
 //! `rps3 forward --config FILE --out DIR` (docs/interface.md): forward dynamics over the
-//! config's `[forward]`; writes timeseries.csv, forward.svg, summary.json; prints a summary.
+//! config's `[forward]`; writes timeseries.csv, forward.svg, report.html, summary.json; prints a
+//! summary.
 //! Exit 4 when the run stopped early (after writing the rows computed).
 
 use super::ForwardArgs;
@@ -52,7 +53,7 @@ pub fn run(args: &ForwardArgs) -> Result<i32> {
         ));
     }
     text.push_str(&format!(
-        "wrote {0}/timeseries.csv, {0}/forward.svg, {0}/summary.json\n",
+        "wrote {0}/timeseries.csv, {0}/forward.svg, {0}/report.html, {0}/summary.json\n",
         args.out.display()
     ));
     super::print(&text)?;

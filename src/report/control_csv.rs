@@ -12,7 +12,7 @@
 //! τ_{k−1}). Numbers in shortest round-trip form.
 
 use crate::control::Row;
-use crate::report::timeseries::FULL_STATE_COLUMNS;
+use crate::report::timeseries::{check_finite_in, FULL_STATE_COLUMNS};
 use std::io::Write;
 
 /// The column names, in order.
@@ -95,12 +95,29 @@ pub fn cells(r: &Row) -> Vec<String> {
     out
 }
 
-/// `rows => CSV` on `w`, header first.
+/// `(file named in the message, rows) => Ok` when every cell of every row is finite; else the
+/// first non-finite cell as [`crate::Error::Infeasible`] (exit 4) naming the file, the sample,
+/// its time and the column, by the guard of simulate's `timeseries.csv`
+/// ([`crate::report::timeseries::check_finite_in`]). Called before anything is written.
+pub fn check_finite(file: &str, rows: &[Row]) -> crate::Result<()> {
+    let h = header();
+    for (i, r) in rows.iter().enumerate() {
+        check_finite_in(file, &h, i, &cells(r).join(","))?;
+    }
+    Ok(())
+}
+
+/// `rows => CSV` on `w`, header first; a non-finite cell stops the writing with an error
+/// ([`check_finite`]'s message).
 pub fn write<W: Write>(w: W, rows: &[Row]) -> std::io::Result<()> {
     let mut c = csv::Writer::from_writer(w);
-    c.write_record(header())?;
-    for r in rows {
-        c.write_record(cells(r))?;
+    let h = header();
+    c.write_record(&h)?;
+    for (i, r) in rows.iter().enumerate() {
+        let cells = cells(r);
+        check_finite_in("timeseries.csv", &h, i, &cells.join(","))
+            .map_err(|e| std::io::Error::other(e.to_string()))?;
+        c.write_record(cells)?;
     }
     c.flush()
 }
@@ -108,6 +125,36 @@ pub fn write<W: Write>(w: W, rows: &[Row]) -> std::io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A NaN or an infinity anywhere in a row is refused, naming the sample and the column.
+    #[test]
+    fn a_non_finite_cell_is_refused_naming_sample_and_column() {
+        let mut rows = vec![Row::default(); 3];
+        for (k, r) in rows.iter_mut().enumerate() {
+            r.t = k as f64 * 1e-3;
+        }
+        check_finite("timeseries.csv", &rows).unwrap();
+        rows[2].loads.prismatic[1] = f64::NAN;
+        let e = check_finite("timeseries.csv", &rows).unwrap_err();
+        assert_eq!(e.exit_code(), 4);
+        let m = e.to_string();
+        assert!(
+            m.contains("sample 2")
+                && m.contains("t = 0.002 s")
+                && m.contains("column friction_P2_force"),
+            "{m}"
+        );
+        assert!(write(Vec::new(), &rows).is_err());
+        rows[2].loads.prismatic[1] = 0.0;
+        rows[1].platform.alpha.z = f64::NEG_INFINITY;
+        let m = check_finite("law `coupled`", &rows)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            m.contains("law `coupled`: sample 1") && m.contains("column alpha_z"),
+            "{m}"
+        );
+    }
 
     #[test]
     fn header_and_row_agree_and_carry_the_interface_names() {

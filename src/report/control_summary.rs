@@ -81,6 +81,61 @@ pub fn to_json(s: &Session, robot: &str, compare: bool) -> String {
     serde_json::to_string_pretty(&Value::Object(o)).unwrap_or_default() + "\n"
 }
 
+/// `(session, compare) => Ok` when every number summary.json carries is finite (the metrics,
+/// costs and wall time of every run written — the configured law's, and every law's with
+/// `compare` —, the gains, the loop's radius); else [`crate::Error::Infeasible`] (exit 4)
+/// naming the key (`rms_effort[2]`, `compare.coupled.max_error[0]`, …). Called before
+/// anything is written: serde_json would write a NaN as `null`. (An improvement whose baseline
+/// has zero RMS error is undefined and written as `null`, as documented.)
+pub fn check_finite(s: &Session, compare: bool) -> crate::Result<()> {
+    let bad = |key: String, v: f64| {
+        crate::Error::Infeasible(format!(
+            "summary.json: `{key}` is not finite ({v}); the run is refused and nothing written \
+             (a numerical overflow the checks did not catch)"
+        ))
+    };
+    let mut numbers: Vec<(String, f64)> = Vec::new();
+    let g = &s.settings.gains;
+    for n in 0..3 {
+        numbers.push((format!("kp[{n}]"), g.kp[n]));
+        numbers.push((format!("kd[{n}]"), g.kd[n]));
+    }
+    numbers.push(("spectral_radius".into(), g.spectral_radius));
+    numbers.push(("rate".into(), s.settings.rate));
+    numbers.push(("noise".into(), s.settings.noise));
+    let runs: Vec<(String, &LawRun)> = if compare {
+        s.runs
+            .iter()
+            .map(|r| (format!("compare.{}.", r.law.as_str()), r))
+            .collect()
+    } else {
+        vec![(String::new(), s.main())]
+    };
+    for (prefix, r) in runs {
+        let m = &r.metrics;
+        for n in 0..3 {
+            numbers.push((format!("{prefix}rms_error[{n}]"), m.rms_error[n]));
+            numbers.push((format!("{prefix}max_error[{n}]"), m.max_error[n]));
+            numbers.push((format!("{prefix}rms_effort[{n}]"), m.rms_effort[n]));
+        }
+        numbers.push((
+            format!("{prefix}platform_rms_position_error"),
+            m.platform_rms_position_error,
+        ));
+        numbers.push((
+            format!("{prefix}platform_rms_orientation_error"),
+            m.platform_rms_orientation_error,
+        ));
+        numbers.push((format!("{prefix}controller_ns_mean"), r.period_ns_mean));
+        numbers.push((format!("{prefix}controller_ns_max"), r.period_ns_max));
+        numbers.push((format!("{prefix}wall_s"), r.wall_s));
+    }
+    match numbers.into_iter().find(|(_, v)| !v.is_finite()) {
+        Some((k, v)) => Err(bad(k, v)),
+        None => Ok(()),
+    }
+}
+
 /// `session => table` for people: one line per law, errors in µm, effort in N, improvement
 /// over `ideal` in %, controller cost in ns per period.
 pub fn table(s: &Session, robot: &str) -> String {

@@ -1,6 +1,7 @@
 //! The files of one `rps3 forward` run (docs/interface.md): `timeseries.csv` (simulate's
 //! columns with τ the applied forces, then the stuck flags and the energy balance),
-//! `forward.svg` (motion and friction state), then `summary.json` last, each through the
+//! `forward.svg` (motion and friction state), `report.html` ([`super::html::forward`]), then
+//! `summary.json` last, each through the
 //! [`OutDir`] (temporary name, then rename). `(out dir, robot, run) => files`.
 
 use super::out_dir::OutDir;
@@ -36,19 +37,35 @@ pub fn header() -> Vec<String> {
     h
 }
 
+/// One row => its cells (same length as [`header`]).
+fn cells(r: &crate::dynamics::forward_job::Row) -> Vec<String> {
+    let mut row = timeseries::row(&r.record);
+    // Stuck flags in the order P, R, S (the run's joints are R, P, S).
+    for j in [3, 4, 5, 0, 1, 2, 6, 7, 8] {
+        row.push(if r.stuck[j] { "1" } else { "0" }.into());
+    }
+    for v in [r.energy, r.work, r.balance, r.tau_residual] {
+        row.push(format!("{v}"));
+    }
+    row
+}
+
+/// `run => Ok` when every cell is empty, a tag or finite; else the first non-finite cell
+/// (exit 4, naming the sample, its time and the column: simulate's guard,
+/// [`timeseries::check_finite_in`]).
+pub fn check_finite(run: &Run) -> Result<()> {
+    let h = header();
+    for (i, r) in run.rows.iter().enumerate() {
+        timeseries::check_finite_in("timeseries.csv", &h, i, &cells(r).join(","))?;
+    }
+    Ok(())
+}
+
 fn write_csv<W: Write>(w: W, run: &Run) -> csv::Result<()> {
     let mut wr = csv::Writer::from_writer(w);
     wr.write_record(header())?;
     for r in &run.rows {
-        let mut row = timeseries::row(&r.record);
-        // Stuck flags in the order P, R, S (the run's joints are R, P, S).
-        for j in [3, 4, 5, 0, 1, 2, 6, 7, 8] {
-            row.push(if r.stuck[j] { "1" } else { "0" }.into());
-        }
-        for v in [r.energy, r.work, r.balance, r.tau_residual] {
-            row.push(format!("{v}"));
-        }
-        wr.write_record(row)?;
+        wr.write_record(cells(r))?;
     }
     wr.flush()?;
     Ok(())
@@ -103,8 +120,10 @@ pub fn summary_json(robot: &Robot, run: &Run) -> String {
     serde_json::to_string_pretty(&v).unwrap_or_default()
 }
 
-/// `(out, robot, run) => timeseries.csv, forward.svg, summary.json` (module doc).
+/// `(out, robot, run) => timeseries.csv, forward.svg, report.html, summary.json` (module doc).
+/// A non-finite value in a row is refused before anything is written ([`check_finite`]).
 pub fn write(out: &OutDir, robot: &Robot, run: &Run) -> Result<()> {
+    check_finite(run)?;
     let name = "timeseries.csv";
     let f = out.create(name)?;
     let mut w = std::io::BufWriter::new(f);
@@ -185,5 +204,11 @@ pub fn write(out: &OutDir, robot: &Robot, run: &Run) -> Result<()> {
     out.write_with("forward.svg", |p| {
         panels_svg(p, &title, &[motion, prismatic, stuck])
     })?;
+    // report.html before the run marker, also for a run that stopped early (exit 4).
+    let exit_code = if run.failure.is_some() { 4 } else { 0 };
+    super::html::write_report(
+        out,
+        &super::html::forward::forward_report(robot, run, exit_code),
+    )?;
     out.write("summary.json", summary_json(robot, run).as_bytes())
 }

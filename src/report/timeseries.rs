@@ -167,13 +167,19 @@ pub fn row(r: &Record) -> Vec<String> {
 /// empty, a tag or a finite number; else [`crate::Error::Infeasible`] (exit 4) naming the
 /// sample, its time and the column (docs/interface.md: non-finite results are errors).
 pub fn check_finite(i: usize, line: &str) -> crate::Result<()> {
+    check_finite_in("timeseries.csv", &header(), i, line)
+}
+
+/// [`check_finite`] for any CSV file: `(file name for the message, its header, sample index,
+/// line) => Ok`, or the error naming the file, the sample, its time (the first cell) and the
+/// column. Shared by every `timeseries.csv` writer (`simulate`, `forward`, `control`).
+pub fn check_finite_in(file: &str, header: &[String], i: usize, line: &str) -> crate::Result<()> {
     for (k, cell) in line.trim_end_matches('\n').split(',').enumerate() {
         if matches!(cell, "NaN" | "inf" | "-inf") {
-            let h = header();
-            let col = h.get(k).map(String::as_str).unwrap_or("?");
+            let col = header.get(k).map(String::as_str).unwrap_or("?");
             let t = line.split(',').next().unwrap_or("?");
             return Err(crate::Error::Infeasible(format!(
-                "timeseries.csv: sample {i} (t = {t} s), column {col}: the result is not finite \
+                "{file}: sample {i} (t = {t} s), column {col}: the result is not finite \
                  ({cell}); the run is refused and the file not written (a numerical overflow or \
                  a singular configuration the checks did not catch)"
             )));

@@ -404,10 +404,13 @@
   $("reactions").addEventListener("change", () => setFrame(state.frame));
   $("loadarrow").addEventListener("change", () => setFrame(state.frame));
 
+  // Forward dynamics and control: joints open coloured by stuck / sliding / at rest.
+  if (run.command === "forward" || run.command === "control") $("colour").value = "state";
   initThree();
   legend3d();
   initPlots();
   initTables();
   setFrame(0);
+  state.tEnd = T[N - 1];
   state.ready = true;
 })();

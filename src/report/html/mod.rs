@@ -26,6 +26,7 @@
 //! paused.
 
 pub mod control;
+pub mod forward;
 pub mod markdown_page;
 pub mod simulate;
 

@@ -201,65 +201,7 @@ pub fn simulate_report(
         },
     ];
 
-    let p = &robot.platform;
-    let f = &robot.friction;
-    let mut summary_sections = vec![
-        Section {
-            title: "Geometry".into(),
-            rows: (0..3)
-                .flat_map(|n| {
-                    [
-                        (
-                            format!("R{} (base joint)", n + 1),
-                            fmt_v(&g.base_joints[n], "m"),
-                        ),
-                        (
-                            format!("s{} (platform joint, platform frame)", n + 1),
-                            fmt_v(&g.platform_joints[n], "m"),
-                        ),
-                    ]
-                })
-                .chain([
-                    ("zero lengths L".into(), format!("{:?} m", g.zero_lengths)),
-                    ("characteristic length L_c".into(), format!("{lc} m")),
-                ])
-                .collect(),
-        },
-        Section {
-            title: "Masses".into(),
-            rows: vec![
-                ("platform mass".into(), format!("{} kg", p.mass)),
-                ("platform COM (platform frame)".into(), fmt_v(&p.com, "m")),
-                (
-                    "cylinder (base) mass".into(),
-                    format!("{} kg", robot.base.mass),
-                ),
-                ("rod mass".into(), format!("{} kg", robot.rod.mass)),
-            ],
-        },
-        Section {
-            title: "Friction".into(),
-            rows: vec![
-                ("prismatic μ_c, μ_s, f_v".into(), class_row(&f.prismatic)),
-                ("revolute μ_c, μ_s, f_v".into(), class_row(&f.revolute)),
-                ("spherical μ_c, μ_s, f_v".into(), class_row(&f.spherical)),
-                ("revolute radius".into(), format!("{} m", f.revolute_radius)),
-                (
-                    "spherical radius".into(),
-                    format!("{} m", f.spherical_radius),
-                ),
-                ("coupling".into(), f.coupling.as_str().into()),
-            ],
-        },
-        Section {
-            title: "Load (on the platform at O2, fixed frame)".into(),
-            rows: vec![
-                ("force".into(), fmt_v(&robot.load.force, "N")),
-                ("moment".into(), fmt_v(&robot.load.moment, "N·m")),
-                ("gravity".into(), fmt_v(&robot.gravity, "m/s²")),
-            ],
-        },
-    ];
+    let mut summary_sections = model_sections(robot);
     if let Some(t) = &robot.trajectory {
         summary_sections.push(Section {
             title: "Trajectory".into(),
@@ -423,6 +365,72 @@ pub fn simulate_report(
             },
         ],
     }
+}
+
+/// `robot => the model summary of every report`: geometry (joints, zero lengths, L_c), masses,
+/// friction per class, load and gravity.
+pub fn model_sections(robot: &Robot) -> Vec<Section> {
+    let g = &robot.geometry;
+    let lc = g.characteristic_length();
+    let p = &robot.platform;
+    let f = &robot.friction;
+    vec![
+        Section {
+            title: "Geometry".into(),
+            rows: (0..3)
+                .flat_map(|n| {
+                    [
+                        (
+                            format!("R{} (base joint)", n + 1),
+                            fmt_v(&g.base_joints[n], "m"),
+                        ),
+                        (
+                            format!("s{} (platform joint, platform frame)", n + 1),
+                            fmt_v(&g.platform_joints[n], "m"),
+                        ),
+                    ]
+                })
+                .chain([
+                    ("zero lengths L".into(), format!("{:?} m", g.zero_lengths)),
+                    ("characteristic length L_c".into(), format!("{lc} m")),
+                ])
+                .collect(),
+        },
+        Section {
+            title: "Masses".into(),
+            rows: vec![
+                ("platform mass".into(), format!("{} kg", p.mass)),
+                ("platform COM (platform frame)".into(), fmt_v(&p.com, "m")),
+                (
+                    "cylinder (base) mass".into(),
+                    format!("{} kg", robot.base.mass),
+                ),
+                ("rod mass".into(), format!("{} kg", robot.rod.mass)),
+            ],
+        },
+        Section {
+            title: "Friction".into(),
+            rows: vec![
+                ("prismatic μ_c, μ_s, f_v".into(), class_row(&f.prismatic)),
+                ("revolute μ_c, μ_s, f_v".into(), class_row(&f.revolute)),
+                ("spherical μ_c, μ_s, f_v".into(), class_row(&f.spherical)),
+                ("revolute radius".into(), format!("{} m", f.revolute_radius)),
+                (
+                    "spherical radius".into(),
+                    format!("{} m", f.spherical_radius),
+                ),
+                ("coupling".into(), f.coupling.as_str().into()),
+            ],
+        },
+        Section {
+            title: "Load (on the platform at O2, fixed frame)".into(),
+            rows: vec![
+                ("force".into(), fmt_v(&robot.load.force, "N")),
+                ("moment".into(), fmt_v(&robot.load.moment, "N·m")),
+                ("gravity".into(), fmt_v(&robot.gravity, "m/s²")),
+            ],
+        },
+    ]
 }
 
 fn class_row(c: &crate::model::ClassFriction) -> String {
