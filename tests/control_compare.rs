@@ -14,7 +14,8 @@
 //!   PD + `coupled` and `computed-torque` track within the zero-order-hold bound B_n
 //!   ([`rps3::control::bound`]) on the forward plant;
 //! - the ordering `coupled` < `ideal` < `none` (RMS tracking error, every leg) on
-//!   `zhang2018-regular` and on a tangent-axis robot;
+//!   `zhang2018-regular` and on a tangent-axis robot; `computed-torque` (friction part at the
+//!   reference) below `ideal` and within 1.5× of `coupled`;
 //! - model mismatch: as the plant's μ departs from the model's (0.6, 1.0, 1.2, 1.4 ×), the
 //!   improvement of `coupled` over `ideal` is unimodal — largest at or just above the match,
 //!   falling off on both sides, faster for over-compensation (plant μ below the model's: at
@@ -127,6 +128,31 @@ fn matched() -> &'static (Metrics, Metrics, Metrics) {
             run(&r, Feedforward::Coupled, regularized()),
         )
     })
+}
+
+/// Computed torque takes the friction part of its model at the reference state
+/// (docs/model.md §12): on the matched regular preset it beats `ideal` and stays within 1.5×
+/// of `coupled` on every leg. (With the friction at the estimated state, as before, it was
+/// 2.3–3.9× `coupled`: 129/75/85 against 49/19/37 µm RMS.)
+#[test]
+fn computed_torque_with_reference_friction_tracks_like_coupled() {
+    let r = short("zhang2018-regular", HORIZON);
+    let ct = run(&r, Feedforward::ComputedTorque, regularized()).rms_error;
+    let (_, ideal, coupled) = matched();
+    eprintln!(
+        "computed-torque {ct:?} coupled {:?} ideal {:?} (m RMS)",
+        coupled.rms_error, ideal.rms_error
+    );
+    for n in 0..3 {
+        assert!(
+            ct[n] < ideal.rms_error[n] && ct[n] <= 1.5 * coupled.rms_error[n],
+            "leg {}: computed torque {} coupled {} ideal {}",
+            n + 1,
+            ct[n],
+            coupled.rms_error[n],
+            ideal.rms_error[n]
+        );
+    }
 }
 
 fn assert_ordering(name: &str, none: &Metrics, ideal: &Metrics, coupled: &Metrics) {

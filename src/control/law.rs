@@ -6,10 +6,15 @@
 //! - PD + feedforward: τ = τ_ff + K_p (q_ref − q_meas) + K_d (q̇_ref − q̇_est) with τ_ff one of
 //!   none (0), ideal (τ_ideal at the reference), one-pass (τ with one-pass friction at the
 //!   reference), coupled (τ with coupled friction at the reference);
-//! - computed torque: τ = τ_coupled(X̂, X̂̇, Ẍ_ref) + K_p e + K_d ė, with X̂ the forward
-//!   kinematics of q_meas (Newton continued from the previous period's X̂,
-//!   [`ModelEval::forward`]) and
-//!   X̂̇ = J_q(X̂)⁻¹ q̇_est.
+//! - computed torque: τ = τ_ideal(X̂, X̂̇, Ẍ_ref) + Δτ_f(X_ref, Ẋ_ref, Ẍ_ref) + K_p e + K_d ė,
+//!   with X̂ the forward kinematics of q_meas (Newton continued from the previous period's X̂,
+//!   [`ModelEval::forward`]), X̂̇ = J_q(X̂)⁻¹ q̇_est, and Δτ_f = τ_coupled − τ_ideal the
+//!   friction part of the coupled model at the *reference* state: the rigid-body dynamics is
+//!   linearised where the robot is, the friction — discontinuous in the sliding velocity — is
+//!   evaluated where the velocity is known exactly. (Evaluated at X̂̇, which lags by half a
+//!   period and carries the loop's error, the friction signs flip late at every velocity
+//!   reversal: on `zhang2018-regular`, regularized plant, 0.2 s, that made computed torque 2.3–3.9×
+//!   worse than `coupled`, 129/75/85 µm RMS against 49/19/37 µm; docs/model.md §12.)
 //!
 //! Every feedforward is computed inside the loop, as a controller would, by the model
 //! evaluator ([`super::model_eval`], built once per law with the law's coupling): the real-time
@@ -28,7 +33,8 @@ use nalgebra::Vector3;
 pub struct Command {
     /// Commanded drive forces τ, N (held over the period).
     pub tau: Vector3<f64>,
-    /// The feedforward part τ_ff, N (for computed torque: τ_coupled at the estimated state).
+    /// The feedforward part τ_ff, N (for computed torque: τ_ideal at the estimated state plus
+    /// the friction part at the reference).
     pub tau_ff: Vector3<f64>,
     /// q_ref, m.
     pub q_ref: Vector3<f64>,
@@ -46,6 +52,8 @@ pub struct Controller {
     kin: ModelEval,
     /// The model's drive forces of the law's feedforward (`None` for `none`).
     ff: Option<ModelEval>,
+    /// Computed torque: the model's frictionless drive forces at the estimated state.
+    rigid: Option<ModelEval>,
     /// Last X̂ (computed torque's forward-kinematics continuation).
     xhat: Vector3<f64>,
 }
@@ -72,6 +80,7 @@ impl Controller {
             kd: Vector3::from(gains.kd),
             kin: ModelEval::new(model, false),
             ff,
+            rigid: (law == Feedforward::ComputedTorque).then(|| ModelEval::new(model, false)),
             xhat: Vector3::zeros(),
         }
     }
@@ -132,8 +141,16 @@ impl Controller {
                     vel: xdhat,
                     acc: reference.acc,
                 };
-                ff.tau(&st)
-                    .map_err(|e| at(format!("inverse model at the estimated state: {e}")))?
+                let rigid = match self.rigid.as_mut() {
+                    Some(r) => r
+                        .tau(&st)
+                        .map_err(|e| at(format!("rigid-body model at the estimated state: {e}")))?,
+                    None => return Err(at("computed torque without its rigid-body model".into())),
+                };
+                let (with, without) = ff
+                    .tau_split(reference)
+                    .map_err(|e| at(format!("friction model at the reference: {e}")))?;
+                rigid + (with - without)
             }
             (Some(ff), _) => ff
                 .tau(reference)

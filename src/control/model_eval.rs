@@ -140,23 +140,45 @@ impl ModelEval {
         }
         let k = self.kinematics(st)?;
         let sol = solve_kinematics(&self.robot, k).map_err(|e| e.to_string())?;
-        {
-            sol.friction
-                .map(|f| f.reactions.drive())
-                .map_err(|e| match e {
-                    Failure::NoFixedPoint { s_star, joint, .. } => format!(
-                        "friction jamming: no fixed point beyond μ* = {:.4}·μ_c (joint {})",
-                        s_star,
-                        joint_name(joint)
-                    ),
-                    Failure::NotFound {
-                        iterations, joint, ..
-                    } => format!(
-                        "friction fixed point not found in {iterations} iterations (joint {})",
-                        joint_name(joint)
-                    ),
-                })
+        Self::friction_drive(sol.friction)
+    }
+
+    /// `(X, Ẋ, Ẍ) => (τ with the robot's friction and coupling, τ_ideal)` (N) of one solve,
+    /// for an evaluator with friction (without: τ_ideal twice). Errors as [`Self::tau`].
+    pub fn tau_split(&mut self, st: &State) -> Result<(Vector3<f64>, Vector3<f64>), String> {
+        if let Some(s) = &self.solver {
+            s.solve(st, &mut self.out).map_err(|e| e.to_string())?;
+            let ideal = self.out.tau_ideal;
+            return Ok((if self.friction { self.out.tau } else { ideal }, ideal));
         }
+        if !self.friction {
+            let t = self.tau(st)?;
+            return Ok((t, t));
+        }
+        let k = self.kinematics(st)?;
+        let sol = solve_kinematics(&self.robot, k).map_err(|e| e.to_string())?;
+        let ideal = sol.ideal.drive();
+        let with = Self::friction_drive(sol.friction)?;
+        Ok((with, ideal))
+    }
+
+    /// The drive forces of a friction solution, or the failure's message.
+    fn friction_drive(
+        f: Result<crate::dynamics::solve::FrictionSolution, Failure>,
+    ) -> Result<Vector3<f64>, String> {
+        f.map(|f| f.reactions.drive()).map_err(|e| match e {
+            Failure::NoFixedPoint { s_star, joint, .. } => format!(
+                "friction jamming: no fixed point beyond μ* = {:.4}·μ_c (joint {})",
+                s_star,
+                joint_name(joint)
+            ),
+            Failure::NotFound {
+                iterations, joint, ..
+            } => format!(
+                "friction fixed point not found in {iterations} iterations (joint {})",
+                joint_name(joint)
+            ),
+        })
     }
 
     /// `(q_meas, X near the answer) => X̂` with q(X̂) = q_meas (module doc). Errors: no
@@ -200,6 +222,29 @@ mod tests {
     use super::*;
     use crate::model::config::load_robot;
     use crate::model::presets::preset;
+
+    /// `tau_split` is the friction evaluator's τ and the frictionless evaluator's τ_ideal, on
+    /// the paper's family (one real-time solve) and on the tangent layout (the dense path
+    /// against Lagrange), and friction acts.
+    #[test]
+    fn tau_split_is_tau_and_tau_ideal() {
+        for robot in [
+            load_robot("tests/data/tangent_3rps.toml").unwrap(),
+            preset("zhang2018-regular").unwrap(),
+        ] {
+            let st = crate::trajectory::state_at(&robot, 0.3).unwrap();
+            let (with, without) = ModelEval::new(&robot, true).tau_split(&st).unwrap();
+            let tau = ModelEval::new(&robot, true).tau(&st).unwrap();
+            let ideal = ModelEval::new(&robot, false).tau(&st).unwrap();
+            assert!((with - tau).amax() <= 1e-12 * tau.amax(), "{}", robot.name);
+            assert!(
+                (without - ideal).amax() <= 1e-9 * ideal.amax(),
+                "{}: {without} vs {ideal}",
+                robot.name
+            );
+            assert!((with - without).amax() > 1.0, "{}", robot.name);
+        }
+    }
 
     /// Forward kinematics inverts the legs (general Newton on the tangent layout; Part I's on
     /// the paper's family), from a guess 1 mm / 10 mrad away; τ_ideal of the general path by
