@@ -843,6 +843,8 @@ impl Robot {
                 Error::new_err(msg)
             });
         }
+        // As the CLI: a non-finite value in a row is an error (exit 4 there), not a result.
+        forward_run::check_finite(&run).map_err(|e| lib_err(e, Error::new_err))?;
         let rows: Vec<Vec<String>> = run.rows.iter().map(forward_run::row).collect();
         let d = columns(py, &forward_run::header(), &rows)?;
         d.set_item(

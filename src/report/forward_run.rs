@@ -1,6 +1,7 @@
 //! The files of one `rps3 forward` run (docs/interface.md): `timeseries.csv` (simulate's
 //! columns with τ the applied forces, then the stuck flags and the energy balance),
-//! `forward.svg` (motion and friction state), then `summary.json` last, each through the
+//! `forward.svg` (motion and friction state), `report.html` ([`super::html::forward`]), then
+//! `summary.json` last, each through the
 //! [`OutDir`] (temporary name, then rename). `(out dir, robot, run) => files`.
 
 #[cfg(feature = "cli")]
@@ -51,6 +52,17 @@ pub fn row(r: &Row) -> Vec<String> {
         row.push(format!("{v}"));
     }
     row
+}
+
+/// `run => Ok` when every cell is empty, a tag or finite; else the first non-finite cell
+/// (exit 4, naming the sample, its time and the column: simulate's guard,
+/// [`timeseries::check_finite_in`]).
+pub fn check_finite(run: &Run) -> crate::Result<()> {
+    let h = header();
+    for (i, r) in run.rows.iter().enumerate() {
+        timeseries::check_finite_in("timeseries.csv", &h, i, &row(r).join(","))?;
+    }
+    Ok(())
 }
 
 #[cfg(feature = "cli")]
@@ -113,9 +125,11 @@ pub fn summary_json(robot: &Robot, run: &Run) -> String {
     serde_json::to_string_pretty(&v).unwrap_or_default()
 }
 
-/// `(out, robot, run) => timeseries.csv, forward.svg, summary.json` (module doc).
+/// `(out, robot, run) => timeseries.csv, forward.svg, report.html, summary.json` (module doc).
+/// A non-finite value in a row is refused before anything is written ([`check_finite`]).
 #[cfg(feature = "cli")]
 pub fn write(out: &OutDir, robot: &Robot, run: &Run) -> Result<()> {
+    check_finite(run)?;
     let name = "timeseries.csv";
     let f = out.create(name)?;
     let mut w = std::io::BufWriter::new(f);
@@ -196,5 +210,11 @@ pub fn write(out: &OutDir, robot: &Robot, run: &Run) -> Result<()> {
     out.write_with("forward.svg", |p| {
         panels_svg(p, &title, &[motion, prismatic, stuck])
     })?;
+    // report.html before the run marker, also for a run that stopped early (exit 4).
+    let exit_code = if run.failure.is_some() { 4 } else { 0 };
+    super::html::write_report(
+        out,
+        &super::html::forward::forward_report(robot, run, exit_code),
+    )?;
     out.write("summary.json", summary_json(robot, run).as_bytes())
 }
