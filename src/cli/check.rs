@@ -199,9 +199,21 @@ fn summarise(reports: &[SingularityReport], idx: &[usize]) -> String {
         let _ = write!(s, "; constraint rank {} … {}", rank.0, rank.1);
     }
     if n2 > 0 {
+        // The paper's (x, z, θ): the moment about the concurrency point; any other task
+        // coordinates: the power of G on the uncontrolled motion.
+        let what = if idx.iter().all(|&i| reports[i].task.is_paper()) {
+            "moment of G about the concurrency point"
+        } else {
+            "power of G on the uncontrolled motion"
+        };
+        let unit = if what.starts_with("moment") {
+            "N·m"
+        } else {
+            "W"
+        };
         let _ = write!(
             s,
-            "; type-II moment of G about the concurrency point {:.4} … {:.4} N·m",
+            "; type-II {what} {:.4} … {:.4} {unit}",
             moment.0, moment.1
         );
     }

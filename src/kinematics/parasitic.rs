@@ -88,6 +88,104 @@ pub fn constraints(g: &Geometry, p: &[f64; 6]) -> (Vector3<f64>, SMatrix<f64, 3,
     (c, jac)
 }
 
+/// `(task coordinates, X, Ẋ, Ẍ, guess) => (p, ṗ, p̈)` with the task entries set
+/// (p_k = o + s·X_i, ṗ_k = s·Ẋ_i, p̈_k = s·Ẍ_i) and the parasitic entries of p from the guess
+/// (their rates 0 until solved). Error: anything non-finite.
+#[allow(clippy::type_complexity)]
+pub fn task_state(
+    task: TaskCoordinates,
+    state: &State,
+    guess: [f64; 3],
+) -> Result<([f64; 6], [f64; 6], [f64; 6]), ParasiticError> {
+    let mut p = [0.0; 6];
+    let mut v = [0.0; 6];
+    let mut a = [0.0; 6];
+    for (i, c) in task.0.iter().enumerate() {
+        let (k, s, o) = c.map();
+        p[k] = o + s * state.pos[i];
+        v[k] = s * state.vel[i];
+        a[k] = s * state.acc[i];
+    }
+    for (j, &k) in task.parasitic_indices().iter().enumerate() {
+        p[k] = guess[j];
+    }
+    if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
+        return Err(ParasiticError::NonFinite);
+    }
+    Ok((p, v, a))
+}
+
+/// `(geometry, task indices, p, ṗ (complete), p̈ (task entries), C) => −(C_t p̈_t + b)`, the
+/// right-hand side of C_p p̈_par = −(C_t p̈_t + b) with b_n = a_n·((Ė ṗ_ang) × r_n + ω × (ω × r_n))
+/// (docs/model.md §10), m/s².
+pub fn acceleration_rhs(
+    g: &Geometry,
+    task_idx: &[usize; 3],
+    p: &[f64; 6],
+    v: &[f64; 6],
+    a: &[f64; 6],
+    jac: &SMatrix<f64, 3, 6>,
+) -> Vector3<f64> {
+    let rates = Vector3::new(v[3], v[4], v[5]);
+    let (omega, edot) = angular_motion(p[4], p[5], &rates, &Vector3::zeros());
+    let rot = super::pose::rotation(p[3], p[4], p[5]);
+    Vector3::from_fn(|n, _| {
+        let an = g.revolute_axes[n];
+        let r = rot * g.platform_joints[n];
+        let b = an.dot(&(edot.cross(&r) + omega.cross(&omega.cross(&r))));
+        let ct: f64 = task_idx.iter().map(|&k| jac[(n, k)] * a[k]).sum();
+        -(b + ct)
+    })
+}
+
+/// `(p holding the guess, parasitic indices, L_c, constraint evaluation p => (c, C), Newton
+/// step (C, c) => C_p⁻¹ c) => (c, C, steps)` at the solution, p updated in place: Newton on
+/// c(p) = 0 over the parasitic coordinates, at most [`PARASITIC_MAX_ITER`] steps. It stops at
+/// round-off: max |c_n| ≤ 1e-15·max(L_c, 1) m, or a step that no longer halves a residual
+/// already below [`CONSTRAINT_TOL`]. Both the dense solve ([`solve`]) and the real-time path
+/// run it, each with its own block solve (no heap either way).
+pub fn newton<E, S>(
+    p: &mut [f64; 6],
+    par: &[usize; 3],
+    lc: f64,
+    mut eval: E,
+    mut step: S,
+) -> Result<(Vector3<f64>, SMatrix<f64, 3, 6>, usize), ParasiticError>
+where
+    E: FnMut(&[f64; 6]) -> (Vector3<f64>, SMatrix<f64, 3, 6>),
+    S: FnMut(&SMatrix<f64, 3, 6>, &Vector3<f64>) -> Result<Vector3<f64>, ParasiticError>,
+{
+    let mut iterations = 0;
+    let (mut c, mut jac) = eval(p);
+    loop {
+        let res = c.amax();
+        if !res.is_finite() {
+            return Err(ParasiticError::NonFinite);
+        }
+        if res <= 1e-15 * lc.max(1.0) {
+            break;
+        }
+        if iterations >= PARASITIC_MAX_ITER {
+            if res <= CONSTRAINT_TOL {
+                break;
+            }
+            return Err(ParasiticError::NotConverged { residual: res });
+        }
+        let dx = step(&jac, &c)?;
+        for j in 0..3 {
+            p[par[j]] -= dx[j];
+        }
+        iterations += 1;
+        (c, jac) = eval(p);
+        // At round-off Newton no longer halves the residual: stop there (below the tolerance)
+        // instead of stepping on noise.
+        if c.amax() > 0.5 * res && c.amax() <= CONSTRAINT_TOL {
+            break;
+        }
+    }
+    Ok((c, jac, iterations))
+}
+
 /// 2-norm condition number of a 3×3 matrix (∞ when singular or not finite).
 fn cond3(m: &Matrix3<f64>) -> f64 {
     if !m.iter().all(|v| v.is_finite()) {
@@ -126,58 +224,22 @@ pub fn solve(
 ) -> Result<Parasitic, ParasiticError> {
     let lc = g.characteristic_length();
     let par = task.parasitic_indices();
-    let mut p = [0.0; 6];
-    let mut v = [0.0; 6];
-    let mut a = [0.0; 6];
-    for (i, c) in task.0.iter().enumerate() {
-        let (k, s, o) = c.map();
-        p[k] = o + s * state.pos[i];
-        v[k] = s * state.vel[i];
-        a[k] = s * state.acc[i];
-    }
-    for j in 0..3 {
-        p[par[j]] = guess[j];
-    }
-    if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
-        return Err(ParasiticError::NonFinite);
-    }
-    let mut iterations = 0;
-    let (mut c, mut jac) = constraints(g, &p);
-    loop {
-        let res = c.amax();
-        if !res.is_finite() {
-            return Err(ParasiticError::NonFinite);
-        }
-        // Stop at round-off: the residual is below a few ulps of the robot's size, or Newton
-        // has stopped improving after converging below the tolerance.
-        if res <= 1e-15 * lc.max(1.0) {
-            break;
-        }
-        if iterations >= PARASITIC_MAX_ITER {
-            if res <= CONSTRAINT_TOL {
-                break;
+    let (mut p, mut v, mut a) = task_state(task, state, guess)?;
+    let (_, jac, iterations) = newton(
+        &mut p,
+        &par,
+        lc,
+        |p| constraints(g, p),
+        |jac, c| {
+            let (cp, cond) = parasitic_block(jac, &par, lc);
+            if cond > JQ_COND_MAX {
+                return Err(ParasiticError::Singular { cond });
             }
-            return Err(ParasiticError::NotConverged { residual: res });
-        }
-        let (cp, cond) = parasitic_block(&jac, &par, lc);
-        if cond > JQ_COND_MAX {
-            return Err(ParasiticError::Singular { cond });
-        }
-        let Some(dx) = cp.lu().solve(&c) else {
-            return Err(ParasiticError::Singular {
+            cp.lu().solve(c).ok_or(ParasiticError::Singular {
                 cond: f64::INFINITY,
-            });
-        };
-        for j in 0..3 {
-            p[par[j]] -= dx[j];
-        }
-        iterations += 1;
-        let prev = res;
-        (c, jac) = constraints(g, &p);
-        if c.amax() >= prev && c.amax() <= CONSTRAINT_TOL {
-            break;
-        }
-    }
+            })
+        },
+    )?;
     let (cp, cond) = parasitic_block(&jac, &par, lc);
     if cond > JQ_COND_MAX {
         return Err(ParasiticError::Singular { cond });
@@ -202,21 +264,7 @@ pub fn solve(
         v[par[j]] = (0..3).map(|i| dp_dx[(par[j], i)] * xd[i]).sum();
     }
     // Accelerations: C p̈ = −b; with the task part of p̈ known.
-    let rates = Vector3::new(v[3], v[4], v[5]);
-    let (omega, edot) = angular_motion(p[4], p[5], &rates, &Vector3::zeros());
-    let rot = super::pose::rotation(p[3], p[4], p[5]);
-    let mut rhs = Vector3::zeros();
-    for n in 0..3 {
-        let an = g.revolute_axes[n];
-        let r = rot * g.platform_joints[n];
-        let b = an.dot(&(edot.cross(&r) + omega.cross(&omega.cross(&r))));
-        let ct: f64 = task
-            .task_indices()
-            .iter()
-            .map(|&k| jac[(n, k)] * a[k])
-            .sum();
-        rhs[n] = -(b + ct);
-    }
+    let rhs = acceleration_rhs(g, &task.task_indices(), &p, &v, &a, &jac);
     let ap = lu.solve(&rhs).ok_or(ParasiticError::Singular {
         cond: f64::INFINITY,
     })?;

@@ -25,15 +25,13 @@
 
 use super::common::{inverse3, Lu, Output, RtError, BLOCK_COND_MAX, M6};
 use super::kin::{lean_general_into, Lean};
-use super::structured::{finish, inertial_wrench, Reduced, Structured, ACTIVE, ACTIVE_ROWS};
-use crate::dynamics::newton_euler::{LegReactions, Reactions};
-use crate::friction::coupled::{LinearResponse, NormalComponents, Response};
-use crate::friction::model::{FrictionLaw, JointVelocities};
-use crate::friction::FrictionLoads;
+use super::structured::{finish, Legs, Structured};
+use crate::friction::coupled::LinearResponse;
+use crate::friction::model::FrictionLaw;
 use crate::kinematics::parasitic::{
-    constraints, ParasiticError, CONSTRAINT_TOL, PARASITIC_MAX_ITER,
+    acceleration_rhs, constraints, newton, task_state, ParasiticError,
 };
-use crate::kinematics::pose::{angular_motion, rotation, FullState};
+use crate::kinematics::pose::{FullState, TaskCoordinates};
 use crate::kinematics::{check_leg, leg_plane_basis, State};
 use crate::model::{Load, Robot};
 use nalgebra::{Matrix3, Vector3};
@@ -55,8 +53,8 @@ pub(super) struct General {
     /// Indices into p of the task and parasitic coordinates.
     task_idx: [usize; 3],
     par: [usize; 3],
-    /// Per task coordinate: (index k, sign s, offset o) with p_k = o + s·X_i.
-    map: [(usize, f64, f64); 3],
+    /// The task coordinates.
+    task: TaskCoordinates,
     /// Divisor of each parasitic column for the non-dimensional block: L_c for angles, 1 m.
     par_scale: [f64; 3],
     /// L_c (m), its inverse, ρ_min (m).
@@ -75,7 +73,7 @@ impl General {
         General {
             task_idx: task.task_indices(),
             par,
-            map: task.0.map(|c| c.map()),
+            task,
             par_scale: par.map(|k| if k >= 3 { lc } else { 1.0 }),
             lc,
             inv_lc: 1.0 / lc,
@@ -118,61 +116,31 @@ impl General {
     ) -> Result<FullState, RtError> {
         let g = &robot.geometry;
         let (par, lc) = (&self.par, self.lc);
-        let mut p = [0.0; 6];
-        let mut v = [0.0; 6];
-        let mut a = [0.0; 6];
-        for (i, &(k, s, o)) in self.map.iter().enumerate() {
-            p[k] = o + s * state.pos[i];
-            v[k] = s * state.vel[i];
-            a[k] = s * state.acc[i];
-        }
-        for j in 0..3 {
-            p[par[j]] = guess[j];
-        }
-        if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
-            return Err(RtError::NonFinite);
-        }
+        let (mut p, mut v, mut a) =
+            task_state(self.task, state, guess).map_err(|_| RtError::NonFinite)?;
         let singular = |cond: f64| RtError::Parametrisation(ParasiticError::Singular { cond });
-        let mut iterations = 0;
-        let (mut c, mut jac) = constraints(g, &p);
-        loop {
-            let res = c.amax();
-            if !res.is_finite() {
-                return Err(RtError::NonFinite);
-            }
-            if res <= 1e-15 * lc.max(1.0) {
-                break;
-            }
-            if iterations >= PARASITIC_MAX_ITER {
-                if res <= CONSTRAINT_TOL {
-                    break;
-                }
-                return Err(RtError::Parametrisation(ParasiticError::NotConverged {
-                    residual: res,
-                }));
-            }
-            let inv = self.block_inverse(&jac).map_err(singular)?;
-            let dx = inv * c;
-            for j in 0..3 {
-                p[par[j]] -= dx[j];
-            }
-            iterations += 1;
-            let prev = res;
-            (c, jac) = constraints(g, &p);
-            // At round-off Newton no longer halves the residual: stop there (below the
-            // tolerance) instead of stepping on noise.
-            if c.amax() > 0.5 * prev && c.amax() <= CONSTRAINT_TOL {
-                break;
-            }
-        }
+        let (_, jac, _) = newton(
+            &mut p,
+            par,
+            lc,
+            |p| constraints(g, p),
+            |jac, c| {
+                let inv = self
+                    .block_inverse(jac)
+                    .map_err(|cond| ParasiticError::Singular { cond })?;
+                Ok(inv * c)
+            },
+        )
+        .map_err(|e| match e {
+            ParasiticError::NonFinite => RtError::NonFinite,
+            e => RtError::Parametrisation(e),
+        })?;
         let inv = self.block_inverse(&jac).map_err(singular)?;
         // ṗ_par = −C_p⁻¹ C_t ṗ_t.
         let mut ct_v = V3::zeros();
-        let mut ct_a = V3::zeros();
         for n in 0..3 {
             for &k in &self.task_idx {
                 ct_v[n] += jac[(n, k)] * v[k];
-                ct_a[n] += jac[(n, k)] * a[k];
             }
         }
         let vp = -(inv * ct_v);
@@ -180,16 +148,7 @@ impl General {
             v[par[j]] = vp[j];
         }
         // C p̈ = −b with b_n = a_n·((Ė ȧ) × r_n + ω × (ω × r_n)).
-        let rates = V3::new(v[3], v[4], v[5]);
-        let (omega, edot) = angular_motion(p[4], p[5], &rates, &V3::zeros());
-        let rot = rotation(p[3], p[4], p[5]);
-        let mut rhs = V3::zeros();
-        for n in 0..3 {
-            let an = g.revolute_axes[n];
-            let r = rot * g.platform_joints[n];
-            let b = an.dot(&(edot.cross(&r) + omega.cross(&omega.cross(&r))));
-            rhs[n] = -(b + ct_a[n]);
-        }
+        let rhs = acceleration_rhs(g, &self.task_idx, &p, &v, &a, &jac);
         let ap = inv * rhs;
         for j in 0..3 {
             a[par[j]] = ap[j];
@@ -235,30 +194,10 @@ impl General {
     }
 }
 
-/// One sample's block system for any axes (module doc, steps 3–4).
+/// One sample's block system for any axes (module doc, steps 3–4): the shared per-leg terms
+/// and K̃⁻¹.
 struct GeneralFrame<'k> {
-    kin: &'k Lean,
-    /// R_n, m; a_n; in-plane basis of a_n.
-    rn: [V3; 3],
-    axis: [V3; 3],
-    basis: [(V3, V3); 3],
-    /// Per leg: u_n, b_n = a_n × u_n, dual t_n, r_n × b_n (r_n = S_n − c_p).
-    u: [V3; 3],
-    b: [V3; 3],
-    t: [V3; 3],
-    rb: [V3; 3],
-    /// 1/(w_n·b_n), 1/m.
-    inv_wb: [f64; 3],
-    /// Ideal right-hand sides per leg (inertial minus gravity force and Euler moment).
-    fb: [V3; 3],
-    mb: [V3; 3],
-    fr: [V3; 3],
-    mr: [V3; 3],
-    /// Ideal axis moments c_n, N·m.
-    c0: [f64; 3],
-    /// Platform force and moment right-hand sides (with the load), N, N·m.
-    fp: V3,
-    mp: V3,
+    legs: Legs<'k>,
     /// K̃⁻¹ (rows α_1..3, γ_1..3; columns force rows, moment rows / L_c).
     kinv: M6,
     inv_lc: f64,
@@ -279,67 +218,13 @@ impl<'k> GeneralFrame<'k> {
         kin: &'k Lean,
         load: &Load,
     ) -> Result<GeneralFrame<'k>, RtError> {
-        let g = robot.gravity;
-        let cp = kin.platform.pos;
-        let (pf, mut pm) = inertial_wrench(
-            robot.platform.mass,
-            &robot.platform.inertia,
-            &kin.platform,
-            &g,
-        );
-        pm -= load.moment + (kin.o2 - cp).cross(&load.force);
-        let z3 = [V3::zeros(); 3];
+        let legs = Legs::new(robot, kin, load, &robot.geometry.revolute_axes, &gen.basis)?;
         let il = gen.inv_lc;
-        let mut f = GeneralFrame {
-            kin,
-            rn: robot.geometry.base_joints,
-            axis: robot.geometry.revolute_axes,
-            basis: gen.basis,
-            u: z3,
-            b: z3,
-            t: z3,
-            rb: z3,
-            inv_wb: [0.0; 3],
-            fb: z3,
-            mb: z3,
-            fr: z3,
-            mr: z3,
-            c0: [0.0; 3],
-            fp: pf - load.force,
-            mp: pm,
-            kinv: [[0.0; 6]; 6],
-            inv_lc: il,
-        };
         let mut k: M6 = [[0.0; 6]; 6];
         let mut gram = M3::zeros();
         let mut cw = [[0.0; 6]; 3];
         for n in 0..3 {
-            let lk = &kin.legs[n];
-            let a = f.axis[n];
-            let u = lk.u;
-            let b = a.cross(&u);
-            let w = a.cross(&lk.d);
-            let wb = w.dot(&b);
-            if !(wb.abs() > super::common::MIN_AXIS_LEVER * lk.rho) {
-                return Err(RtError::LegAlongAxis { leg: n });
-            }
-            let ua = u.dot(&a);
-            let t = (u - ua * a) / (1.0 - ua * ua);
-            let r = lk.s - cp;
-            let (cb, cr) = (lk.base.pos, lk.rod.pos);
-            let (fb, mb) = inertial_wrench(robot.base.mass, &robot.base.inertia, &lk.base, &g);
-            let (fr, mr) = inertial_wrench(robot.rod.mass, &robot.rod.inertia, &lk.rod, &g);
-            let rn = f.rn[n];
-            f.c0[n] = (mb + mr + (cb - rn).cross(&fb) + (cr - rn).cross(&fr)).dot(&a);
-            f.u[n] = u;
-            f.b[n] = b;
-            f.t[n] = t;
-            f.rb[n] = r.cross(&b);
-            f.inv_wb[n] = 1.0 / wb;
-            f.fb[n] = fb;
-            f.mb[n] = mb;
-            f.fr[n] = fr;
-            f.mr[n] = mr;
+            let (u, a, r) = (legs.u[n], legs.axis[n], legs.r[n]);
             let (ru, ra) = (r.cross(&u), r.cross(&a));
             for i in 0..3 {
                 k[i][n] = u[i];
@@ -381,24 +266,30 @@ impl<'k> GeneralFrame<'k> {
                 RtError::TypeII { cond }
             });
         }
-        f.kinv = kinv.unwrap_or([[0.0; 6]; 6]);
-        Ok(f)
+        Ok(GeneralFrame {
+            legs,
+            kinv: kinv.unwrap_or([[0.0; 6]; 6]),
+            inv_lc: il,
+        })
+    }
+}
+
+impl Structured for GeneralFrame<'_> {
+    fn legs(&self) -> &Legs<'_> {
+        &self.legs
     }
 
     /// `(c, F_p, M_p) => F_S,1..3`: β_n = −c_n/(w_n·b_n), then (α, γ) = K̃⁻¹ [F_p − Σ β b;
     /// (M_p − Σ β r × b)/L_c]; F_S,n = α_n u_n + β_n b_n + γ_n a_n. Linear in (c, F_p, M_p).
     #[inline]
     fn ball_forces(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> [V3; 3] {
-        let beta = [
-            -c[0] * self.inv_wb[0],
-            -c[1] * self.inv_wb[1],
-            -c[2] * self.inv_wb[2],
-        ];
+        let lg = &self.legs;
+        let beta = lg.beta(c);
         let mut f = *fp;
         let mut m = *mp;
         for n in 0..3 {
-            f -= beta[n] * self.b[n];
-            m -= beta[n] * self.rb[n];
+            f -= beta[n] * lg.b[n];
+            m -= beta[n] * lg.rb[n];
         }
         let rhs = [
             f.x,
@@ -416,166 +307,6 @@ impl<'k> GeneralFrame<'k> {
             }
             x[i] = s;
         }
-        std::array::from_fn(|n| x[n] * self.u[n] + beta[n] * self.b[n] + x[3 + n] * self.axis[n])
-    }
-
-    /// `friction loads => (c, M_p)`: the axis moments and platform moment with friction.
-    #[inline]
-    fn rhs_with(&self, fl: &FrictionLoads) -> ([f64; 3], V3) {
-        let mut mp = self.mp;
-        let c = std::array::from_fn(|n| {
-            mp -= fl.spherical[n];
-            self.c0[n] - fl.revolute[n] + fl.spherical[n].dot(&self.axis[n])
-        });
-        (c, mp)
-    }
-
-    /// `(leg n, F_S, f_P) => (τ_n, lateral prismatic force, F_R)`:
-    /// F_P = F_S + f_r − f_P u, τ = t·F_P, lateral = F_P − τ u, F_R = F_S + f_r + f_b.
-    #[inline]
-    fn leg_out(&self, n: usize, fs: &V3, fpris: f64) -> (f64, V3, V3) {
-        let fpv = fs + self.fr[n] - fpris * self.u[n];
-        let tau = self.t[n].dot(&fpv);
-        let lat = fpv - tau * self.u[n];
-        let fr = fs + self.fr[n] + self.fb[n];
-        (tau, lat, fr)
-    }
-
-    /// The 8 normal components of leg n: F_R on (e1, e2), the lateral force, F_S.
-    #[inline]
-    fn put_z(&self, z: &mut NormalComponents, n: usize, fr: &V3, lat: &V3, fs: &V3) {
-        let (e1, e2) = &self.basis[n];
-        let o = 8 * n;
-        z[o] = fr.dot(e1);
-        z[o + 1] = fr.dot(e2);
-        z[o + 2] = lat.x;
-        z[o + 3] = lat.y;
-        z[o + 4] = lat.z;
-        z[o + 5] = fs.x;
-        z[o + 6] = fs.y;
-        z[o + 7] = fs.z;
-    }
-
-    /// The homogeneous response of the ball forces to joint j's unit Coulomb load (R or S;
-    /// the prismatic columns vanish: the leg COMs are on the leg axis, docs/model.md §5).
-    fn unit_response(&self, law: &FrictionLaw, j: usize) -> Option<[V3; 3]> {
-        let leg = j % 3;
-        let pn = &law.per_normal;
-        let mut c = [0.0; 3];
-        let mut mp = V3::zeros();
-        match j / 3 {
-            0 => c[leg] = -pn.revolute[leg],
-            1 => return None,
-            _ => {
-                let ts = pn.spherical[leg];
-                c[leg] = ts.dot(&self.axis[leg]);
-                mp = -ts;
-            }
-        }
-        if c == [0.0; 3] && mp == V3::zeros() {
-            return None;
-        }
-        Some(self.ball_forces(&c, &V3::zeros(), &mp))
-    }
-}
-
-impl Structured for GeneralFrame<'_> {
-    fn solve_loads(&self, fl: &FrictionLoads) -> (V3, NormalComponents, [V3; 3]) {
-        let (c, mp) = self.rhs_with(fl);
-        let fs = self.ball_forces(&c, &self.fp, &mp);
-        let mut z = NormalComponents::zeros();
-        let mut tau = V3::zeros();
-        for n in 0..3 {
-            let (t, lat, fr) = self.leg_out(n, &fs[n], fl.prismatic[n]);
-            tau[n] = t;
-            self.put_z(&mut z, n, &fr, &lat, &fs[n]);
-        }
-        (tau, z, fs)
-    }
-
-    fn reduced(&self, law: &FrictionLaw) -> Reduced {
-        let (_, z0, _) = self.solve_loads(&law.viscous);
-        let mut z0a = [0.0; 15];
-        for (k, &row) in ACTIVE_ROWS.iter().enumerate() {
-            z0a[k] = z0[row];
-        }
-        let mut ya = [[0.0; 6]; 15];
-        for (c, &j) in ACTIVE.iter().enumerate() {
-            let Some(dfs) = self.unit_response(law, j) else {
-                continue;
-            };
-            for (l, d) in dfs.iter().enumerate() {
-                let (e1, e2) = &self.basis[l];
-                let b = 5 * l;
-                ya[b][c] = d.dot(e1);
-                ya[b + 1][c] = d.dot(e2);
-                ya[b + 2][c] = d.x;
-                ya[b + 3][c] = d.y;
-                ya[b + 4][c] = d.z;
-            }
-        }
-        Reduced { z0a, ya }
-    }
-
-    fn response(&self, law: &FrictionLaw) -> LinearResponse {
-        let (_, z0, _) = self.solve_loads(&law.viscous);
-        let mut y = Response::zeros();
-        for j in 0..9 {
-            let Some(dfs) = self.unit_response(law, j) else {
-                continue;
-            };
-            for n in 0..3 {
-                let d = dfs[n];
-                let lat = d - self.t[n].dot(&d) * self.u[n];
-                let (e1, e2) = &self.basis[n];
-                let o = 8 * n;
-                y[(o, j)] = d.dot(e1);
-                y[(o + 1, j)] = d.dot(e2);
-                y[(o + 2, j)] = lat.x;
-                y[(o + 3, j)] = lat.y;
-                y[(o + 4, j)] = lat.z;
-                y[(o + 5, j)] = d.x;
-                y[(o + 6, j)] = d.y;
-                y[(o + 7, j)] = d.z;
-            }
-        }
-        LinearResponse { z0, y }
-    }
-
-    fn reactions(&self, fs: &[V3; 3], fl: &FrictionLoads) -> Reactions {
-        Reactions {
-            legs: std::array::from_fn(|n| {
-                let lk = &self.kin.legs[n];
-                let a = self.axis[n];
-                let (tau, lat, fr) = self.leg_out(n, &fs[n], fl.prismatic[n]);
-                let fpv = lat + tau * self.u[n];
-                let mr = self.mr[n] + fl.spherical[n];
-                let mb = self.mb[n] - fl.revolute[n] * a;
-                let mpm = mr + (lk.s - lk.rod.pos).cross(&fs[n]);
-                let mut mrv = mb - (self.rn[n] - lk.base.pos).cross(&fr)
-                    + mpm
-                    + (lk.rod.pos - lk.base.pos).cross(&fpv);
-                // M_R ⟂ a_n (its axis component is the balance that fixed β_n).
-                mrv -= mrv.dot(&a) * a;
-                LegReactions {
-                    revolute_axis: a,
-                    revolute_force: fr,
-                    revolute_moment: mrv,
-                    prismatic_force: lat,
-                    drive: tau,
-                    prismatic_moment: mpm,
-                    ball_force: fs[n],
-                }
-            }),
-        }
-    }
-
-    fn joint_velocities(&self) -> JointVelocities {
-        let k = self.kin;
-        JointVelocities {
-            revolute: std::array::from_fn(|n| k.legs[n].base.omega.dot(&self.axis[n])),
-            prismatic: std::array::from_fn(|n| k.legs[n].qd),
-            spherical: std::array::from_fn(|n| k.platform.omega - k.legs[n].base.omega),
-        }
+        std::array::from_fn(|n| x[n] * lg.u[n] + beta[n] * lg.b[n] + x[3 + n] * lg.axis[n])
     }
 }

@@ -79,58 +79,20 @@ pub fn lean_kinematics_into(robot: &Robot, state: &State, k: &mut Lean) {
     let g = &robot.geometry;
     let (x, xd, xdd) = (state.pos, state.vel, state.acc);
     let y = axis();
-    let o2 = V3::new(x[0], g.platform_y(), x[1]);
-    let rp = platform_rotation(x[2]);
-    let v_o2 = V3::new(xd[0], 0.0, xd[1]);
-    let a_o2 = V3::new(xdd[0], 0.0, xdd[1]);
-    let w_p = -xd[2] * y;
-    let al_p = -xdd[2] * y;
-    let rc = rp * robot.platform.com;
-    let (_, pa) = rigid(&w_p, &al_p, &rc);
-    k.o2 = o2;
-    k.platform = Body {
-        pos: o2 + rc,
-        acc: a_o2 + pa,
-        rot: rp,
-        omega: w_p,
-        alpha: al_p,
+    let platform = PlatformMotion {
+        o2: V3::new(x[0], g.platform_y(), x[1]),
+        rot: platform_rotation(x[2]),
+        vel: V3::new(xd[0], 0.0, xd[1]),
+        acc: V3::new(xdd[0], 0.0, xdd[1]),
+        omega: -xd[2] * y,
+        alpha: -xdd[2] * y,
     };
-    let (p, m) = (robot.base.com_offset, robot.rod.com_offset);
-    for (n, leg) in k.legs.iter_mut().enumerate() {
-        let r = rp * g.platform_joints[n];
-        let s = o2 + r;
-        let (rv, ra) = rigid(&w_p, &al_p, &r);
-        let s_vel = v_o2 + rv;
-        let s_acc = a_o2 + ra;
-        let d = s - g.base_joints[n];
-        let rho = d.norm();
-        let u = d / rho;
-        let qd = u.dot(&s_vel);
-        let qdd = u.dot(&s_acc) + (s_vel.norm_squared() - qd * qd) / rho;
-        let w_l = u.cross(&s_vel) / rho;
-        let al_l = (u.cross(&s_acc) - 2.0 * qd * w_l) / rho;
+    // The leg rotation R_y(π/2 − φ_n) from d_n: cos φ = d_x/h, sin φ = d_z/h, h = |d_xz|.
+    fill(robot, &platform, k, |_, d, _| {
         let h = (d.x * d.x + d.z * d.z).sqrt();
         let (c, sn) = (d.x / h, d.z / h);
-        let rot = Matrix3::new(sn, 0.0, c, 0.0, 1.0, 0.0, -c, 0.0, sn);
-        let (_, ba) = rigid(&w_l, &al_l, &(p * u));
-        let (_, ra0) = rigid(&w_l, &al_l, &((rho - m) * u));
-        leg.s = s;
-        leg.d = d;
-        leg.rho = rho;
-        leg.u = u;
-        leg.q = rho - g.zero_lengths[n];
-        leg.qd = qd;
-        leg.base.pos = g.base_joints[n] + p * u;
-        leg.base.acc = ba;
-        leg.base.rot = rot;
-        leg.base.omega = w_l;
-        leg.base.alpha = al_l;
-        leg.rod.pos = s - m * u;
-        leg.rod.acc = ra0 + qdd * u + 2.0 * qd * w_l.cross(&u);
-        leg.rod.rot = rot;
-        leg.rod.omega = w_l;
-        leg.rod.alpha = al_l;
-    }
+        Matrix3::new(sn, 0.0, c, 0.0, 1.0, 0.0, -c, 0.0, sn)
+    });
 }
 
 /// `(robot, full state p, ṗ, p̈) => lean kinematics` for any revolute axes (docs/model.md §10):
@@ -138,12 +100,46 @@ pub fn lean_kinematics_into(robot: &Robot, state: &State, k: &mut Lean) {
 /// formulas of [`lean_kinematics`] with the leg frame x = a_n × u_n, y = a_n, z = u_n. Written in
 /// place into `k`; no heap.
 pub fn lean_general_into(robot: &Robot, full: &FullState, k: &mut Lean) {
-    let g = &robot.geometry;
     let pose = full.pose();
-    let rp = pose.rotation();
-    let o2 = pose.position;
-    let (v_o2, a_o2) = full.linear();
-    let (w_p, al_p) = full.angular();
+    let (vel, acc) = full.linear();
+    let (omega, alpha) = full.angular();
+    let platform = PlatformMotion {
+        o2: pose.position,
+        rot: pose.rotation(),
+        vel,
+        acc,
+        omega,
+        alpha,
+    };
+    let axes = &robot.geometry.revolute_axes;
+    fill(robot, &platform, k, |n, _, u| {
+        Matrix3::from_columns(&[axes[n].cross(u), axes[n], *u])
+    });
+}
+
+/// The platform's motion: O2 (m), rotation platform → fixed, v_O2 (m/s), a_O2 (m/s²), ω (rad/s),
+/// α (rad/s²), fixed frame.
+struct PlatformMotion {
+    o2: V3,
+    rot: Matrix3<f64>,
+    vel: V3,
+    acc: V3,
+    omega: V3,
+    alpha: V3,
+}
+
+/// `(robot, platform motion, leg rotation (n, d_n, u_n) => R_leg) => k`: the platform body
+/// (COM O2 + R c) and per leg S = O2 + R s, Ṡ, S̈, ρ, u, q̇, q̈, ω_leg, α_leg and the base and
+/// rod COM motions (the formulas of [`lean_kinematics`]), both lean paths' common part.
+#[inline(always)]
+fn fill<F: Fn(usize, &V3, &V3) -> Matrix3<f64>>(
+    robot: &Robot,
+    pm: &PlatformMotion,
+    k: &mut Lean,
+    leg_rot: F,
+) {
+    let g = &robot.geometry;
+    let (o2, rp, v_o2, a_o2, w_p, al_p) = (pm.o2, pm.rot, pm.vel, pm.acc, pm.omega, pm.alpha);
     let rc = rp * robot.platform.com;
     let (_, pa) = rigid(&w_p, &al_p, &rc);
     k.o2 = o2;
@@ -156,7 +152,6 @@ pub fn lean_general_into(robot: &Robot, full: &FullState, k: &mut Lean) {
     };
     let (p, m) = (robot.base.com_offset, robot.rod.com_offset);
     for (n, leg) in k.legs.iter_mut().enumerate() {
-        let an = g.revolute_axes[n];
         let r = rp * g.platform_joints[n];
         let s = o2 + r;
         let (rv, ra) = rigid(&w_p, &al_p, &r);
@@ -169,7 +164,7 @@ pub fn lean_general_into(robot: &Robot, full: &FullState, k: &mut Lean) {
         let qdd = u.dot(&s_acc) + (s_vel.norm_squared() - qd * qd) / rho;
         let w_l = u.cross(&s_vel) / rho;
         let al_l = (u.cross(&s_acc) - 2.0 * qd * w_l) / rho;
-        let rot = Matrix3::from_columns(&[an.cross(&u), an, u]);
+        let rot = leg_rot(n, &d, &u);
         let (_, ba) = rigid(&w_l, &al_l, &(p * u));
         let (_, ra0) = rigid(&w_l, &al_l, &((rho - m) * u));
         leg.s = s;

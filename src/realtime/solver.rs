@@ -6,24 +6,14 @@
 //!
 //! # Elimination (docs/model.md §6, unknown layout of [`crate::dynamics::newton_euler`])
 //!
-//! Per leg n, with the body right-hand sides (inertial minus gravity, friction moved to the
-//! right) f_b, m_b (base) and f_r, m_r (rod), and the ball force F_S as the only unknown left:
-//!
-//! - rod force balance: F_P = F_S + f_r, so τ_n = t_n·F_P with the dual vector
-//!   t_n = (u − u_y ŷ)/(1 − u_y²) of the basis (a_n = ŷ × u_n, ŷ, u_n) (t_n = u_n for planar legs),
-//!   and the lateral prismatic force F_P − τ_n u_n;
-//! - rod moment balance about the rod COM c_r: M_P = m_r + (S − c_r) × F_S;
-//! - base force balance: F_R = F_P + f_b;
-//! - base moment balance about c_b: M_R = m_b − (R − c_b) × F_R + M_P + (c_r − c_b) × F_P; its
-//!   ŷ component must vanish (M_R ⟂ axis): w_n·F_S = −c_n with w_n = ŷ × d_n and
-//!   c_n = ŷ·[m_b + m_r + (c_b − R) × f_b + (c_r − R) × f_r] (the leg's moment about its axis).
-//!
-//! Writing F_S,n = α_n u_n + β_n a_n + γ_n ŷ, the axis balance gives β_n = −c_n/(w_n·a_n)
-//! directly. The platform's six equations Σ F_S = F_p, Σ r_n × F_S = M_p (r_n = S_n − c_p) are
-//! then block lower-triangular: the in-plane rows (F_x, F_z, M_y) contain only α (3 × 3 P), the
-//! out-of-plane rows (F_y, M_x, M_z) contain γ (3 × 3 Q) with the α and β terms on the right.
-//! Nothing here assumes zero COM offsets, diagonal inertia or exactly planar legs; only that every
-//! revolute axis is ŷ (docs/model.md §1).
+//! Per leg n the shared elimination of [`super::structured::Legs`] with every axis ŷ leaves the
+//! ball force F_S,n = α_n u_n + β_n b_n + γ_n ŷ (b_n = ŷ × u_n) with β_n = −c_n/(w_n·b_n) fixed by
+//! the leg's moment balance about its axis. The platform's six equations Σ F_S = F_p,
+//! Σ r_n × F_S = M_p (r_n = S_n − c_p) are then block lower-triangular: the in-plane rows
+//! (F_x, F_z, M_y) contain only α (3 × 3 P), the out-of-plane rows (F_y, M_x, M_z) contain γ
+//! (3 × 3 Q) with the α and β terms on the right. Nothing here assumes zero COM offsets,
+//! diagonal inertia or exactly planar legs; only that every revolute axis is ŷ
+//! (docs/model.md §1).
 //!
 //! # Friction (docs/model.md §7)
 //!
@@ -51,13 +41,10 @@ pub use super::common::{
 use super::general::General;
 use super::kin::{lean_kinematics, lean_kinematics_into, Lean};
 use super::planar::Planar;
-use super::structured::{finish, inertial_wrench, Reduced, Structured, ACTIVE, ACTIVE_ROWS};
-use crate::dynamics::newton_euler::{LegReactions, Reactions};
-use crate::friction::coupled::{LinearResponse, NormalComponents, Response};
+use super::structured::{finish, Legs, Structured};
+use crate::friction::coupled::LinearResponse;
 use crate::friction::model::FrictionLaw;
-use crate::friction::model::JointVelocities;
-use crate::friction::FrictionLoads;
-use crate::kinematics::{axis, check_leg, State};
+use crate::kinematics::{check_leg, State};
 use crate::model::{Load, Robot};
 use nalgebra::{Matrix3, Vector3};
 
@@ -83,44 +70,21 @@ pub struct Solver {
     general: Option<General>,
 }
 
-/// Per-sample structured data: everything the block solves need, built once per pose.
+/// Per-sample structured data: the shared per-leg terms ([`Legs`] with every axis ŷ) and the
+/// inverses of the two platform blocks.
 struct Frame<'k> {
-    kin: &'k Lean,
-    /// R_n, m.
-    rn: [V3; 3],
-    /// Per leg: u_n, a_n = ŷ × u_n, dual t_n, r_n × u_n, r_n × a_n.
-    u: [V3; 3],
-    a: [V3; 3],
-    t: [V3; 3],
+    legs: Legs<'k>,
+    /// Per leg: r_n × u_n, m.
     ru: [V3; 3],
-    ra: [V3; 3],
-    /// 1/(w_n·a_n), 1/N.
-    inv_wa: [f64; 3],
-    /// Ideal (frictionless) right-hand sides per leg.
-    fb: [V3; 3],
-    mb: [V3; 3],
-    fr: [V3; 3],
-    mr: [V3; 3],
-    /// Ideal axis moments c_n, N·m.
-    c0: [f64; 3],
-    /// Platform force and moment right-hand sides (with the load), N, N·m.
-    fp: V3,
-    mp: V3,
     /// Inverses of the scaled blocks P̃ = diag(1, 1, 1/L_c)·P, Q̃ = diag(1, 1/L_c, 1/L_c)·Q.
     pinv: M3,
     qinv: M3,
     inv_lc: f64,
 }
 
-/// `lean kinematics => joint velocities` (as [`JointVelocities::from_kinematics`]).
-#[inline]
-fn joint_velocities(k: &Lean) -> JointVelocities {
-    JointVelocities {
-        revolute: std::array::from_fn(|n| k.legs[n].base.omega.y),
-        prismatic: std::array::from_fn(|n| k.legs[n].qd),
-        spherical: std::array::from_fn(|n| k.platform.omega - k.legs[n].base.omega),
-    }
-}
+/// The ŷ axes of the paper's family and their leg-plane basis (x̂, ẑ).
+const Y_AXES: [V3; 3] = [V3::new(0.0, 1.0, 0.0); 3];
+const Y_BASIS: [(V3, V3); 3] = [(V3::new(1.0, 0.0, 0.0), V3::new(0.0, 0.0, 1.0)); 3];
 
 impl<'k> Frame<'k> {
     /// `(solver, kinematics) => frame`: ideal right-hand sides, per-leg vectors, block inverses.
@@ -131,303 +95,81 @@ impl<'k> Frame<'k> {
 
     /// [`Frame::new`] with the load wrench at O2 given for this sample instead of the robot's.
     fn with_load(sv: &Solver, kin: &'k Lean, load: &Load) -> Result<Frame<'k>, RtError> {
-        let robot = &sv.robot;
-        let y = axis();
-        let g = robot.gravity;
-        let cp = kin.platform.pos;
-        let (pf, mut pm) = inertial_wrench(
-            robot.platform.mass,
-            &robot.platform.inertia,
-            &kin.platform,
-            &g,
-        );
-        pm -= load.moment + (kin.o2 - cp).cross(&load.force);
-        let fp = pf - load.force;
-        let z3 = [V3::zeros(); 3];
-        let mut f = Frame {
-            kin,
-            rn: robot.geometry.base_joints,
-            u: z3,
-            a: z3,
-            t: z3,
-            ru: z3,
-            ra: z3,
-            inv_wa: [0.0; 3],
-            fb: z3,
-            mb: z3,
-            fr: z3,
-            mr: z3,
-            c0: [0.0; 3],
-            fp,
-            mp: pm,
-            pinv: M3::zeros(),
-            qinv: M3::zeros(),
-            inv_lc: 1.0 / sv.lc,
-        };
+        let legs = Legs::new(&sv.robot, kin, load, &Y_AXES, &Y_BASIS)?;
+        let inv_lc = 1.0 / sv.lc;
         let mut p = M3::zeros();
         let mut q = M3::zeros();
+        let ru: [V3; 3] = std::array::from_fn(|n| legs.r[n].cross(&legs.u[n]));
         for n in 0..3 {
-            let lk = &f.kin.legs[n];
-            let u = lk.u;
-            let a = y.cross(&u);
-            let w = y.cross(&lk.d);
-            let wa = w.dot(&a);
-            if !(wa.abs() > MIN_AXIS_LEVER * lk.rho) {
-                return Err(RtError::LegAlongAxis { leg: n });
-            }
-            let uy = u.y;
-            let t = (u - uy * y) / (1.0 - uy * uy);
-            let r = lk.s - cp;
-            let rn = robot.geometry.base_joints[n];
-            let (cb, cr) = (lk.base.pos, lk.rod.pos);
-            let (fb, mb) = inertial_wrench(robot.base.mass, &robot.base.inertia, &lk.base, &g);
-            let (fr, mr) = inertial_wrench(robot.rod.mass, &robot.rod.inertia, &lk.rod, &g);
-            f.c0[n] = (mb + mr + (cb - rn).cross(&fb) + (cr - rn).cross(&fr)).y;
-            f.u[n] = u;
-            f.a[n] = a;
-            f.t[n] = t;
-            f.ru[n] = r.cross(&u);
-            f.ra[n] = r.cross(&a);
-            f.inv_wa[n] = 1.0 / wa;
-            f.fb[n] = fb;
-            f.mb[n] = mb;
-            f.fr[n] = fr;
-            f.mr[n] = mr;
+            let (u, r) = (legs.u[n], legs.r[n]);
             // In-plane block (rows F_x, F_z, M_y/L_c; column n multiplies α_n).
             p[(0, n)] = u.x;
             p[(1, n)] = u.z;
-            p[(2, n)] = f.ru[n].y * f.inv_lc;
+            p[(2, n)] = ru[n].y * inv_lc;
             // Out-of-plane block (rows F_y, M_x/L_c, M_z/L_c; column n multiplies γ_n): r × ŷ = (−r_z, 0, r_x).
             q[(0, n)] = 1.0;
-            q[(1, n)] = -r.z * f.inv_lc;
-            q[(2, n)] = r.x * f.inv_lc;
+            q[(1, n)] = -r.z * inv_lc;
+            q[(2, n)] = r.x * inv_lc;
         }
-        match inverse3(&p) {
-            Some((inv, cond)) if cond <= BLOCK_COND_MAX => f.pinv = inv,
+        let pinv = match inverse3(&p) {
+            Some((inv, cond)) if cond <= BLOCK_COND_MAX => inv,
             Some((_, cond)) => return Err(RtError::TypeII { cond }),
             None => {
                 return Err(RtError::TypeII {
                     cond: f64::INFINITY,
                 })
             }
-        }
-        match inverse3(&q) {
-            Some((inv, cond)) if cond <= BLOCK_COND_MAX => f.qinv = inv,
+        };
+        let qinv = match inverse3(&q) {
+            Some((inv, cond)) if cond <= BLOCK_COND_MAX => inv,
             Some((_, cond)) => return Err(RtError::Constraint { cond }),
             None => {
                 return Err(RtError::Constraint {
                     cond: f64::INFINITY,
                 })
             }
-        }
-        Ok(f)
-    }
-
-    /// `(c, F_p, M_p) => F_S,1..3`: the block solve. β_n = −c_n/(w_n·a_n);
-    /// P̃ α = [F_x, F_z, M_y/L_c] − Σ β (a, r×a); Q̃ γ = [F_y, M_x/L_c, M_z/L_c] − Σ β(…) − Σ α(…);
-    /// F_S,n = α_n u_n + β_n a_n + γ_n ŷ. Linear in (c, F_p, M_p).
-    #[inline]
-    fn ball_forces(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> [V3; 3] {
-        let il = self.inv_lc;
-        let beta = [
-            -c[0] * self.inv_wa[0],
-            -c[1] * self.inv_wa[1],
-            -c[2] * self.inv_wa[2],
-        ];
-        let mut rin = V3::new(fp.x, fp.z, mp.y * il);
-        let mut rout = V3::new(fp.y, mp.x * il, mp.z * il);
-        for n in 0..3 {
-            let (a, ra) = (&self.a[n], &self.ra[n]);
-            rin -= beta[n] * V3::new(a.x, a.z, ra.y * il);
-            rout -= beta[n] * V3::new(a.y, ra.x * il, ra.z * il);
-        }
-        let alpha = self.pinv * rin;
-        for n in 0..3 {
-            let (u, ru) = (&self.u[n], &self.ru[n]);
-            rout -= alpha[n] * V3::new(u.y, ru.x * il, ru.z * il);
-        }
-        let gamma = self.qinv * rout;
-        std::array::from_fn(|n| {
-            let mut v = alpha[n] * self.u[n] + beta[n] * self.a[n];
-            v.y += gamma[n];
-            v
+        };
+        Ok(Frame {
+            legs,
+            ru,
+            pinv,
+            qinv,
+            inv_lc,
         })
-    }
-
-    /// `friction loads => (c, M_p)`: the axis moments and platform moment with friction
-    /// (the platform force does not change).
-    #[inline]
-    fn rhs_with(&self, fl: &FrictionLoads) -> ([f64; 3], V3) {
-        let mut mp = self.mp;
-        let c = std::array::from_fn(|n| {
-            mp -= fl.spherical[n];
-            self.c0[n] - fl.revolute[n] + fl.spherical[n].y
-        });
-        (c, mp)
-    }
-
-    /// `F_S (friction loads' prismatic force f_P) => (τ_n, z_n)` for leg n:
-    /// F_P = F_S + f_r − f_P u, τ = t·F_P, lateral = F_P − τ u, F_R = F_S + f_r + f_b.
-    #[inline]
-    fn leg_out(&self, n: usize, fs: &V3, fpris: f64) -> (f64, V3, V3) {
-        let fpv = fs + self.fr[n] - fpris * self.u[n];
-        let tau = self.t[n].dot(&fpv);
-        let lat = fpv - tau * self.u[n];
-        let fr = fs + self.fr[n] + self.fb[n];
-        (tau, lat, fr)
-    }
-
-    /// `friction loads => (τ, z, F_S)`: one full solve.
-    #[inline]
-    fn solve_loads(&self, fl: &FrictionLoads) -> (V3, NormalComponents, [V3; 3]) {
-        let (c, mp) = self.rhs_with(fl);
-        let fs = self.ball_forces(&c, &self.fp, &mp);
-        let mut z = NormalComponents::zeros();
-        let mut tau = V3::zeros();
-        for n in 0..3 {
-            let (t, lat, fr) = self.leg_out(n, &fs[n], fl.prismatic[n]);
-            tau[n] = t;
-            let o = 8 * n;
-            z[o] = fr.x;
-            z[o + 1] = fr.z;
-            z[o + 2] = lat.x;
-            z[o + 3] = lat.y;
-            z[o + 4] = lat.z;
-            z[o + 5] = fs[n].x;
-            z[o + 6] = fs[n].y;
-            z[o + 7] = fs[n].z;
-        }
-        (tau, z, fs)
-    }
-
-    /// `(F_S, friction loads) => all 42 reactions` (docs/model.md §6 layout, physical units).
-    fn reactions(&self, fs: &[V3; 3], fl: &FrictionLoads) -> Reactions {
-        let y = axis();
-        Reactions {
-            legs: std::array::from_fn(|n| {
-                let lk = &self.kin.legs[n];
-                let (tau, lat, fr) = self.leg_out(n, &fs[n], fl.prismatic[n]);
-                let fpv = lat + tau * self.u[n];
-                let mr = self.mr[n] + fl.spherical[n];
-                let mb = self.mb[n] - fl.revolute[n] * y;
-                let mpm = mr + (lk.s - lk.rod.pos).cross(&fs[n]);
-                let rn = self.rn[n];
-                let mut mrv = mb - (rn - lk.base.pos).cross(&fr)
-                    + mpm
-                    + (lk.rod.pos - lk.base.pos).cross(&fpv);
-                mrv.y = 0.0;
-                LegReactions {
-                    revolute_axis: y,
-                    revolute_force: fr,
-                    revolute_moment: mrv,
-                    prismatic_force: lat,
-                    drive: tau,
-                    prismatic_moment: mpm,
-                    ball_force: fs[n],
-                }
-            }),
-        }
-    }
-
-    /// `law => the active block of z(N) = z0 + Y·N` (rows F_R,x, F_R,z, F_S per leg; columns R1..R3,
-    /// S1..S3), built directly: z0 from the viscous loads, each column from one homogeneous block
-    /// solve (ΔF_R = ΔF_S).
-    fn reduced(&self, law: &FrictionLaw) -> Reduced {
-        let (_, z0, _) = self.solve_loads(&law.viscous);
-        let mut z0a = [0.0; 15];
-        for (k, &row) in ACTIVE_ROWS.iter().enumerate() {
-            z0a[k] = z0[row];
-        }
-        let mut ya = [[0.0; 6]; 15];
-        let zero = V3::zeros();
-        let pn = &law.per_normal;
-        for (c, &j) in ACTIVE.iter().enumerate() {
-            let leg = j % 3;
-            let mut cc = [0.0; 3];
-            let mut mp = zero;
-            if j < 3 {
-                cc[leg] = -pn.revolute[leg];
-            } else {
-                let ts = pn.spherical[leg];
-                cc[leg] = ts.y;
-                mp = -ts;
-            }
-            if cc == [0.0; 3] && mp == zero {
-                continue;
-            }
-            let dfs = self.ball_forces(&cc, &zero, &mp);
-            for (l, d) in dfs.iter().enumerate() {
-                let b = 5 * l;
-                ya[b][c] = d.x;
-                ya[b + 1][c] = d.z;
-                ya[b + 2][c] = d.x;
-                ya[b + 3][c] = d.y;
-                ya[b + 4][c] = d.z;
-            }
-        }
-        Reduced { z0a, ya }
-    }
-
-    /// `law => z(N) = z0 + Y·N` (the same affine map the reference builds with 10 dense solves):
-    /// z0 from the viscous loads, column j of Y from joint j's unit Coulomb load through the
-    /// homogeneous block solve (F_p = 0), mapped to z by ΔF_R = ΔF_S, Δlateral = ΔF_S − (t·ΔF_S) u.
-    fn response(&self, law: &FrictionLaw) -> LinearResponse {
-        let (_, z0, _) = self.solve_loads(&law.viscous);
-        let mut y = Response::zeros();
-        let zero = V3::zeros();
-        let pn = &law.per_normal;
-        for j in 0..9 {
-            let leg = j % 3;
-            let mut c = [0.0; 3];
-            let mut mp = zero;
-            match j / 3 {
-                0 => c[leg] = -pn.revolute[leg],
-                // Prismatic pairs act along u_n: no axis moment (c_b − c_r ∥ u_n), no
-                // change of F_S, so the column is exactly zero (τ_n alone changes).
-                1 => continue,
-                _ => {
-                    let ts = pn.spherical[leg];
-                    c[leg] = ts.y;
-                    mp = -ts;
-                }
-            }
-            if c == [0.0; 3] && mp == zero {
-                continue;
-            }
-            let dfs = self.ball_forces(&c, &zero, &mp);
-            for n in 0..3 {
-                let d = dfs[n];
-                let lat = d - self.t[n].dot(&d) * self.u[n];
-                let o = 8 * n;
-                y[(o, j)] = d.x;
-                y[(o + 1, j)] = d.z;
-                y[(o + 2, j)] = lat.x;
-                y[(o + 3, j)] = lat.y;
-                y[(o + 4, j)] = lat.z;
-                y[(o + 5, j)] = d.x;
-                y[(o + 6, j)] = d.y;
-                y[(o + 7, j)] = d.z;
-            }
-        }
-        LinearResponse { z0, y }
     }
 }
 
 impl Structured for Frame<'_> {
-    fn solve_loads(&self, fl: &FrictionLoads) -> (V3, NormalComponents, [V3; 3]) {
-        Frame::solve_loads(self, fl)
+    fn legs(&self) -> &Legs<'_> {
+        &self.legs
     }
-    fn reduced(&self, law: &FrictionLaw) -> Reduced {
-        Frame::reduced(self, law)
-    }
-    fn response(&self, law: &FrictionLaw) -> LinearResponse {
-        Frame::response(self, law)
-    }
-    fn reactions(&self, fs: &[V3; 3], fl: &FrictionLoads) -> Reactions {
-        Frame::reactions(self, fs, fl)
-    }
-    fn joint_velocities(&self) -> JointVelocities {
-        joint_velocities(self.kin)
+
+    /// `(c, F_p, M_p) => F_S,1..3`: the block solve. β_n = −c_n/(w_n·b_n);
+    /// P̃ α = [F_x, F_z, M_y/L_c] − Σ β (b, r×b); Q̃ γ = [F_y, M_x/L_c, M_z/L_c] − Σ β(…) − Σ α(…);
+    /// F_S,n = α_n u_n + β_n b_n + γ_n ŷ. Linear in (c, F_p, M_p).
+    #[inline]
+    fn ball_forces(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> [V3; 3] {
+        let lg = &self.legs;
+        let il = self.inv_lc;
+        let beta = lg.beta(c);
+        let mut rin = V3::new(fp.x, fp.z, mp.y * il);
+        let mut rout = V3::new(fp.y, mp.x * il, mp.z * il);
+        for n in 0..3 {
+            let (b, rb) = (&lg.b[n], &lg.rb[n]);
+            rin -= beta[n] * V3::new(b.x, b.z, rb.y * il);
+            rout -= beta[n] * V3::new(b.y, rb.x * il, rb.z * il);
+        }
+        let alpha = self.pinv * rin;
+        for n in 0..3 {
+            let (u, ru) = (&lg.u[n], &self.ru[n]);
+            rout -= alpha[n] * V3::new(u.y, ru.x * il, ru.z * il);
+        }
+        let gamma = self.qinv * rout;
+        std::array::from_fn(|n| {
+            let mut v = alpha[n] * lg.u[n] + beta[n] * lg.b[n];
+            v.y += gamma[n];
+            v
+        })
     }
 }
 
@@ -623,7 +365,7 @@ impl Solver {
         let fr = Frame::new(self, &kin)?;
         Ok(fr.response(&FrictionLaw::from_velocities(
             &self.robot.friction,
-            joint_velocities(fr.kin),
+            fr.joint_velocities(),
         )))
     }
 }
@@ -635,6 +377,7 @@ mod tests {
     use crate::kinematics::inverse_kinematics;
     use crate::model::presets::preset;
     use crate::model::Coupling;
+    use crate::realtime::structured::Reduced;
 
     fn traj_state(robot: &Robot, t: f64) -> State {
         crate::trajectory::state_at(robot, t).expect("harmonic trajectory")
@@ -691,7 +434,7 @@ mod tests {
         for t in [0.0, 0.13, 0.5, 0.77] {
             let kin = lean_kinematics(&robot, &traj_state(&robot, t));
             let fr = Frame::new(&sv, &kin).unwrap();
-            let law = FrictionLaw::from_velocities(&robot.friction, joint_velocities(&kin));
+            let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
             let full = fr.response(&law);
             let a = fr.reduced(&law);
             let b = Reduced::from_response(&full);

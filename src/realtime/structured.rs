@@ -1,43 +1,347 @@
 //! What both structured solves share (docs/model.md §6, §7): the reduced affine normal map on
 //! the six revolute and spherical normals, its chord / Newton fixed point, and the per-sample
 //! driver `(frame) => τ_ideal, τ, normals, loads, reactions` over a [`Structured`] frame — the
-//! ŷ-axis frame of [`super::solver`] and the any-axis frame of [`super::general`] — so the two
-//! paths differ only in how a frame solves its block system.
+//! ŷ-axis frame of [`super::solver`] and the any-axis frame of [`super::general`] — and the
+//! per-leg elimination both frames start from ([`Legs`], the ŷ frame passing ŷ as every axis),
+//! so the two paths differ only in how a frame solves its platform block system.
 //!
 //! Data flow: `(frame, friction parameters, options) => Output`, or the [`RtError`].
 
+use super::common::MIN_AXIS_LEVER;
 use super::common::{
     amax6, gain_bound, norm6, Lu, Options, Output, RtError, Status, CHORD_MAX_ITER, M6,
 };
-use super::kin::Body;
-use crate::dynamics::newton_euler::{Normals, Reactions};
+use super::kin::{Body, Lean};
+use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
 use crate::friction::coupled::{
-    group, norms, spectral_radius, LinearResponse, NormalComponents, NormalVector, FP_TOL,
-    NEWTON_MAX_ITER,
+    group, norms, spectral_radius, LinearResponse, NormalComponents, NormalVector, Response,
+    FP_TOL, NEWTON_MAX_ITER,
 };
 use crate::friction::model::{FrictionLaw, JointVelocities};
 use crate::friction::FrictionLoads;
-use crate::model::{Coupling, Friction};
+use crate::model::{Coupling, Friction, Load, Robot};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 type V3 = Vector3<f64>;
 type M3 = Matrix3<f64>;
 
-/// A sample's structured block system, built once per pose: the ideal and friction solves the
-/// driver [`finish`] needs. `F_S` is the ball force rod → platform of each leg (N).
+/// A sample's structured block system, built once per pose: the shared per-leg terms
+/// ([`Legs`]) and the frame's own platform block solve; everything else the driver [`finish`]
+/// needs (the full solve, the affine normal map, the reactions) is built from those two here.
+/// `F_S` is the ball force rod → platform of each leg (N).
 pub(super) trait Structured {
+    /// The per-leg terms of the sample.
+    fn legs(&self) -> &Legs<'_>;
+
+    /// `(c, F_p, M_p) => F_S,1..3`: the platform block solve, linear in the axis moments c
+    /// (N·m), the platform force F_p (N) and moment M_p (N·m): β_n = −c_n/(w_n·b_n), then the
+    /// six platform equations in (α, γ) of F_S,n = α_n u_n + β_n b_n + γ_n a_n.
+    fn ball_forces(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> [V3; 3];
+
     /// `friction loads => (τ, z, F_S)`: one full solve (τ in N; z the 24 normal components in
     /// the layout of [`crate::dynamics::solve::normal_components`]).
-    fn solve_loads(&self, fl: &FrictionLoads) -> (V3, NormalComponents, [V3; 3]);
+    #[inline]
+    fn solve_loads(&self, fl: &FrictionLoads) -> (V3, NormalComponents, [V3; 3]) {
+        let lg = self.legs();
+        let (c, mp) = lg.rhs_with(fl);
+        let fs = self.ball_forces(&c, &lg.fp, &mp);
+        let mut z = NormalComponents::zeros();
+        let mut tau = V3::zeros();
+        for n in 0..3 {
+            let (t, lat, fr) = lg.leg_out(n, &fs[n], fl.prismatic[n]);
+            tau[n] = t;
+            let (e1, e2) = &lg.basis[n];
+            let o = 8 * n;
+            z[o] = fr.dot(e1);
+            z[o + 1] = fr.dot(e2);
+            z[o + 2] = lat.x;
+            z[o + 3] = lat.y;
+            z[o + 4] = lat.z;
+            z[o + 5] = fs[n].x;
+            z[o + 6] = fs[n].y;
+            z[o + 7] = fs[n].z;
+        }
+        (tau, z, fs)
+    }
+
+    /// The homogeneous response of the ball forces to joint j's unit Coulomb load (R or S;
+    /// `None` for the prismatic joints, whose columns vanish: the leg COMs are on the leg axis,
+    /// docs/model.md §5, and for a zero friction coefficient).
+    #[inline]
+    fn unit_response(&self, law: &FrictionLaw, j: usize) -> Option<[V3; 3]> {
+        let lg = self.legs();
+        let leg = j % 3;
+        let pn = &law.per_normal;
+        let mut c = [0.0; 3];
+        let mut mp = V3::zeros();
+        match j / 3 {
+            0 => c[leg] = -pn.revolute[leg],
+            1 => return None,
+            _ => {
+                let ts = pn.spherical[leg];
+                c[leg] = ts.dot(&lg.axis[leg]);
+                mp = -ts;
+            }
+        }
+        if c == [0.0; 3] && mp == V3::zeros() {
+            return None;
+        }
+        Some(self.ball_forces(&c, &V3::zeros(), &mp))
+    }
+
     /// `law => the active block of z(N) = z0 + Y·N` (rows F_R in the leg plane and F_S per leg,
-    /// columns R1..R3, S1..S3).
-    fn reduced(&self, law: &FrictionLaw) -> Reduced;
-    /// `law => the full z(N) = z0 + Y·N` (for the reference continuation).
-    fn response(&self, law: &FrictionLaw) -> LinearResponse;
-    /// `(F_S, friction loads) => all 42 reactions`.
-    fn reactions(&self, fs: &[V3; 3], fl: &FrictionLoads) -> Reactions;
+    /// columns R1..R3, S1..S3), built directly: z0 from the viscous loads, each column from one
+    /// homogeneous block solve (ΔF_R = ΔF_S).
+    fn reduced(&self, law: &FrictionLaw) -> Reduced {
+        let lg = self.legs();
+        let (_, z0, _) = self.solve_loads(&law.viscous);
+        let mut z0a = [0.0; 15];
+        for (k, &row) in ACTIVE_ROWS.iter().enumerate() {
+            z0a[k] = z0[row];
+        }
+        let mut ya = [[0.0; 6]; 15];
+        for (c, &j) in ACTIVE.iter().enumerate() {
+            let Some(dfs) = self.unit_response(law, j) else {
+                continue;
+            };
+            for (l, d) in dfs.iter().enumerate() {
+                let (e1, e2) = &lg.basis[l];
+                let b = 5 * l;
+                ya[b][c] = d.dot(e1);
+                ya[b + 1][c] = d.dot(e2);
+                ya[b + 2][c] = d.x;
+                ya[b + 3][c] = d.y;
+                ya[b + 4][c] = d.z;
+            }
+        }
+        Reduced { z0a, ya }
+    }
+
+    /// `law => the full z(N) = z0 + Y·N` (for the reference continuation; the same affine map
+    /// the reference builds with 10 dense solves): z0 from the viscous loads, column j of Y
+    /// from joint j's unit Coulomb load, mapped to z by ΔF_R = ΔF_S,
+    /// Δlateral = ΔF_S − (t·ΔF_S) u.
+    fn response(&self, law: &FrictionLaw) -> LinearResponse {
+        let lg = self.legs();
+        let (_, z0, _) = self.solve_loads(&law.viscous);
+        let mut y = Response::zeros();
+        for j in 0..9 {
+            let Some(dfs) = self.unit_response(law, j) else {
+                continue;
+            };
+            for n in 0..3 {
+                let d = dfs[n];
+                let lat = d - lg.t[n].dot(&d) * lg.u[n];
+                let (e1, e2) = &lg.basis[n];
+                let o = 8 * n;
+                y[(o, j)] = d.dot(e1);
+                y[(o + 1, j)] = d.dot(e2);
+                y[(o + 2, j)] = lat.x;
+                y[(o + 3, j)] = lat.y;
+                y[(o + 4, j)] = lat.z;
+                y[(o + 5, j)] = d.x;
+                y[(o + 6, j)] = d.y;
+                y[(o + 7, j)] = d.z;
+            }
+        }
+        LinearResponse { z0, y }
+    }
+
+    /// `(F_S, friction loads) => all 42 reactions` (docs/model.md §6 layout, physical units).
+    fn reactions(&self, fs: &[V3; 3], fl: &FrictionLoads) -> Reactions {
+        self.legs().reactions(fs, fl)
+    }
+
     /// The joint velocities of the sample (friction law input).
-    fn joint_velocities(&self) -> JointVelocities;
+    fn joint_velocities(&self) -> JointVelocities {
+        self.legs().joint_velocities()
+    }
+}
+
+/// The per-leg terms of one sample both structured frames share (docs/model.md §6, §10), for
+/// revolute axes a_n (ŷ for the paper's family). Per leg n, with the body right-hand sides
+/// (inertial minus gravity, friction moved to the right) f_b, m_b (base) and f_r, m_r (rod) and
+/// the ball force F_S the only unknown left:
+///
+/// - rod force balance: F_P = F_S + f_r, so τ_n = t_n·F_P with the dual vector
+///   t_n = (u_n − (u_n·a_n) a_n)/(1 − (u_n·a_n)²) of the basis (b_n = a_n × u_n, a_n, u_n), and
+///   the lateral prismatic force F_P − τ_n u_n;
+/// - rod moment balance about the rod COM c_r: M_P = m_r + (S − c_r) × F_S;
+/// - base force balance: F_R = F_P + f_b;
+/// - base moment balance about c_b: M_R = m_b − (R − c_b) × F_R + M_P + (c_r − c_b) × F_P, whose
+///   a_n component must vanish (M_R ⟂ a_n): w_n·F_S = −c_n with w_n = a_n × d_n and
+///   c_n = a_n·[m_b + m_r + (c_b − R_n) × f_b + (c_r − R_n) × f_r], so β_n = −c_n/(w_n·b_n).
+///
+/// Friction loads change only the right-hand sides ([`Legs::rhs_with`]): a revolute torque T_R
+/// changes c_n by −T_R; a spherical torque T_S changes c_n by a_n·T_S and M_p by −T_S; a
+/// prismatic force f_P changes τ_n by −f_P and nothing else (both leg COMs on the leg axis).
+pub(super) struct Legs<'k> {
+    /// The sample's lean kinematics.
+    pub(super) kin: &'k Lean,
+    /// R_n, m; revolute axes a_n; in-plane basis (e1, e2) of each leg plane.
+    pub(super) rn: [V3; 3],
+    pub(super) axis: [V3; 3],
+    pub(super) basis: [(V3, V3); 3],
+    /// Per leg: u_n, b_n = a_n × u_n, dual t_n, r_n = S_n − c_p (m), r_n × b_n (m).
+    pub(super) u: [V3; 3],
+    pub(super) b: [V3; 3],
+    pub(super) t: [V3; 3],
+    pub(super) r: [V3; 3],
+    pub(super) rb: [V3; 3],
+    /// 1/(w_n·b_n), 1/m.
+    pub(super) inv_wb: [f64; 3],
+    /// Ideal right-hand sides per leg (inertial minus gravity force N, Euler moment N·m).
+    pub(super) fb: [V3; 3],
+    pub(super) mb: [V3; 3],
+    pub(super) fr: [V3; 3],
+    pub(super) mr: [V3; 3],
+    /// Ideal axis moments c_n, N·m.
+    pub(super) c0: [f64; 3],
+    /// Platform force and moment right-hand sides (with the load), N, N·m.
+    pub(super) fp: V3,
+    pub(super) mp: V3,
+}
+
+impl<'k> Legs<'k> {
+    /// `(masses, inertias, gravity, load, R_n, axes, bases, kinematics) => legs`: the ideal
+    /// right-hand sides and per-leg vectors. Errors: a leg along its axis (|w·b|/ρ below
+    /// [`MIN_AXIS_LEVER`]).
+    pub(super) fn new(
+        robot: &Robot,
+        kin: &'k Lean,
+        load: &Load,
+        axis: &[V3; 3],
+        basis: &[(V3, V3); 3],
+    ) -> Result<Legs<'k>, RtError> {
+        let g = robot.gravity;
+        let cp = kin.platform.pos;
+        let (pf, mut pm) = inertial_wrench(
+            robot.platform.mass,
+            &robot.platform.inertia,
+            &kin.platform,
+            &g,
+        );
+        pm -= load.moment + (kin.o2 - cp).cross(&load.force);
+        let z3 = [V3::zeros(); 3];
+        let mut f = Legs {
+            kin,
+            rn: robot.geometry.base_joints,
+            axis: *axis,
+            basis: *basis,
+            u: z3,
+            b: z3,
+            t: z3,
+            r: z3,
+            rb: z3,
+            inv_wb: [0.0; 3],
+            fb: z3,
+            mb: z3,
+            fr: z3,
+            mr: z3,
+            c0: [0.0; 3],
+            fp: pf - load.force,
+            mp: pm,
+        };
+        for n in 0..3 {
+            let lk = &kin.legs[n];
+            let a = axis[n];
+            let u = lk.u;
+            let b = a.cross(&u);
+            let w = a.cross(&lk.d);
+            let wb = w.dot(&b);
+            if !(wb.abs() > MIN_AXIS_LEVER * lk.rho) {
+                return Err(RtError::LegAlongAxis { leg: n });
+            }
+            let ua = u.dot(&a);
+            let rn = f.rn[n];
+            let (cb, cr) = (lk.base.pos, lk.rod.pos);
+            let (fb, mb) = inertial_wrench(robot.base.mass, &robot.base.inertia, &lk.base, &g);
+            let (fr, mr) = inertial_wrench(robot.rod.mass, &robot.rod.inertia, &lk.rod, &g);
+            let r = lk.s - cp;
+            f.c0[n] = (mb + mr + (cb - rn).cross(&fb) + (cr - rn).cross(&fr)).dot(&a);
+            f.u[n] = u;
+            f.b[n] = b;
+            f.t[n] = (u - ua * a) / (1.0 - ua * ua);
+            f.r[n] = r;
+            f.rb[n] = r.cross(&b);
+            f.inv_wb[n] = 1.0 / wb;
+            f.fb[n] = fb;
+            f.mb[n] = mb;
+            f.fr[n] = fr;
+            f.mr[n] = mr;
+        }
+        Ok(f)
+    }
+
+    /// `c => β_n = −c_n/(w_n·b_n)`, N.
+    #[inline]
+    pub(super) fn beta(&self, c: &[f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|n| -c[n] * self.inv_wb[n])
+    }
+
+    /// `friction loads => (c, M_p)`: the axis moments and platform moment with friction (the
+    /// platform force does not change).
+    #[inline]
+    pub(super) fn rhs_with(&self, fl: &FrictionLoads) -> ([f64; 3], V3) {
+        let mut mp = self.mp;
+        let c = std::array::from_fn(|n| {
+            mp -= fl.spherical[n];
+            self.c0[n] - fl.revolute[n] + fl.spherical[n].dot(&self.axis[n])
+        });
+        (c, mp)
+    }
+
+    /// `(leg n, F_S, f_P) => (τ_n, lateral prismatic force, F_R)`:
+    /// F_P = F_S + f_r − f_P u, τ = t·F_P, lateral = F_P − τ u, F_R = F_S + f_r + f_b.
+    #[inline]
+    pub(super) fn leg_out(&self, n: usize, fs: &V3, fpris: f64) -> (f64, V3, V3) {
+        let fpv = fs + self.fr[n] - fpris * self.u[n];
+        let tau = self.t[n].dot(&fpv);
+        let lat = fpv - tau * self.u[n];
+        let fr = fs + self.fr[n] + self.fb[n];
+        (tau, lat, fr)
+    }
+
+    /// `(F_S, friction loads) => all 42 reactions` (docs/model.md §6 layout, physical units);
+    /// M_R ⟂ a_n (its axis component is the balance that fixed β_n).
+    pub(super) fn reactions(&self, fs: &[V3; 3], fl: &FrictionLoads) -> Reactions {
+        Reactions {
+            legs: std::array::from_fn(|n| {
+                let lk = &self.kin.legs[n];
+                let a = self.axis[n];
+                let (tau, lat, fr) = self.leg_out(n, &fs[n], fl.prismatic[n]);
+                let fpv = lat + tau * self.u[n];
+                let mr = self.mr[n] + fl.spherical[n];
+                let mb = self.mb[n] - fl.revolute[n] * a;
+                let mpm = mr + (lk.s - lk.rod.pos).cross(&fs[n]);
+                let mut mrv = mb - (self.rn[n] - lk.base.pos).cross(&fr)
+                    + mpm
+                    + (lk.rod.pos - lk.base.pos).cross(&fpv);
+                mrv -= mrv.dot(&a) * a;
+                LegReactions {
+                    revolute_axis: a,
+                    revolute_force: fr,
+                    revolute_moment: mrv,
+                    prismatic_force: lat,
+                    drive: tau,
+                    prismatic_moment: mpm,
+                    ball_force: fs[n],
+                }
+            }),
+        }
+    }
+
+    /// `lean kinematics => joint velocities` (as [`JointVelocities::from_kinematics`]): the
+    /// revolute rates about a_n, q̇_n, and the platform's angular velocity relative to each leg.
+    #[inline]
+    pub(super) fn joint_velocities(&self) -> JointVelocities {
+        let k = self.kin;
+        JointVelocities {
+            revolute: std::array::from_fn(|n| k.legs[n].base.omega.dot(&self.axis[n])),
+            prismatic: std::array::from_fn(|n| k.legs[n].qd),
+            spherical: std::array::from_fn(|n| k.platform.omega - k.legs[n].base.omega),
+        }
+    }
 }
 
 /// `(frame, friction parameters, options) => out`: τ_ideal, then (options) the friction

@@ -82,11 +82,13 @@ pub struct TypeII {
     /// Instantaneous centre (x, z) of `null_motion` when it rotates, m.
     pub null_centre: Option<Vector2<f64>>,
     /// G = EL − Q_W (inertia + gravity − load), the generalised force the drives must supply
-    /// through J_qᵀ τ = G: N, N, N·m.
+    /// through J_qᵀ τ = G, in the task coordinates: N for x, y, z, N·m for roll, pitch, yaw
+    /// ([`task_units`]; N, N, N·m for the paper's x, z, θ).
     pub generalized_force: Vector3<f64>,
     /// G·null_motion: drive forces exist on a type-II pose only if this is 0. With the
     /// rotating normalisation it is the moment of the required wrench about the concurrency
-    /// point, N·m (N for a translation). Meaningful when `singular`.
+    /// point, N·m (N for a translation); for general geometry (null motion of unit
+    /// non-dimensional norm, 1 m/s) a power, W. Meaningful when `singular`.
     pub unbalanced: f64,
     /// cond > [`TYPE_II_COND_MAX`] or |det_nd| < [`TYPE_II_DET_MIN`].
     pub singular: bool,
@@ -165,6 +167,16 @@ pub struct SingularityReport {
     /// Rank and conditioning of the 42 × 42 Newton–Euler reaction system
     /// ([`crate::dynamics::newton_euler::diagnose`]); `None` when a leg is degenerate.
     pub reaction_system: Option<SystemDiagnostics>,
+}
+
+/// `task coordinates => (units of G, units of Ẋ)` per coordinate: N and m/s for x, y, z;
+/// N·m and rad/s for roll, pitch, yaw (θ).
+pub fn task_units(task: TaskCoordinates) -> ([&'static str; 3], [&'static str; 3]) {
+    let angle = task.0.map(|c| c.is_angle());
+    (
+        angle.map(|a| if a { "N·m" } else { "N" }),
+        angle.map(|a| if a { "rad/s" } else { "m/s" }),
+    )
 }
 
 /// `(leg lines R_n + t u_n in xz) => common point`: least squares over the lines' normals
@@ -714,17 +726,32 @@ impl SingularityReport {
                 );
             }
             if t.singular {
+                let (fu, vu) = task_units(self.task);
                 let _ = writeln!(
                     s,
-                    "    G = EL − Q_W = ({:.4} N, {:.4} N, {:.4} N·m); uncontrolled Ẋ = ({:.6} m/s, {:.6} m/s, {:.6} rad/s)",
+                    "    G = EL − Q_W = ({:.4} {}, {:.4} {}, {:.4} {}); uncontrolled Ẋ = ({:.6} {}, {:.6} {}, {:.6} {}) (task coordinates {})",
                     t.generalized_force[0],
+                    fu[0],
                     t.generalized_force[1],
+                    fu[1],
                     t.generalized_force[2],
+                    fu[2],
                     t.null_motion[0],
+                    vu[0],
                     t.null_motion[1],
-                    t.null_motion[2]
+                    vu[1],
+                    t.null_motion[2],
+                    vu[2],
+                    self.task.names()
                 );
                 match t.null_centre {
+                    None if !self.task.is_paper() => {
+                        let _ = writeln!(
+                            s,
+                            "    power of G on the uncontrolled motion (non-dimensional |Ẋ| = 1 m/s): {:.4} W — drive forces exist only if it is 0",
+                            t.unbalanced
+                        );
+                    }
                     Some(c) => {
                         let _ = writeln!(
                             s,
@@ -900,6 +927,37 @@ mod tests {
     /// The robot's harmonic trajectory (the paper's eq. 29 for the presets) at time t.
     fn paper_state(robot: &Robot, t: f64) -> State {
         crate::trajectory::state_at(robot, t).expect("harmonic trajectory")
+    }
+
+    #[test]
+    fn generalised_force_units_follow_the_task_coordinates() {
+        // The textbook 3-RPS has task (z, roll, pitch): G in N, N·m, N·m and Ẋ in m/s, rad/s,
+        // rad/s; the paper's (x, z, θ) keeps N, N, N·m.
+        let robot = preset("tsai-3rps").unwrap();
+        let task = robot.task_coordinates();
+        assert_eq!(
+            task_units(task),
+            (["N", "N·m", "N·m"], ["m/s", "rad/s", "rad/s"])
+        );
+        let paper = preset("zhang2018-regular").unwrap().task_coordinates();
+        assert_eq!(
+            task_units(paper),
+            (["N", "N", "N·m"], ["m/s", "m/s", "rad/s"])
+        );
+        let st = crate::trajectory::state_at(&robot, 0.0).unwrap();
+        let mut r = analyse(&robot, &st);
+        // Render the singular branch of a regular report: the labels are what is tested.
+        r.type_ii.as_mut().unwrap().singular = true;
+        let text = r.render();
+        let line = text.lines().find(|l| l.contains("G = EL − Q_W")).unwrap();
+        let g = &line[..line.find(';').unwrap()];
+        assert_eq!(g.matches(" N·m").count(), 2, "{line}");
+        assert_eq!(g.matches(" N,").count(), 1, "{line}");
+        assert!(line.contains("rad/s, ") && line.contains("(task coordinates z,roll,pitch)"));
+        assert!(
+            text.contains("power of G on the uncontrolled motion"),
+            "{text}"
+        );
     }
 
     #[test]
