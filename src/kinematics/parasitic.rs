@@ -5,7 +5,7 @@
 //!
 //! Data flow: `(geometry, task coordinates, X, Ẋ, Ẍ, guess) => (p, ṗ, p̈, ∂p/∂X)`.
 
-use super::pose::{angular_motion, euler_rate_matrix, FullState, TaskCoordinates};
+use super::pose::{angular_motion_with, euler_rate_matrix, FullState, TaskCoordinates};
 use super::State;
 use crate::dynamics::lagrange::JQ_COND_MAX;
 use crate::model::Geometry;
@@ -72,6 +72,17 @@ pub struct Parasitic {
 pub fn constraints(g: &Geometry, p: &[f64; 6]) -> (Vector3<f64>, SMatrix<f64, 3, 6>) {
     let rot = super::pose::rotation(p[3], p[4], p[5]);
     let e = euler_rate_matrix(p[4], p[5]);
+    constraints_with(g, p, &rot, &e)
+}
+
+/// [`constraints`] with R and the rate matrix E at p already formed.
+#[inline]
+pub fn constraints_with(
+    g: &Geometry,
+    p: &[f64; 6],
+    rot: &Matrix3<f64>,
+    e: &Matrix3<f64>,
+) -> (Vector3<f64>, SMatrix<f64, 3, 6>) {
     let o2 = Vector3::new(p[0], p[1], p[2]);
     let mut c = Vector3::zeros();
     let mut jac = SMatrix::<f64, 3, 6>::zeros();
@@ -79,10 +90,10 @@ pub fn constraints(g: &Geometry, p: &[f64; 6]) -> (Vector3<f64>, SMatrix<f64, 3,
         let a = g.revolute_axes[n];
         let r = rot * g.platform_joints[n];
         c[n] = (o2 + r - g.base_joints[n]).dot(&a);
-        let ra = r.cross(&a);
+        let era = e.tr_mul(&r.cross(&a));
         for k in 0..3 {
             jac[(n, k)] = a[k];
-            jac[(n, 3 + k)] = ra.dot(&e.column(k));
+            jac[(n, 3 + k)] = era[k];
         }
     }
     (c, jac)
@@ -97,16 +108,34 @@ pub fn task_state(
     state: &State,
     guess: [f64; 3],
 ) -> Result<([f64; 6], [f64; 6], [f64; 6]), ParasiticError> {
+    task_state_with(
+        &task.0.map(|c| c.map()),
+        &task.parasitic_indices(),
+        state,
+        guess,
+    )
+}
+
+/// [`task_state`] with each task coordinate's (index k, sign s, offset o)
+/// ([`super::pose::Coordinate::map`]) and the parasitic indices given (built once by a caller
+/// that solves many samples).
+#[allow(clippy::type_complexity)]
+#[inline]
+pub fn task_state_with(
+    map: &[(usize, f64, f64); 3],
+    par: &[usize; 3],
+    state: &State,
+    guess: [f64; 3],
+) -> Result<([f64; 6], [f64; 6], [f64; 6]), ParasiticError> {
     let mut p = [0.0; 6];
     let mut v = [0.0; 6];
     let mut a = [0.0; 6];
-    for (i, c) in task.0.iter().enumerate() {
-        let (k, s, o) = c.map();
+    for (i, &(k, s, o)) in map.iter().enumerate() {
         p[k] = o + s * state.pos[i];
         v[k] = s * state.vel[i];
         a[k] = s * state.acc[i];
     }
-    for (j, &k) in task.parasitic_indices().iter().enumerate() {
+    for (j, &k) in par.iter().enumerate() {
         p[k] = guess[j];
     }
     if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
@@ -126,9 +155,24 @@ pub fn acceleration_rhs(
     a: &[f64; 6],
     jac: &SMatrix<f64, 3, 6>,
 ) -> Vector3<f64> {
-    let rates = Vector3::new(v[3], v[4], v[5]);
-    let (omega, edot) = angular_motion(p[4], p[5], &rates, &Vector3::zeros());
     let rot = super::pose::rotation(p[3], p[4], p[5]);
+    let e = euler_rate_matrix(p[4], p[5]);
+    acceleration_rhs_with(g, task_idx, &rot, &e, v, a, jac)
+}
+
+/// [`acceleration_rhs`] with R and the rate matrix E at p already formed.
+#[inline]
+pub fn acceleration_rhs_with(
+    g: &Geometry,
+    task_idx: &[usize; 3],
+    rot: &Matrix3<f64>,
+    e: &Matrix3<f64>,
+    v: &[f64; 6],
+    a: &[f64; 6],
+    jac: &SMatrix<f64, 3, 6>,
+) -> Vector3<f64> {
+    let rates = Vector3::new(v[3], v[4], v[5]);
+    let (omega, edot) = angular_motion_with(e, &rates, &Vector3::zeros());
     Vector3::from_fn(|n, _| {
         let an = g.revolute_axes[n];
         let r = rot * g.platform_joints[n];
@@ -144,6 +188,7 @@ pub fn acceleration_rhs(
 /// round-off: max |c_n| ≤ 1e-15·max(L_c, 1) m, or a step that no longer halves a residual
 /// already below [`CONSTRAINT_TOL`]. Both the dense solve ([`solve`]) and the real-time path
 /// run it, each with its own block solve (no heap either way).
+#[inline]
 pub fn newton<E, S>(
     p: &mut [f64; 6],
     par: &[usize; 3],

@@ -168,7 +168,16 @@ pub fn angular_motion(
     rates: &Vector3<f64>,
     accs: &Vector3<f64>,
 ) -> (Vector3<f64>, Vector3<f64>) {
-    let e = euler_rate_matrix(pitch, yaw);
+    angular_motion_with(&euler_rate_matrix(pitch, yaw), rates, accs)
+}
+
+/// [`angular_motion`] with the rate matrix E already formed.
+#[inline]
+pub fn angular_motion_with(
+    e: &Matrix3<f64>,
+    rates: &Vector3<f64>,
+    accs: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
     let (e_r, e_p, e_y) = (
         e.column(0).into_owned(),
         e.column(1).into_owned(),
@@ -178,6 +187,67 @@ pub fn angular_motion(
     let w2 = e_y * rates[2] + e_p * rates[1];
     let alpha = e * accs + (e_y * rates[2]).cross(&(e_p * rates[1])) + w2.cross(&(e_r * rates[0]));
     (omega, alpha)
+}
+
+/// The sines and cosines of (roll, pitch, yaw), kept with the angles (rad) they belong to, so
+/// that a Newton loop over some of them recomputes only the ones it changed; the rotation R and
+/// the rate matrix E from them (the same formulas as [`rotation`], [`euler_rate_matrix`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AngleTrig {
+    /// (roll, pitch, yaw), rad.
+    pub angle: [f64; 3],
+    /// Their sines.
+    pub sin: [f64; 3],
+    /// Their cosines.
+    pub cos: [f64; 3],
+}
+
+impl AngleTrig {
+    /// `p = (x, y, z, roll, pitch, yaw) => sines and cosines of the angles`.
+    pub fn new(p: &[f64; 6]) -> Self {
+        let angle = [p[3], p[4], p[5]];
+        let sc = angle.map(f64::sin_cos);
+        AngleTrig {
+            angle,
+            sin: sc.map(|v| v.0),
+            cos: sc.map(|v| v.1),
+        }
+    }
+
+    /// `p => self` for the angles of p, recomputing only those that changed.
+    #[inline]
+    pub fn update(&mut self, p: &[f64; 6]) {
+        for i in 0..3 {
+            if p[3 + i] != self.angle[i] {
+                self.angle[i] = p[3 + i];
+                (self.sin[i], self.cos[i]) = p[3 + i].sin_cos();
+            }
+        }
+    }
+
+    /// R = R_z(yaw)·R_y(pitch)·R_x(roll), platform → fixed.
+    #[inline]
+    pub fn rotation(&self) -> Matrix3<f64> {
+        let ([sr, sp, sy], [cr, cp, cy]) = (self.sin, self.cos);
+        Matrix3::new(
+            cy * cp,
+            cy * sp * sr - sy * cr,
+            cy * sp * cr + sy * sr,
+            sy * cp,
+            sy * sp * sr + cy * cr,
+            sy * sp * cr - cy * sr,
+            -sp,
+            cp * sr,
+            cp * cr,
+        )
+    }
+
+    /// E with ω = E·(roll̇, pitcḣ, yaẇ) ([`euler_rate_matrix`]).
+    #[inline]
+    pub fn rate_matrix(&self) -> Matrix3<f64> {
+        let ([_, sp, sy], [_, cp, cy]) = (self.sin, self.cos);
+        Matrix3::new(cy * cp, -sy, 0.0, sy * cp, cy, 0.0, -sp, 0.0, 1.0)
+    }
 }
 
 /// A full platform pose: O2 in the fixed frame and the ZYX angles.
@@ -291,6 +361,19 @@ impl FullState {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn angle_trig_equals_the_matrix_products() {
+        let mut p = [0.1, -0.2, 0.5, 0.3, -1.1, 2.4];
+        let mut t = AngleTrig::new(&p);
+        for k in 0..4 {
+            let r = rotation(p[3], p[4], p[5]);
+            assert!((t.rotation() - r).amax() < 1e-15, "{k}");
+            assert!((t.rate_matrix() - euler_rate_matrix(p[4], p[5])).amax() < 1e-15);
+            p[3 + k % 3] += 0.37;
+            t.update(&p);
+        }
+    }
 
     #[test]
     fn paper_rotation_is_pitch() {

@@ -6,7 +6,8 @@
 //! friction plus all 42 reactions. [`GeneralBench`] times the general structured path (any
 //! revolute axes) on the `tsai-3rps` preset, whatever robot the rest times. A general robot
 //! given to [`run`] is timed on its own paths (general real-time, dense and Lagrange), each
-//! sample continued from the previous one's parasitic coordinates.
+//! sample's parasitic solve started from the previous sample's solution (as a controller
+//! continues it with [`Solver::solve_from`]).
 //!
 //! Method: the trajectory's samples (t_i, X_i, Ẋ_i, Ẍ_i) are evaluated in one pass per round;
 //! a round's time divided by the sample count is one per-sample figure; the reported value is
@@ -148,7 +149,7 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
     })?;
     let smp = crate::trajectory::samples(spec);
     let states: Vec<State> = smp.iter().map(|s| s.state).collect();
-    let (guess, _) = crate::trajectory::parasitic_starts(robot, &smp, robot.parasitic_guess());
+    let guess = previous_starts(robot, &smp);
     let task = robot.task_coordinates();
     if states.is_empty() {
         return Err(Error::config(
@@ -302,6 +303,18 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
     })
 }
 
+/// `(robot, samples) => the start of each sample's parasitic solve` as a controller continues
+/// it: the previous sample's solution (the configured guess for the first), so that the timed
+/// solve takes its Newton steps (zeros for the paper's family).
+fn previous_starts(robot: &Robot, smp: &[crate::trajectory::Sample]) -> Vec<[f64; 3]> {
+    let start = robot.parasitic_guess();
+    let (sol, _) = crate::trajectory::parasitic_starts(robot, smp, start);
+    std::iter::once(start)
+        .chain(sol.iter().copied())
+        .take(sol.len())
+        .collect()
+}
+
 /// `(robot, X, guess) => ρ_1..3` (m) by the robot's inverse kinematics (closed form for the
 /// paper's family, general otherwise); `None` where the parasitic solve fails.
 fn leg_lengths(robot: &Robot, s: &State, guess: [f64; 3]) -> Option<[f64; 3]> {
@@ -325,7 +338,7 @@ pub fn run_general(st: &BenchSettings) -> Result<GeneralBench> {
         .ok_or_else(|| Error::Infeasible(format!("no preset {GENERAL_BENCH_ROBOT}")))?;
     let spec = robot.trajectory.as_ref().expect("preset trajectory");
     let smp = crate::trajectory::samples(spec);
-    let (guess, _) = crate::trajectory::parasitic_starts(&robot, &smp, robot.parasitic_guess());
+    let guess = previous_starts(&robot, &smp);
     let task = robot.task_coordinates();
     let ns = smp.len();
     let ideal = Solver::with_options(

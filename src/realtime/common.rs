@@ -204,6 +204,7 @@ impl From<RtError> for crate::Error {
 
 /// Explicit inverse of a 3 × 3 matrix by cofactors, with κ₁ = ‖B‖₁‖B⁻¹‖₁; `None` if det = 0 or
 /// anything is non-finite. B => (B⁻¹, κ₁).
+#[inline]
 pub(super) fn inverse3(b: &M3) -> Option<(M3, f64)> {
     let c00 = b[(1, 1)] * b[(2, 2)] - b[(1, 2)] * b[(2, 1)];
     let c01 = b[(1, 2)] * b[(2, 0)] - b[(1, 0)] * b[(2, 2)];
@@ -277,29 +278,32 @@ pub(super) struct Lu<const N: usize> {
 
 impl<const N: usize> Lu<N> {
     /// `A => L U` (unit lower L and U packed in `a`); `None` for a zero or non-finite pivot.
+    #[inline]
     pub(super) fn new(mut a: [[f64; N]; N]) -> Option<Self> {
         let mut perm: [usize; N] = std::array::from_fn(|i| i);
         for k in 0..N {
             let mut p = k;
             let mut mx = a[k][k].abs();
-            for (i, row) in a.iter().enumerate().skip(k + 1) {
-                if row[k].abs() > mx {
-                    mx = row[k].abs();
+            for i in k + 1..N {
+                let v = a[i][k].abs();
+                if v > mx {
+                    mx = v;
                     p = i;
                 }
             }
             if !(mx > 0.0 && mx.is_finite()) {
                 return None;
             }
-            a.swap(k, p);
-            perm.swap(k, p);
+            if p != k {
+                a.swap(k, p);
+                perm.swap(k, p);
+            }
             let inv = 1.0 / a[k][k];
-            let pivot_row = a[k];
-            for row in a.iter_mut().skip(k + 1) {
-                let f = row[k] * inv;
-                row[k] = f;
+            for i in k + 1..N {
+                let f = a[i][k] * inv;
+                a[i][k] = f;
                 for j in k + 1..N {
-                    row[j] -= f * pivot_row[j];
+                    a[i][j] -= f * a[k][j];
                 }
             }
         }
@@ -307,6 +311,7 @@ impl<const N: usize> Lu<N> {
     }
 
     /// `b => A⁻¹ b` by forward and back substitution.
+    #[inline]
     pub(super) fn solve(&self, b: &[f64; N]) -> [f64; N] {
         let mut x = [0.0; N];
         for (xi, &pi) in x.iter_mut().zip(&self.perm) {

@@ -24,14 +24,14 @@
 //!    fixed point on the six revolute and spherical normals, the same fallbacks.
 
 use super::common::{inverse3, Lu, Output, RtError, BLOCK_COND_MAX, M6};
-use super::kin::{lean_general_into, Lean};
+use super::kin::{lean_general_with, Lean};
 use super::structured::{finish, Legs, Structured};
 use crate::friction::coupled::LinearResponse;
 use crate::friction::model::FrictionLaw;
 use crate::kinematics::parasitic::{
-    acceleration_rhs, constraints, newton, task_state, ParasiticError,
+    acceleration_rhs_with, constraints_with, newton, task_state_with, ParasiticError,
 };
-use crate::kinematics::pose::{FullState, TaskCoordinates};
+use crate::kinematics::pose::{AngleTrig, FullState};
 use crate::kinematics::{check_leg, leg_plane_basis, State};
 use crate::model::{Load, Robot};
 use nalgebra::{Matrix3, Vector3};
@@ -53,8 +53,8 @@ pub(super) struct General {
     /// Indices into p of the task and parasitic coordinates.
     task_idx: [usize; 3],
     par: [usize; 3],
-    /// The task coordinates.
-    task: TaskCoordinates,
+    /// Per task coordinate: (index k, sign s, offset o) with p_k = o + s·X_i.
+    map: [(usize, f64, f64); 3],
     /// Divisor of each parasitic column for the non-dimensional block: L_c for angles, 1 m.
     par_scale: [f64; 3],
     /// L_c (m), its inverse, ρ_min (m).
@@ -73,7 +73,7 @@ impl General {
         General {
             task_idx: task.task_indices(),
             par,
-            task,
+            map: task.0.map(|c| c.map()),
             par_scale: par.map(|k| if k >= 3 { lc } else { 1.0 }),
             lc,
             inv_lc: 1.0 / lc,
@@ -93,9 +93,9 @@ impl General {
         load: &Load,
         out: &mut Output,
     ) -> Result<(), RtError> {
-        let full = self.parasitic(robot, state, guess)?;
+        let (full, rot, e) = self.parasitic(robot, state, guess)?;
         let mut kin = Lean::default();
-        lean_general_into(robot, &full, &mut kin);
+        lean_general_with(robot, &full, &rot, &e, &mut kin);
         for (n, l) in kin.legs.iter().enumerate() {
             check_leg(n, l.rho, l.q, self.min_rho, robot.geometry.stroke)
                 .map_err(RtError::Reach)?;
@@ -106,24 +106,33 @@ impl General {
         Ok(())
     }
 
-    /// `(X, Ẋ, Ẍ, guess) => p, ṗ, p̈` (module doc, step 1); errors are
-    /// [`RtError::Parametrisation`] (or [`RtError::NonFinite`]).
+    /// `(X, Ẋ, Ẍ, guess) => (p, ṗ, p̈), R, E` (module doc, step 1; R the platform rotation and
+    /// E the ZYX rate matrix at p); errors are [`RtError::Parametrisation`] (or
+    /// [`RtError::NonFinite`]). The sines and cosines of the angles are computed once and
+    /// again only for the parasitic angles Newton moves.
+    #[inline]
     pub(super) fn parasitic(
         &self,
         robot: &Robot,
         state: &State,
         guess: [f64; 3],
-    ) -> Result<FullState, RtError> {
+    ) -> Result<(FullState, M3, M3), RtError> {
         let g = &robot.geometry;
         let (par, lc) = (&self.par, self.lc);
         let (mut p, mut v, mut a) =
-            task_state(self.task, state, guess).map_err(|_| RtError::NonFinite)?;
+            task_state_with(&self.map, par, state, guess).map_err(|_| RtError::NonFinite)?;
         let singular = |cond: f64| RtError::Parametrisation(ParasiticError::Singular { cond });
+        let mut trig = AngleTrig::new(&p);
+        let (mut rot, mut e) = (M3::zeros(), M3::zeros());
         let (_, jac, _) = newton(
             &mut p,
             par,
             lc,
-            |p| constraints(g, p),
+            |p| {
+                trig.update(p);
+                (rot, e) = (trig.rotation(), trig.rate_matrix());
+                constraints_with(g, p, &rot, &e)
+            },
             |jac, c| {
                 let inv = self
                     .block_inverse(jac)
@@ -148,7 +157,7 @@ impl General {
             v[par[j]] = vp[j];
         }
         // C p̈ = −b with b_n = a_n·((Ė ȧ) × r_n + ω × (ω × r_n)).
-        let rhs = acceleration_rhs(g, &self.task_idx, &p, &v, &a, &jac);
+        let rhs = acceleration_rhs_with(g, &self.task_idx, &rot, &e, &v, &a, &jac);
         let ap = inv * rhs;
         for j in 0..3 {
             a[par[j]] = ap[j];
@@ -156,15 +165,17 @@ impl General {
         if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
             return Err(RtError::NonFinite);
         }
-        Ok(FullState {
+        let full = FullState {
             pos: p,
             vel: v,
             acc: a,
-        })
+        };
+        Ok((full, rot, e))
     }
 
     /// `C => C_p⁻¹` (the parasitic columns), or the non-dimensional κ₁ when above
     /// [`PARASITIC_COND_MAX`] (∞ if exactly singular).
+    #[inline]
     fn block_inverse(&self, jac: &nalgebra::SMatrix<f64, 3, 6>) -> Result<M3, f64> {
         let nd = M3::from_fn(|i, j| jac[(i, self.par[j])] / self.par_scale[j]);
         match inverse3(&nd) {
@@ -185,9 +196,9 @@ impl General {
         state: &State,
         guess: [f64; 3],
     ) -> Result<LinearResponse, RtError> {
-        let full = self.parasitic(robot, state, guess)?;
+        let (full, rot, e) = self.parasitic(robot, state, guess)?;
         let mut kin = Lean::default();
-        lean_general_into(robot, &full, &mut kin);
+        lean_general_with(robot, &full, &rot, &e, &mut kin);
         let fr = GeneralFrame::new(self, robot, &kin, &robot.load)?;
         let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
         Ok(fr.response(&law))
@@ -195,70 +206,107 @@ impl General {
 }
 
 /// One sample's block system for any axes (module doc, steps 3–4): the shared per-leg terms
-/// and K̃⁻¹.
+/// and K̃⁻¹ in 3 × 3 blocks.
 struct GeneralFrame<'k> {
     legs: Legs<'k>,
-    /// K̃⁻¹ (rows α_1..3, γ_1..3; columns force rows, moment rows / L_c).
-    kinv: M6,
+    /// K̃⁻¹ = [[P, Q], [R, T]]: α = P f + Q m̃, γ = R f + T m̃ (f the force rows, m̃ the moment
+    /// rows / L_c).
+    kinv: [M3; 4],
     inv_lc: f64,
 }
 
-/// ‖A‖₁ of a 6 × 6 row-major array.
-fn norm1_6(a: &M6) -> f64 {
-    (0..6)
-        .map(|j| (0..6).map(|i| a[i][j].abs()).sum::<f64>())
-        .fold(0.0, f64::max)
+/// Largest κ₁ of the actuation block A = [u_1 u_2 u_3] for which K̃⁻¹ is formed by its Schur
+/// complement (module doc, step 4); above it (legs nearly coplanar in direction) by LU.
+pub const SCHUR_COND_MAX: f64 = 1e4;
+
+/// ‖·‖₁ of a 3 × 3 matrix (largest column sum) as the three column sums.
+#[inline]
+fn col_sums(m: &M3) -> [f64; 3] {
+    std::array::from_fn(|j| m[(0, j)].abs() + m[(1, j)].abs() + m[(2, j)].abs())
+}
+
+/// κ₁ of K̃ = [[A, B], [C, D]] given K̃⁻¹ = [[P, Q], [R, T]].
+#[inline]
+fn cond1_blocks(k: &[M3; 4], inv: &[M3; 4]) -> f64 {
+    let norm = |b: &[M3; 4]| {
+        let (l0, l1) = (col_sums(&b[0]), col_sums(&b[2]));
+        let (r0, r1) = (col_sums(&b[1]), col_sums(&b[3]));
+        (0..3)
+            .map(|j| (l0[j] + l1[j]).max(r0[j] + r1[j]))
+            .fold(0.0, f64::max)
+    };
+    norm(k) * norm(inv)
+}
+
+/// `[[A, B], [C, D]] => [[P, Q], [R, T]]` = K̃⁻¹ by the Schur complement S = D − C A⁻¹ B:
+/// P = A⁻¹ + A⁻¹B S⁻¹ C A⁻¹, Q = −A⁻¹B S⁻¹, R = −S⁻¹ C A⁻¹, T = S⁻¹ (3 × 3 cofactor inverses
+/// only). `None` when κ₁(A) > [`SCHUR_COND_MAX`] or S is exactly singular.
+#[inline]
+fn schur_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
+    let [a, b, c, d] = k;
+    let (ai, ca) = inverse3(a)?;
+    if !(ca <= SCHUR_COND_MAX) {
+        return None;
+    }
+    let x = ai * b;
+    let y = c * ai;
+    let (si, _) = inverse3(&(d - c * x))?;
+    let xs = x * si;
+    Some([ai + xs * y, -xs, -(si * y), si])
+}
+
+/// `[[A, B], [C, D]] => K̃⁻¹` by LU with partial pivoting of the 6 × 6 (the fallback of
+/// [`schur_inverse`]); `None` for a zero pivot.
+fn lu_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
+    let mut m: M6 = [[0.0; 6]; 6];
+    for i in 0..3 {
+        for j in 0..3 {
+            m[i][j] = k[0][(i, j)];
+            m[i][3 + j] = k[1][(i, j)];
+            m[3 + i][j] = k[2][(i, j)];
+            m[3 + i][3 + j] = k[3][(i, j)];
+        }
+    }
+    let lu = Lu::new(m)?;
+    let mut inv = [M3::zeros(); 4];
+    for j in 0..6 {
+        let mut e = [0.0; 6];
+        e[j] = 1.0;
+        let col = lu.solve(&e);
+        for i in 0..6 {
+            inv[2 * (i / 3) + j / 3][(i % 3, j % 3)] = col[i];
+        }
+    }
+    Some(inv)
 }
 
 impl<'k> GeneralFrame<'k> {
     /// `(constants, robot, kinematics, load) => frame`: right-hand sides, per-leg vectors, K̃⁻¹.
+    #[inline]
     fn new(
-        gen: &General,
-        robot: &Robot,
+        gen: &'k General,
+        robot: &'k Robot,
         kin: &'k Lean,
         load: &Load,
     ) -> Result<GeneralFrame<'k>, RtError> {
         let legs = Legs::new(robot, kin, load, &robot.geometry.revolute_axes, &gen.basis)?;
         let il = gen.inv_lc;
-        let mut k: M6 = [[0.0; 6]; 6];
-        let mut gram = M3::zeros();
-        let mut cw = [[0.0; 6]; 3];
+        let mut k = [M3::zeros(); 4];
         for n in 0..3 {
             let (u, a, r) = (legs.u[n], legs.axis[n], legs.r[n]);
-            let (ru, ra) = (r.cross(&u), r.cross(&a));
-            for i in 0..3 {
-                k[i][n] = u[i];
-                k[3 + i][n] = ru[i] * il;
-                k[i][3 + n] = a[i];
-                k[3 + i][3 + n] = ra[i] * il;
-                cw[n][i] = a[i];
-                cw[n][3 + i] = ra[i] * il;
-            }
+            k[0].set_column(n, &u);
+            k[1].set_column(n, &a);
+            k[2].set_column(n, &(r.cross(&u) * il));
+            k[3].set_column(n, &(r.cross(&a) * il));
         }
-        let lu = Lu::new(k);
-        let kinv = lu.map(|lu| {
-            let mut inv: M6 = [[0.0; 6]; 6];
-            for j in 0..6 {
-                let mut e = [0.0; 6];
-                e[j] = 1.0;
-                let col = lu.solve(&e);
-                for i in 0..6 {
-                    inv[i][j] = col[i];
-                }
-            }
-            inv
-        });
+        let kinv = schur_inverse(&k).or_else(|| lu_inverse(&k));
         let cond = kinv
             .as_ref()
-            .map_or(f64::INFINITY, |inv| norm1_6(&k) * norm1_6(inv));
+            .map_or(f64::INFINITY, |inv| cond1_blocks(&k, inv));
         if !(cond <= BLOCK_COND_MAX) {
-            // Which singularity: the constraint wrenches alone (Gram matrix of the γ columns),
-            // else the actuation (type II).
-            for i in 0..3 {
-                for j in 0..3 {
-                    gram[(i, j)] = (0..6).map(|r| cw[i][r] * cw[j][r]).sum();
-                }
-            }
+            // Which singularity: the constraint wrenches alone (Gram matrix of the γ columns
+            // [a_n; r_n × a_n/L_c]), else the actuation (type II).
+            let gram = k[1].tr_mul(&k[1]) + k[3].tr_mul(&k[3]);
             let cc = inverse3(&gram).map_or(f64::INFINITY, |(_, c)| c.sqrt());
             return Err(if !(cc <= BLOCK_COND_MAX) {
                 RtError::Constraint { cond: cc }
@@ -268,7 +316,7 @@ impl<'k> GeneralFrame<'k> {
         }
         Ok(GeneralFrame {
             legs,
-            kinv: kinv.unwrap_or([[0.0; 6]; 6]),
+            kinv: kinv.unwrap_or([M3::zeros(); 4]),
             inv_lc: il,
         })
     }
@@ -291,22 +339,48 @@ impl Structured for GeneralFrame<'_> {
             f -= beta[n] * lg.b[n];
             m -= beta[n] * lg.rb[n];
         }
-        let rhs = [
-            f.x,
-            f.y,
-            f.z,
-            m.x * self.inv_lc,
-            m.y * self.inv_lc,
-            m.z * self.inv_lc,
+        let m = m * self.inv_lc;
+        let [p, q, r, t] = &self.kinv;
+        let alpha = p * f + q * m;
+        let gamma = r * f + t * m;
+        std::array::from_fn(|n| alpha[n] * lg.u[n] + beta[n] * lg.b[n] + gamma[n] * lg.axis[n])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn schur_and_lu_inverses_agree() {
+        // A random-ish well-conditioned K̃: both routes give K̃⁻¹ to round-off.
+        let m = |o: f64| M3::from_fn(|i, j| ((i * 3 + j) as f64 * 0.7 + o).sin());
+        let k = [
+            m(0.1) + M3::identity() * 2.0,
+            m(1.3),
+            m(2.9),
+            m(4.1) + M3::identity(),
         ];
-        let mut x = [0.0; 6];
-        for (i, row) in self.kinv.iter().enumerate() {
-            let mut s = 0.0;
-            for j in 0..6 {
-                s += row[j] * rhs[j];
-            }
-            x[i] = s;
+        let s = schur_inverse(&k).unwrap();
+        let l = lu_inverse(&k).unwrap();
+        let cond = cond1_blocks(&k, &s);
+        let size = l.iter().map(|b| b.amax()).fold(0.0, f64::max);
+        for b in 0..4 {
+            let d = (s[b] - l[b]).amax();
+            assert!(d < 1e-14 * cond * size, "block {b}: {d:e} (κ₁ {cond:e})");
         }
-        std::array::from_fn(|n| x[n] * lg.u[n] + beta[n] * lg.b[n] + x[3 + n] * lg.axis[n])
+        // K̃ K̃⁻¹ = I.
+        let i00 = k[0] * s[0] + k[1] * s[2];
+        let i01 = k[0] * s[1] + k[1] * s[3];
+        let e = (i00 - M3::identity()).amax().max(i01.amax());
+        assert!(e < 1e-14 * cond, "{e:e}");
+        assert!(cond1_blocks(&k, &s) >= 1.0);
+        // A singular actuation block: no Schur route, LU still inverts K̃.
+        let mut k2 = k;
+        k2[0].set_column(2, &k2[0].column(0).into_owned());
+        assert!(schur_inverse(&k2).is_none());
+        let l2 = lu_inverse(&k2).unwrap();
+        let i2 = k2[0] * l2[0] + k2[1] * l2[2];
+        assert!((i2 - M3::identity()).amax() < 1e-12);
     }
 }

@@ -4,6 +4,7 @@
 //! R_y(π/2 − φ_n) is built from d_n directly (cos φ = d_x/h, sin φ = d_z/h, h = |d_xz|), so a
 //! sample costs one sin_cos and three square roots.
 
+use crate::kinematics::pose::{angular_motion_with, euler_rate_matrix, rotation};
 use crate::kinematics::{axis, platform_rotation, FullState, State};
 use crate::model::Robot;
 use nalgebra::{Matrix3, Vector3};
@@ -100,12 +101,33 @@ pub fn lean_kinematics_into(robot: &Robot, state: &State, k: &mut Lean) {
 /// formulas of [`lean_kinematics`] with the leg frame x = a_n × u_n, y = a_n, z = u_n. Written in
 /// place into `k`; no heap.
 pub fn lean_general_into(robot: &Robot, full: &FullState, k: &mut Lean) {
-    let pose = full.pose();
+    let p = &full.pos;
+    lean_general_with(
+        robot,
+        full,
+        &rotation(p[3], p[4], p[5]),
+        &euler_rate_matrix(p[4], p[5]),
+        k,
+    );
+}
+
+/// [`lean_general_into`] with the platform rotation R and the ZYX rate matrix E at the pose
+/// already formed (the general real-time path has them from its parasitic solve).
+#[inline]
+pub fn lean_general_with(
+    robot: &Robot,
+    full: &FullState,
+    rot: &Matrix3<f64>,
+    e: &Matrix3<f64>,
+    k: &mut Lean,
+) {
     let (vel, acc) = full.linear();
-    let (omega, alpha) = full.angular();
+    let (v, a) = (&full.vel, &full.acc);
+    let (omega, alpha) =
+        angular_motion_with(e, &V3::new(v[3], v[4], v[5]), &V3::new(a[3], a[4], a[5]));
     let platform = PlatformMotion {
-        o2: pose.position,
-        rot: pose.rotation(),
+        o2: V3::new(full.pos[0], full.pos[1], full.pos[2]),
+        rot: *rot,
         vel,
         acc,
         omega,

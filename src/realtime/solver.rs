@@ -89,12 +89,12 @@ const Y_BASIS: [(V3, V3); 3] = [(V3::new(1.0, 0.0, 0.0), V3::new(0.0, 0.0, 1.0))
 impl<'k> Frame<'k> {
     /// `(solver, kinematics) => frame`: ideal right-hand sides, per-leg vectors, block inverses.
     /// Errors: leg along its axis, singular blocks (thresholds [`MIN_AXIS_LEVER`], [`BLOCK_COND_MAX`]).
-    fn new(sv: &Solver, kin: &'k Lean) -> Result<Frame<'k>, RtError> {
+    fn new(sv: &'k Solver, kin: &'k Lean) -> Result<Frame<'k>, RtError> {
         Self::with_load(sv, kin, &sv.robot.load)
     }
 
     /// [`Frame::new`] with the load wrench at O2 given for this sample instead of the robot's.
-    fn with_load(sv: &Solver, kin: &'k Lean, load: &Load) -> Result<Frame<'k>, RtError> {
+    fn with_load(sv: &'k Solver, kin: &'k Lean, load: &Load) -> Result<Frame<'k>, RtError> {
         let legs = Legs::new(&sv.robot, kin, load, &Y_AXES, &Y_BASIS)?;
         let inv_lc = 1.0 / sv.lc;
         let mut p = M3::zeros();

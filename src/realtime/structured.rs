@@ -179,9 +179,9 @@ pub(super) struct Legs<'k> {
     /// The sample's lean kinematics.
     pub(super) kin: &'k Lean,
     /// R_n, m; revolute axes a_n; in-plane basis (e1, e2) of each leg plane.
-    pub(super) rn: [V3; 3],
-    pub(super) axis: [V3; 3],
-    pub(super) basis: [(V3, V3); 3],
+    pub(super) rn: &'k [V3; 3],
+    pub(super) axis: &'k [V3; 3],
+    pub(super) basis: &'k [(V3, V3); 3],
     /// Per leg: u_n, b_n = a_n × u_n, dual t_n, r_n = S_n − c_p (m), r_n × b_n (m).
     pub(super) u: [V3; 3],
     pub(super) b: [V3; 3],
@@ -206,12 +206,13 @@ impl<'k> Legs<'k> {
     /// `(masses, inertias, gravity, load, R_n, axes, bases, kinematics) => legs`: the ideal
     /// right-hand sides and per-leg vectors. Errors: a leg along its axis (|w·b|/ρ below
     /// [`MIN_AXIS_LEVER`]).
+    #[inline]
     pub(super) fn new(
-        robot: &Robot,
+        robot: &'k Robot,
         kin: &'k Lean,
         load: &Load,
-        axis: &[V3; 3],
-        basis: &[(V3, V3); 3],
+        axis: &'k [V3; 3],
+        basis: &'k [(V3, V3); 3],
     ) -> Result<Legs<'k>, RtError> {
         let g = robot.gravity;
         let cp = kin.platform.pos;
@@ -225,9 +226,9 @@ impl<'k> Legs<'k> {
         let z3 = [V3::zeros(); 3];
         let mut f = Legs {
             kin,
-            rn: robot.geometry.base_joints,
-            axis: *axis,
-            basis: *basis,
+            rn: &robot.geometry.base_joints,
+            axis,
+            basis,
             u: z3,
             b: z3,
             t: z3,
@@ -255,8 +256,7 @@ impl<'k> Legs<'k> {
             let ua = u.dot(&a);
             let rn = f.rn[n];
             let (cb, cr) = (lk.base.pos, lk.rod.pos);
-            let (fb, mb) = inertial_wrench(robot.base.mass, &robot.base.inertia, &lk.base, &g);
-            let (fr, mr) = inertial_wrench(robot.rod.mass, &robot.rod.inertia, &lk.rod, &g);
+            let ((fb, mb), (fr, mr)) = leg_wrenches(robot, lk, &g);
             let r = lk.s - cp;
             f.c0[n] = (mb + mr + (cb - rn).cross(&fb) + (cr - rn).cross(&fr)).dot(&a);
             f.u[n] = u;
@@ -473,6 +473,25 @@ pub(super) fn inertial_wrench(m: f64, inertia: &M3, b: &Body, g: &V3) -> (V3, V3
     let iw = b.rot * (inertia * (rt * b.omega));
     let ia = b.rot * (inertia * (rt * b.alpha));
     (m * (b.acc - g), ia + b.omega.cross(&iw))
+}
+
+/// `(robot, leg, g) => ((f_b, m_b), (f_r, m_r))`: [`inertial_wrench`] of the base and the rod,
+/// which share the leg's rotation and angular motion (Rᵀω and Rᵀα formed once).
+#[inline]
+fn leg_wrenches(robot: &Robot, lk: &super::kin::Leg, g: &V3) -> ((V3, V3), (V3, V3)) {
+    let rot = &lk.base.rot;
+    let (w, al) = (rot.tr_mul(&lk.base.omega), rot.tr_mul(&lk.base.alpha));
+    let euler = |inertia: &M3| {
+        let iw = rot * (inertia * w);
+        rot * (inertia * al) + lk.base.omega.cross(&iw)
+    };
+    (
+        (
+            robot.base.mass * (lk.base.acc - g),
+            euler(&robot.base.inertia),
+        ),
+        (robot.rod.mass * (lk.rod.acc - g), euler(&robot.rod.inertia)),
+    )
 }
 
 /// The joints that feed back (revolute and spherical, R1..R3, S1..S3 in the reference order);
