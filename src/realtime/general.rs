@@ -24,16 +24,14 @@
 //!    fixed point on the six revolute and spherical normals, the same fallbacks.
 
 use super::common::{inverse3, Lu, Output, RtError, BLOCK_COND_MAX, M6};
-use super::kin::{lean_general_into, Lean};
-use super::structured::{finish, inertial_wrench, Reduced, Structured, ACTIVE, ACTIVE_ROWS};
-use crate::dynamics::newton_euler::{LegReactions, Reactions};
-use crate::friction::coupled::{LinearResponse, NormalComponents, Response};
-use crate::friction::model::{FrictionLaw, JointVelocities};
-use crate::friction::FrictionLoads;
+use super::kin::{lean_general_with, Lean};
+use super::structured::{finish, Legs, Structured};
+use crate::friction::coupled::LinearResponse;
+use crate::friction::model::FrictionLaw;
 use crate::kinematics::parasitic::{
-    constraints, ParasiticError, CONSTRAINT_TOL, PARASITIC_MAX_ITER,
+    acceleration_rhs_with, constraints_with, newton, task_state_with, ParasiticError,
 };
-use crate::kinematics::pose::{angular_motion, rotation, FullState};
+use crate::kinematics::pose::{AngleTrig, FullState};
 use crate::kinematics::{check_leg, leg_plane_basis, State};
 use crate::model::{Load, Robot};
 use nalgebra::{Matrix3, Vector3};
@@ -95,9 +93,9 @@ impl General {
         load: &Load,
         out: &mut Output,
     ) -> Result<(), RtError> {
-        let full = self.parasitic(robot, state, guess)?;
+        let (full, rot, e) = self.parasitic(robot, state, guess)?;
         let mut kin = Lean::default();
-        lean_general_into(robot, &full, &mut kin);
+        lean_general_with(robot, &full, &rot, &e, &mut kin);
         for (n, l) in kin.legs.iter().enumerate() {
             check_leg(n, l.rho, l.q, self.min_rho, robot.geometry.stroke)
                 .map_err(RtError::Reach)?;
@@ -108,71 +106,50 @@ impl General {
         Ok(())
     }
 
-    /// `(X, Ẋ, Ẍ, guess) => p, ṗ, p̈` (module doc, step 1); errors are
-    /// [`RtError::Parametrisation`] (or [`RtError::NonFinite`]).
+    /// `(X, Ẋ, Ẍ, guess) => (p, ṗ, p̈), R, E` (module doc, step 1; R the platform rotation and
+    /// E the ZYX rate matrix at p); errors are [`RtError::Parametrisation`] (or
+    /// [`RtError::NonFinite`]). The sines and cosines of the angles are computed once and
+    /// again only for the parasitic angles Newton moves.
+    #[inline]
     pub(super) fn parasitic(
         &self,
         robot: &Robot,
         state: &State,
         guess: [f64; 3],
-    ) -> Result<FullState, RtError> {
+    ) -> Result<(FullState, M3, M3), RtError> {
         let g = &robot.geometry;
         let (par, lc) = (&self.par, self.lc);
-        let mut p = [0.0; 6];
-        let mut v = [0.0; 6];
-        let mut a = [0.0; 6];
-        for (i, &(k, s, o)) in self.map.iter().enumerate() {
-            p[k] = o + s * state.pos[i];
-            v[k] = s * state.vel[i];
-            a[k] = s * state.acc[i];
-        }
-        for j in 0..3 {
-            p[par[j]] = guess[j];
-        }
-        if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
-            return Err(RtError::NonFinite);
-        }
+        let (mut p, mut v, mut a) =
+            task_state_with(&self.map, par, state, guess).map_err(|_| RtError::NonFinite)?;
         let singular = |cond: f64| RtError::Parametrisation(ParasiticError::Singular { cond });
-        let mut iterations = 0;
-        let (mut c, mut jac) = constraints(g, &p);
-        loop {
-            let res = c.amax();
-            if !res.is_finite() {
-                return Err(RtError::NonFinite);
-            }
-            if res <= 1e-15 * lc.max(1.0) {
-                break;
-            }
-            if iterations >= PARASITIC_MAX_ITER {
-                if res <= CONSTRAINT_TOL {
-                    break;
-                }
-                return Err(RtError::Parametrisation(ParasiticError::NotConverged {
-                    residual: res,
-                }));
-            }
-            let inv = self.block_inverse(&jac).map_err(singular)?;
-            let dx = inv * c;
-            for j in 0..3 {
-                p[par[j]] -= dx[j];
-            }
-            iterations += 1;
-            let prev = res;
-            (c, jac) = constraints(g, &p);
-            // At round-off Newton no longer halves the residual: stop there (below the
-            // tolerance) instead of stepping on noise.
-            if c.amax() > 0.5 * prev && c.amax() <= CONSTRAINT_TOL {
-                break;
-            }
-        }
+        let mut trig = AngleTrig::new(&p);
+        let (mut rot, mut e) = (M3::zeros(), M3::zeros());
+        let (_, jac, _) = newton(
+            &mut p,
+            par,
+            lc,
+            |p| {
+                trig.update(p);
+                (rot, e) = (trig.rotation(), trig.rate_matrix());
+                constraints_with(g, p, &rot, &e)
+            },
+            |jac, c| {
+                let inv = self
+                    .block_inverse(jac)
+                    .map_err(|cond| ParasiticError::Singular { cond })?;
+                Ok(inv * c)
+            },
+        )
+        .map_err(|e| match e {
+            ParasiticError::NonFinite => RtError::NonFinite,
+            e => RtError::Parametrisation(e),
+        })?;
         let inv = self.block_inverse(&jac).map_err(singular)?;
         // ṗ_par = −C_p⁻¹ C_t ṗ_t.
         let mut ct_v = V3::zeros();
-        let mut ct_a = V3::zeros();
         for n in 0..3 {
             for &k in &self.task_idx {
                 ct_v[n] += jac[(n, k)] * v[k];
-                ct_a[n] += jac[(n, k)] * a[k];
             }
         }
         let vp = -(inv * ct_v);
@@ -180,16 +157,7 @@ impl General {
             v[par[j]] = vp[j];
         }
         // C p̈ = −b with b_n = a_n·((Ė ȧ) × r_n + ω × (ω × r_n)).
-        let rates = V3::new(v[3], v[4], v[5]);
-        let (omega, edot) = angular_motion(p[4], p[5], &rates, &V3::zeros());
-        let rot = rotation(p[3], p[4], p[5]);
-        let mut rhs = V3::zeros();
-        for n in 0..3 {
-            let an = g.revolute_axes[n];
-            let r = rot * g.platform_joints[n];
-            let b = an.dot(&(edot.cross(&r) + omega.cross(&omega.cross(&r))));
-            rhs[n] = -(b + ct_a[n]);
-        }
+        let rhs = acceleration_rhs_with(g, &self.task_idx, &rot, &e, &v, &a, &jac);
         let ap = inv * rhs;
         for j in 0..3 {
             a[par[j]] = ap[j];
@@ -197,15 +165,17 @@ impl General {
         if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
             return Err(RtError::NonFinite);
         }
-        Ok(FullState {
+        let full = FullState {
             pos: p,
             vel: v,
             acc: a,
-        })
+        };
+        Ok((full, rot, e))
     }
 
     /// `C => C_p⁻¹` (the parasitic columns), or the non-dimensional κ₁ when above
     /// [`PARASITIC_COND_MAX`] (∞ if exactly singular).
+    #[inline]
     fn block_inverse(&self, jac: &nalgebra::SMatrix<f64, 3, 6>) -> Result<M3, f64> {
         let nd = M3::from_fn(|i, j| jac[(i, self.par[j])] / self.par_scale[j]);
         match inverse3(&nd) {
@@ -226,154 +196,117 @@ impl General {
         state: &State,
         guess: [f64; 3],
     ) -> Result<LinearResponse, RtError> {
-        let full = self.parasitic(robot, state, guess)?;
+        let (full, rot, e) = self.parasitic(robot, state, guess)?;
         let mut kin = Lean::default();
-        lean_general_into(robot, &full, &mut kin);
+        lean_general_with(robot, &full, &rot, &e, &mut kin);
         let fr = GeneralFrame::new(self, robot, &kin, &robot.load)?;
         let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
         Ok(fr.response(&law))
     }
 }
 
-/// One sample's block system for any axes (module doc, steps 3–4).
+/// One sample's block system for any axes (module doc, steps 3–4): the shared per-leg terms
+/// and K̃⁻¹ in 3 × 3 blocks.
 struct GeneralFrame<'k> {
-    kin: &'k Lean,
-    /// R_n, m; a_n; in-plane basis of a_n.
-    rn: [V3; 3],
-    axis: [V3; 3],
-    basis: [(V3, V3); 3],
-    /// Per leg: u_n, b_n = a_n × u_n, dual t_n, r_n × b_n (r_n = S_n − c_p).
-    u: [V3; 3],
-    b: [V3; 3],
-    t: [V3; 3],
-    rb: [V3; 3],
-    /// 1/(w_n·b_n), 1/m.
-    inv_wb: [f64; 3],
-    /// Ideal right-hand sides per leg (inertial minus gravity force and Euler moment).
-    fb: [V3; 3],
-    mb: [V3; 3],
-    fr: [V3; 3],
-    mr: [V3; 3],
-    /// Ideal axis moments c_n, N·m.
-    c0: [f64; 3],
-    /// Platform force and moment right-hand sides (with the load), N, N·m.
-    fp: V3,
-    mp: V3,
-    /// K̃⁻¹ (rows α_1..3, γ_1..3; columns force rows, moment rows / L_c).
-    kinv: M6,
+    legs: Legs<'k>,
+    /// K̃⁻¹ = [[P, Q], [R, T]]: α = P f + Q m̃, γ = R f + T m̃ (f the force rows, m̃ the moment
+    /// rows / L_c).
+    kinv: [M3; 4],
     inv_lc: f64,
 }
 
-/// ‖A‖₁ of a 6 × 6 row-major array.
-fn norm1_6(a: &M6) -> f64 {
-    (0..6)
-        .map(|j| (0..6).map(|i| a[i][j].abs()).sum::<f64>())
-        .fold(0.0, f64::max)
+/// Largest κ₁ of the actuation block A = [u_1 u_2 u_3] for which K̃⁻¹ is formed by its Schur
+/// complement (module doc, step 4); above it (legs nearly coplanar in direction) by LU.
+pub const SCHUR_COND_MAX: f64 = 1e4;
+
+/// ‖·‖₁ of a 3 × 3 matrix (largest column sum) as the three column sums.
+#[inline]
+fn col_sums(m: &M3) -> [f64; 3] {
+    std::array::from_fn(|j| m[(0, j)].abs() + m[(1, j)].abs() + m[(2, j)].abs())
+}
+
+/// κ₁ of K̃ = [[A, B], [C, D]] given K̃⁻¹ = [[P, Q], [R, T]].
+#[inline]
+fn cond1_blocks(k: &[M3; 4], inv: &[M3; 4]) -> f64 {
+    let norm = |b: &[M3; 4]| {
+        let (l0, l1) = (col_sums(&b[0]), col_sums(&b[2]));
+        let (r0, r1) = (col_sums(&b[1]), col_sums(&b[3]));
+        (0..3)
+            .map(|j| (l0[j] + l1[j]).max(r0[j] + r1[j]))
+            .fold(0.0, f64::max)
+    };
+    norm(k) * norm(inv)
+}
+
+/// `[[A, B], [C, D]] => [[P, Q], [R, T]]` = K̃⁻¹ by the Schur complement S = D − C A⁻¹ B:
+/// P = A⁻¹ + A⁻¹B S⁻¹ C A⁻¹, Q = −A⁻¹B S⁻¹, R = −S⁻¹ C A⁻¹, T = S⁻¹ (3 × 3 cofactor inverses
+/// only). `None` when κ₁(A) > [`SCHUR_COND_MAX`] or S is exactly singular.
+#[inline]
+fn schur_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
+    let [a, b, c, d] = k;
+    let (ai, ca) = inverse3(a)?;
+    if !(ca <= SCHUR_COND_MAX) {
+        return None;
+    }
+    let x = ai * b;
+    let y = c * ai;
+    let (si, _) = inverse3(&(d - c * x))?;
+    let xs = x * si;
+    Some([ai + xs * y, -xs, -(si * y), si])
+}
+
+/// `[[A, B], [C, D]] => K̃⁻¹` by LU with partial pivoting of the 6 × 6 (the fallback of
+/// [`schur_inverse`]); `None` for a zero pivot.
+fn lu_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
+    let mut m: M6 = [[0.0; 6]; 6];
+    for i in 0..3 {
+        for j in 0..3 {
+            m[i][j] = k[0][(i, j)];
+            m[i][3 + j] = k[1][(i, j)];
+            m[3 + i][j] = k[2][(i, j)];
+            m[3 + i][3 + j] = k[3][(i, j)];
+        }
+    }
+    let lu = Lu::new(m)?;
+    let mut inv = [M3::zeros(); 4];
+    for j in 0..6 {
+        let mut e = [0.0; 6];
+        e[j] = 1.0;
+        let col = lu.solve(&e);
+        for i in 0..6 {
+            inv[2 * (i / 3) + j / 3][(i % 3, j % 3)] = col[i];
+        }
+    }
+    Some(inv)
 }
 
 impl<'k> GeneralFrame<'k> {
     /// `(constants, robot, kinematics, load) => frame`: right-hand sides, per-leg vectors, K̃⁻¹.
+    #[inline]
     fn new(
-        gen: &General,
-        robot: &Robot,
+        gen: &'k General,
+        robot: &'k Robot,
         kin: &'k Lean,
         load: &Load,
     ) -> Result<GeneralFrame<'k>, RtError> {
-        let g = robot.gravity;
-        let cp = kin.platform.pos;
-        let (pf, mut pm) = inertial_wrench(
-            robot.platform.mass,
-            &robot.platform.inertia,
-            &kin.platform,
-            &g,
-        );
-        pm -= load.moment + (kin.o2 - cp).cross(&load.force);
-        let z3 = [V3::zeros(); 3];
+        let legs = Legs::new(robot, kin, load, &robot.geometry.revolute_axes, &gen.basis)?;
         let il = gen.inv_lc;
-        let mut f = GeneralFrame {
-            kin,
-            rn: robot.geometry.base_joints,
-            axis: robot.geometry.revolute_axes,
-            basis: gen.basis,
-            u: z3,
-            b: z3,
-            t: z3,
-            rb: z3,
-            inv_wb: [0.0; 3],
-            fb: z3,
-            mb: z3,
-            fr: z3,
-            mr: z3,
-            c0: [0.0; 3],
-            fp: pf - load.force,
-            mp: pm,
-            kinv: [[0.0; 6]; 6],
-            inv_lc: il,
-        };
-        let mut k: M6 = [[0.0; 6]; 6];
-        let mut gram = M3::zeros();
-        let mut cw = [[0.0; 6]; 3];
+        let mut k = [M3::zeros(); 4];
         for n in 0..3 {
-            let lk = &kin.legs[n];
-            let a = f.axis[n];
-            let u = lk.u;
-            let b = a.cross(&u);
-            let w = a.cross(&lk.d);
-            let wb = w.dot(&b);
-            if !(wb.abs() > super::common::MIN_AXIS_LEVER * lk.rho) {
-                return Err(RtError::LegAlongAxis { leg: n });
-            }
-            let ua = u.dot(&a);
-            let t = (u - ua * a) / (1.0 - ua * ua);
-            let r = lk.s - cp;
-            let (cb, cr) = (lk.base.pos, lk.rod.pos);
-            let (fb, mb) = inertial_wrench(robot.base.mass, &robot.base.inertia, &lk.base, &g);
-            let (fr, mr) = inertial_wrench(robot.rod.mass, &robot.rod.inertia, &lk.rod, &g);
-            let rn = f.rn[n];
-            f.c0[n] = (mb + mr + (cb - rn).cross(&fb) + (cr - rn).cross(&fr)).dot(&a);
-            f.u[n] = u;
-            f.b[n] = b;
-            f.t[n] = t;
-            f.rb[n] = r.cross(&b);
-            f.inv_wb[n] = 1.0 / wb;
-            f.fb[n] = fb;
-            f.mb[n] = mb;
-            f.fr[n] = fr;
-            f.mr[n] = mr;
-            let (ru, ra) = (r.cross(&u), r.cross(&a));
-            for i in 0..3 {
-                k[i][n] = u[i];
-                k[3 + i][n] = ru[i] * il;
-                k[i][3 + n] = a[i];
-                k[3 + i][3 + n] = ra[i] * il;
-                cw[n][i] = a[i];
-                cw[n][3 + i] = ra[i] * il;
-            }
+            let (u, a, r) = (legs.u[n], legs.axis[n], legs.r[n]);
+            k[0].set_column(n, &u);
+            k[1].set_column(n, &a);
+            k[2].set_column(n, &(r.cross(&u) * il));
+            k[3].set_column(n, &(r.cross(&a) * il));
         }
-        let lu = Lu::new(k);
-        let kinv = lu.map(|lu| {
-            let mut inv: M6 = [[0.0; 6]; 6];
-            for j in 0..6 {
-                let mut e = [0.0; 6];
-                e[j] = 1.0;
-                let col = lu.solve(&e);
-                for i in 0..6 {
-                    inv[i][j] = col[i];
-                }
-            }
-            inv
-        });
+        let kinv = schur_inverse(&k).or_else(|| lu_inverse(&k));
         let cond = kinv
             .as_ref()
-            .map_or(f64::INFINITY, |inv| norm1_6(&k) * norm1_6(inv));
+            .map_or(f64::INFINITY, |inv| cond1_blocks(&k, inv));
         if !(cond <= BLOCK_COND_MAX) {
-            // Which singularity: the constraint wrenches alone (Gram matrix of the γ columns),
-            // else the actuation (type II).
-            for i in 0..3 {
-                for j in 0..3 {
-                    gram[(i, j)] = (0..6).map(|r| cw[i][r] * cw[j][r]).sum();
-                }
-            }
+            // Which singularity: the constraint wrenches alone (Gram matrix of the γ columns
+            // [a_n; r_n × a_n/L_c]), else the actuation (type II).
+            let gram = k[1].tr_mul(&k[1]) + k[3].tr_mul(&k[3]);
             let cc = inverse3(&gram).map_or(f64::INFINITY, |(_, c)| c.sqrt());
             return Err(if !(cc <= BLOCK_COND_MAX) {
                 RtError::Constraint { cond: cc }
@@ -381,201 +314,73 @@ impl<'k> GeneralFrame<'k> {
                 RtError::TypeII { cond }
             });
         }
-        f.kinv = kinv.unwrap_or([[0.0; 6]; 6]);
-        Ok(f)
+        Ok(GeneralFrame {
+            legs,
+            kinv: kinv.unwrap_or([M3::zeros(); 4]),
+            inv_lc: il,
+        })
+    }
+}
+
+impl Structured for GeneralFrame<'_> {
+    fn legs(&self) -> &Legs<'_> {
+        &self.legs
     }
 
     /// `(c, F_p, M_p) => F_S,1..3`: β_n = −c_n/(w_n·b_n), then (α, γ) = K̃⁻¹ [F_p − Σ β b;
     /// (M_p − Σ β r × b)/L_c]; F_S,n = α_n u_n + β_n b_n + γ_n a_n. Linear in (c, F_p, M_p).
     #[inline]
     fn ball_forces(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> [V3; 3] {
-        let beta = [
-            -c[0] * self.inv_wb[0],
-            -c[1] * self.inv_wb[1],
-            -c[2] * self.inv_wb[2],
-        ];
+        let lg = &self.legs;
+        let beta = lg.beta(c);
         let mut f = *fp;
         let mut m = *mp;
         for n in 0..3 {
-            f -= beta[n] * self.b[n];
-            m -= beta[n] * self.rb[n];
+            f -= beta[n] * lg.b[n];
+            m -= beta[n] * lg.rb[n];
         }
-        let rhs = [
-            f.x,
-            f.y,
-            f.z,
-            m.x * self.inv_lc,
-            m.y * self.inv_lc,
-            m.z * self.inv_lc,
-        ];
-        let mut x = [0.0; 6];
-        for (i, row) in self.kinv.iter().enumerate() {
-            let mut s = 0.0;
-            for j in 0..6 {
-                s += row[j] * rhs[j];
-            }
-            x[i] = s;
-        }
-        std::array::from_fn(|n| x[n] * self.u[n] + beta[n] * self.b[n] + x[3 + n] * self.axis[n])
-    }
-
-    /// `friction loads => (c, M_p)`: the axis moments and platform moment with friction.
-    #[inline]
-    fn rhs_with(&self, fl: &FrictionLoads) -> ([f64; 3], V3) {
-        let mut mp = self.mp;
-        let c = std::array::from_fn(|n| {
-            mp -= fl.spherical[n];
-            self.c0[n] - fl.revolute[n] + fl.spherical[n].dot(&self.axis[n])
-        });
-        (c, mp)
-    }
-
-    /// `(leg n, F_S, f_P) => (τ_n, lateral prismatic force, F_R)`:
-    /// F_P = F_S + f_r − f_P u, τ = t·F_P, lateral = F_P − τ u, F_R = F_S + f_r + f_b.
-    #[inline]
-    fn leg_out(&self, n: usize, fs: &V3, fpris: f64) -> (f64, V3, V3) {
-        let fpv = fs + self.fr[n] - fpris * self.u[n];
-        let tau = self.t[n].dot(&fpv);
-        let lat = fpv - tau * self.u[n];
-        let fr = fs + self.fr[n] + self.fb[n];
-        (tau, lat, fr)
-    }
-
-    /// The 8 normal components of leg n: F_R on (e1, e2), the lateral force, F_S.
-    #[inline]
-    fn put_z(&self, z: &mut NormalComponents, n: usize, fr: &V3, lat: &V3, fs: &V3) {
-        let (e1, e2) = &self.basis[n];
-        let o = 8 * n;
-        z[o] = fr.dot(e1);
-        z[o + 1] = fr.dot(e2);
-        z[o + 2] = lat.x;
-        z[o + 3] = lat.y;
-        z[o + 4] = lat.z;
-        z[o + 5] = fs.x;
-        z[o + 6] = fs.y;
-        z[o + 7] = fs.z;
-    }
-
-    /// The homogeneous response of the ball forces to joint j's unit Coulomb load (R or S;
-    /// the prismatic columns vanish: the leg COMs are on the leg axis, docs/model.md §5).
-    fn unit_response(&self, law: &FrictionLaw, j: usize) -> Option<[V3; 3]> {
-        let leg = j % 3;
-        let pn = &law.per_normal;
-        let mut c = [0.0; 3];
-        let mut mp = V3::zeros();
-        match j / 3 {
-            0 => c[leg] = -pn.revolute[leg],
-            1 => return None,
-            _ => {
-                let ts = pn.spherical[leg];
-                c[leg] = ts.dot(&self.axis[leg]);
-                mp = -ts;
-            }
-        }
-        if c == [0.0; 3] && mp == V3::zeros() {
-            return None;
-        }
-        Some(self.ball_forces(&c, &V3::zeros(), &mp))
+        let m = m * self.inv_lc;
+        let [p, q, r, t] = &self.kinv;
+        let alpha = p * f + q * m;
+        let gamma = r * f + t * m;
+        std::array::from_fn(|n| alpha[n] * lg.u[n] + beta[n] * lg.b[n] + gamma[n] * lg.axis[n])
     }
 }
 
-impl Structured for GeneralFrame<'_> {
-    fn solve_loads(&self, fl: &FrictionLoads) -> (V3, NormalComponents, [V3; 3]) {
-        let (c, mp) = self.rhs_with(fl);
-        let fs = self.ball_forces(&c, &self.fp, &mp);
-        let mut z = NormalComponents::zeros();
-        let mut tau = V3::zeros();
-        for n in 0..3 {
-            let (t, lat, fr) = self.leg_out(n, &fs[n], fl.prismatic[n]);
-            tau[n] = t;
-            self.put_z(&mut z, n, &fr, &lat, &fs[n]);
-        }
-        (tau, z, fs)
-    }
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-    fn reduced(&self, law: &FrictionLaw) -> Reduced {
-        let (_, z0, _) = self.solve_loads(&law.viscous);
-        let mut z0a = [0.0; 15];
-        for (k, &row) in ACTIVE_ROWS.iter().enumerate() {
-            z0a[k] = z0[row];
+    #[test]
+    fn schur_and_lu_inverses_agree() {
+        // A random-ish well-conditioned K̃: both routes give K̃⁻¹ to round-off.
+        let m = |o: f64| M3::from_fn(|i, j| ((i * 3 + j) as f64 * 0.7 + o).sin());
+        let k = [
+            m(0.1) + M3::identity() * 2.0,
+            m(1.3),
+            m(2.9),
+            m(4.1) + M3::identity(),
+        ];
+        let s = schur_inverse(&k).unwrap();
+        let l = lu_inverse(&k).unwrap();
+        let cond = cond1_blocks(&k, &s);
+        let size = l.iter().map(|b| b.amax()).fold(0.0, f64::max);
+        for b in 0..4 {
+            let d = (s[b] - l[b]).amax();
+            assert!(d < 1e-14 * cond * size, "block {b}: {d:e} (κ₁ {cond:e})");
         }
-        let mut ya = [[0.0; 6]; 15];
-        for (c, &j) in ACTIVE.iter().enumerate() {
-            let Some(dfs) = self.unit_response(law, j) else {
-                continue;
-            };
-            for (l, d) in dfs.iter().enumerate() {
-                let (e1, e2) = &self.basis[l];
-                let b = 5 * l;
-                ya[b][c] = d.dot(e1);
-                ya[b + 1][c] = d.dot(e2);
-                ya[b + 2][c] = d.x;
-                ya[b + 3][c] = d.y;
-                ya[b + 4][c] = d.z;
-            }
-        }
-        Reduced { z0a, ya }
-    }
-
-    fn response(&self, law: &FrictionLaw) -> LinearResponse {
-        let (_, z0, _) = self.solve_loads(&law.viscous);
-        let mut y = Response::zeros();
-        for j in 0..9 {
-            let Some(dfs) = self.unit_response(law, j) else {
-                continue;
-            };
-            for n in 0..3 {
-                let d = dfs[n];
-                let lat = d - self.t[n].dot(&d) * self.u[n];
-                let (e1, e2) = &self.basis[n];
-                let o = 8 * n;
-                y[(o, j)] = d.dot(e1);
-                y[(o + 1, j)] = d.dot(e2);
-                y[(o + 2, j)] = lat.x;
-                y[(o + 3, j)] = lat.y;
-                y[(o + 4, j)] = lat.z;
-                y[(o + 5, j)] = d.x;
-                y[(o + 6, j)] = d.y;
-                y[(o + 7, j)] = d.z;
-            }
-        }
-        LinearResponse { z0, y }
-    }
-
-    fn reactions(&self, fs: &[V3; 3], fl: &FrictionLoads) -> Reactions {
-        Reactions {
-            legs: std::array::from_fn(|n| {
-                let lk = &self.kin.legs[n];
-                let a = self.axis[n];
-                let (tau, lat, fr) = self.leg_out(n, &fs[n], fl.prismatic[n]);
-                let fpv = lat + tau * self.u[n];
-                let mr = self.mr[n] + fl.spherical[n];
-                let mb = self.mb[n] - fl.revolute[n] * a;
-                let mpm = mr + (lk.s - lk.rod.pos).cross(&fs[n]);
-                let mut mrv = mb - (self.rn[n] - lk.base.pos).cross(&fr)
-                    + mpm
-                    + (lk.rod.pos - lk.base.pos).cross(&fpv);
-                // M_R ⟂ a_n (its axis component is the balance that fixed β_n).
-                mrv -= mrv.dot(&a) * a;
-                LegReactions {
-                    revolute_axis: a,
-                    revolute_force: fr,
-                    revolute_moment: mrv,
-                    prismatic_force: lat,
-                    drive: tau,
-                    prismatic_moment: mpm,
-                    ball_force: fs[n],
-                }
-            }),
-        }
-    }
-
-    fn joint_velocities(&self) -> JointVelocities {
-        let k = self.kin;
-        JointVelocities {
-            revolute: std::array::from_fn(|n| k.legs[n].base.omega.dot(&self.axis[n])),
-            prismatic: std::array::from_fn(|n| k.legs[n].qd),
-            spherical: std::array::from_fn(|n| k.platform.omega - k.legs[n].base.omega),
-        }
+        // K̃ K̃⁻¹ = I.
+        let i00 = k[0] * s[0] + k[1] * s[2];
+        let i01 = k[0] * s[1] + k[1] * s[3];
+        let e = (i00 - M3::identity()).amax().max(i01.amax());
+        assert!(e < 1e-14 * cond, "{e:e}");
+        assert!(cond1_blocks(&k, &s) >= 1.0);
+        // A singular actuation block: no Schur route, LU still inverts K̃.
+        let mut k2 = k;
+        k2[0].set_column(2, &k2[0].column(0).into_owned());
+        assert!(schur_inverse(&k2).is_none());
+        let l2 = lu_inverse(&k2).unwrap();
+        let i2 = k2[0] * l2[0] + k2[1] * l2[2];
+        assert!((i2 - M3::identity()).amax() < 1e-12);
     }
 }
