@@ -15,8 +15,9 @@
 //!   changes refined by bisection to round-off), where the Coulomb terms flip.
 
 use super::forward_affine::{joint_velocity_vector, kinematics_at, Affine};
-use super::forward_inverse::coupled_tau;
+use super::forward_inverse::coupled_tau_from;
 use super::solve::SampleError;
+use crate::friction::coupled::NormalVector;
 use crate::friction::model::FrictionLaw;
 use crate::friction::stiction::part;
 use crate::kinematics::{State, TaskCoordinates};
@@ -36,7 +37,18 @@ pub struct InverseDrive {
     /// Per segment (between breaks), the friction directions (layout of the joint velocities,
     /// [`crate::dynamics::forward_affine::LoadVector`]) at the segment's midpoint.
     directions: Vec<crate::dynamics::forward_affine::LoadVector>,
-    guess: Mutex<[f64; 3]>,
+    memo: Mutex<Memo>,
+}
+
+/// What [`InverseDrive::tau`] carries from one call to the next: the parasitic guess and the
+/// normals of the last evaluation (the next parasitic solve's and Newton's starts), and the
+/// last value with its (t, segment) — the integrator asks for the same time several times per
+/// step (its last two stages and the refreshed evaluation at the new point).
+#[derive(Debug, Clone, Copy)]
+struct Memo {
+    guess: [f64; 3],
+    normals: Option<NormalVector>,
+    last: Option<(f64, usize, Vector3<f64>)>,
 }
 
 /// Ball-joint sliding speed (m/s at the surface) below which the inverse drive takes the
@@ -110,18 +122,30 @@ impl InverseDrive {
             reference,
             breaks,
             directions,
-            guess: Mutex::new(guess),
+            memo: Mutex::new(Memo {
+                guess,
+                normals: None,
+                last: None,
+            }),
         })
     }
 
     /// `(t, segment) => τ(t)`: the inverse model at the reference state with the segment's
-    /// friction directions (coupled fixed point, or one-pass as the robot's config says).
+    /// friction directions (coupled fixed point, or one-pass as the robot's config says), its
+    /// Newton started from the previous call's normals; a repeated (t, segment) returns the
+    /// value computed before.
     pub fn tau(&self, t: f64, seg: usize) -> Result<Vector3<f64>, String> {
-        let st = (self.reference)(t);
-        let guess = *self
-            .guess
+        let memo = *self
+            .memo
             .lock()
-            .map_err(|_| "poisoned guess".to_string())?;
+            .map_err(|_| "poisoned drive state".to_string())?;
+        if let Some((t0, s0, tau)) = memo.last {
+            if t0.to_bits() == t.to_bits() && s0 == seg {
+                return Ok(tau);
+            }
+        }
+        let st = (self.reference)(t);
+        let guess = memo.guess;
         let af =
             Affine::new(&self.robot, self.task, &st.pos, &st.vel, guess).map_err(|e| match e {
                 SampleError::Singular(_) => {
@@ -129,9 +153,6 @@ impl InverseDrive {
                 }
                 e => format!("inverse drive at t = {t} s: {e}"),
             })?;
-        if let Ok(mut g) = self.guess.lock() {
-            *g = af.parasitic;
-        }
         let kin = &af.kin;
         let mut law = FrictionLaw::new(&self.robot.friction, kin);
         // Coulomb directions of this segment: the law at the velocities oriented like the
@@ -158,8 +179,21 @@ impl InverseDrive {
         law.per_normal = coulomb.per_normal;
         // The coupled (or one-pass) inverse model on the affine data (the dense path's z0, Y and
         // fixed point, docs/model.md §7).
-        let (tau, _) = coupled_tau(&af, &st.acc, &law, self.robot.friction.coupling)
-            .map_err(|e| format!("inverse drive at t = {t} s: no friction solution ({e:?})"))?;
+        let (tau, fp) = coupled_tau_from(
+            &af,
+            &st.acc,
+            &law,
+            self.robot.friction.coupling,
+            memo.normals.as_ref(),
+        )
+        .map_err(|e| format!("inverse drive at t = {t} s: no friction solution ({e:?})"))?;
+        if let Ok(mut m) = self.memo.lock() {
+            *m = Memo {
+                guess: af.parasitic,
+                normals: Some(fp.normals),
+                last: Some((t, seg, tau)),
+            };
+        }
         Ok(tau)
     }
 }

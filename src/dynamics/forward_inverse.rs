@@ -38,17 +38,31 @@ pub fn coulomb_matrix(law: &FrictionLaw) -> SMatrix<f64, NF, 9> {
 /// point — with the loop gain then not computed (NaN); otherwise `solve` decides (its spectral
 /// radius, continuation and fold detection).
 pub fn coupled_fixed_point(resp: &LinearResponse) -> Result<FixedPoint, Failure> {
-    let finite = resp.z0.iter().chain(resp.y.iter()).all(|v| v.is_finite());
+    coupled_fixed_point_from(resp, None)
+}
+
+/// [`coupled_fixed_point`] with Newton first started from `warm` (e.g. the previous time's
+/// normals along a motion: fewer steps), accepted under the same induced-norm bound; a warm
+/// start that fails or is not accepted falls back to [`coupled_fixed_point`]'s path.
+pub fn coupled_fixed_point_from(
+    resp: &LinearResponse,
+    warm: Option<&NormalVector>,
+) -> Result<FixedPoint, Failure> {
+    let finite = resp.z0.as_slice().iter().all(|v| v.is_finite())
+        && resp.y.as_slice().iter().all(|v| v.is_finite());
     if finite {
-        if let Some((n, k)) = resp.newton(&resp.start(), 1.0) {
-            if gain_bound(&resp.map_jacobian(&n, 1.0), &n) < 1.0 {
-                return Ok(FixedPoint {
-                    normals: n,
-                    iterations: k,
-                    loop_gain: f64::NAN,
-                    method: Method::Newton,
-                });
-            }
+        let accept = |n0: &NormalVector| {
+            let (n, k) = resp.newton(n0, 1.0)?;
+            (gain_bound(&resp.map_jacobian(&n, 1.0), &n) < 1.0).then_some(FixedPoint {
+                normals: n,
+                iterations: k,
+                loop_gain: f64::NAN,
+                method: Method::Newton,
+            })
+        };
+        let warm = warm.filter(|w| w.iter().all(|v| v.is_finite() && *v >= 0.0));
+        if let Some(fp) = warm.and_then(accept).or_else(|| accept(&resp.start())) {
+            return Ok(fp);
         }
     }
     resp.solve()
@@ -105,6 +119,18 @@ pub fn coupled_tau(
     law: &FrictionLaw,
     coupling: Coupling,
 ) -> Result<(Vector3<f64>, FixedPoint), Failure> {
+    coupled_tau_from(af, acc, law, coupling, None)
+}
+
+/// [`coupled_tau`] with the coupled fixed point's Newton started from `warm` first
+/// ([`coupled_fixed_point_from`]; ignored for one-pass).
+pub fn coupled_tau_from(
+    af: &Affine,
+    acc: &Vector3<f64>,
+    law: &FrictionLaw,
+    coupling: Coupling,
+    warm: Option<&NormalVector>,
+) -> Result<(Vector3<f64>, FixedPoint), Failure> {
     let fv: LoadVector = load_vector(&law.viscous);
     let z_ideal = af.z_b + af.z_a * acc;
     // Y = Z_f C with C's ≤ 15 non-zeros (joint j's own components) used alone.
@@ -115,7 +141,7 @@ pub fn coupled_tau(
     };
     let fp = match coupling {
         Coupling::OnePass => resp.one_pass(&z_ideal),
-        Coupling::Coupled => coupled_fixed_point(&resp)?,
+        Coupling::Coupled => coupled_fixed_point_from(&resp, warm)?,
     };
     let loads = law.loads(&Normals::from_array(&fp.normals.into()));
     Ok((af.tau(acc, &load_vector(&loads)), fp))
@@ -165,6 +191,43 @@ mod tests {
                     assert!((full - fp.normals).amax() <= 1e-12 * full.amax());
                 }
             }
+        }
+    }
+
+    #[test]
+    fn warm_start_gives_the_cold_fixed_point() {
+        // Newton from the previous time's normals (1 ms earlier), from a far-off start and
+        // from a non-finite one: the cold solve's normals and τ to the fixed-point tolerance.
+        let robot = preset("zhang2018-regular").unwrap();
+        let at = |t: f64| {
+            let st = crate::trajectory::state_at(&robot, t).unwrap();
+            let af =
+                Affine::new(&robot, TaskCoordinates::PAPER, &st.pos, &st.vel, [0.0; 3]).unwrap();
+            let law = FrictionLaw::new(&robot.friction, &af.kin);
+            (st, af, law)
+        };
+        for t in [0.05, 0.3, 0.77] {
+            let (sp, afp, lawp) = at(t - 1e-3);
+            let (_, prev) = coupled_tau(&afp, &sp.acc, &lawp, Coupling::Coupled).unwrap();
+            let (st, af, law) = at(t);
+            let (tau, cold) = coupled_tau(&af, &st.acc, &law, Coupling::Coupled).unwrap();
+            let far = NormalVector::from_element(1e6);
+            let nan = NormalVector::from_element(f64::NAN);
+            for w in [&prev.normals, &far, &nan] {
+                let (tw, fw) =
+                    coupled_tau_from(&af, &st.acc, &law, Coupling::Coupled, Some(w)).unwrap();
+                assert!((fw.normals - cold.normals).amax() <= 1e-11 * cold.normals.amax());
+                assert!((tw - tau).amax() <= 1e-11 * tau.amax(), "{tw} vs {tau}");
+            }
+            let (_, fw) =
+                coupled_tau_from(&af, &st.acc, &law, Coupling::Coupled, Some(&prev.normals))
+                    .unwrap();
+            assert!(
+                fw.iterations <= cold.iterations,
+                "{} > {}",
+                fw.iterations,
+                cold.iterations
+            );
         }
     }
 

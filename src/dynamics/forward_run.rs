@@ -94,6 +94,13 @@ pub struct Eval {
     pub power: [f64; 3],
 }
 
+/// One trial step: the step, the switching functions and the normals at its end.
+type Trial = (
+    crate::integrate::Step<STATE>,
+    [f64; 9],
+    Option<NormalVector>,
+);
+
 /// A change of a joint's stick/slip state.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SwitchEvent {
@@ -156,6 +163,8 @@ pub struct Simulator {
     warm: Option<NormalVector>,
     seg: usize,
     current: Eval,
+    /// The last trial's evaluation at its step's end (t, y), for [`Simulator::refresh`].
+    last: Option<(f64, Y, Eval)>,
     h: f64,
     /// Accepted steps.
     pub steps: usize,
@@ -197,6 +206,7 @@ impl Simulator {
             warm: None,
             seg,
             current: placeholder_eval(robot, task, pos, vel, guess)?,
+            last: None,
             h: 0.0,
             steps: 0,
             rejected: 0,
@@ -384,35 +394,46 @@ impl Simulator {
     }
 
     /// One trial step of length h from the current point: `h => (step, switching functions at
-    /// its end)`.
-    fn trial(
-        &mut self,
-        drive: &Drive,
-        h: f64,
-    ) -> Result<
-        (
-            crate::integrate::Step<STATE>,
-            [f64; 9],
-            Option<NormalVector>,
-        ),
-        SimError,
-    > {
+    /// its end, normals at its end)`; the evaluation at the step's end (the last stage, at
+    /// (t + h, y_new): first-same-as-last) is left in `self.last`.
+    fn trial(&mut self, drive: &Drive, h: f64) -> Result<Trial, SimError> {
+        self.last = None;
         let mut last_g = [1.0; 9];
         let mut last_n = None;
         let (t0, y0, k1) = (self.t, self.y, self.current.dy);
+        let t_end = t0 + h;
         let mut rk = self.rk;
+        let mut last = None;
         let this = &*self;
         let mut f = |t: f64, y: &Y| -> Result<Y, SimError> {
             let tau = this.tau_at(drive, t)?;
             let e = this.eval(t, y, tau)?;
             last_g = e.g;
             last_n = Some(e.fw.normals);
-            Ok(e.dy)
+            let dy = e.dy;
+            // Only the stages at t + h are kept (the last one is the step's end).
+            if t.to_bits() == t_end.to_bits() {
+                last = Some((t, *y, e));
+            }
+            Ok(dy)
         };
         let r = rk.step(&mut f, t0, &y0, &k1, h);
         self.rk = rk;
+        self.last = last;
         let s = r?;
         Ok((s, last_g, last_n))
+    }
+
+    /// `τ => the evaluation at the current (t, y)`: the last trial's end-of-step evaluation
+    /// when it was at exactly this (t, y, τ) (the integrator's first-same-as-last stage, under
+    /// the joint states still in force), else a new one.
+    fn refresh(&mut self, tau: Vector3<f64>) -> Result<Eval, SimError> {
+        match self.last.take() {
+            Some((t, y, e)) if t.to_bits() == self.t.to_bits() && y == self.y && e.tau == tau => {
+                Ok(e)
+            }
+            _ => self.eval(self.t, &self.y, tau),
+        }
     }
 
     /// Integrate to `t_end` (s) under `drive`, stepping exactly to every break of the drive and
@@ -528,9 +549,10 @@ impl Simulator {
             self.steps += 1;
             self.warm = n1.or(self.warm);
             self.h = if landing { self.h.max(h_next) } else { h_next };
-            // Refresh the current evaluation (also the parasitic guess for the next step).
+            // Refresh the current evaluation (also the parasitic guess for the next step): the
+            // step's last stage when it was at this point.
             let tau = self.tau_at(drive, self.t)?;
-            self.current = self.eval(self.t, &self.y, tau)?;
+            self.current = self.refresh(tau)?;
             self.guess = self.current.af.parasitic;
             self.follow_ball_directions();
             if landing && next_break.is_some() {

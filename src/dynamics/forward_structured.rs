@@ -244,49 +244,85 @@ pub fn coefficients(
         z_f: SMatrix::zeros(),
         w: SMatrix::zeros(),
     };
+    // Each cause writes its column of τ and z in place (contiguous column-major slices).
     // Ẍ = 0, f = 0: the full body wrenches.
     let (gin, fr, fb) = body.full(&g);
-    let (tau, z) = outputs(&legs, &(bm * gin), &fr, &fb, &[0.0; 3]);
-    out.tau_b = tau;
-    out.z_b = z;
+    outputs(
+        &legs,
+        &(bm * gin),
+        &fr,
+        &fb,
+        &[0.0; 3],
+        out.tau_b.as_mut_slice(),
+        out.z_b.as_mut_slice(),
+    );
     // Ẍ = e_i: the wrenches of the accelerations' linear part; W from the same accelerations.
     for i in 0..3 {
         let (gin, fr, fb, wcol) = body.linear(jac, i);
-        let (tau, z) = outputs(&legs, &(bm * gin), &fr, &fb, &[0.0; 3]);
-        out.a.set_column(i, &tau);
-        out.z_a.set_column(i, &z);
+        let (t0, t1) = (3 * i, 3 * i + 3);
+        let (z0, z1) = (24 * i, 24 * i + 24);
+        outputs(
+            &legs,
+            &(bm * gin),
+            &fr,
+            &fb,
+            &[0.0; 3],
+            &mut out.a.as_mut_slice()[t0..t1],
+            &mut out.z_a.as_mut_slice()[z0..z1],
+        );
         out.w.set_column(i, &wcol);
     }
     // Friction loads: unit revolute torque, prismatic force, ball torque components.
     let zero3 = [V3::zeros(); 3];
+    let mut unit = |c: usize, fs: &SVector<f64, 9>, fp: &[f64; 3]| {
+        let (t0, t1) = (3 * c, 3 * c + 3);
+        let (z0, z1) = (24 * c, 24 * c + 24);
+        outputs(
+            &legs,
+            fs,
+            &zero3,
+            &zero3,
+            fp,
+            &mut out.t.as_mut_slice()[t0..t1],
+            &mut out.z_f.as_mut_slice()[z0..z1],
+        );
+    };
     for n in 0..3 {
-        let fs = -bm.column(n).into_owned();
-        let (tau, z) = outputs(&legs, &fs, &zero3, &zero3, &[0.0; 3]);
-        out.t.set_column(n, &tau);
-        out.z_f.set_column(n, &z);
+        unit(n, &(-bm.column(n)), &[0.0; 3]);
         let mut fp = [0.0; 3];
         fp[n] = 1.0;
-        let (tau, z) = outputs(&legs, &SVector::zeros(), &zero3, &zero3, &fp);
-        out.t.set_column(3 + n, &tau);
-        out.z_f.set_column(3 + n, &z);
+        unit(3 + n, &SVector::zeros(), &fp);
         for kk in 0..3 {
             let fs = bm.column(n) * legs[n].axis[kk] - bm.column(6 + kk);
-            let (tau, z) = outputs(&legs, &fs, &zero3, &zero3, &[0.0; 3]);
-            out.t.set_column(6 + 3 * n + kk, &tau);
-            out.z_f.set_column(6 + 3 * n + kk, &z);
+            unit(6 + 3 * n + kk, &fs, &[0.0; 3]);
         }
     }
     // Finite iff the sum of every entry is (a NaN or ±∞ anywhere propagates; finite entries
     // large enough to overflow the sum are refused too, and the dense build decides).
-    let total = out.tau_b.sum()
-        + out.a.sum()
-        + out.t.sum()
-        + out.z_b.sum()
-        + out.z_a.sum()
-        + out.z_f.sum()
-        + out.w.sum();
+    // (Contiguous slices: nalgebra's strided matrix iterator costs ≈ 7 000 instructions here.)
+    let total = slice_sum(out.tau_b.as_slice())
+        + slice_sum(out.a.as_slice())
+        + slice_sum(out.t.as_slice())
+        + slice_sum(out.z_b.as_slice())
+        + slice_sum(out.z_a.as_slice())
+        + slice_sum(out.z_f.as_slice())
+        + slice_sum(out.w.as_slice());
     let fin = total.is_finite();
     fin.then_some(out)
+}
+
+/// `entries => their sum` in four interleaved partial sums (a NaN or ±∞ anywhere propagates).
+#[inline]
+fn slice_sum(v: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let mut chunks = v.chunks_exact(4);
+    for c in &mut chunks {
+        for k in 0..4 {
+            acc[k] += c[k];
+        }
+    }
+    let rest: f64 = chunks.remainder().iter().sum();
+    acc[0] + acc[1] + acc[2] + acc[3] + rest
 }
 
 /// What the body right-hand sides need: the robot, the kinematics, the legs' constants and the
@@ -371,8 +407,9 @@ impl Bodies<'_> {
     }
 }
 
-/// `(legs, F_S (9), f_r, f_b, f_P) => (τ, z)`: F_P = F_S + f_r − f_P u, τ = t·F_P, lateral
-/// F_P − τ u, F_R = F_S + f_r + f_b; z per leg (F_R·e1, F_R·e2, lateral, F_S) in the layout of
+/// `(legs, F_S (9), f_r, f_b, f_P) => (τ, z)` written into `tau` (3) and `z` (24):
+/// F_P = F_S + f_r − f_P u, τ = t·F_P, lateral F_P − τ u, F_R = F_S + f_r + f_b; z per leg
+/// (F_R·e1, F_R·e2, lateral, F_S) in the layout of
 /// [`crate::dynamics::solve::normal_components`].
 #[inline]
 fn outputs(
@@ -381,12 +418,12 @@ fn outputs(
     fr: &[V3; 3],
     fb: &[V3; 3],
     fpris: &[f64; 3],
-) -> (V3, NormalComponents) {
-    let mut tau = V3::zeros();
-    let mut z = NormalComponents::zeros();
+    tau: &mut [f64],
+    z: &mut [f64],
+) {
     for n in 0..3 {
         let l = &legs[n];
-        let f_s = fs.fixed_rows::<3>(3 * n).into_owned();
+        let f_s = V3::new(fs[3 * n], fs[3 * n + 1], fs[3 * n + 2]);
         let fpv = f_s + fr[n] - fpris[n] * l.u;
         let t = l.t.dot(&fpv);
         let lat = fpv - t * l.u;
@@ -395,8 +432,11 @@ fn outputs(
         let o = 8 * n;
         z[o] = f_r.dot(&l.e1);
         z[o + 1] = f_r.dot(&l.e2);
-        z.fixed_rows_mut::<3>(o + 2).copy_from(&lat);
-        z.fixed_rows_mut::<3>(o + 5).copy_from(&f_s);
+        z[o + 2] = lat.x;
+        z[o + 3] = lat.y;
+        z[o + 4] = lat.z;
+        z[o + 5] = f_s.x;
+        z[o + 6] = f_s.y;
+        z[o + 7] = f_s.z;
     }
-    (tau, z)
 }

@@ -270,7 +270,7 @@ impl LinearResponse {
                 return Some((n, k));
             }
             let j = SMatrix::<f64, 9, 9>::identity() - self.map_jacobian(&n, s);
-            let step = j.lu().solve(&f)?;
+            let step = solve9(&j, &f)?;
             let mut lambda = 1.0;
             let f0 = f.norm();
             loop {
@@ -398,6 +398,54 @@ impl LinearResponse {
     }
 }
 
+/// `(A, b) => A⁻¹ b` for a 9 × 9 system by Gaussian elimination with partial pivoting on
+/// plain arrays (Newton's step; nalgebra's generic LU costs ≈ 3× more here). `None` for an
+/// exactly zero pivot (a singular matrix), as `A.lu().solve(b)`.
+pub fn solve9(a: &SMatrix<f64, 9, 9>, b: &NormalVector) -> Option<NormalVector> {
+    // Row-major copy with the right-hand side as a tenth column.
+    let mut m = [[0.0_f64; 10]; 9];
+    for i in 0..9 {
+        for j in 0..9 {
+            m[i][j] = a[(i, j)];
+        }
+        m[i][9] = b[i];
+    }
+    for k in 0..9 {
+        let mut p = k;
+        let mut best = m[k][k].abs();
+        for i in k + 1..9 {
+            let v = m[i][k].abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if best == 0.0 {
+            return None;
+        }
+        m.swap(k, p);
+        let inv = 1.0 / m[k][k];
+        let pivot_row = m[k];
+        for row in m.iter_mut().skip(k + 1) {
+            let l = row[k] * inv;
+            if l != 0.0 {
+                for j in k + 1..10 {
+                    row[j] -= l * pivot_row[j];
+                }
+            }
+        }
+    }
+    let mut x = NormalVector::zeros();
+    for i in (0..9).rev() {
+        let mut acc = m[i][9];
+        for j in i + 1..9 {
+            acc -= m[i][j] * x[j];
+        }
+        x[i] = acc / m[i][i];
+    }
+    Some(x)
+}
+
 /// Spectral radius of a 9 × 9 real matrix (largest |eigenvalue|, complex ones included).
 /// ∞ for a matrix with a non-finite entry or when the (bounded) Schur iteration does not
 /// converge: nalgebra's unbounded eigenvalue iteration would not return on inf/NaN.
@@ -487,6 +535,33 @@ mod tests {
             }
             other => panic!("expected a fold, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn solve9_equals_nalgebra_lu() {
+        // A general matrix (pivoting needed: zero leading entry), a Newton matrix I − G·Y, and
+        // a singular one.
+        let mut a =
+            SMatrix::<f64, 9, 9>::from_fn(|i, j| (((i * 5 + j * 7) % 11) as f64 - 5.0) / 3.0);
+        a[(0, 0)] = 0.0;
+        let b = NormalVector::from_fn(|i, _| i as f64 - 4.0);
+        let r = synthetic(0.7);
+        let n = r.start();
+        let newton = SMatrix::<f64, 9, 9>::identity() - r.map_jacobian(&n, 1.0);
+        for m in [a, newton] {
+            let want = m.lu().solve(&b).unwrap();
+            let got = solve9(&m, &b).unwrap();
+            assert!(
+                (got - want).amax() <= 1e-12 * want.amax(),
+                "{got} vs {want}"
+            );
+            assert!((m * got - b).amax() <= 1e-12 * b.amax());
+        }
+        let mut sing = a;
+        for j in 0..9 {
+            sing[(8, j)] = 0.0;
+        }
+        assert!(solve9(&sing, &b).is_none());
     }
 
     #[test]
