@@ -149,56 +149,14 @@ pub fn inverse_kinematics(robot: &Robot, state: &State) -> Kinematics {
         js[(2, 1)] = 1.0;
         js.set_column(2, &(-y.cross(&r)));
         let (s_vel, s_acc) = point_motion(&v_o2, &a_o2, &w_p, &al_p, &r);
-        let d = s - g.base_joints[n];
-        let rho = d.norm();
-        let u = d / rho;
-        let phi = d.z.atan2(d.x);
-        let qd = u.dot(&s_vel);
-        // ρ̈ = u·d̈ + (|ḋ|² − ρ̇²)/ρ
-        let transverse = (s_vel.norm_squared() - qd * qd) / rho;
-        let qdd = u.dot(&s_acc) + transverse;
-        let row = u.transpose() * js;
-        jq.set_row(n, &row);
+        let (leg, transverse) = leg_kinematics(robot, n, &y, [r, s, s_vel, s_acc], js, |d, _| {
+            let phi = d.z.atan2(d.x);
+            (phi, rot_y(std::f64::consts::FRAC_PI_2 - phi))
+        });
+        jq.set_row(n, &(leg.u.transpose() * js));
         // J̇_q Ẋ = q̈ − J_q Ẍ: the velocity-product part of u·S̈ plus the transverse term.
-        jqd_xd[n] = u.dot(&w_p.cross(&w_p.cross(&r))) + transverse;
-        // ω_leg = u × ḋ / ρ,  α_leg = (u × d̈ − 2 ρ̇ ω_leg)/ρ (both along ŷ)
-        let w_l = u.cross(&s_vel) / rho;
-        let al_l = (u.cross(&s_acc) - 2.0 * qd * w_l) / rho;
-        let phid = -w_l.dot(&y);
-        let phidd = -al_l.dot(&y);
-        let rot = rot_y(std::f64::consts::FRAC_PI_2 - phi);
-        let (base, rod) = leg_bodies(
-            robot,
-            &LegFrame {
-                r: g.base_joints[n],
-                s,
-                u,
-                rho,
-                qd,
-                qdd,
-                w: w_l,
-                alpha: al_l,
-                rot,
-            },
-        );
-        LegKinematics {
-            s,
-            r,
-            js,
-            s_vel,
-            s_acc,
-            d,
-            rho,
-            u,
-            phi,
-            q: rho - g.zero_lengths[n],
-            qd,
-            qdd,
-            phid,
-            phidd,
-            base,
-            rod,
-        }
+        jqd_xd[n] = leg.u.dot(&w_p.cross(&w_p.cross(&r))) + transverse;
+        leg
     });
     Kinematics {
         state: *state,
@@ -284,54 +242,15 @@ pub fn inverse_kinematics_general(
         }
         let js: Matrix3<f64> = ds_dp * sol.dp_dx;
         let (s_vel, s_acc) = point_motion(&v_o2, &a_o2, &w_p, &al_p, &r);
-        let d = s - g.base_joints[n];
-        let rho = d.norm();
-        let u = d / rho;
-        let (e1, e2) = leg_plane_basis(&an);
-        let phi = u.dot(&e2).atan2(u.dot(&e1));
-        let qd = u.dot(&s_vel);
-        let transverse = (s_vel.norm_squared() - qd * qd) / rho;
-        let qdd = u.dot(&s_acc) + transverse;
-        let row = u.transpose() * js;
+        let (leg, _) = leg_kinematics(robot, n, &an, [r, s, s_vel, s_acc], js, |_, u| {
+            let (e1, e2) = leg_plane_basis(&an);
+            let phi = u.dot(&e2).atan2(u.dot(&e1));
+            (phi, Matrix3::from_columns(&[an.cross(u), an, *u]))
+        });
+        let row = leg.u.transpose() * js;
         jq.set_row(n, &row);
-        jqd_xd[n] = qdd - row.dot(&state.acc.transpose());
-        let w_l = u.cross(&s_vel) / rho;
-        let al_l = (u.cross(&s_acc) - 2.0 * qd * w_l) / rho;
-        let phid = -w_l.dot(&an);
-        let phidd = -al_l.dot(&an);
-        let rot = Matrix3::from_columns(&[an.cross(&u), an, u]);
-        let (base, rod) = leg_bodies(
-            robot,
-            &LegFrame {
-                r: g.base_joints[n],
-                s,
-                u,
-                rho,
-                qd,
-                qdd,
-                w: w_l,
-                alpha: al_l,
-                rot,
-            },
-        );
-        LegKinematics {
-            s,
-            r,
-            js,
-            s_vel,
-            s_acc,
-            d,
-            rho,
-            u,
-            phi,
-            q: rho - g.zero_lengths[n],
-            qd,
-            qdd,
-            phid,
-            phidd,
-            base,
-            rod,
-        }
+        jqd_xd[n] = leg.qdd - row.dot(&state.acc.transpose());
+        leg
     });
     Ok((
         Kinematics {
@@ -347,48 +266,73 @@ pub fn inverse_kinematics_general(
     ))
 }
 
-/// One leg's frame and rates, the input of [`leg_bodies`]: R_n and S_n (m), u_n, ρ_n (m),
-/// q̇_n (m/s), q̈_n (m/s²), the leg's ω and α (rad/s, rad/s²) and its body rotation.
-struct LegFrame {
-    r: Vector3<f64>,
-    s: Vector3<f64>,
-    u: Vector3<f64>,
-    rho: f64,
-    qd: f64,
-    qdd: f64,
-    w: Vector3<f64>,
-    alpha: Vector3<f64>,
-    rot: Matrix3<f64>,
-}
-
-/// `(leg frame and rates) => (base motion, rod motion)`, shared by the parallel-axis and the
-/// general inverse kinematics. Base COM: R + p u (R fixed). Rod COM: S − m u, sliding along u
-/// while rotating with the base: c = R + (ρ − m) u => v = ρ̇ u + ω × (ρ − m) u,
-/// a = ρ̈ u + 2 ρ̇ ω × u + α × (ρ−m)u + ω × (ω × (ρ−m)u) (docs/model.md §5).
-fn leg_bodies(robot: &Robot, f: &LegFrame) -> (BodyMotion, BodyMotion) {
-    let (u, w, al) = (f.u, f.w, f.alpha);
+/// `(leg n, its revolute axis a_n, [r_n, S_n, Ṡ_n, S̈_n], ∂S_n/∂X; the leg angle and body
+/// rotation from (d_n, u_n)) => (the leg's kinematics, the transverse term (|Ṡ|² − q̇²)/ρ in
+/// m/s²)`, shared by the parallel-axis and the general inverse kinematics (docs/model.md §5, §10).
+///
+/// d = S − R_n, ρ = |d|, u = d/ρ, q̇ = u·Ṡ, q̈ = u·S̈ + (|Ṡ|² − q̇²)/ρ; the leg's ω = u × Ṡ/ρ and
+/// α = (u × S̈ − 2 q̇ ω)/ρ (both along a_n), φ̇ = −ω·a_n. Base COM: R + p u (R fixed). Rod COM:
+/// S − m u, sliding along u while rotating with the base: c = R + (ρ − m) u =>
+/// v = ρ̇ u + ω × (ρ − m) u, a = ρ̈ u + 2 ρ̇ ω × u + α × (ρ−m)u + ω × (ω × (ρ−m)u).
+fn leg_kinematics(
+    robot: &Robot,
+    n: usize,
+    an: &Vector3<f64>,
+    [r, s, s_vel, s_acc]: [Vector3<f64>; 4],
+    js: Matrix3<f64>,
+    frame: impl FnOnce(&Vector3<f64>, &Vector3<f64>) -> (f64, Matrix3<f64>),
+) -> (LegKinematics, f64) {
+    let g = &robot.geometry;
+    let rn = g.base_joints[n];
+    let d = s - rn;
+    let rho = d.norm();
+    let u = d / rho;
+    let (phi, rot) = frame(&d, &u);
+    let qd = u.dot(&s_vel);
+    let transverse = (s_vel.norm_squared() - qd * qd) / rho;
+    let qdd = u.dot(&s_acc) + transverse;
+    let w = u.cross(&s_vel) / rho;
+    let al = (u.cross(&s_acc) - 2.0 * qd * w) / rho;
     let zero = Vector3::zeros();
     let p = robot.base.com_offset;
     let (bv, ba) = point_motion(&zero, &zero, &w, &al, &(p * u));
     let base = BodyMotion {
-        pos: f.r + p * u,
+        pos: rn + p * u,
         vel: bv,
         acc: ba,
-        rot: f.rot,
+        rot,
         omega: w,
         alpha: al,
     };
     let m = robot.rod.com_offset;
-    let (rv0, ra0) = point_motion(&zero, &zero, &w, &al, &((f.rho - m) * u));
+    let (rv0, ra0) = point_motion(&zero, &zero, &w, &al, &((rho - m) * u));
     let rod = BodyMotion {
-        pos: f.s - m * u,
-        vel: rv0 + f.qd * u,
-        acc: ra0 + f.qdd * u + 2.0 * f.qd * w.cross(&u),
-        rot: f.rot,
+        pos: s - m * u,
+        vel: rv0 + qd * u,
+        acc: ra0 + qdd * u + 2.0 * qd * w.cross(&u),
+        rot,
         omega: w,
         alpha: al,
     };
-    (base, rod)
+    let leg = LegKinematics {
+        s,
+        r,
+        js,
+        s_vel,
+        s_acc,
+        d,
+        rho,
+        u,
+        phi,
+        q: rho - g.zero_lengths[n],
+        qd,
+        qdd,
+        phid: -w.dot(an),
+        phidd: -al.dot(an),
+        base,
+        rod,
+    };
+    (leg, transverse)
 }
 
 #[cfg(test)]

@@ -183,36 +183,22 @@ pub fn run(robot: &Robot, st: &BenchSettings) -> Result<BenchReport> {
             Err(_) => failed += 1,
         }
     }
-    let ideal_ns = time_pass(
-        || {
-            for (s, g) in states.iter().zip(&guess) {
-                let _ = black_box(ideal.solve_from(black_box(s), *g, &mut out));
-            }
-            black_box(&out);
-        },
-        ns,
-        st,
-    );
-    let friction_ns = time_pass(
-        || {
-            for (s, g) in states.iter().zip(&guess) {
-                let _ = black_box(fric.solve_from(black_box(s), *g, &mut out));
-            }
-            black_box(&out);
-        },
-        ns,
-        st,
-    );
-    let reactions_ns = time_pass(
-        || {
-            for (s, g) in states.iter().zip(&guess) {
-                let _ = black_box(full.solve_from(black_box(s), *g, &mut out));
-            }
-            black_box(&out);
-        },
-        ns,
-        st,
-    );
+    // One timed pass of a solver over every state, each call warm-started from its guess.
+    let mut pass = |solver: &Solver| {
+        time_pass(
+            || {
+                for (s, g) in states.iter().zip(&guess) {
+                    let _ = black_box(solver.solve_from(black_box(s), *g, &mut out));
+                }
+                black_box(&out);
+            },
+            ns,
+            st,
+        )
+    };
+    let ideal_ns = pass(&ideal);
+    let friction_ns = pass(&fric);
+    let reactions_ns = pass(&full);
     let dense_ns = time_pass(
         || {
             for (s, g) in states.iter().zip(&guess) {

@@ -101,6 +101,20 @@ pub struct Output {
     pub pose: [f64; 6],
 }
 
+impl Output {
+    /// `τ_ideal => self` without friction: τ = τ_ideal, zero normals and loads, status
+    /// [`Status::Frictionless`]; the reactions are left to the caller (they need its sample).
+    pub(super) fn set_frictionless(&mut self, tau_ideal: V3) {
+        self.tau_ideal = tau_ideal;
+        self.tau = tau_ideal;
+        self.normals = Normals::default();
+        self.loads = FrictionLoads::zero();
+        self.iterations = 0;
+        self.status = Status::Frictionless;
+        self.loop_gain_bound = 0.0;
+    }
+}
+
 /// Why a sample has no drive forces.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum RtError {

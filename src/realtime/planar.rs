@@ -675,13 +675,7 @@ impl Planar {
         }
         let zero = FrictionLoads::zero();
         if !opt.friction {
-            out.tau_ideal = tau_ideal;
-            out.tau = tau_ideal;
-            out.normals = Normals::default();
-            out.loads = zero;
-            out.iterations = 0;
-            out.status = Status::Frictionless;
-            out.loop_gain_bound = 0.0;
+            out.set_frictionless(tau_ideal);
             if opt.reactions {
                 out.reactions_ideal = self.reactions(&smp, ideal, &zero);
                 out.reactions = out.reactions_ideal;

@@ -363,13 +363,7 @@ pub(super) fn finish<F: Structured>(
         return Err(RtError::NonFinite);
     }
     if !options.friction {
-        out.tau_ideal = tau_ideal;
-        out.tau = tau_ideal;
-        out.normals = Normals::default();
-        out.loads = zero;
-        out.iterations = 0;
-        out.status = Status::Frictionless;
-        out.loop_gain_bound = 0.0;
+        out.set_frictionless(tau_ideal);
         if options.reactions {
             out.reactions_ideal = fr.reactions(&fs_ideal, &zero);
             out.reactions = out.reactions_ideal;
