@@ -21,12 +21,15 @@ use rps3::dynamics::lagrange_general::drive_forces_general;
 use rps3::dynamics::solve::solve_sample_general;
 use rps3::kinematics::parasitic::{constraints, solve, ParasiticError};
 use rps3::kinematics::{
-    drive_inputs_of_pose, inverse_kinematics, inverse_kinematics_general, BodyMotion, Coordinate,
-    FullPose, Kinematics, TaskCoordinates,
+    drive_inputs_of_pose, inverse_kinematics, inverse_kinematics_general, BodyMotion, Kinematics,
+    TaskCoordinates,
 };
 use rps3::model::presets::preset;
 use rps3::simulate::audit_sample;
 use rps3::{Robot, State};
+
+#[path = "common/random_robot.rs"]
+mod random_robot;
 
 fn close(a: f64, b: f64, tol: f64, what: &str) {
     assert!((a - b).abs() <= tol, "{what}: {a} vs {b}");
@@ -175,38 +178,13 @@ proptest! {
         com in (-0.02f64..0.02, -0.02f64..0.02, -0.02f64..0.02),
         which in 0usize..4,
     ) {
-        let mut robot = preset("zhang2018-regular").unwrap();
+        let made = random_robot::assembled_at(base, plat, [p0.0, p0.1, p0.2, p0.3, p0.4, p0.5], dirs);
+        // Axes normal to each leg at the pose p0 (so that p0 is assembled), otherwise random.
+        prop_assume!(made.is_some());
+        let (mut robot, pose0) = made.unwrap();
         robot.trajectory = None;
         robot.platform.com = Vector3::new(com.0, com.1, com.2);
-        let ang = |n: usize, d: f64| (120.0 * n as f64).to_radians() + d;
-        let g = &mut robot.geometry;
-        g.base_joints = std::array::from_fn(|n| {
-            let (r, d) = base[n];
-            Vector3::new(r * ang(n, d).cos(), r * ang(n, d).sin(), 0.0)
-        });
-        g.platform_joints = std::array::from_fn(|n| {
-            let (r, d, zz) = plat[n];
-            Vector3::new(r * ang(n, d).cos(), r * ang(n, d).sin(), zz)
-        });
-        let pose0 = FullPose::from_array([p0.0, p0.1, p0.2, p0.3, p0.4, p0.5]);
-        // Axes normal to each leg at the pose p0 (so that p0 is assembled), otherwise random.
-        for n in 0..3 {
-            let d = pose0.position + pose0.rotation() * g.platform_joints[n] - g.base_joints[n];
-            let v = Vector3::new(dirs[n].0, dirs[n].1, dirs[n].2);
-            let a = v - d * (v.dot(&d) / d.norm_squared());
-            prop_assume!(a.norm() > 0.1 * v.norm() && v.norm() > 0.1);
-            g.revolute_axes[n] = a.normalize();
-        }
-        g.zero_lengths = std::array::from_fn(|n| {
-            (pose0.position + pose0.rotation() * g.platform_joints[n] - g.base_joints[n]).norm()
-        });
-        use Coordinate::*;
-        let task = [
-            TaskCoordinates::HEAVE_ROLL_PITCH,
-            TaskCoordinates::PAPER,
-            TaskCoordinates::new([X, Y, Yaw]).unwrap(),
-            TaskCoordinates::new([Z, Pitch, Yaw]).unwrap(),
-        ][which];
+        let task = random_robot::task_number(which);
         let p0a = pose0.to_array();
         let x0 = Vector3::from_fn(|i, _| pose0.get(task.0[i]));
         let guess0 = task.parasitic_indices().map(|k| p0a[k]);
@@ -403,38 +381,10 @@ fn general_robot(
     which: usize,
     t0: f64,
 ) -> Option<(Robot, TaskCoordinates, Vector3<f64>, Vector3<f64>, [f64; 3])> {
-    let mut robot = preset("zhang2018-regular").unwrap();
+    let (mut robot, pose0) =
+        random_robot::assembled_at(base, plat, [p0.0, p0.1, p0.2, p0.3, p0.4, p0.5], dirs)?;
     robot.trajectory = None;
-    let ang = |n: usize, d: f64| (120.0 * n as f64).to_radians() + d;
-    let g = &mut robot.geometry;
-    g.base_joints = std::array::from_fn(|n| {
-        let (r, d) = base[n];
-        Vector3::new(r * ang(n, d).cos(), r * ang(n, d).sin(), 0.0)
-    });
-    g.platform_joints = std::array::from_fn(|n| {
-        let (r, d, zz) = plat[n];
-        Vector3::new(r * ang(n, d).cos(), r * ang(n, d).sin(), zz)
-    });
-    let pose0 = FullPose::from_array([p0.0, p0.1, p0.2, p0.3, p0.4, p0.5]);
-    for n in 0..3 {
-        let d = pose0.position + pose0.rotation() * g.platform_joints[n] - g.base_joints[n];
-        let v = Vector3::new(dirs[n].0, dirs[n].1, dirs[n].2);
-        let a = v - d * (v.dot(&d) / d.norm_squared());
-        if !(a.norm() > 0.1 * v.norm() && v.norm() > 0.1) {
-            return None;
-        }
-        g.revolute_axes[n] = a.normalize();
-    }
-    g.zero_lengths = std::array::from_fn(|n| {
-        (pose0.position + pose0.rotation() * g.platform_joints[n] - g.base_joints[n]).norm()
-    });
-    use Coordinate::*;
-    let task = [
-        TaskCoordinates::HEAVE_ROLL_PITCH,
-        TaskCoordinates::PAPER,
-        TaskCoordinates::new([X, Y, Yaw]).unwrap(),
-        TaskCoordinates::new([Z, Pitch, Yaw]).unwrap(),
-    ][which];
+    let task = random_robot::task_number(which);
     let p0a = pose0.to_array();
     let x0 = Vector3::from_fn(|i, _| pose0.get(task.0[i]));
     let mut guess = task.parasitic_indices().map(|k| p0a[k]);

@@ -6,16 +6,19 @@
 //! relative. Also: the tangent layout through a whole trajectory, a singular parametrisation
 //! is an error (never forces), and the paper's family is untouched by the general path.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use proptest::prelude::*;
 use rps3::dynamics::solve::{friction_response, solve_sample_general};
 use rps3::friction::model::FrictionLaw;
 use rps3::kinematics::parasitic::solve;
-use rps3::kinematics::{Coordinate, FullPose, TaskCoordinates};
+use rps3::kinematics::{Coordinate, TaskCoordinates};
 use rps3::model::presets::preset;
-use rps3::model::{ClassFriction, Coupling, Harmonic, TrajectorySource};
+use rps3::model::{Coupling, Harmonic, TrajectorySource};
 use rps3::realtime::{Options, Output, RtError, Solver};
 use rps3::{Robot, State};
+
+#[path = "common/random_robot.rs"]
+mod random_robot;
 
 /// A smooth motion of three task coordinates about `x0` with exact derivatives.
 fn motion(x0: Vector3<f64>, amp: Vector3<f64>, t: f64) -> State {
@@ -40,47 +43,9 @@ fn general_robot(
     which: usize,
     com: (f64, f64, f64),
 ) -> Option<(Robot, Vector3<f64>, Vector3<f64>, [f64; 3])> {
-    let mut robot = preset("zhang2018-regular").unwrap();
-    let ang = |n: usize, d: f64| (120.0 * n as f64).to_radians() + d;
-    let g = &mut robot.geometry;
-    g.base_joints = std::array::from_fn(|n| {
-        let (r, d) = base[n];
-        Vector3::new(r * ang(n, d).cos(), r * ang(n, d).sin(), 0.0)
-    });
-    g.platform_joints = std::array::from_fn(|n| {
-        let (r, d, zz) = plat[n];
-        Vector3::new(r * ang(n, d).cos(), r * ang(n, d).sin(), zz)
-    });
-    let pose0 = FullPose::from_array(p0);
-    for n in 0..3 {
-        let d = pose0.position + pose0.rotation() * g.platform_joints[n] - g.base_joints[n];
-        let v = Vector3::new(dirs[n].0, dirs[n].1, dirs[n].2);
-        let a = v - d * (v.dot(&d) / d.norm_squared());
-        if !(a.norm() > 0.1 * v.norm() && v.norm() > 0.1) {
-            return None;
-        }
-        g.revolute_axes[n] = a.normalize();
-    }
-    g.zero_lengths = std::array::from_fn(|n| {
-        (pose0.position + pose0.rotation() * g.platform_joints[n] - g.base_joints[n]).norm()
-    });
-    robot.platform.com = Vector3::new(com.0, com.1, com.2);
-    robot.platform.inertia = Matrix3::new(
-        0.03, 0.002, -0.001, 0.002, 0.025, 0.0015, -0.001, 0.0015, 0.04,
-    );
-    robot.base.inertia = Matrix3::new(0.05, 0.001, 0.0, 0.001, 0.048, -0.002, 0.0, -0.002, 0.01);
-    robot.load.force = Vector3::new(30.0, -20.0, -80.0);
-    robot.load.moment = Vector3::new(5.0, -3.0, 8.0);
-    robot.friction.prismatic = ClassFriction::new(0.1, 30.0);
-    robot.friction.revolute = ClassFriction::new(0.15, 0.02);
-    robot.friction.spherical = ClassFriction::new(0.08, 0.01);
-    use Coordinate::*;
-    let task = [
-        TaskCoordinates::HEAVE_ROLL_PITCH,
-        TaskCoordinates::PAPER,
-        TaskCoordinates::new([X, Y, Yaw]).unwrap(),
-        TaskCoordinates::new([Z, Pitch, Yaw]).unwrap(),
-    ][which];
+    let (mut robot, pose0) = random_robot::assembled_at(base, plat, p0, dirs)?;
+    random_robot::with_full_dynamics(&mut robot, com);
+    let task = random_robot::task_number(which);
     let spec = robot.trajectory.as_mut().unwrap();
     spec.task = task;
     let x0 = Vector3::from_fn(|i, _| pose0.get(task.0[i]));
