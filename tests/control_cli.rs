@@ -4,19 +4,9 @@
 //! that fails part-way (exit 4) still writes its rows and summary.
 
 use std::path::Path;
-use std::process::Command;
 
-fn rps3(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rps3"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::*;
 
 /// The regular preset without friction (the exact-stiction plant stops closed-loop runs with
 /// friction by jamming for now: tests/control_compare.rs), its trajectory cut to `duration` s,

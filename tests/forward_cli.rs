@@ -3,19 +3,9 @@
 //! the stroke (exit 4 after writing the rows computed).
 
 use std::path::Path;
-use std::process::Command;
 
-fn rps3(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rps3"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::*;
 
 /// The regular preset with `extra` appended (and `geometry_extra` in [geometry]).
 fn config(dir: &Path, geometry_extra: &str, extra: &str) -> String {

@@ -18,6 +18,9 @@ use rps3::Error;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+mod common;
+use common::numbers;
+
 /// Slowest admissible case (load, a 5-sample simulate or the identify preparation).
 const CASE_BOUND: Duration = Duration::from_secs(10);
 /// Longest admissible error message (long inputs are cut in messages).
@@ -56,30 +59,6 @@ impl Mix {
             ),
         }
     }
-}
-
-/// Byte ranges of the numbers in `s`.
-fn numbers(s: &str) -> Vec<(usize, usize)> {
-    let b = s.as_bytes();
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < b.len() {
-        let starts =
-            b[i].is_ascii_digit() || (b[i] == b'-' && i + 1 < b.len() && b[i + 1].is_ascii_digit());
-        if starts && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_')) {
-            let j0 = i;
-            i += 1;
-            while i < b.len()
-                && (b[i].is_ascii_digit() || matches!(b[i], b'.' | b'e' | b'E' | b'-' | b'+'))
-            {
-                i += 1;
-            }
-            out.push((j0, i));
-        } else {
-            i += 1;
-        }
-    }
-    out
 }
 
 /// `(text, seed) => mutated text`: 1–4 of number replacement, line deletion or duplication,
@@ -279,6 +258,19 @@ fn cases(default: u32) -> u32 {
         .unwrap_or(default)
 }
 
+/// Counts the cases run and, on a long run (≥ 10⁵ cases), states the count on stderr every
+/// 10⁵ cases, so that an interrupted run still reports how far it got.
+fn progress(done: &std::cell::Cell<u64>, n: u32, what: &str, t0: Instant) {
+    let k = done.get() + 1;
+    done.set(k);
+    if n >= 100_000 && k.is_multiple_of(100_000) {
+        eprintln!(
+            "fuzz: {k} of {n} {what} in {:.1} s",
+            t0.elapsed().as_secs_f64()
+        );
+    }
+}
+
 fn run_configs(n: u32) {
     let texts: Vec<String> = PRESETS
         .iter()
@@ -290,8 +282,10 @@ fn run_configs(n: u32) {
         ..Config::default()
     });
     let t0 = Instant::now();
+    let done = std::cell::Cell::new(0u64);
     runner
         .run(&(0..texts.len(), any::<u64>()), |(k, seed)| {
+            progress(&done, n, "mutated configs", t0);
             config_case(&mutate(&texts[k], seed))
         })
         .unwrap();
@@ -308,8 +302,10 @@ fn run_measurements(n: u32) {
         ..Config::default()
     });
     let t0 = Instant::now();
+    let done = std::cell::Cell::new(0u64);
     runner
         .run(&any::<u64>(), |seed| {
+            progress(&done, n, "measurement files", t0);
             measurement_case(&measurement_text(seed))
         })
         .unwrap();

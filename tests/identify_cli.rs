@@ -4,19 +4,9 @@
 use rps3::identify::data::{to_csv, Measurements};
 use rps3::identify::synthetic::{measurements, Noise};
 use std::path::Path;
-use std::process::Command;
 
-fn rps3(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rps3"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::*;
 
 /// A config: the regular preset with trajectory `traj` (TOML lines of [trajectory]).
 fn config(dir: &Path, name: &str, traj: &str) -> String {

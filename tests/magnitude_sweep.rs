@@ -8,30 +8,8 @@ use rps3::model::presets::{preset, PRESETS};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-/// Byte ranges of the numbers in `s` (a TOML value: digits, sign, point, exponent).
-fn numbers(s: &str) -> Vec<(usize, usize)> {
-    let b = s.as_bytes();
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < b.len() {
-        let starts =
-            b[i].is_ascii_digit() || (b[i] == b'-' && i + 1 < b.len() && b[i + 1].is_ascii_digit());
-        // Skip digits inside identifiers (none in values, but be safe).
-        if starts && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_')) {
-            let j0 = i;
-            i += 1;
-            while i < b.len()
-                && (b[i].is_ascii_digit() || matches!(b[i], b'.' | b'e' | b'E' | b'-' | b'+'))
-            {
-                i += 1;
-            }
-            out.push((j0, i));
-        } else {
-            i += 1;
-        }
-    }
-    out
-}
+mod common;
+use common::numbers;
 
 #[test]
 fn every_numeric_key_of_every_preset_rejects_absurd_magnitudes() {

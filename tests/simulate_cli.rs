@@ -1,18 +1,7 @@
 //! `rps3 simulate` and `rps3 reproduce` end to end: outputs, exit codes and messages.
 
-use std::process::Command;
-
-fn rps3(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rps3"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::*;
 
 /// A preset written to a config file with the trajectory shortened to `samples`.
 fn short_config(dir: &std::path::Path, preset: &str, samples: usize) -> String {

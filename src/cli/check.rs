@@ -42,6 +42,10 @@ pub fn run(args: &CheckArgs) -> Result<i32> {
                     return Ok(2);
                 }
             };
+            // Well-formed but not meant as given (a unit mix-up): exit 3.
+            if let Some(why) = implausible_pose(&robot, text, &x) {
+                return Err(Error::config("command line", "--pose", why));
+            }
             let _ = writeln!(
                 out,
                 "check at --pose {text} (at rest; task coordinates {})",
@@ -131,6 +135,68 @@ pub fn run(args: &CheckArgs) -> Result<i32> {
         label(w),
         reports[w].summary()
     )))
+}
+
+/// `(robot, --pose text, X) => why the values cannot be meant as given`, or `None`
+/// (docs/interface.md `--pose`): a length beyond 10·L_c (m: most likely an angle or
+/// millimetres), roll or pitch beyond ±π/2 (θ = π/2 − pitch outside [0, π]) or yaw beyond ±π
+/// (most likely degrees without the `deg` suffix), or a positional θ written as a plain number
+/// below 2π (degrees by default there: most likely radians without the `rad` suffix).
+fn implausible_pose(
+    robot: &rps3::Robot,
+    text: &str,
+    x: &rps3::nalgebra::Vector3<f64>,
+) -> Option<String> {
+    use rps3::kinematics::Coordinate;
+    use std::f64::consts::{FRAC_PI_2, PI, TAU};
+    let task = robot.task_coordinates();
+    let ten_l = 10.0 * robot.geometry.characteristic_length();
+    if !text.contains('=') {
+        let theta = text.split(',').nth(2).map(str::trim).unwrap_or("");
+        let plain = !(theta.ends_with("deg") || theta.ends_with("rad"));
+        if plain && x[2].to_degrees().abs() < TAU {
+            return Some(format!(
+                "theta = {theta}: the positional θ is in degrees, and {theta}° is implausible \
+                 (the platform almost perpendicular to the base); radians need the suffix: \
+                 {theta}rad (or {theta}deg to mean degrees)"
+            ));
+        }
+    }
+    for (c, &v) in task.0.iter().zip(x.iter()) {
+        let name = c.name();
+        if !c.is_angle() {
+            if !(v.abs() <= ten_l) {
+                return Some(format!(
+                    "{name} = {v} m is implausible for this robot: |{name}| ≤ 10·L_c = {ten_l:.3} m \
+                     (lengths are in m; an angle or millimetres given here?)"
+                ));
+            }
+            continue;
+        }
+        let (lo, hi, rule) = match c {
+            Coordinate::Theta => (
+                0.0,
+                PI,
+                "θ = π/2 − pitch lies in [0, π] (pitch within ±π/2)",
+            ),
+            Coordinate::Yaw => (-PI, PI, "yaw lies within ±π"),
+            _ => (-FRAC_PI_2, FRAC_PI_2, "roll and pitch lie within ±π/2"),
+        };
+        if !(lo <= v && v <= hi) {
+            let hint = if v.abs() > TAU {
+                format!(
+                    "; in the named form angles are in rad unless suffixed `deg` (e.g. {name}={v}deg)"
+                )
+            } else {
+                String::new()
+            };
+            return Some(format!(
+                "{name} = {v} rad ({:.1}°) is implausible: {rule}{hint}",
+                v.to_degrees()
+            ));
+        }
+    }
+    None
 }
 
 /// "SINGULAR (…)" or "regular", naming each kind found.
