@@ -96,20 +96,87 @@ fn noise_free_friction_and_payload_recovered_to_1e_6() {
 }
 
 #[test]
-fn noise_free_through_the_filter_is_close() {
+fn noise_free_through_the_filter_is_close_and_its_bias_is_flagged() {
     // End to end (forward kinematics and Savitzky–Golay rates from q samples): the filter's bias
-    // is the only error; the identifiable parameters land close to the truth.
+    // is the only error. It leaves a smooth residual (lag-1 autocorrelation near 1), so the
+    // white-noise std understates the error by an order of magnitude (the revolute viscous term
+    // came out 5.51 vs 5.0 with std 0.04); the std for correlated residuals covers it, and a
+    // parameter it does not determine is flagged not identifiable.
     let nom = nominal();
     let (truth, values) = truth_robot(&nom, ParamSet::Friction);
     let meas = measurements(&truth, 4.0, 1000.0, &Noise::none()).unwrap();
     let (prep, id) = identify(&nom, &meas, &Prepare::default(), ParamSet::Friction).unwrap();
     eprintln!("{}", rps3::report::identification::table(&prep, &id));
+    assert!(
+        id.residual_autocorrelation.iter().all(|r| *r > 0.9),
+        "{:?}",
+        id.residual_autocorrelation
+    );
+    assert!(id.std_inflation > 10.0, "{}", id.std_inflation);
     for (e, v) in id.parameters.iter().zip(&values) {
+        let err = (e.estimate - v).abs();
         if matches!(e.param, Param::Coulomb(_) | Param::Viscous(0)) {
-            let rel = (e.estimate - v).abs() / v.abs();
-            assert!(rel < 1e-3, "{}: {} vs {v}", e.param.name(), e.estimate);
+            assert!(e.identifiable, "{}", e.param.name());
+            assert!(
+                err / v.abs() < 1e-3,
+                "{}: {} vs {v}",
+                e.param.name(),
+                e.estimate
+            );
+        }
+        if e.identifiable {
+            // Honest error bars: the correlated std covers the filter's bias.
+            assert!(
+                err <= 3.0 * e.std_correlated,
+                "{}: error {err:.3e} vs std_correlated {:.3e} (std {:.3e})",
+                e.param.name(),
+                e.std_correlated,
+                e.std
+            );
         }
     }
+    let rev = &id.parameters[4];
+    assert_eq!(rev.param, Param::Viscous(1));
+    assert!(
+        !rev.identifiable,
+        "revolute viscous {} ± {:.3e} (corr. {:.3e}) should be flagged",
+        rev.estimate, rev.std, rev.std_correlated
+    );
+}
+
+#[test]
+fn white_noise_residuals_leave_the_std_unchanged() {
+    // Exact states, white force noise: ρ ≈ 0, std_correlated ≈ std (the Monte-Carlo test below
+    // validates that std).
+    let nom = nominal();
+    let (truth, _) = truth_robot(&nom, ParamSet::Friction);
+    let (t, states, tau) = exact_data(&truth, 2.0);
+    let mut x = 99u64;
+    let mut next = || {
+        x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = x;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let noisy: Vec<Vector3<f64>> = tau
+        .iter()
+        .map(|f| f + Vector3::new(next(), next(), next()))
+        .collect();
+    // The rotary viscous terms are not identifiable from 2 s of noisy data (held at nominal):
+    // nominal = truth there, so that holding them leaves no model error.
+    let mut nom = nom;
+    for p in [Param::Viscous(1), Param::Viscous(2)] {
+        p.set(&mut nom, p.get(&truth));
+    }
+    let prep = select(&nom, "noisy", &t, &states, &noisy, REVERSAL_FRACTION).unwrap();
+    let id = estimate(&nom, &prep, ParamSet::Friction).unwrap();
+    assert!(
+        id.residual_autocorrelation.iter().all(|r| r.abs() < 0.1),
+        "{:?}",
+        id.residual_autocorrelation
+    );
+    assert!((id.std_inflation - 1.0).abs() < 0.1, "{}", id.std_inflation);
 }
 
 /// One Monte-Carlo trial: (all identifiable estimates within 3σ of the truth, residual RMS).

@@ -16,6 +16,13 @@
 //!    identifiable*: it is held at its nominal value, the others are refitted, and it is
 //!    reported with the std of the full fit. `cond` is that of the scaled Jacobian J·diag(s)
 //!    over the identifiable parameters (√ of the eigenvalue ratio of its Gram matrix).
+//!    The std assumes independent residuals (measurement noise). A systematic model error (the
+//!    filter's bias on noise-free data, an unmodelled effect) leaves smooth, serially
+//!    correlated residuals, and the estimates are then biased by many such std. So the
+//!    identifiability test uses `std_correlated` = std·√((1 + ρ)/(1 − ρ)), ρ the largest lag-1
+//!    autocorrelation of the residual per leg (clamped to [0, 1)): the std for n(1 − ρ)/(1 + ρ)
+//!    effective independent samples (at least one) — equal to std for white residuals, larger
+//!    the more the residual is a smooth model error ([`serial_inflation`]).
 //! 4. **Not exciting** (exit 4): when no Coulomb coefficient is identifiable.
 //!
 //! Every model evaluation that fails at a sample (singular, unreachable, jamming) makes the
@@ -45,7 +52,9 @@ pub struct Estimate {
     pub rel_std_percent: f64,
     /// The value in the input config.
     pub nominal: f64,
-    /// std < [`IDENTIFIABLE_FRACTION`]·plausible.
+    /// The std for serially correlated residuals (module doc, step 3), SI: std·√((1+ρ)/(1−ρ)).
+    pub std_correlated: f64,
+    /// std_correlated < [`IDENTIFIABLE_FRACTION`]·plausible.
     pub identifiable: bool,
     /// The plausible magnitude s_k used for scaling and the identifiability test.
     pub plausible: f64,
@@ -64,6 +73,10 @@ pub struct Identification {
     pub sigma: f64,
     /// cond of the scaled Jacobian over the identifiable parameters.
     pub cond: f64,
+    /// Lag-1 autocorrelation of the residual per leg (final fit).
+    pub residual_autocorrelation: [f64; 3],
+    /// √((1+ρ)/(1−ρ)) of the final fit (module doc, step 3): std_correlated / std.
+    pub std_inflation: f64,
     /// Samples used by the fit.
     pub samples_used: usize,
     /// Which estimator produced the numbers.
@@ -152,12 +165,35 @@ pub fn one_pass_start(nominal: &Robot, prep: &Prepared, friction: &[Param]) -> R
         .collect())
 }
 
+/// `(stacked residual y − ŷ of n samples × 3 legs) => (lag-1 autocorrelation per leg, the
+/// std inflation √((1+ρ)/(1−ρ)) for ρ = the largest, clamped to [0, 1))`, capped at √n (one
+/// effective sample). Module doc, step 3.
+pub fn serial_inflation(residual: &DVector<f64>) -> ([f64; 3], f64) {
+    let n = residual.len() / 3;
+    let mut rho = [0.0; 3];
+    for (leg, r) in rho.iter_mut().enumerate() {
+        let at = |i: usize| residual[3 * i + leg];
+        let ss: f64 = (0..n).map(|i| at(i) * at(i)).sum();
+        let lag: f64 = (1..n).map(|i| at(i) * at(i - 1)).sum();
+        *r = if ss > 0.0 { lag / ss } else { 0.0 };
+    }
+    let worst = rho.iter().fold(0.0f64, |a, &b| a.max(b)).min(1.0);
+    let factor = if worst >= 1.0 {
+        f64::INFINITY
+    } else {
+        ((1.0 + worst) / (1.0 - worst)).sqrt()
+    };
+    (rho, factor.min((n.max(1) as f64).sqrt()))
+}
+
 /// One Levenberg–Marquardt fit of `free` (others as in `base`) from `start` (SI values).
 struct FitOut {
     values: Vec<f64>,
     std: Vec<f64>,
     cond: f64,
     sigma: f64,
+    rho: [f64; 3],
+    inflation: f64,
     out: lm::Outcome,
 }
 
@@ -191,11 +227,14 @@ fn fit_free(
     let dof = y.len().saturating_sub(free.len()).max(1);
     let sigma2 = 2.0 * out.cost / dof as f64;
     let (std_phi, cond) = lm::covariance(&out.jacobian, sigma2);
+    let (rho, inflation) = serial_inflation(&(y - &out.prediction));
     Ok(FitOut {
         values: out.x.iter().zip(&scale).map(|(a, s)| a * s).collect(),
         std: std_phi.iter().zip(&scale).map(|(a, s)| a * s).collect(),
         cond,
         sigma: sigma2.sqrt(),
+        rho,
+        inflation,
         out,
     })
 }
@@ -227,7 +266,7 @@ pub fn estimate(nominal: &Robot, prep: &Prepared, set: ParamSet) -> Result<Ident
     };
     let plausible: Vec<f64> = params.iter().map(|p| p.plausible(nominal)).collect();
     let ident: Vec<bool> = (0..params.len())
-        .map(|k| full.std[k] < IDENTIFIABLE_FRACTION * plausible[k])
+        .map(|k| full.std[k] * full.inflation < IDENTIFIABLE_FRACTION * plausible[k])
         .collect();
     if !params
         .iter()
@@ -237,23 +276,29 @@ pub fn estimate(nominal: &Robot, prep: &Prepared, set: ParamSet) -> Result<Ident
         let list: Vec<String> = params
             .iter()
             .zip(&full.std)
-            .map(|(p, s)| format!("{} std {s:.3e}", p.name()))
+            .map(|(p, s)| format!("{} std {:.3e}", p.name(), s * full.inflation))
             .collect();
         return Err(Error::Infeasible(format!(
             "not exciting: no Coulomb coefficient is identifiable from these {} samples \
-             (identifiable: std < {IDENTIFIABLE_FRACTION} × plausible magnitude; {}; cond {:.3e}); \
+             (identifiable: std (for correlated residuals) < {IDENTIFIABLE_FRACTION} × plausible magnitude; {}; cond {:.3e}); \
              record a richer motion (e.g. `rps3 excite`)",
             prep.states.len(),
             list.join(", "),
             full.cond
         )));
     }
-    let (values, std, cond, sigma, out) = if ident.iter().all(|&b| b) {
+    let (values, std, std_corr, cond, sigma, rho, inflation, out) = if ident.iter().all(|&b| b) {
         (
             full.values.clone(),
             full.std.clone(),
+            full.std
+                .iter()
+                .map(|s| s * full.inflation)
+                .collect::<Vec<_>>(),
             full.cond,
             full.sigma,
+            full.rho,
+            full.inflation,
             full.out,
         )
     } else {
@@ -273,18 +318,30 @@ pub fn estimate(nominal: &Robot, prep: &Prepared, set: ParamSet) -> Result<Ident
         let red = fit_free(nominal, prep, &free, &fstart, &y)?;
         let mut values = Vec::new();
         let mut std = Vec::new();
+        let mut std_corr = Vec::new();
         let mut c = 0;
         for k in 0..params.len() {
             if ident[k] {
                 values.push(red.values[c]);
                 std.push(red.std[c]);
+                std_corr.push(red.std[c] * red.inflation);
                 c += 1;
             } else {
                 values.push(params[k].get(nominal));
                 std.push(full.std[k]);
+                std_corr.push(full.std[k] * full.inflation);
             }
         }
-        (values, std, red.cond, red.sigma, red.out)
+        (
+            values,
+            std,
+            std_corr,
+            red.cond,
+            red.sigma,
+            red.rho,
+            red.inflation,
+            red.out,
+        )
     };
     let robot = with_values(nominal, &params, &values);
     let tau_model: Vec<Vector3<f64>> = (0..prep.states.len())
@@ -304,6 +361,7 @@ pub fn estimate(nominal: &Robot, prep: &Prepared, set: ParamSet) -> Result<Ident
             param: *p,
             estimate: values[k],
             std: std[k],
+            std_correlated: std_corr[k],
             rel_std_percent: 100.0 * std[k] / values[k].abs(),
             nominal: p.get(nominal),
             identifiable: ident[k],
@@ -332,6 +390,8 @@ pub fn estimate(nominal: &Robot, prep: &Prepared, set: ParamSet) -> Result<Ident
         residual_rms,
         sigma,
         cond,
+        residual_autocorrelation: rho,
+        std_inflation: inflation,
         samples_used: prep.states.len(),
         method,
         iterations: out.iterations,
@@ -340,4 +400,43 @@ pub fn estimate(nominal: &Robot, prep: &Prepared, set: ParamSet) -> Result<Ident
         robot,
         tau_model,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn serial_inflation_is_one_for_white_and_large_for_smooth_residuals() {
+        // White: SplitMix64 uniform noise, ρ ≈ 0 (|ρ| < 4/√n), inflation ≈ 1.
+        let n = 10_000;
+        let mut x = 7u64;
+        let mut next = || {
+            x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = x;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let white = DVector::from_fn(3 * n, |_, _| next());
+        let (rho, f) = serial_inflation(&white);
+        assert!(rho.iter().all(|r| r.abs() < 0.04), "{rho:?}");
+        assert!((f - 1.0).abs() < 0.05, "{f}");
+        // AR(1) with a = 0.9: ρ ≈ 0.9, inflation ≈ √19 ≈ 4.36.
+        let mut ar = DVector::zeros(3 * n);
+        for leg in 0..3 {
+            let mut v = 0.0;
+            for i in 0..n {
+                v = 0.9 * v + next();
+                ar[3 * i + leg] = v;
+            }
+        }
+        let (rho, f) = serial_inflation(&ar);
+        assert!(rho.iter().all(|r| (r - 0.9).abs() < 0.02), "{rho:?}");
+        assert!((f - 19f64.sqrt()).abs() < 0.5, "{f}");
+        // A smooth model error (a slow sine): ρ → 1, capped at √n (one effective sample).
+        let smooth = DVector::from_fn(3 * n, |k, _| ((k / 3) as f64 * 1e-4).sin());
+        let (_, f) = serial_inflation(&smooth);
+        assert!(f > 50.0 && f <= (n as f64).sqrt(), "{f}");
+    }
 }

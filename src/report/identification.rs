@@ -32,6 +32,7 @@ pub fn to_json(prep: &Prepared, id: &Identification) -> String {
                 "name": e.param.name(),
                 "estimate": num(e.estimate),
                 "std": num(e.std),
+                "std_correlated": num(e.std_correlated),
                 "rel_std_percent": num(e.rel_std_percent),
                 "nominal": num(e.nominal),
                 "identifiable": e.identifiable,
@@ -46,6 +47,8 @@ pub fn to_json(prep: &Prepared, id: &Identification) -> String {
         "residual_rms": id.residual_rms.iter().map(|x| num(*x)).collect::<Vec<_>>(),
         "sigma": num(id.sigma),
         "cond": num(id.cond),
+        "residual_autocorrelation": id.residual_autocorrelation.iter().map(|x| num(*x)).collect::<Vec<_>>(),
+        "std_inflation": num(id.std_inflation),
         "samples_used": id.samples_used,
         "samples_total": prep.samples_total,
         "dropped_edges": prep.dropped_edges,
@@ -54,8 +57,9 @@ pub fn to_json(prep: &Prepared, id: &Identification) -> String {
         "warnings": prep.warnings,
         "coupling": id.robot.friction.coupling.as_str(),
         "identifiable_rule": format!(
-            "std < {} x plausible magnitude (μ_c: {}, f_v: {} N·s/m, mass: nominal, COM: L_c); \
-             otherwise held at nominal",
+            "std_correlated = std·sqrt((1 + ρ)/(1 − ρ)) (ρ: the largest lag-1 autocorrelation of \
+             the residual per leg) < {} x plausible magnitude (μ_c: {}, f_v: {} N·s/m, mass: \
+             nominal, COM: L_c); otherwise held at nominal",
             crate::identify::params::IDENTIFIABLE_FRACTION,
             crate::identify::params::PLAUSIBLE_COULOMB,
             crate::identify::params::PLAUSIBLE_VISCOUS
@@ -96,16 +100,17 @@ pub fn table(prep: &Prepared, id: &Identification) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<30} {:>13} {:>12} {:>8} {:>13} {:>13}  identifiable",
-        "parameter", "estimate", "std", "%σ", "nominal", "one-pass"
+        "{:<30} {:>13} {:>12} {:>12} {:>8} {:>13} {:>13}  identifiable",
+        "parameter", "estimate", "std", "std (corr.)", "%σ", "nominal", "one-pass"
     );
     for e in &id.parameters {
         let _ = writeln!(
             s,
-            "{:<30} {:>13} {:>12} {:>8} {:>13} {:>13}  {}",
+            "{:<30} {:>13} {:>12} {:>12} {:>8} {:>13} {:>13}  {}",
             e.param.name(),
             g(e.estimate),
             format!("{:.3e}", e.std),
+            format!("{:.3e}", e.std_correlated),
             if e.rel_std_percent.is_finite() {
                 format!("{:.3}", e.rel_std_percent)
             } else {
@@ -125,6 +130,13 @@ pub fn table(prep: &Prepared, id: &Identification) -> String {
         s,
         "residual RMS per leg: {:.4} N, {:.4} N, {:.4} N (σ = {:.4} N); cond (scaled) = {:.3e}",
         r[0], r[1], r[2], id.sigma, id.cond
+    );
+    let a = id.residual_autocorrelation;
+    let _ = writeln!(
+        s,
+        "residual lag-1 autocorrelation per leg: {:.3}, {:.3}, {:.3}; std (corr.) = std × {:.3} \
+         (1 for white residuals; large when the residual is a smooth model error)",
+        a[0], a[1], a[2], id.std_inflation
     );
     let _ = writeln!(
         s,
