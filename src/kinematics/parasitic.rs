@@ -5,7 +5,7 @@
 //!
 //! Data flow: `(geometry, task coordinates, X, Ẋ, Ẍ, guess) => (p, ṗ, p̈, ∂p/∂X)`.
 
-use super::pose::{angular_motion, euler_rate_matrix, FullState, TaskCoordinates};
+use super::pose::{angular_motion_with, euler_rate_matrix, FullState, TaskCoordinates};
 use super::State;
 use crate::dynamics::lagrange::JQ_COND_MAX;
 use crate::model::Geometry;
@@ -72,6 +72,17 @@ pub struct Parasitic {
 pub fn constraints(g: &Geometry, p: &[f64; 6]) -> (Vector3<f64>, SMatrix<f64, 3, 6>) {
     let rot = super::pose::rotation(p[3], p[4], p[5]);
     let e = euler_rate_matrix(p[4], p[5]);
+    constraints_with(g, p, &rot, &e)
+}
+
+/// [`constraints`] with R and the rate matrix E at p already formed.
+#[inline]
+pub fn constraints_with(
+    g: &Geometry,
+    p: &[f64; 6],
+    rot: &Matrix3<f64>,
+    e: &Matrix3<f64>,
+) -> (Vector3<f64>, SMatrix<f64, 3, 6>) {
     let o2 = Vector3::new(p[0], p[1], p[2]);
     let mut c = Vector3::zeros();
     let mut jac = SMatrix::<f64, 3, 6>::zeros();
@@ -79,13 +90,145 @@ pub fn constraints(g: &Geometry, p: &[f64; 6]) -> (Vector3<f64>, SMatrix<f64, 3,
         let a = g.revolute_axes[n];
         let r = rot * g.platform_joints[n];
         c[n] = (o2 + r - g.base_joints[n]).dot(&a);
-        let ra = r.cross(&a);
+        let era = e.tr_mul(&r.cross(&a));
         for k in 0..3 {
             jac[(n, k)] = a[k];
-            jac[(n, 3 + k)] = ra.dot(&e.column(k));
+            jac[(n, 3 + k)] = era[k];
         }
     }
     (c, jac)
+}
+
+/// `(task coordinates, X, Ẋ, Ẍ, guess) => (p, ṗ, p̈)` with the task entries set
+/// (p_k = o + s·X_i, ṗ_k = s·Ẋ_i, p̈_k = s·Ẍ_i) and the parasitic entries of p from the guess
+/// (their rates 0 until solved). Error: anything non-finite.
+#[allow(clippy::type_complexity)]
+pub fn task_state(
+    task: TaskCoordinates,
+    state: &State,
+    guess: [f64; 3],
+) -> Result<([f64; 6], [f64; 6], [f64; 6]), ParasiticError> {
+    task_state_with(
+        &task.0.map(|c| c.map()),
+        &task.parasitic_indices(),
+        state,
+        guess,
+    )
+}
+
+/// [`task_state`] with each task coordinate's (index k, sign s, offset o)
+/// ([`super::pose::Coordinate::map`]) and the parasitic indices given (built once by a caller
+/// that solves many samples).
+#[allow(clippy::type_complexity)]
+#[inline]
+pub fn task_state_with(
+    map: &[(usize, f64, f64); 3],
+    par: &[usize; 3],
+    state: &State,
+    guess: [f64; 3],
+) -> Result<([f64; 6], [f64; 6], [f64; 6]), ParasiticError> {
+    let mut p = [0.0; 6];
+    let mut v = [0.0; 6];
+    let mut a = [0.0; 6];
+    for (i, &(k, s, o)) in map.iter().enumerate() {
+        p[k] = o + s * state.pos[i];
+        v[k] = s * state.vel[i];
+        a[k] = s * state.acc[i];
+    }
+    for (j, &k) in par.iter().enumerate() {
+        p[k] = guess[j];
+    }
+    if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
+        return Err(ParasiticError::NonFinite);
+    }
+    Ok((p, v, a))
+}
+
+/// `(geometry, task indices, p, ṗ (complete), p̈ (task entries), C) => −(C_t p̈_t + b)`, the
+/// right-hand side of C_p p̈_par = −(C_t p̈_t + b) with b_n = a_n·((Ė ṗ_ang) × r_n + ω × (ω × r_n))
+/// (docs/model.md §10), m/s².
+pub fn acceleration_rhs(
+    g: &Geometry,
+    task_idx: &[usize; 3],
+    p: &[f64; 6],
+    v: &[f64; 6],
+    a: &[f64; 6],
+    jac: &SMatrix<f64, 3, 6>,
+) -> Vector3<f64> {
+    let rot = super::pose::rotation(p[3], p[4], p[5]);
+    let e = euler_rate_matrix(p[4], p[5]);
+    acceleration_rhs_with(g, task_idx, &rot, &e, v, a, jac)
+}
+
+/// [`acceleration_rhs`] with R and the rate matrix E at p already formed.
+#[inline]
+pub fn acceleration_rhs_with(
+    g: &Geometry,
+    task_idx: &[usize; 3],
+    rot: &Matrix3<f64>,
+    e: &Matrix3<f64>,
+    v: &[f64; 6],
+    a: &[f64; 6],
+    jac: &SMatrix<f64, 3, 6>,
+) -> Vector3<f64> {
+    let rates = Vector3::new(v[3], v[4], v[5]);
+    let (omega, edot) = angular_motion_with(e, &rates, &Vector3::zeros());
+    Vector3::from_fn(|n, _| {
+        let an = g.revolute_axes[n];
+        let r = rot * g.platform_joints[n];
+        let b = an.dot(&(edot.cross(&r) + omega.cross(&omega.cross(&r))));
+        let ct: f64 = task_idx.iter().map(|&k| jac[(n, k)] * a[k]).sum();
+        -(b + ct)
+    })
+}
+
+/// `(p holding the guess, parasitic indices, L_c, constraint evaluation p => (c, C), Newton
+/// step (C, c) => C_p⁻¹ c) => (c, C, steps)` at the solution, p updated in place: Newton on
+/// c(p) = 0 over the parasitic coordinates, at most [`PARASITIC_MAX_ITER`] steps. It stops at
+/// round-off: max |c_n| ≤ 1e-15·max(L_c, 1) m, or a step that no longer halves a residual
+/// already below [`CONSTRAINT_TOL`]. Both the dense solve ([`solve`]) and the real-time path
+/// run it, each with its own block solve (no heap either way).
+#[inline]
+pub fn newton<E, S>(
+    p: &mut [f64; 6],
+    par: &[usize; 3],
+    lc: f64,
+    mut eval: E,
+    mut step: S,
+) -> Result<(Vector3<f64>, SMatrix<f64, 3, 6>, usize), ParasiticError>
+where
+    E: FnMut(&[f64; 6]) -> (Vector3<f64>, SMatrix<f64, 3, 6>),
+    S: FnMut(&SMatrix<f64, 3, 6>, &Vector3<f64>) -> Result<Vector3<f64>, ParasiticError>,
+{
+    let mut iterations = 0;
+    let (mut c, mut jac) = eval(p);
+    loop {
+        let res = c.amax();
+        if !res.is_finite() {
+            return Err(ParasiticError::NonFinite);
+        }
+        if res <= 1e-15 * lc.max(1.0) {
+            break;
+        }
+        if iterations >= PARASITIC_MAX_ITER {
+            if res <= CONSTRAINT_TOL {
+                break;
+            }
+            return Err(ParasiticError::NotConverged { residual: res });
+        }
+        let dx = step(&jac, &c)?;
+        for j in 0..3 {
+            p[par[j]] -= dx[j];
+        }
+        iterations += 1;
+        (c, jac) = eval(p);
+        // At round-off Newton no longer halves the residual: stop there (below the tolerance)
+        // instead of stepping on noise.
+        if c.amax() > 0.5 * res && c.amax() <= CONSTRAINT_TOL {
+            break;
+        }
+    }
+    Ok((c, jac, iterations))
 }
 
 /// 2-norm condition number of a 3×3 matrix (∞ when singular or not finite).
@@ -126,58 +269,22 @@ pub fn solve(
 ) -> Result<Parasitic, ParasiticError> {
     let lc = g.characteristic_length();
     let par = task.parasitic_indices();
-    let mut p = [0.0; 6];
-    let mut v = [0.0; 6];
-    let mut a = [0.0; 6];
-    for (i, c) in task.0.iter().enumerate() {
-        let (k, s, o) = c.map();
-        p[k] = o + s * state.pos[i];
-        v[k] = s * state.vel[i];
-        a[k] = s * state.acc[i];
-    }
-    for j in 0..3 {
-        p[par[j]] = guess[j];
-    }
-    if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
-        return Err(ParasiticError::NonFinite);
-    }
-    let mut iterations = 0;
-    let (mut c, mut jac) = constraints(g, &p);
-    loop {
-        let res = c.amax();
-        if !res.is_finite() {
-            return Err(ParasiticError::NonFinite);
-        }
-        // Stop at round-off: the residual is below a few ulps of the robot's size, or Newton
-        // has stopped improving after converging below the tolerance.
-        if res <= 1e-15 * lc.max(1.0) {
-            break;
-        }
-        if iterations >= PARASITIC_MAX_ITER {
-            if res <= CONSTRAINT_TOL {
-                break;
+    let (mut p, mut v, mut a) = task_state(task, state, guess)?;
+    let (_, jac, iterations) = newton(
+        &mut p,
+        &par,
+        lc,
+        |p| constraints(g, p),
+        |jac, c| {
+            let (cp, cond) = parasitic_block(jac, &par, lc);
+            if cond > JQ_COND_MAX {
+                return Err(ParasiticError::Singular { cond });
             }
-            return Err(ParasiticError::NotConverged { residual: res });
-        }
-        let (cp, cond) = parasitic_block(&jac, &par, lc);
-        if cond > JQ_COND_MAX {
-            return Err(ParasiticError::Singular { cond });
-        }
-        let Some(dx) = cp.lu().solve(&c) else {
-            return Err(ParasiticError::Singular {
+            cp.lu().solve(c).ok_or(ParasiticError::Singular {
                 cond: f64::INFINITY,
-            });
-        };
-        for j in 0..3 {
-            p[par[j]] -= dx[j];
-        }
-        iterations += 1;
-        let prev = res;
-        (c, jac) = constraints(g, &p);
-        if c.amax() >= prev && c.amax() <= CONSTRAINT_TOL {
-            break;
-        }
-    }
+            })
+        },
+    )?;
     let (cp, cond) = parasitic_block(&jac, &par, lc);
     if cond > JQ_COND_MAX {
         return Err(ParasiticError::Singular { cond });
@@ -202,21 +309,7 @@ pub fn solve(
         v[par[j]] = (0..3).map(|i| dp_dx[(par[j], i)] * xd[i]).sum();
     }
     // Accelerations: C p̈ = −b; with the task part of p̈ known.
-    let rates = Vector3::new(v[3], v[4], v[5]);
-    let (omega, edot) = angular_motion(p[4], p[5], &rates, &Vector3::zeros());
-    let rot = super::pose::rotation(p[3], p[4], p[5]);
-    let mut rhs = Vector3::zeros();
-    for n in 0..3 {
-        let an = g.revolute_axes[n];
-        let r = rot * g.platform_joints[n];
-        let b = an.dot(&(edot.cross(&r) + omega.cross(&omega.cross(&r))));
-        let ct: f64 = task
-            .task_indices()
-            .iter()
-            .map(|&k| jac[(n, k)] * a[k])
-            .sum();
-        rhs[n] = -(b + ct);
-    }
+    let rhs = acceleration_rhs(g, &task.task_indices(), &p, &v, &a, &jac);
     let ap = lu.solve(&rhs).ok_or(ParasiticError::Singular {
         cond: f64::INFINITY,
     })?;
