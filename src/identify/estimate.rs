@@ -23,7 +23,9 @@
 //!    autocorrelation of the residual per leg (clamped to [0, 1)): the std for n(1 − ρ)/(1 + ρ)
 //!    effective independent samples (at least one) — equal to std for white residuals, larger
 //!    the more the residual is a smooth model error ([`serial_inflation`]).
-//! 4. **Not exciting** (exit 4): when no Coulomb coefficient is identifiable.
+//! 4. **Not exciting** (exit 4): when no Coulomb coefficient is identifiable. When the residual
+//!    is smooth (std inflation > [`SMOOTH_INFLATION`]) the message says instead that the model
+//!    does not fit the data (a systematic model error: a richer motion would not help).
 //!
 //! Every model evaluation that fails at a sample (singular, unreachable, jamming) makes the
 //! trial point infeasible (Levenberg–Marquardt rejects it); when the coupled model fails at the
@@ -38,6 +40,10 @@ use crate::model::{Coupling, Robot};
 use crate::realtime::{solve_batch, BatchOutput, Solver};
 use crate::{Error, Result};
 use nalgebra::{DMatrix, DVector, Vector3};
+
+/// Above this std inflation (lag-1 autocorrelation ρ ≈ 0.8) a fit with nothing identifiable is
+/// reported as a model that does not fit the data rather than as data that do not excite it.
+pub const SMOOTH_INFLATION: f64 = 3.0;
 
 /// One reported parameter.
 #[derive(Debug, Clone, PartialEq)]
@@ -278,6 +284,23 @@ pub fn estimate(nominal: &Robot, prep: &Prepared, set: ParamSet) -> Result<Ident
             .zip(&full.std)
             .map(|(p, s)| format!("{} std {:.3e}", p.name(), s * full.inflation))
             .collect();
+        let rho = full.rho.iter().fold(0.0f64, |a, &b| a.max(b));
+        if full.inflation > SMOOTH_INFLATION {
+            // The residual is a smooth model error, not noise: more motion would not help.
+            return Err(Error::Infeasible(format!(
+                "the model does not fit these data: no Coulomb coefficient is identifiable from \
+                 these {} samples because the residual is serially correlated (lag-1 \
+                 autocorrelation up to {rho:.3}, std × {:.1}), a systematic model error rather \
+                 than noise (the wrong coupling or friction law, an unmodelled effect, or the \
+                 filter's bias on noise-free data) (identifiable: std (for correlated residuals) \
+                 < {IDENTIFIABLE_FRACTION} × plausible magnitude; {}; cond {:.3e}; residual σ {:.3e} N)",
+                prep.states.len(),
+                full.inflation,
+                list.join(", "),
+                full.cond,
+                full.sigma,
+            )));
+        }
         return Err(Error::Infeasible(format!(
             "not exciting: no Coulomb coefficient is identifiable from these {} samples \
              (identifiable: std (for correlated residuals) < {IDENTIFIABLE_FRACTION} × plausible magnitude; {}; cond {:.3e}); \
