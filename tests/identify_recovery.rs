@@ -7,7 +7,7 @@
 //! -- --ignored`).
 
 use nalgebra::Vector3;
-use rps3::identify::estimate::{estimate, model_forces};
+use rps3::identify::estimate::{estimate, model_forces, one_pass_start};
 use rps3::identify::prepare::{select, REVERSAL_FRACTION};
 use rps3::identify::synthetic::{measurements, Noise};
 use rps3::identify::{identify, Param, ParamSet, Prepare};
@@ -96,20 +96,89 @@ fn noise_free_friction_and_payload_recovered_to_1e_6() {
 }
 
 #[test]
-fn noise_free_through_the_filter_is_close() {
+fn noise_free_through_the_filter_is_close_and_its_bias_is_flagged() {
     // End to end (forward kinematics and Savitzky–Golay rates from q samples): the filter's bias
-    // is the only error; the identifiable parameters land close to the truth.
+    // is the only error. It leaves a smooth residual (lag-1 autocorrelation near 1), so the
+    // white-noise std understates the error by an order of magnitude (the revolute viscous term
+    // came out 5.51 vs 5.0 with std 0.04); the std for correlated residuals covers it, and a
+    // parameter it does not determine is flagged not identifiable.
     let nom = nominal();
     let (truth, values) = truth_robot(&nom, ParamSet::Friction);
     let meas = measurements(&truth, 4.0, 1000.0, &Noise::none()).unwrap();
     let (prep, id) = identify(&nom, &meas, &Prepare::default(), ParamSet::Friction).unwrap();
     eprintln!("{}", rps3::report::identification::table(&prep, &id));
+    assert!(
+        id.residual_autocorrelation.iter().all(|r| *r > 0.9),
+        "{:?}",
+        id.residual_autocorrelation
+    );
+    assert!(id.std_inflation > 10.0, "{}", id.std_inflation);
     for (e, v) in id.parameters.iter().zip(&values) {
+        let err = (e.estimate - v).abs();
         if matches!(e.param, Param::Coulomb(_) | Param::Viscous(0)) {
-            let rel = (e.estimate - v).abs() / v.abs();
-            assert!(rel < 1e-3, "{}: {} vs {v}", e.param.name(), e.estimate);
+            assert!(e.identifiable, "{}", e.param.name());
+            assert!(
+                err / v.abs() < 1e-3,
+                "{}: {} vs {v}",
+                e.param.name(),
+                e.estimate
+            );
+        }
+        if e.identifiable {
+            // Honest error bars: the correlated std covers the filter's bias, to a few std (the
+            // bias is deterministic, not a random error: measured 3.0 std_correlated at worst,
+            // the revolute Coulomb coefficient, 7e-5 relative; 1.0 for the prismatic viscous).
+            assert!(
+                err <= 4.0 * e.std_correlated,
+                "{}: error {err:.3e} vs std_correlated {:.3e} (std {:.3e})",
+                e.param.name(),
+                e.std_correlated,
+                e.std
+            );
         }
     }
+    let rev = &id.parameters[4];
+    assert_eq!(rev.param, Param::Viscous(1));
+    assert!(
+        !rev.identifiable,
+        "revolute viscous {} ± {:.3e} (corr. {:.3e}) should be flagged",
+        rev.estimate, rev.std, rev.std_correlated
+    );
+}
+
+#[test]
+fn white_noise_residuals_leave_the_std_unchanged() {
+    // Exact states, white force noise: ρ ≈ 0, std_correlated ≈ std (the Monte-Carlo test below
+    // validates that std).
+    let nom = nominal();
+    let (truth, _) = truth_robot(&nom, ParamSet::Friction);
+    let (t, states, tau) = exact_data(&truth, 2.0);
+    let mut x = 99u64;
+    let mut next = || {
+        x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = x;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let noisy: Vec<Vector3<f64>> = tau
+        .iter()
+        .map(|f| f + Vector3::new(next(), next(), next()))
+        .collect();
+    // The rotary viscous terms are not identifiable from 2 s of noisy data (held at nominal):
+    // nominal = truth there, so that holding them leaves no model error.
+    let mut nom = nom;
+    for p in [Param::Viscous(1), Param::Viscous(2)] {
+        p.set(&mut nom, p.get(&truth));
+    }
+    let prep = select(&nom, "noisy", &t, &states, &noisy, REVERSAL_FRACTION).unwrap();
+    let id = estimate(&nom, &prep, ParamSet::Friction).unwrap();
+    assert!(
+        id.residual_autocorrelation.iter().all(|r| r.abs() < 0.1),
+        "{:?}",
+        id.residual_autocorrelation
+    );
+    assert!((id.std_inflation - 1.0).abs() < 0.1, "{}", id.std_inflation);
 }
 
 /// One Monte-Carlo trial: (all identifiable estimates within 3σ of the truth, residual RMS).
@@ -181,9 +250,8 @@ fn one_pass_is_biased_under_strong_coupling_coupled_is_not() {
     let (t, states, tau) = exact_data(&truth, 4.0);
     let prep = select(&nom, "exact", &t, &states, &tau, REVERSAL_FRACTION).unwrap();
     let coupled = estimate(&nom, &prep, ParamSet::Friction).unwrap();
-    let mut op = nom.clone();
-    op.friction.coupling = Coupling::OnePass;
-    let one_pass = estimate(&op, &prep, ParamSet::Friction).unwrap();
+    // The one-pass fit: linear least squares on the one-pass regressor (exact for one-pass data).
+    let one_pass = one_pass_start(&nom, &prep, &params).unwrap();
     let mut worst_one_pass: f64 = 0.0;
     for k in 0..3 {
         let c = &coupled.parameters[k];
@@ -192,14 +260,34 @@ fn one_pass_is_biased_under_strong_coupling_coupled_is_not() {
             "{}",
             c.estimate
         );
-        let o = &one_pass.parameters[k];
-        worst_one_pass = worst_one_pass.max((o.estimate - strong[k]).abs() / strong[k]);
+        worst_one_pass = worst_one_pass.max((one_pass[k] - strong[k]).abs() / strong[k]);
     }
     assert!(worst_one_pass > 0.02, "one-pass bias only {worst_one_pass}");
-    assert!(
-        one_pass.residual_rms.iter().sum::<f64>()
-            > 100.0 * coupled.residual_rms.iter().sum::<f64>()
-    );
+    // The estimator with the one-pass model (Levenberg–Marquardt from that start) cannot fit the
+    // coupled data either: its residual is a smooth model error, so its correlated std leaves
+    // nothing identifiable and it is refused as a model that does not fit (not as "not
+    // exciting"), rather than returning biased coefficients with small error bars.
+    let mut op = nom.clone();
+    op.friction.coupling = Coupling::OnePass;
+    match estimate(&op, &prep, ParamSet::Friction) {
+        Err(e) => {
+            let m = e.to_string();
+            assert_eq!(e.exit_code(), 4, "{m}");
+            assert!(
+                m.contains("does not fit") && m.contains("serially correlated"),
+                "{m}"
+            );
+        }
+        Ok(fit) => {
+            // If it does return, its residual is far above the coupled fit's and its error bars
+            // are inflated over the white-noise std.
+            assert!(
+                fit.residual_rms.iter().sum::<f64>()
+                    > 100.0 * coupled.residual_rms.iter().sum::<f64>()
+            );
+            assert!(fit.std_inflation > 3.0, "{}", fit.std_inflation);
+        }
+    }
 }
 
 #[test]
