@@ -9,10 +9,13 @@
 //! `stuck_P1..3,stuck_R1..3,stuck_S1..3` (0/1) and the platform errors `position_error` (m),
 //! `orientation_error` (rad), then the platform's full state in the fixed frame
 //! ([`FULL_STATE_COLUMNS`], as `simulate`; accelerations are the left limits at t_k, under
-//! τ_{k−1}). Numbers in shortest round-trip form.
+//! τ_{k−1}). Numbers in shortest round-trip form. The friction and full-state column names
+//! (and the friction cells) are simulate's ([`crate::report::timeseries`]), not restated here.
 
 use crate::control::Row;
-use crate::report::timeseries::{check_finite_in, FULL_STATE_COLUMNS};
+use crate::report::timeseries::{
+    check_finite_in, friction_columns, push_friction_cells, FULL_STATE_COLUMNS,
+};
 use std::io::Write;
 
 /// The column names, in order.
@@ -37,17 +40,7 @@ pub fn header() -> Vec<String> {
             h.push(format!("{p}{sep}{n}"));
         }
     }
-    for n in 1..=3 {
-        h.push(format!("friction_R{n}_torque"));
-    }
-    for n in 1..=3 {
-        h.push(format!("friction_P{n}_force"));
-    }
-    for n in 1..=3 {
-        for c in ["x", "y", "z"] {
-            h.push(format!("friction_S{n}_torque_{c}"));
-        }
-    }
+    h.extend(friction_columns());
     for k in ["P", "R", "S"] {
         for n in 1..=3 {
             h.push(format!("stuck_{k}{n}"));
@@ -74,11 +67,7 @@ pub fn cells(r: &Row) -> Vec<String> {
     ] {
         push3(&mut out, v);
     }
-    out.extend(r.loads.revolute.iter().map(|x| format!("{x}")));
-    out.extend(r.loads.prismatic.iter().map(|x| format!("{x}")));
-    for m in &r.loads.spherical {
-        push3(&mut out, m);
-    }
+    push_friction_cells(&mut out, &r.loads);
     out.extend(
         r.stuck
             .iter()

@@ -18,17 +18,7 @@ pub fn header() -> Vec<String> {
             h.push(format!("N_{k}{n}"));
         }
     }
-    for n in 1..=3 {
-        h.push(format!("friction_R{n}_torque"));
-    }
-    for n in 1..=3 {
-        h.push(format!("friction_P{n}_force"));
-    }
-    for n in 1..=3 {
-        for c in ["x", "y", "z"] {
-            h.push(format!("friction_S{n}_torque_{c}"));
-        }
-    }
+    h.extend(friction_columns());
     for n in 1..=3 {
         for (name, comps) in [
             ("F_R", &["x", "y", "z"][..]),
@@ -73,6 +63,34 @@ pub const FULL_STATE_COLUMNS: [&str; 16] = [
     "alpha_y", "alpha_z",
 ];
 
+/// The friction columns shared by every `timeseries.csv` (simulate, forward, control):
+/// `friction_R1..3_torque` (N·m about the axis), `friction_P1..3_force` (N along the leg),
+/// `friction_S1..3_torque_{x,y,z}` (N·m).
+pub fn friction_columns() -> Vec<String> {
+    let mut h = Vec::with_capacity(15);
+    for n in 1..=3 {
+        h.push(format!("friction_R{n}_torque"));
+    }
+    for n in 1..=3 {
+        h.push(format!("friction_P{n}_force"));
+    }
+    for n in 1..=3 {
+        for c in ["x", "y", "z"] {
+            h.push(format!("friction_S{n}_torque_{c}"));
+        }
+    }
+    h
+}
+
+/// `(friction loads, cells) => cells` extended in [`friction_columns`] order.
+pub fn push_friction_cells(out: &mut Vec<String>, l: &crate::friction::FrictionLoads) {
+    out.extend(l.revolute.iter().map(|v| num(*v)));
+    out.extend(l.prismatic.iter().map(|v| num(*v)));
+    for t in &l.spherical {
+        out.extend(t.iter().map(|v| num(*v)));
+    }
+}
+
 fn num(v: f64) -> String {
     format!("{v}")
 }
@@ -100,11 +118,7 @@ pub fn row(r: &Record) -> Vec<String> {
     match fr {
         Some(f) => {
             out.extend(f.normals.to_array().iter().map(|v| num(*v)));
-            out.extend(f.loads.revolute.iter().map(|v| num(*v)));
-            out.extend(f.loads.prismatic.iter().map(|v| num(*v)));
-            for t in &f.loads.spherical {
-                out.extend(t.iter().map(|v| num(*v)));
-            }
+            push_friction_cells(&mut out, &f.loads);
             for l in &f.reactions.legs {
                 let rf = l.revolute_force;
                 out.extend(
