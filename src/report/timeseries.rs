@@ -18,17 +18,7 @@ pub fn header() -> Vec<String> {
             h.push(format!("N_{k}{n}"));
         }
     }
-    for n in 1..=3 {
-        h.push(format!("friction_R{n}_torque"));
-    }
-    for n in 1..=3 {
-        h.push(format!("friction_P{n}_force"));
-    }
-    for n in 1..=3 {
-        for c in ["x", "y", "z"] {
-            h.push(format!("friction_S{n}_torque_{c}"));
-        }
-    }
+    h.extend(friction_columns());
     for n in 1..=3 {
         for (name, comps) in [
             ("F_R", &["x", "y", "z"][..]),
@@ -154,11 +144,7 @@ fn cells(r: &Record, out: &mut impl Cells) {
     match fr {
         Some(f) => {
             out.nums(f.normals.to_array());
-            out.nums(f.loads.revolute.iter().copied());
-            out.nums(f.loads.prismatic.iter().copied());
-            for t in &f.loads.spherical {
-                out.nums(t.iter().copied());
-            }
+            friction_cells(&f.loads, out);
             for l in &f.reactions.legs {
                 let rf = l.revolute_force;
                 out.nums([rf.x, rf.y, rf.z, l.revolute_moment.x, l.revolute_moment.z]);
@@ -213,6 +199,39 @@ fn cells(r: &Record, out: &mut impl Cells) {
             );
         }
         None => out.blank(FULL_STATE_COLUMNS.len()),
+    }
+}
+
+/// The friction columns shared by every `timeseries.csv` (simulate, forward, control):
+/// `friction_R1..3_torque` (N·m about the axis), `friction_P1..3_force` (N along the leg),
+/// `friction_S1..3_torque_{x,y,z}` (N·m).
+pub fn friction_columns() -> Vec<String> {
+    let mut h = Vec::with_capacity(15);
+    for n in 1..=3 {
+        h.push(format!("friction_R{n}_torque"));
+    }
+    for n in 1..=3 {
+        h.push(format!("friction_P{n}_force"));
+    }
+    for n in 1..=3 {
+        for c in ["x", "y", "z"] {
+            h.push(format!("friction_S{n}_torque_{c}"));
+        }
+    }
+    h
+}
+
+/// `(friction loads, cells) => cells` extended in [`friction_columns`] order.
+pub fn push_friction_cells(out: &mut Vec<String>, l: &crate::friction::FrictionLoads) {
+    friction_cells(l, out);
+}
+
+/// `(friction loads, cells) => cells` in [`friction_columns`] order, for either sink.
+fn friction_cells(l: &crate::friction::FrictionLoads, out: &mut impl Cells) {
+    out.nums(l.revolute.iter().copied());
+    out.nums(l.prismatic.iter().copied());
+    for t in &l.spherical {
+        out.nums(t.iter().copied());
     }
 }
 
