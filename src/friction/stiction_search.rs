@@ -24,8 +24,13 @@
 //!    kept while the mode lasts, so the switching functions watch the same distribution;
 //! 3. every slipping joint of Z accelerates along its direction d_j (a_j·d_j > 0), d_j being
 //!    the direction of its own relative acceleration under the mode: a fixed point found by
-//!    iteration from the accelerations with those joints frictionless ([`DIR_ITER`] rounds,
-//!    ball directions to [`DIR_TOL`]).
+//!    iteration from the accelerations a_j,0 with those joints frictionless ([`DIR_ITER`]
+//!    rounds, ball directions to [`DIR_TOL`]); when that start cycles (e.g. two joints whose
+//!    directions flip together each round), the iteration restarts from every pattern of the
+//!    start's signs flipped, fewer flips first (up to [`SIGN_STARTS_MAX`] joints). A joint
+//!    whose acceleration is round-off, |a_j| ≤ [`SLIP_ZERO_ACC`]·|a_j,0| (a breakaway exactly
+//!    on the cone with μ_s = μ_c: the kinetic friction equals the friction that was needed),
+//!    starts to slip along its current direction.
 //!
 //! Order of the search: (A) the current stuck set with every joint of Z stuck; while cones are
 //! exceeded, release exactly those joints (they slip) and re-check — at most |Z| rounds, the
@@ -58,6 +63,18 @@ pub const DIR_ITER: usize = 12;
 
 /// Convergence of a ball joint's slip direction (change of the unit vector between rounds).
 pub const DIR_TOL: f64 = 1e-9;
+
+/// Up to this many joints slipping from zero speed, a slip-direction fixed point that does
+/// not settle from the frictionless directions is restarted from every pattern of their signs
+/// flipped (2^k starts); above it only the frictionless start is tried.
+pub const SIGN_STARTS_MAX: usize = 6;
+
+/// A joint slipping from zero speed whose acceleration is at most this fraction of its
+/// frictionless one (|a_j| ≤ SLIP_ZERO_ACC·|a_j,0|) starts to slip with zero acceleration
+/// along its direction: a breakaway exactly on the cone with μ_s = μ_c, where the kinetic
+/// friction equals the friction that was needed (a_j is round-off there, ~1e-14 relative, and
+/// its direction noise).
+pub const SLIP_ZERO_ACC: f64 = 1e-9;
 
 /// Rounds of the feasibility correction (Lawson re-weighting) of one stuck set.
 pub const DIST_ITER: usize = 40;
@@ -177,8 +194,14 @@ impl Search<'_> {
     /// stuck joint carries friction (a locked structure's passive joints too), distributed by
     /// the weighted minimum norm with weights d_j = s_j μ_s r_j N_j, the scales s_j updated
     /// by Lawson's rule s_j ← s_j / √u_j (u_j = |λ_j| / μ_s r_j N_j, the cone utilisation) for
-    /// [`DIST_ITER`] rounds: `candidate => consistent decision | None`.
-    fn redistribute(&self, cand: &[JointState; 9], released: &[usize]) -> Option<Decision> {
+    /// [`DIST_ITER`] rounds: `(candidate, released joints, their frictionless accelerations'
+    /// magnitudes) => consistent decision | None`.
+    fn redistribute(
+        &self,
+        cand: &[JointState; 9],
+        released: &[usize],
+        acc0: &[f64],
+    ) -> Option<Decision> {
         let mut cs = *cand;
         for st in cs.iter_mut() {
             if *st == JointState::StickPassive {
@@ -213,8 +236,11 @@ impl Search<'_> {
             fw = self.solve_w(&cs, Some(&d)).ok()?;
             if self.exceeded(&cs, &fw).is_empty() {
                 let acc = self.joint_acc(&fw);
-                let ok = released.iter().all(|&j| match cs[j] {
-                    JointState::Slip { dir } => part(&acc, j).dot(&dir) > 0.0,
+                let ok = released.iter().zip(acc0).all(|(&j, &sc)| match cs[j] {
+                    JointState::Slip { dir } => {
+                        let a = part(&acc, j);
+                        a.dot(&dir) > 0.0 || a.norm() <= SLIP_ZERO_ACC * sc
+                    }
                     _ => true,
                 });
                 return ok.then_some((cs, fw, Some(d)));
@@ -245,6 +271,100 @@ impl Search<'_> {
         }
     }
 
+    /// The slip directions of the released joints (module doc, condition 3): the fixed point
+    /// d_j = â_j iterated ([`Self::settle`]) from the frictionless directions `base`, and, when
+    /// that does not settle, from every pattern of their signs flipped (at most
+    /// 2^[`SIGN_STARTS_MAX`] starts, fewer flips first): `(candidate, released joints, base
+    /// directions, |a_j,0| of each) => (states with the directions, the solve under them) | why
+    /// not`.
+    fn slip_directions(
+        &self,
+        cand: &[JointState; 9],
+        released: &[usize],
+        base: &[Vector3<f64>],
+        scale: &[f64],
+    ) -> Result<([JointState; 9], Forward), String> {
+        let k = released.len();
+        let mut patterns: Vec<usize> = if k <= SIGN_STARTS_MAX {
+            (0..1usize << k).collect()
+        } else {
+            vec![0]
+        };
+        patterns.sort_by_key(|&m| (m.count_ones(), m));
+        let mut first = None;
+        for m in patterns {
+            let start: Vec<Vector3<f64>> = base
+                .iter()
+                .enumerate()
+                .map(|(i, d)| if m & (1 << i) != 0 { -d } else { *d })
+                .collect();
+            match self.settle(cand, released, &start, scale) {
+                Ok(r) => return Ok(r),
+                Err(why) => {
+                    first.get_or_insert(why);
+                }
+            }
+        }
+        Err(first.unwrap_or_default())
+    }
+
+    /// The fixed point d_j = â_j of the released joints' slip directions from `start`
+    /// ([`DIR_ITER`] rounds, ball directions to [`DIR_TOL`]): `(candidate, released joints,
+    /// start directions, |a_j,0| of each) => (states with directions d, the solve under d, every
+    /// a_j·d_j > 0 or |a_j| ≤ [`SLIP_ZERO_ACC`]·|a_j,0|) | why not`.
+    fn settle(
+        &self,
+        cand: &[JointState; 9],
+        released: &[usize],
+        start: &[Vector3<f64>],
+        scale: &[f64],
+    ) -> Result<([JointState; 9], Forward), String> {
+        let mut cand = *cand;
+        for (&j, d) in released.iter().zip(start) {
+            cand[j] = JointState::Slip { dir: *d };
+        }
+        for _ in 0..=DIR_ITER {
+            let fw = self.solve(&cand).map_err(|e| e.to_string())?;
+            let acc = self.joint_acc(&fw);
+            let mut next = cand;
+            let mut done = true;
+            for (i, &j) in released.iter().enumerate() {
+                let a = part(&acc, j);
+                let na = a.norm();
+                if na <= SLIP_ZERO_ACC * scale[i] {
+                    // Zero acceleration to round-off: it starts to slip along its direction.
+                    continue;
+                }
+                if !(na > 0.0) {
+                    return Err(format!(
+                        "joint {} would slip without accelerating",
+                        joint_name(j)
+                    ));
+                }
+                let d_new = a / na;
+                if let JointState::Slip { dir } = cand[j] {
+                    if !(a.dot(&dir) > 0.0) || (d_new - dir).norm() > DIR_TOL {
+                        done = false;
+                    }
+                }
+                next[j] = JointState::Slip { dir: d_new };
+            }
+            if done {
+                // The solve was made under `cand`'s directions, which every a_j follows.
+                return Ok((cand, fw));
+            }
+            cand = next;
+        }
+        Err(format!(
+            "the slip directions of joints {} do not settle",
+            released
+                .iter()
+                .map(|&j| joint_name(j))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))
+    }
+
     /// `stuck set => outcome` (module doc, conditions 1–3).
     fn evaluate(&self, stuck: &[bool; 9]) -> Outcome {
         let released: Vec<usize> = (0..9).filter(|&j| self.zset[j] && !stuck[j]).collect();
@@ -264,84 +384,45 @@ impl Search<'_> {
                 JointState::Stick
             };
         }
-        // Slip directions: the fixed point d_j = â_j, from the accelerations with the released
-        // joints frictionless.
-        let mut fw = match self.solve(&cand) {
+        // Slip directions: the fixed point d_j = â_j, started from the accelerations with the
+        // released joints frictionless, then from those starts with signs flipped.
+        let fw0 = match self.solve(&cand) {
             Ok(fw) => fw,
             Err(e) => return Outcome::Inconsistent(e.to_string()),
         };
-        let mut converged = released.is_empty();
-        for round in 0..=DIR_ITER {
-            if converged {
-                break;
-            }
-            let acc = self.joint_acc(&fw);
-            let mut done = round > 0;
+        let mut scale = Vec::with_capacity(released.len());
+        let fw = if released.is_empty() {
+            fw0
+        } else {
+            let acc0 = self.joint_acc(&fw0);
+            let mut base = Vec::with_capacity(released.len());
             for &j in &released {
-                let a = part(&acc, j);
+                let a = part(&acc0, j);
                 let na = a.norm();
+                scale.push(na);
                 if !(na > 0.0) {
                     return Outcome::Inconsistent(format!(
                         "joint {} would slip without accelerating",
                         joint_name(j)
                     ));
                 }
-                let d_new = a / na;
-                if let JointState::Slip { dir } = cand[j] {
-                    if a.dot(&dir) <= 0.0 || (d_new - dir).norm() > DIR_TOL {
-                        done = false;
-                    }
+                base.push(a / na);
+            }
+            match self.slip_directions(&cand, &released, &base, &scale) {
+                Ok((c, fw)) => {
+                    cand = c;
+                    fw
                 }
-                cand[j] = JointState::Slip { dir: d_new };
+                Err(why) => return Outcome::Inconsistent(why),
             }
-            if done {
-                converged = true;
-                break;
-            }
-            if round == DIR_ITER {
-                break;
-            }
-            fw = match self.solve(&cand) {
-                Ok(fw) => fw,
-                Err(e) => return Outcome::Inconsistent(e.to_string()),
-            };
-        }
-        if !converged {
-            return Outcome::Inconsistent(format!(
-                "the slip directions of joints {} do not settle",
-                released
-                    .iter()
-                    .map(|&j| joint_name(j))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ));
-        }
-        // The directions were set from the accelerations of the previous round; solve once more
-        // under them unless that round already used them.
-        if !released.is_empty() {
-            fw = match self.solve(&cand) {
-                Ok(fw) => fw,
-                Err(e) => return Outcome::Inconsistent(e.to_string()),
-            };
-            let acc = self.joint_acc(&fw);
-            for &j in &released {
-                if let JointState::Slip { dir } = cand[j] {
-                    if !(part(&acc, j).dot(&dir) > 0.0) {
-                        return Outcome::Inconsistent(format!(
-                            "joint {} does not accelerate along its slip direction",
-                            joint_name(j)
-                        ));
-                    }
-                }
-            }
-        }
+        };
         // Static cones of the joints that carry friction as a constraint; if exceeded, the
         // feasibility correction of an indeterminate stuck set.
         let exceeded = self.exceeded(&cand, &fw);
         if exceeded.is_empty() {
             return Outcome::Consistent(Box::new((cand, fw, None)));
         }
-        match self.redistribute(&cand, &released) {
+        match self.redistribute(&cand, &released, &scale) {
             Some(d) => Outcome::Consistent(Box::new(d)),
             None => Outcome::Exceeded(exceeded),
         }
