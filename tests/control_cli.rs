@@ -8,8 +8,8 @@ use std::path::Path;
 mod common;
 use common::*;
 
-/// The regular preset without friction (the exact-stiction plant stops closed-loop runs with
-/// friction by jamming for now: tests/control_compare.rs), its trajectory cut to `duration` s,
+/// The regular preset without friction (short CLI runs; the friction runs of the exact plant
+/// are in tests/control_compare.rs), its trajectory cut to `duration` s,
 /// `extra` TOML appended and the geometry's stroke set if given.
 fn config(dir: &Path, name: &str, duration: f64, stroke: Option<[f64; 2]>, extra: &str) -> String {
     let mut r = rps3::model::presets::preset("zhang2018-regular").unwrap();

@@ -1,25 +1,23 @@
 //! What friction compensation buys (docs/model.md §12), on the forward-dynamics plant of §11
 //! ([`ForwardPlant`], coupled friction in every joint, with the model's or the `[plant]`'s
-//! friction). The friction runs use the **regularized** stiction law (v_s = [`V_S`]): the exact
-//! (set-valued) plant currently stops these closed-loop runs with "no consistent stick/slip
-//! mode" within the first 0.11 s (an open issue of the forward-dynamics plant, reported to its
-//! owner), so it cannot serve the comparison yet. The regularized plant is integrated at rtol
-//! [`RTOL`], atol [`ATOL`] (measured on the matched `zhang2018-regular`, 0.2 s: the RMS errors
-//! of none, ideal and coupled equal those at rtol 1e-9, atol 1e-12 to 0.1 µm, with a quarter of
-//! the right-hand-side evaluations, e.g. 2334 instead of 10110 for ideal). Horizons are 0.2 s (0.3 s for the frictionless run, 0.15 s for the
-//! tangent robot) and the runs of the matched regular preset are shared by the ordering and
-//! the mismatch test ([`matched`]), so the file runs in well under a minute.
+//! friction). The friction runs use the **exact** (set-valued) stiction plant, `rps3 control`'s
+//! default, at `rps3 forward`'s default tolerances (rtol 1e-9, atol 1e-12); one ordering test
+//! keeps the **regularized** plant (v_s = [`V_S`], rtol [`RTOL`], atol [`ATOL`]), the `[forward]`
+//! alternative. Horizons are 0.2 s (0.3 s for the frictionless run, 0.15 s for the tangent
+//! robot) and the runs of the matched regular preset are shared by the ordering and the
+//! mismatch test ([`matched`]), so the file runs in well under a minute.
 //!
 //! - perfect model (frictionless model and plant, exact stiction: nothing sticks), no noise:
 //!   PD + `coupled` and `computed-torque` track within the zero-order-hold bound B_n
 //!   ([`rps3::control::bound`]) on the forward plant;
 //! - the ordering `coupled` < `ideal` < `none` (RMS tracking error, every leg) on
-//!   `zhang2018-regular` and on a tangent-axis robot; `computed-torque` (friction part at the
-//!   reference) below `ideal` and within 1.5× of `coupled`;
-//! - model mismatch: as the plant's μ departs from the model's (0.6, 1.0, 1.2, 1.4 ×), the
-//!   improvement of `coupled` over `ideal` is unimodal — largest at or just above the match,
-//!   falling off on both sides, faster for over-compensation (plant μ below the model's: at
-//!   0.6 × coupled is worse than ideal) than for under-compensation (still > 0 at 1.4 ×).
+//!   `zhang2018-regular` (exact and regularized plant) and on a tangent-axis robot (exact);
+//!   `computed-torque` (friction part at the reference) below `ideal` and within 1.5× of
+//!   `coupled`;
+//! - model mismatch: as the plant's μ departs from the model's (0.6, 0.8, 1.0, 1.2, 1.4 ×), the
+//!   improvement of `coupled` over `ideal` is unimodal with its peak at the match (the exact
+//!   plant is the model's own friction law there), positive for every under-compensation
+//!   (plant μ above the model's).
 
 use rps3::control::bound::zoh_bound;
 use rps3::control::forward_plant::ForwardPlant;
@@ -91,6 +89,16 @@ fn run(model: &Robot, law: Feedforward, s: Stiction) -> Metrics {
     let st = settings(model, &ControlSpec::default());
     let mut p = plant(model, s);
     let run = run_law(model, &st, law, &mut p).unwrap();
+    let sim = p.simulator().unwrap();
+    eprintln!(
+        "{} {law:?} {s:?}: RMS {:?} m, {:.3} s wall, {} stick/slip events, {} steps, {} rejected",
+        model.name,
+        run.metrics.rms_error,
+        run.wall_s,
+        sim.events.len(),
+        sim.steps,
+        sim.rejected
+    );
     assert!(
         run.failure.is_none(),
         "{} {law:?}: {:?}",
@@ -116,16 +124,16 @@ fn with_plant_mu(model: &Robot, s: f64) -> Robot {
     r
 }
 
-/// `(none, ideal, coupled)` on the matched regular preset over [`HORIZON`], computed once for
-/// both tests that need them.
+/// `(none, ideal, coupled)` on the matched regular preset over [`HORIZON`] on the exact plant,
+/// computed once for the tests that need them.
 fn matched() -> &'static (Metrics, Metrics, Metrics) {
     static M: OnceLock<(Metrics, Metrics, Metrics)> = OnceLock::new();
     M.get_or_init(|| {
         let r = short("zhang2018-regular", HORIZON);
         (
-            run(&r, Feedforward::None, regularized()),
-            run(&r, Feedforward::Ideal, regularized()),
-            run(&r, Feedforward::Coupled, regularized()),
+            run(&r, Feedforward::None, Stiction::Exact),
+            run(&r, Feedforward::Ideal, Stiction::Exact),
+            run(&r, Feedforward::Coupled, Stiction::Exact),
         )
     })
 }
@@ -137,7 +145,7 @@ fn matched() -> &'static (Metrics, Metrics, Metrics) {
 #[test]
 fn computed_torque_with_reference_friction_tracks_like_coupled() {
     let r = short("zhang2018-regular", HORIZON);
-    let ct = run(&r, Feedforward::ComputedTorque, regularized()).rms_error;
+    let ct = run(&r, Feedforward::ComputedTorque, Stiction::Exact).rms_error;
     let (_, ideal, coupled) = matched();
     eprintln!(
         "computed-torque {ct:?} coupled {:?} ideal {:?} (m RMS)",
@@ -173,14 +181,27 @@ fn assert_ordering(name: &str, none: &Metrics, ideal: &Metrics, coupled: &Metric
 #[test]
 fn coupled_beats_ideal_beats_none_on_the_regular_preset() {
     let (none, ideal, coupled) = matched();
-    assert_ordering("zhang2018-regular", none, ideal, coupled);
+    assert_ordering("zhang2018-regular (exact plant)", none, ideal, coupled);
+}
+
+/// The same ordering on the regularized plant (`[forward] stiction = "regularized"`).
+#[test]
+fn coupled_beats_ideal_beats_none_on_the_regularized_plant() {
+    let r = short("zhang2018-regular", HORIZON);
+    let m = |law| run(&r, law, regularized());
+    assert_ordering(
+        "zhang2018-regular (regularized plant)",
+        &m(Feedforward::None),
+        &m(Feedforward::Ideal),
+        &m(Feedforward::Coupled),
+    );
 }
 
 #[test]
 fn coupled_beats_ideal_beats_none_on_a_tangent_axis_robot() {
     let mut r = rps3::model::config::load_robot("tests/data/tangent_3rps.toml").unwrap();
     r.trajectory.as_mut().unwrap().duration = 0.15;
-    let m = |law| run(&r, law, regularized());
+    let m = |law| run(&r, law, Stiction::Exact);
     assert_ordering(
         &r.name,
         &m(Feedforward::None),
@@ -217,8 +238,8 @@ fn perfect_model_on_the_forward_plant_tracks_within_the_zoh_bound() {
 #[test]
 fn mismatch_degrades_smoothly() {
     let model = short("zhang2018-regular", HORIZON);
-    let scales = [0.6, 1.0, 1.2, 1.4];
-    let matched_at = 1;
+    let scales = [0.6, 0.8, 1.0, 1.2, 1.4];
+    let matched_at = 2;
     let imp: Vec<[f64; 3]> = scales
         .iter()
         .map(|&s| {
@@ -228,25 +249,26 @@ fn mismatch_degrades_smoothly() {
             }
             let r = with_plant_mu(&model, s);
             improvement(
-                &run(&r, Feedforward::Coupled, regularized()),
-                &run(&r, Feedforward::Ideal, regularized()),
+                &run(&r, Feedforward::Coupled, Stiction::Exact),
+                &run(&r, Feedforward::Ideal, Stiction::Exact),
             )
         })
         .collect();
     for (s, i) in scales.iter().zip(&imp) {
         eprintln!("plant μ × {s:.1}: improvement of coupled over ideal {i:?}");
     }
-    // Unimodal in μ: rising to a peak at the match or just above it (the regularized plant has
-    // less friction than the model's exact sign law at low speed), falling beyond; positive
-    // for every under-compensation (plant μ ≥ model μ), negative at 0.6 × (over-compensation);
-    // over 25 % when matched and over 50 % at the peak (measured, 0.2 s: matched 88, 90, 31 %;
-    // peak 88, 90, 51 %).
+    // Unimodal in μ with the peak at the match (the exact plant is then the model's own
+    // friction law: only the zero-order hold is left), rising before it and falling after;
+    // positive for every under-compensation (plant μ ≥ model μ), negative at 0.6 × (40 %
+    // over-compensation); over 90 % when matched. Measured (0.2 s): 0.6 × −74, −19, −421 %;
+    // 0.8 × 28, 59, −137 %; matched 99.7, 99.3, 96.6 %; 1.2 × 75, 88, 61 %; 1.4 × 64, 72, 50 %.
     for n in 0..3 {
         let peak = (0..scales.len())
             .max_by(|&a, &b| imp[a][n].total_cmp(&imp[b][n]))
             .unwrap();
-        assert!(
-            (0.99..1.21).contains(&scales[peak]),
+        assert_eq!(
+            peak,
+            matched_at,
             "leg {}: peak at μ × {}",
             n + 1,
             scales[peak]
@@ -266,21 +288,22 @@ fn mismatch_degrades_smoothly() {
                     n + 1
                 );
             }
-            assert_eq!(
-                imp[k][n] > 0.0,
-                scales[k] >= 0.99,
-                "μ × {}: leg {} {}",
-                scales[k],
-                n + 1,
-                imp[k][n]
-            );
+            if scales[k] >= 0.99 {
+                assert!(
+                    imp[k][n] > 0.0,
+                    "μ × {}: leg {} {}",
+                    scales[k],
+                    n + 1,
+                    imp[k][n]
+                );
+            }
         }
+        assert!(imp[0][n] < 0.0, "μ × 0.6: leg {} {}", n + 1, imp[0][n]);
         assert!(
-            imp[matched_at][n] > 0.25,
+            imp[matched_at][n] > 0.9,
             "matched: leg {} {}",
             n + 1,
             imp[matched_at][n]
         );
-        assert!(imp[peak][n] > 0.5, "peak: leg {} {}", n + 1, imp[peak][n]);
     }
 }
