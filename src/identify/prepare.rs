@@ -45,8 +45,8 @@ pub struct Prepare {
     /// Reversal threshold as a fraction of each joint's RMS sliding speed. Default
     /// [`REVERSAL_FRACTION`].
     pub reversal_fraction: f64,
-    /// Start of the assembly-mode continuation (task coordinates); `None`: the trajectory's
-    /// pose at t = 0.
+    /// Start of the assembly-mode continuation (task coordinates, m and rad); `None`: the
+    /// config's `[identify] guess`, else the trajectory's pose at t = 0.
     pub guess: Option<Pose>,
 }
 
@@ -104,10 +104,14 @@ pub fn poses_along(
     Ok(out)
 }
 
-/// The guess for the first sample: `settings.guess`, else the trajectory's pose at t = 0.
+/// The guess for the first sample: `settings.guess`, else the config's `[identify] guess`,
+/// else the trajectory's pose at t = 0.
 fn first_guess(robot: &Robot, settings: &Prepare, file: &str) -> Result<Pose> {
     if let Some(g) = settings.guess {
         return Ok(g);
+    }
+    if let Some(g) = robot.identify.as_ref().and_then(|i| i.guess) {
+        return Ok(Pose::new(g[0], g[1], g[2]));
     }
     let spec = robot.trajectory.as_ref().ok_or_else(|| {
         Error::config(

@@ -9,6 +9,7 @@
 pub mod config;
 pub mod control;
 pub mod forward;
+pub mod identify;
 pub mod presets;
 
 pub use control::{ControlSpec, Feedforward, PlantSpec};
@@ -427,6 +428,8 @@ pub struct Robot {
     pub plant: Option<PlantSpec>,
     /// Forward-dynamics settings (`[forward]`, docs/model.md §11), if the config has them.
     pub forward: Option<forward::ForwardSpec>,
+    /// Identification settings (`[identify]`, docs/model.md §13), if the config has them.
+    pub identify: Option<identify::IdentifySpec>,
 }
 
 impl Robot {

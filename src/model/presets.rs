@@ -141,6 +141,7 @@ pub fn zhang2018(drop: f64, theta: f64, load_b: bool, name: &str) -> Robot {
         control: None,
         plant: None,
         forward: None,
+        identify: None,
     }
 }
 
@@ -221,5 +222,6 @@ pub fn tsai_3rps(name: &str) -> Robot {
         control: None,
         plant: None,
         forward: None,
+        identify: None,
     }
 }

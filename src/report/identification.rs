@@ -1,13 +1,18 @@
 //! The outputs of `rps3 identify` (docs/interface.md): `identification.json`, `identified.toml`,
 //! `identification.svg` (measured vs model drive forces and the residuals) and the stdout table.
-//! `(nominal robot, prepared samples, identification) => files, text`.
+//! `(nominal robot, prepared samples, identification) => files, text`. The JSON, the TOML and
+//! the table are library (the Python binding returns them); the plot and [`write`] need the
+//! `cli` feature.
 
+#[cfg(feature = "cli")]
 use super::plot::{panels_svg, Panel};
 use crate::identify::{Identification, Prepared};
 use crate::model::Robot;
+#[cfg(feature = "cli")]
 use crate::{Error, Result};
 use serde_json::{json, Value};
 use std::fmt::Write;
+#[cfg(feature = "cli")]
 use std::path::Path;
 
 /// A float for JSON: non-finite values become `null`.
@@ -154,6 +159,7 @@ pub fn table(prep: &Prepared, id: &Identification) -> String {
 
 /// `(prepared, identification) => identification.svg`: per leg the measured and model drive
 /// forces, then the residuals of the three legs.
+#[cfg(feature = "cli")]
 pub fn svg(path: &Path, name: &str, prep: &Prepared, id: &Identification) -> Result<()> {
     let mut panels = Vec::new();
     for n in 0..3 {
@@ -227,6 +233,7 @@ pub fn identified_toml(nominal: &Robot, id: &Identification) -> String {
 
 /// Write `identified.toml`, `identification.svg`, then `identification.json` (the run marker,
 /// last) into `out` ([`crate::report::out_dir::OutDir`]: temporary names, renamed).
+#[cfg(feature = "cli")]
 pub fn write(
     out: &crate::report::out_dir::OutDir,
     nominal: &Robot,

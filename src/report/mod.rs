@@ -15,7 +15,8 @@ pub mod float_text;
 pub mod forward_run;
 #[cfg(feature = "cli")]
 pub mod html;
-#[cfg(feature = "cli")]
+// identification.json, identified.toml and the table are library (the Python binding returns
+// them); the plot and `write` need the `cli` feature.
 pub mod identification;
 pub mod metrics;
 pub mod out_dir;

@@ -22,6 +22,7 @@
 //! | zero_velocity, transition_velocity | ≤ 10·L per second (m/s) |
 //! | trajectory x, z (offset + amplitude, file values) | ≤ 10·L |
 //! | trajectory θ (offset + amplitude, file values) | ≤ 2π rad (a larger value is most likely in degrees) |
+//! | `[identify] guess`: lengths, angles | ≤ 10·L, ≤ 2π rad |
 //! | frequency | ≤ [`MAX_FREQUENCY`] Hz; phase ≤ 1e6 rad; duration ≤ [`MAX_DURATION`] s |
 
 use super::Ctx;
@@ -254,11 +255,21 @@ pub(super) fn check(r: &Robot, ctx: &Ctx) -> Result<()> {
             &format!("1e6·W/(L/s) N·s/m, W = {weight:.4} N, L = {l:.4} m"),
         )?;
     }
+    let deg = "2π rad; a larger angle is most likely given in degrees (files and [trajectory] take radians)";
+    if let Some(g) = r.identify.as_ref().and_then(|i| i.guess) {
+        for (c, v) in r.task_coordinates().0.iter().zip(g) {
+            let (bound, what) = if c.is_angle() {
+                (std::f64::consts::TAU, deg)
+            } else {
+                (ten_l, size.as_str())
+            };
+            le(ctx, &format!("identify.guess.{}", c.name()), v, bound, what)?;
+        }
+    }
     let Some(tr) = &r.trajectory else {
         return Ok(());
     };
     le(ctx, "trajectory.duration", tr.duration, MAX_DURATION, "s")?;
-    let deg = "2π rad; a larger angle is most likely given in degrees (files and [trajectory] take radians)";
     match &tr.source {
         TrajectorySource::Harmonic { coords } => {
             for (c, h) in tr.task.0.iter().zip(coords) {

@@ -33,6 +33,7 @@ mod control;
 mod forward;
 mod friction;
 mod geometry;
+mod identify;
 mod load;
 mod trajectory;
 mod value;
@@ -88,6 +89,7 @@ struct RawConfig {
     control: Option<control::RawControl>,
     plant: Option<control::RawPlant>,
     forward: Option<forward::RawForward>,
+    identify: Option<identify::RawIdentify>,
 }
 
 impl RawConfig {
@@ -140,12 +142,21 @@ impl RawConfig {
             control,
             plant,
             forward: None,
+            identify: None,
         };
         let forward = match &self.forward {
             Some(f) => Some(f.build(ctx, robot.task_coordinates(), robot.trajectory.as_ref())?),
             None => None,
         };
-        let robot = Robot { forward, ..robot };
+        let identify = match &self.identify {
+            Some(i) => Some(i.build(ctx, robot.task_coordinates())?),
+            None => None,
+        };
+        let robot = Robot {
+            forward,
+            identify,
+            ..robot
+        };
 
         bounds::check(&robot, ctx)?;
         Ok(robot)

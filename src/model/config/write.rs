@@ -308,6 +308,9 @@ pub fn to_toml(robot: &Robot) -> String {
     if let Some(f) = &robot.forward {
         super::forward::write_forward(w, f, robot.task_coordinates());
     }
+    if let Some(i) = &robot.identify {
+        super::identify::write_identify(w, i, robot.task_coordinates());
+    }
     s
 }
 
