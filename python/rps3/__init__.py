@@ -12,6 +12,7 @@ Three lines to drive forces with friction::
 from ._rps3 import (
     ConfigError,
     Error,
+    IdentificationError,
     Inverse,
     JammingError,
     Robot,
@@ -24,6 +25,7 @@ from ._rps3 import (
 __all__ = [
     "ConfigError",
     "Error",
+    "IdentificationError",
     "Inverse",
     "JammingError",
     "Robot",

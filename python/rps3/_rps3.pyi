@@ -47,6 +47,14 @@ class JammingError(Error):
     μ = 0 folds at μ/μ_c < 1; the message names the joint and the loop gain) or none was found
     (the CLI exits 4). ``status`` tags: ``no_fixed_point``, ``not_found``."""
 
+class IdentificationError(Error):
+    """Measurements that cannot support the requested identification (``Robot.identify``; the
+    CLI's ``identify`` exits 4): the legs do not move (range of q ≤ 1e-6 m), a leg's velocity
+    q̇ never reverses (its Coulomb friction cannot be told from a constant force), or no
+    Coulomb coefficient is identifiable ("not exciting"). An invalid measurement file or array
+    (a missing column, a non-finite value, t not strictly increasing or not uniform, too few
+    samples) is a ConfigError instead (the CLI exits 3)."""
+
 def presets() -> List[Tuple[str, str]]:
     """The built-in robots as (name, one-line description) pairs (as ``rps3 presets``)."""
 
@@ -194,8 +202,9 @@ class Robot:
         No ``[forward]`` (or a drive or start the config cannot supply): ConfigError. A run that
         stops early (stroke, workspace, singularity, jamming) returns the rows computed with
         ``summary["failure"]`` set; with ``raise_on_error=True`` it raises instead, with the
-        CLI's message: JammingError for friction jamming (no consistent stick/slip mode),
-        Error otherwise."""
+        CLI's message: JammingError for friction jamming (no consistent stick/slip mode, or no
+        friction solution of the inverse drive), UnreachableError for a leg leaving its stroke
+        or reaching zero length, SingularError for a singular pose, Error otherwise."""
     def control(self, compare: bool = False, raise_on_error: bool = False) -> Dict[str, Any]:
         """The CLI's ``control`` in memory (docs/model.md §12): the discrete PD + feedforward
         controller at ``[control] rate`` (defaults without the table) on the simulated plant
@@ -212,5 +221,60 @@ class Robot:
 
         No harmonic ``[trajectory]`` or unstable gains: ConfigError (the CLI exits 3). A run
         that fails part-way (stroke, singularity, jamming, a diverging loop) returns the rows
-        computed with the failure in ``summary``; with ``raise_on_error=True`` it raises Error
-        with the CLI's message (naming the law, the time and the cause)."""
+        computed with the failure in ``summary``; with ``raise_on_error=True`` it raises
+        instead with the CLI's message (naming the law, the time and the cause): JammingError
+        for friction jamming, UnreachableError for a leg outside its stroke or at zero length,
+        SingularError for a singular pose, Error otherwise (e.g. a diverging loop)."""
+    def identify(
+        self,
+        t: Union[ArrayLike, str, "os.PathLike[str]"],
+        q: Optional[ArrayLike] = None,
+        tau: Optional[ArrayLike] = None,
+        *,
+        params: str = "friction",
+        window: float = 0.16,
+        order: int = 5,
+        reversal_fraction: float = 0.02,
+        guess: Optional[ArrayLike] = None,
+    ) -> Dict[str, Any]:
+        """The CLI's ``identify`` in memory (docs/model.md §13): the Coulomb coefficient μ_c
+        (dimensionless) and the viscous coefficient f_v (N·s/m) of each joint class
+        (prismatic, revolute, spherical), and with ``params="friction+payload"`` also the
+        platform mass (kg) and COM (m, platform frame), estimated from measured leg
+        displacements and drive forces, with this robot as the nominal model (its coupling is
+        the model fitted). The GIL is released.
+
+        Measurements: ``t`` (N,) sample times in s (strictly increasing, uniform to 1e-3 of the
+        step), ``q`` (N, 3) leg displacements from the zero lengths in m (q_n = ρ_n − L_n),
+        ``tau`` (N, 3) measured drive forces in N (τ > 0 pushes the rod out); or ``t`` is the
+        path of a measurement CSV (header ``t,q1,q2,q3,tau_1,tau_2,tau_3``, a ``simulate``
+        ``timeseries.csv`` is accepted) and ``q``, ``tau`` are omitted. ``window``: the
+        Savitzky–Golay window 2mΔt in s (m samples dropped at each end); ``order``: its
+        polynomial degree; ``reversal_fraction``: a sample is dropped when a joint's sliding
+        speed (m/s at the sliding surface) is below this fraction of its RMS speed.
+        ``guess``: (3,) a pose in the task coordinates (m, rad) whose nearest assembly mode the
+        forward kinematics takes at the first sample (default the config's ``[identify]
+        guess``, else its ``[trajectory]`` pose at t = 0).
+
+        Returns a dict with every key of ``identification.json``: ``parameters`` (a list of
+        dicts: ``name`` e.g. ``friction.revolute.viscous``, ``estimate``, ``std``,
+        ``std_correlated`` (the std for serially correlated residuals), ``rel_std_percent``,
+        ``nominal``, ``identifiable``, ``unit``, ``plausible_magnitude``, ``one_pass_start``;
+        values in the parameter's unit), ``residual_rms`` (3,) N per leg,
+        ``residual_autocorrelation`` (3,) lag-1 ρ per leg, ``std_inflation``, ``sigma`` N,
+        ``cond``, ``samples_used``, ``samples_total``, ``dropped_edges``,
+        ``dropped_reversal``, ``method``, ``warnings`` (list of str), ``coupling``,
+        ``identifiable_rule``, ``filter``, ``reversal``, ``optimizer`` — the numbers equal the
+        CLI's for the same data — plus ``identified_toml`` (the text of ``identified.toml``: the
+        config with the estimates in ``[friction.<class>]`` tables), ``robot`` (the identified
+        model as a Robot), ``table`` (the CLI's stdout table), ``t_used`` (M,) s the samples
+        fitted, ``X``, ``Xd``, ``Xdd`` (M, 3) their states (m, rad and rates), ``tau_measured``
+        and ``tau_model`` (M, 3) N.
+
+        Invalid measurements (a missing column, a non-finite value, t not strictly increasing
+        or not uniform, too few samples): ConfigError naming the file (or the arrays), the
+        column and the row (1-based sample). Data that cannot support the request (legs that do
+        not move, a velocity that never reverses, not exciting): IdentificationError; a sample
+        the model cannot reach or solve: UnreachableError, SingularError or JammingError. The
+        messages are the CLI's. Wrong shapes: ValueError; another dtype than float64:
+        TypeError; ``params`` other than "friction" or "friction+payload": ValueError."""

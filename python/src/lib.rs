@@ -14,7 +14,10 @@
 //! - `Robot.forward`: `rps3::dynamics::forward_job::run` with the columns and summary of
 //!   `rps3 forward` (`rps3::report::forward_run`);
 //! - `Robot.control`: `rps3::control::{plant_for, run_session}` with the columns and summary of
-//!   `rps3 control` (`rps3::report::{control_csv, control_summary}`).
+//!   `rps3 control` (`rps3::report::{control_csv, control_summary}`);
+//! - `Robot.identify`: `rps3::identify::{read_measurements, identify}` with the keys of
+//!   `rps3 identify`'s `identification.json` and its `identified.toml`
+//!   (`rps3::report::identification`).
 
 use numpy::{
     ndarray::Array2, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods,
@@ -70,6 +73,13 @@ create_exception!(
     Error,
     "The coupled friction problem has no solution (jamming) or none was found (CLI exit 4)."
 );
+create_exception!(
+    rps3,
+    IdentificationError,
+    Error,
+    "Measurements that cannot support the requested identification: legs that do not move, a \
+     velocity that never reverses, no Coulomb coefficient identifiable (CLI exit 4)."
+);
 
 /// A library error => the Python exception. `infeasible` builds the class for
 /// `Error::Infeasible` (the library gives its message only; the caller knows the context).
@@ -79,6 +89,38 @@ fn lib_err(e: rps3::Error, infeasible: fn(String) -> PyErr) -> PyErr {
         rps3::Error::Infeasible(m) => infeasible(m),
         rps3::Error::Output { .. } => PyOSError::new_err(e.to_string()),
     }
+}
+
+/// An infeasible message (CLI exit 4) => the exception class of its cause, `default` when the
+/// message names none. The library reports these as text (`rps3::Error::Infeasible`, the
+/// failures of a forward or control run), so the class is read from the words its messages
+/// use: friction jamming ("jamming", "fixed point not found", "no friction solution") before a
+/// type-I singularity, a stroke or no assembly (unreachable) before any other singularity
+/// ("singular…", a leg along its revolute axis); "singular or unreachable" names no one cause.
+fn infeasible_class(msg: &str, default: fn(String) -> PyErr) -> fn(String) -> PyErr {
+    let has = |words: &[&str]| words.iter().any(|w| msg.contains(w));
+    if msg.contains("singular or unreachable") {
+        // The cause is not known (e.g. the control reference without a joint-space model).
+        default
+    } else if has(&["jamming", "fixed point not found", "no friction solution"]) {
+        JammingError::new_err
+    } else if has(&[
+        "type-I singularity",
+        "stroke",
+        "unreachable",
+        "no real assembly",
+    ]) {
+        UnreachableError::new_err
+    } else if has(&["singular", "along its revolute axis"]) {
+        SingularError::new_err
+    } else {
+        default
+    }
+}
+
+/// [`lib_err`] with an infeasible error classed by [`infeasible_class`] (default `Error`).
+fn run_err(e: rps3::Error) -> PyErr {
+    lib_err(e, |m| infeasible_class(&m, Error::new_err)(m))
 }
 
 /// A real-time failure => the Python exception of its kind, with the library's message.
@@ -828,7 +870,7 @@ impl Robot {
         }
         let run = py
             .detach(|| rps3::dynamics::forward_job::run(robot, &|| {}))
-            .map_err(|e| lib_err(e, Error::new_err))?;
+            .map_err(run_err)?;
         if let (true, Some((i, e))) = (raise_on_error, &run.failure) {
             // The CLI's message (`rps3 forward`, exit 4).
             let (dur, n) = robot
@@ -840,7 +882,7 @@ impl Robot {
             return Err(if e.jamming {
                 JammingError::new_err(msg)
             } else {
-                Error::new_err(msg)
+                infeasible_class(&msg, Error::new_err)(msg)
             });
         }
         // As the CLI: a non-finite value in a row is an error (exit 4 there), not a result.
@@ -870,9 +912,9 @@ impl Robot {
                 let mut plant = rps3::control::plant_for(robot)?;
                 rps3::control::run_session(robot, &spec, &robot.name, compare, plant.as_mut())
             })
-            .map_err(|e| lib_err(e, Error::new_err))?;
+            .map_err(run_err)?;
         if let (true, Some(f)) = (raise_on_error, session.failure()) {
-            return Err(Error::new_err(f));
+            return Err(infeasible_class(&f, Error::new_err)(f));
         }
         let table = |rows: &[rps3::control::Row]| -> Vec<Vec<String>> {
             rows.iter().map(control_csv::cells).collect()
@@ -895,6 +937,159 @@ impl Robot {
         )?;
         Ok(d)
     }
+
+    /// The CLI's `identify` in memory (docs/model.md §13): the friction per joint class (and
+    /// with `params="friction+payload"` the platform mass and COM) from measured drive inputs
+    /// and forces, the GIL released. `t` is the (N,) sample times (s), `q` the (N, 3) leg
+    /// displacements (m), `tau` the (N, 3) drive forces (N); or `t` is a measurement CSV path
+    /// and `q`, `tau` are omitted. Returns the keys of `identification.json` plus
+    /// `identified_toml`, `robot` (the identified model), `table` and the samples used.
+    #[pyo3(signature = (
+        t, q = None, tau = None, *, params = "friction",
+        window = rps3::identify::filter::DEFAULT_WINDOW_S,
+        order = rps3::identify::filter::DEFAULT_ORDER,
+        reversal_fraction = rps3::identify::prepare::REVERSAL_FRACTION,
+        guess = None
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn identify<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+        q: Option<&Bound<'py, PyAny>>,
+        tau: Option<&Bound<'py, PyAny>>,
+        params: &str,
+        window: f64,
+        order: usize,
+        reversal_fraction: f64,
+        guess: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        use rps3::identify::{identify, read_measurements, Measurements, ParamSet, Prepare};
+        use rps3::report::identification;
+        let set = ParamSet::parse(params).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "params: expected 'friction' or 'friction+payload', got {params:?}"
+            ))
+        })?;
+        let guess = match guess.filter(|g| !g.is_none()) {
+            None => None,
+            Some(g) => match coords("guess", g)? {
+                Coords::One(g) => Some(Pose::new(g[0], g[1], g[2])),
+                Coords::Many(_) => {
+                    return Err(PyValueError::new_err("guess: expected shape (3,)"));
+                }
+            },
+        };
+        let path = t.is_instance(&py.import("os")?.getattr("PathLike")?)?
+            || t.is_instance_of::<PyString>();
+        let given = |a: Option<&Bound<'py, PyAny>>| a.is_some_and(|a| !a.is_none());
+        let meas = if path {
+            if given(q) || given(tau) {
+                return Err(PyValueError::new_err(
+                    "q, tau: give either a measurement CSV path or the arrays t, q, tau",
+                ));
+            }
+            let p: std::path::PathBuf = t.extract()?;
+            py.detach(|| read_measurements(&p))
+                .map_err(|e| lib_err(e, Error::new_err))?
+        } else {
+            let (Some(q), Some(tau)) = (q.filter(|a| !a.is_none()), tau.filter(|a| !a.is_none()))
+            else {
+                return Err(PyValueError::new_err(
+                    "q, tau: required with the array t (shapes (N,), (N, 3), (N, 3)); or pass a \
+                     measurement CSV path as t",
+                ));
+            };
+            let t = samples_1d("t", t)?;
+            let rows_of = |name: &str, a: &Bound<'py, PyAny>| -> PyResult<Vec<V3>> {
+                match rows::<3>(name, a)? {
+                    Rows::Many(v) if v.len() == t.len() => {
+                        Ok(v.into_iter().map(V3::from).collect())
+                    }
+                    r => Err(PyValueError::new_err(format!(
+                        "{name}: expected shape ({}, 3) to match t's ({},), got {}",
+                        t.len(),
+                        t.len(),
+                        r.shape()
+                    ))),
+                }
+            };
+            Measurements {
+                file: MEASURED_ARRAYS.to_string(),
+                q: rows_of("q", q)?,
+                tau: rows_of("tau", tau)?,
+                t,
+            }
+        };
+        let settings = Prepare {
+            window_s: window,
+            order,
+            reversal_fraction,
+            guess,
+        };
+        let robot = &self.robot;
+        let (prep, id) = py
+            .detach(|| identify(robot, &meas, &settings, set))
+            .map_err(|e| lib_err(e, |m| infeasible_class(&m, IdentificationError::new_err)(m)))?;
+        let d = json_loads(py, &identification::to_json(&prep, &id))?.cast_into::<PyDict>()?;
+        d.set_item(
+            "identified_toml",
+            identification::identified_toml(robot, &id),
+        )?;
+        d.set_item("table", identification::table(&prep, &id))?;
+        d.set_item("t_used", PyArray1::from_slice(py, &prep.t))?;
+        let n = prep.t.len();
+        let arr = |f: &dyn Fn(usize) -> V3| Array2::from_shape_fn((n, 3), |(i, c)| f(i)[c]);
+        for (key, a) in [
+            ("X", arr(&|i| prep.states[i].pos)),
+            ("Xd", arr(&|i| prep.states[i].vel)),
+            ("Xdd", arr(&|i| prep.states[i].acc)),
+            ("tau_measured", arr(&|i| prep.tau[i])),
+            ("tau_model", arr(&|i| id.tau_model[i])),
+        ] {
+            d.set_item(key, PyArray2::from_owned_array(py, a))?;
+        }
+        d.set_item("robot", Py::new(py, Robot::new(id.robot))?)?;
+        Ok(d)
+    }
+}
+
+/// The name measurement arrays go by in `identify`'s messages (the CLI names the file).
+const MEASURED_ARRAYS: &str = "measurements (t, q, tau arrays)";
+
+/// `(name, object) => values`: a float64 (N,) numpy array (any strides) or a sequence of
+/// numbers. Another dtype is a `TypeError`, another shape a `ValueError`, naming the argument.
+fn samples_1d(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    if let Ok(arr) = obj.cast::<PyUntypedArray>() {
+        if !arr.dtype().is_equiv_to(&numpy::dtype::<f64>(obj.py())) {
+            return Err(PyTypeError::new_err(format!(
+                "{name}: expected a float64 array, got dtype {} (convert with np.asarray({name}, dtype=float))",
+                arr.dtype()
+            )));
+        }
+        if arr.ndim() != 1 {
+            return Err(PyValueError::new_err(format!(
+                "{name}: expected shape (N,), got {:?}",
+                arr.shape()
+            )));
+        }
+        let arr = arr.cast::<PyArray1<f64>>()?.readonly();
+        return Ok(arr.as_array().to_vec());
+    }
+    if obj.is_instance_of::<PyString>() {
+        return Err(PyTypeError::new_err(format!(
+            "{name}: expected a float64 array or a sequence of numbers, got str"
+        )));
+    }
+    obj.extract::<Vec<f64>>().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{name}: expected a float64 array of shape (N,) or a sequence of numbers, got {}",
+            obj.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
+        ))
+    })
 }
 
 /// `(header, rows of CSV cells) => {column name: float64 (N,) array, NaN for an empty cell}`;
@@ -948,6 +1143,7 @@ fn _rps3(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SingularError", py.get_type::<SingularError>())?;
     m.add("UnreachableError", py.get_type::<UnreachableError>())?;
     m.add("JammingError", py.get_type::<JammingError>())?;
+    m.add("IdentificationError", py.get_type::<IdentificationError>())?;
     m.add_class::<Robot>()?;
     m.add_class::<Inverse>()?;
     m.add_function(wrap_pyfunction!(list_presets, m)?)?;

@@ -1,6 +1,7 @@
 """Robot.forward and Robot.control: the same numbers as `rps3 forward` / `rps3 control`
 (timeseries.csv bit for bit, summary.json except this run's wall times), the error mapping
-(JammingError for jamming, the CLI's messages), and the missing-table errors."""
+(JammingError for jamming, UnreachableError for the stroke, the CLI's messages), and the
+missing-table errors."""
 
 import csv
 import json
@@ -87,9 +88,8 @@ def test_forward_stopping_early_returns_rows_or_raises(cli, tmp_path):
     assert 1 <= rows < 51
     assert run["summary"]["failure"]["sample"] == rows
     assert run["summary"]["failure"]["jamming"] is False
-    with pytest.raises(rps3.Error) as e:
+    with pytest.raises(rps3.UnreachableError) as e:
         robot.forward(raise_on_error=True)
-    assert not isinstance(e.value, rps3.JammingError)
     assert str(e.value) in p.stderr, (str(e.value), p.stderr)
     assert "stroke" in str(e.value)
 
@@ -107,7 +107,7 @@ def test_forward_without_a_drive_raises_with_the_cli_message(cli, tmp_path):
     run = robot.forward()
     assert len(run["t"]) == 0
     assert run["summary"]["failure"]["sample"] == 0
-    with pytest.raises(rps3.Error, match="no friction solution") as e:
+    with pytest.raises(rps3.JammingError, match="no friction solution") as e:
         robot.forward(raise_on_error=True)
     assert str(e.value) in p.stderr, (str(e.value), p.stderr)
 
@@ -160,3 +160,55 @@ def test_control_unstable_gains_are_a_config_error(cli, tmp_path):
     with pytest.raises(rps3.ConfigError, match="control.kp") as e:
         rps3.Robot.from_toml(path).control()
     assert "unstable" in str(e.value)
+
+
+def test_control_failure_part_way_raises_its_class(cli, tmp_path):
+    # A stroke the reference stays inside but PD alone (sagging under gravity and the load)
+    # leaves (as tests/control_cli.rs): rows up to the failure, or UnreachableError with the
+    # CLI's message.
+    path = control_config(tmp_path, '[control]\nfeedforward = "none"')
+    sim = rps3.Robot.from_toml(path).simulate()
+    q = np.column_stack([sim[f"q{n}"] for n in (1, 2, 3)])
+    lo, hi = np.nanmin(q) - 5e-4, np.nanmax(q) + 5e-4
+    assert np.isfinite([lo, hi]).all()
+    text = path.read_text().replace("[geometry]", f"[geometry]\nstroke = [{float(lo)!r}, {float(hi)!r}]", 1)
+    path.write_text(text)
+    p = cli("control", "--config", str(path), "--out", str(tmp_path / "out"))
+    assert p.returncode == 4, p.stderr
+    robot = rps3.Robot.from_toml(path)
+    run = robot.control()
+    assert "stroke" in run["summary"]["failure"]
+    with pytest.raises(rps3.UnreachableError, match="stroke") as e:
+        robot.control(raise_on_error=True)
+    assert str(e.value) in p.stderr, (str(e.value), p.stderr)
+
+
+def test_control_jamming_raises_jamming_error(cli, tmp_path):
+    # Near the constraint singularity with μc = 0.3 the coupled feedforward has no friction
+    # fixed point at the reference at t = 0: no row, or JammingError with the CLI's message.
+    text = rps3.Robot.preset("zhang2018-near-singular").to_toml()
+    text = re.sub(r"(?m)^coulomb = .*$", "coulomb = 0.3", text, count=1)
+    text = re.sub(r"(?m)^duration = 1\.0", "duration = 0.2", text, count=1)
+    path = tmp_path / "jam.toml"
+    path.write_text(text)
+    p = cli("control", "--config", str(path), "--out", str(tmp_path / "out"))
+    assert p.returncode == 4, p.stderr
+    robot = rps3.Robot.from_toml(path)
+    assert "jamming" in robot.control()["summary"]["failure"]
+    with pytest.raises(rps3.JammingError, match="friction jamming") as e:
+        robot.control(raise_on_error=True)
+    assert str(e.value) in p.stderr, (str(e.value), p.stderr)
+
+
+def test_forward_singular_raises_singular_error(cli, tmp_path):
+    # The paper's robot is singular along its whole trajectory: the first sample is not reached.
+    text = rps3.Robot.preset("zhang2018").to_toml() + "\n" + FORWARD + "\n"
+    path = tmp_path / "sing.toml"
+    path.write_text(text)
+    p = cli("forward", "--config", str(path), "--out", str(tmp_path / "out"))
+    assert p.returncode == 4, p.stderr
+    robot = rps3.Robot.from_toml(path)
+    assert robot.forward()["summary"]["failure"]["sample"] == 0
+    with pytest.raises(rps3.SingularError, match="singular") as e:
+        robot.forward(raise_on_error=True)
+    assert str(e.value) in p.stderr, (str(e.value), p.stderr)
