@@ -97,6 +97,7 @@ fn beyond_the_fold_of_the_sliding_normals_the_forward_run_jams() {
         assert!(e.jamming, "{e}");
         assert_eq!(e.t, 0.0);
         assert!(e.cause.contains("joint S1"), "{e}");
+        assert!(e.cause.contains("every joint sliding"), "{e}");
         assert!(
             (s * k - k_star).abs() <= 0.02 * k_star,
             "{} vs {k_star}",

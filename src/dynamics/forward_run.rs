@@ -317,13 +317,17 @@ impl Simulator {
             &viscous,
             self.warm.as_ref(),
         )
-        .map_err(|e| SimError {
-            t: self.t,
-            cause: format!(
-                "{e} (at zero speed or past the cone: {})",
-                joint_list(&(0..9).filter(|&j| undecided[j]).collect::<Vec<_>>())
-            ),
-            jamming: true,
+        .map_err(|e| {
+            let at = (0..9).filter(|&j| undecided[j]).collect::<Vec<_>>();
+            SimError {
+                t: self.t,
+                cause: if at.is_empty() {
+                    e.to_string()
+                } else {
+                    format!("{e} (at zero speed or past the cone: {})", joint_list(&at))
+                },
+                jamming: true,
+            }
         })?;
         for j in 0..9 {
             let (a, b) = (self.states[j], new[j]);

@@ -101,6 +101,11 @@ pub enum DecideError {
 impl std::fmt::Display for DecideError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
+            DecideError::Jamming { joints, first, .. } if joints.is_empty() => write!(
+                f,
+                "friction jamming: no consistent stick/slip mode with every joint sliding \
+                 (no joint at zero speed; the sliding mode: {first})"
+            ),
             DecideError::Jamming {
                 joints,
                 candidates,
