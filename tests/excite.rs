@@ -9,19 +9,9 @@ use rps3::identify::synthetic::{measurements, measurements_along, Noise};
 use rps3::identify::{identify, Identification, Param, ParamSet, Prepare};
 use rps3::model::presets::preset;
 use rps3::model::Robot;
-use std::process::Command;
 
-fn rps3(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rps3"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::rps3;
 
 #[test]
 fn the_cli_writes_a_full_precision_pose_file_that_simulate_and_check_accept() {
