@@ -22,6 +22,7 @@ use crate::error::{Error, Result};
 use crate::friction::FrictionLoads;
 use crate::kinematics::parasitic::Parasitic;
 use crate::kinematics::pose::euler_rate_matrix;
+use crate::kinematics::pose::{euler_rate_from_sin_cos, rotation_from_sin_cos};
 use crate::kinematics::{
     inverse_kinematics_general, jq_condition, Kinematics, State, TaskCoordinates,
 };
@@ -34,28 +35,19 @@ const DUAL_NEWTON_STEPS: usize = 3;
 
 /// R = R_z(yaw)·R_y(pitch)·R_x(roll) over `D`.
 fn rotation_d<D: Scalar>(roll: D, pitch: D, yaw: D) -> Matrix3<D> {
-    let (sr, cr) = (roll.sin(), roll.cos());
-    let (sp, cp) = (pitch.sin(), pitch.cos());
-    let (sy, cy) = (yaw.sin(), yaw.cos());
-    Matrix3::new(
-        cy * cp,
-        cy * sp * sr - sy * cr,
-        cy * sp * cr + sy * sr,
-        sy * cp,
-        sy * sp * sr + cy * cr,
-        sy * sp * cr - cy * sr,
-        -sp,
-        cp * sr,
-        cp * cr,
-    )
+    let (s, c) = sin_cos_d([roll, pitch, yaw]);
+    rotation_from_sin_cos(s, c)
 }
 
 /// E (ω = E·(roll̇, pitcḣ, yaẇ)) over `D`.
 fn euler_rate_d<D: Scalar>(pitch: D, yaw: D) -> Matrix3<D> {
-    let (sp, cp) = (pitch.sin(), pitch.cos());
-    let (sy, cy) = (yaw.sin(), yaw.cos());
-    let (z, o) = (D::zero(), D::one());
-    Matrix3::new(cy * cp, -sy, z, sy * cp, cy, z, -sp, z, o)
+    let (s, c) = sin_cos_d([D::zero(), pitch, yaw]);
+    euler_rate_from_sin_cos(s, c, D::zero(), D::one())
+}
+
+/// The sines and cosines of three angles over `D`.
+fn sin_cos_d<D: Scalar>(a: [D; 3]) -> ([D; 3], [D; 3]) {
+    (a.map(|x| x.sin()), a.map(|x| x.cos()))
 }
 
 /// Solve the 3×3 system m x = b over `D` by Cramer's rule (m regular: checked in f64 by the

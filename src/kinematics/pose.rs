@@ -8,6 +8,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::FRAC_PI_2;
+use std::ops::{Add, Mul, Neg, Sub};
 
 /// The six pose coordinates, in canonical order, plus θ = π/2 − pitch (the paper's angle).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -157,7 +158,42 @@ pub fn rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
 pub fn euler_rate_matrix(pitch: f64, yaw: f64) -> Matrix3<f64> {
     let (sp, cp) = pitch.sin_cos();
     let (sy, cy) = yaw.sin_cos();
-    Matrix3::new(cy * cp, -sy, 0.0, sy * cp, cy, 0.0, -sp, 0.0, 1.0)
+    euler_rate_from_sin_cos([0.0, sp, sy], [1.0, cp, cy], 0.0, 1.0)
+}
+
+/// `(sin, cos) of (roll, pitch, yaw) => R = R_z(yaw)·R_y(pitch)·R_x(roll)`, over any number
+/// type (f64, or the dual numbers of the Lagrange derivatives): the one place of the formula.
+pub fn rotation_from_sin_cos<T>(s: [T; 3], c: [T; 3]) -> Matrix3<T>
+where
+    T: nalgebra::Scalar
+        + Copy
+        + Mul<Output = T>
+        + Add<Output = T>
+        + Sub<Output = T>
+        + Neg<Output = T>,
+{
+    let ([sr, sp, sy], [cr, cp, cy]) = (s, c);
+    Matrix3::new(
+        cy * cp,
+        cy * sp * sr - sy * cr,
+        cy * sp * cr + sy * sr,
+        sy * cp,
+        sy * sp * sr + cy * cr,
+        sy * sp * cr - cy * sr,
+        -sp,
+        cp * sr,
+        cp * cr,
+    )
+}
+
+/// `(sin, cos) of (roll, pitch, yaw) => E` with ω = E·(roll̇, pitcḣ, yaẇ), over any number type
+/// (`zero`, `one` of that type; roll does not enter).
+pub fn euler_rate_from_sin_cos<T>(s: [T; 3], c: [T; 3], zero: T, one: T) -> Matrix3<T>
+where
+    T: nalgebra::Scalar + Copy + Mul<Output = T> + Neg<Output = T>,
+{
+    let ([_, sp, sy], [_, cp, cy]) = (s, c);
+    Matrix3::new(cy * cp, -sy, zero, sy * cp, cy, zero, -sp, zero, one)
 }
 
 /// `(angles, rates, accelerations) => (ω, α)`, rad/s and rad/s²:
@@ -228,25 +264,13 @@ impl AngleTrig {
     /// R = R_z(yaw)·R_y(pitch)·R_x(roll), platform → fixed.
     #[inline]
     pub fn rotation(&self) -> Matrix3<f64> {
-        let ([sr, sp, sy], [cr, cp, cy]) = (self.sin, self.cos);
-        Matrix3::new(
-            cy * cp,
-            cy * sp * sr - sy * cr,
-            cy * sp * cr + sy * sr,
-            sy * cp,
-            sy * sp * sr + cy * cr,
-            sy * sp * cr - cy * sr,
-            -sp,
-            cp * sr,
-            cp * cr,
-        )
+        rotation_from_sin_cos(self.sin, self.cos)
     }
 
     /// E with ω = E·(roll̇, pitcḣ, yaẇ) ([`euler_rate_matrix`]).
     #[inline]
     pub fn rate_matrix(&self) -> Matrix3<f64> {
-        let ([_, sp, sy], [_, cp, cy]) = (self.sin, self.cos);
-        Matrix3::new(cy * cp, -sy, 0.0, sy * cp, cy, 0.0, -sp, 0.0, 1.0)
+        euler_rate_from_sin_cos(self.sin, self.cos, 0.0, 1.0)
     }
 }
 

@@ -64,16 +64,7 @@ pub(super) struct RawForward {
 /// the column.
 pub fn read_forces_csv(path: &Path) -> std::result::Result<(Vec<f64>, Vec<[f64; 3]>), String> {
     let shown = path.display();
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{shown}: cannot read: {e}"))?;
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_reader(text.as_bytes());
-    let headers = rdr
-        .headers()
-        .map_err(|e| format!("{shown}: header: {e}"))?
-        .clone();
+    let (mut rdr, headers) = super::csv_file::open(path)?;
     let names = ["t", "tau_1", "tau_2", "tau_3"];
     let mut cols = [usize::MAX; 4];
     for (i, h) in headers.iter().enumerate() {

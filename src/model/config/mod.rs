@@ -30,6 +30,7 @@
 mod bodies;
 mod bounds;
 mod control;
+mod csv_file;
 mod forward;
 mod friction;
 mod geometry;

@@ -288,16 +288,7 @@ pub type TaskPoses = (TaskCoordinates, Vec<f64>, Vec<Vector3<f64>>);
 /// and column.
 pub fn read_task_poses_csv(path: &Path) -> std::result::Result<TaskPoses, String> {
     let shown = path.display();
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{shown}: cannot read: {e}"))?;
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_reader(text.as_bytes());
-    let headers = rdr
-        .headers()
-        .map_err(|e| format!("{shown}: header: {e}"))?
-        .clone();
+    let (mut rdr, headers) = super::csv_file::open(path)?;
     let mut t_col = None;
     let mut found: Vec<(Coordinate, usize)> = Vec::new();
     for (i, h) in headers.iter().enumerate() {
