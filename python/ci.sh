@@ -18,5 +18,5 @@ python3 -m venv "$venv"
 "$venv/bin/pip" install --quiet --disable-pip-version-check ./python
 echo "python/ci.sh: clippy, venv and pip install ./python: $((SECONDS - t0)) s"
 cd target   # import the installed package, not the source tree
-"../$venv/bin/python" -m pytest -q -p no:cacheprovider ../python/tests
+"../$venv/bin/python" -m pytest -q -p no:cacheprovider --durations=8 ../python/tests
 echo "python/ci.sh: total $((SECONDS - t0)) s"
