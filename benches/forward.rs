@@ -2,12 +2,12 @@
 //! trajectory (θ = 65°, the trajectory's velocities): the affine build of one evaluation by the
 //! structured elimination ([`rps3::dynamics::forward_affine::Affine::new`]) and by the dense
 //! 42 × 42 SVD ([`rps3::dynamics::forward_affine::Affine::new_dense`]), and one coupled
-//! acceleration evaluation ([`rps3::dynamics::forward_run::evaluate`]: affine build, modes,
-//! coupled solve) under the inverse model's drive forces with the joints sliding. Each
+//! acceleration evaluation ([`rps3::dynamics::forward_run::evaluate_into`], in place as the
+//! integrator runs it: affine build, modes, coupled solve) under the inverse model's drive forces with the joints sliding. Each
 //! iteration is one pass over the states; divan reports per state. `cargo bench --bench forward`.
 
 use rps3::dynamics::forward_affine::Affine;
-use rps3::dynamics::forward_run::{evaluate, Settings, Y};
+use rps3::dynamics::forward_run::{evaluate, evaluate_into, Settings, Y};
 use rps3::friction::stiction::{initial_states, JointState};
 use rps3::kinematics::TaskCoordinates;
 use rps3::model::presets::preset;
@@ -91,14 +91,29 @@ fn evaluation(b: divan::Bencher) {
             y
         })
         .collect();
+    // One record reused, as the integrator writes it (evaluate_into).
+    let mut rec = evaluate(
+        &robot,
+        TaskCoordinates::PAPER,
+        &settings,
+        &modes[0],
+        [0.0; 3],
+        None,
+        0.0,
+        &ys[0],
+        taus[0],
+    )
+    .expect("evaluation");
     b.counter(divan::counter::ItemsCount::new(states.len()))
         .bench_local(|| {
             for k in 0..ys.len() {
-                let _ = black_box(evaluate(
+                let _ = black_box(evaluate_into(
+                    &mut rec,
                     &robot,
                     TaskCoordinates::PAPER,
                     &settings,
                     &modes[k],
+                    None,
                     [0.0; 3],
                     None,
                     k as f64,

@@ -10,7 +10,7 @@
 use nalgebra::Vector3;
 use proptest::prelude::*;
 use rps3::dynamics::forward_affine::{kinematics_with_jacobian, Affine};
-use rps3::dynamics::forward_structured::coefficients;
+use rps3::dynamics::forward_structured::coefficients_into;
 use rps3::dynamics::solve::SampleError;
 use rps3::kinematics::parasitic::solve;
 use rps3::kinematics::State;
@@ -62,8 +62,16 @@ fn compare(robot: &Robot, pos: Vector3<f64>, vel: Vector3<f64>, guess: [f64; 3])
                 vel,
                 acc: Vector3::zeros(),
             };
-            let (kin, _, jac) = kinematics_with_jacobian(robot, task, &st, guess).unwrap();
-            assert!(coefficients(robot, &kin, &jac).is_some());
+            let (_, _, jac) = kinematics_with_jacobian(robot, task, &st, guess).unwrap();
+            let mut rec = d.clone();
+            let (kin, out) = rec.coefficients_mut();
+            assert!(coefficients_into(robot, kin, &jac, out));
+            // Written in place over the dense record: every entry the structured one.
+            assert_eq!((rec.tau_b, rec.a, rec.t), (s.tau_b, s.a, s.t));
+            assert_eq!(
+                (rec.z_b, rec.z_a, rec.z_f, rec.w),
+                (s.z_b, s.z_a, s.z_f, s.w)
+            );
             assert_eq!(s.parasitic, d.parasitic);
             assert_eq!(s.kin, d.kin);
             Some(worst(&s, &d))

@@ -3,7 +3,10 @@
 //! trajectory with coupled friction and reactions (planar fast path), the same without
 //! reactions, a robot that only the general path serves, the one-pass coupling, error samples
 //! (singular robot, non-finite input), the general path of a tangent-axes robot and the hard samples of the near-singular robot (fallback
-//! to the reference continuation, jamming).
+//! to the reference continuation, jamming). The forward-dynamics plant's period (a zero-order
+//! hold and the integrator's steps to the period's end, docs/model.md §11–12) allocates nothing
+//! either, frictionless and with friction on the exact-stiction plant (periods without a
+//! stick/slip event: an event is recorded in a growing list and re-decides the modes).
 
 use rps3::model::presets::preset;
 use rps3::model::Coupling;
@@ -172,4 +175,60 @@ fn solve_with_a_per_sample_wrench_allocates_nothing() {
         assert_eq!(n, 0, "{n} allocations");
         assert_eq!(ok, sts.len());
     }
+}
+
+/// `(robot, periods) => (periods stepped, periods with events)` of a PD-driven run of the
+/// exact-stiction forward plant at 1 kHz around the reference's coupled feedforward,
+/// asserting that every period without a stick/slip event allocates nothing.
+fn forward_plant_periods(robot: &rps3::Robot, periods: usize) -> (usize, usize) {
+    use rps3::control::{ForwardPlant, Plant};
+    use rps3::dynamics::forward_run::Settings;
+    let solver = Solver::new(robot);
+    let mut out = Output::default();
+    let reference = |t: f64, out: &mut Output| {
+        let st = rps3::trajectory::state_at(robot, t).unwrap();
+        solver.solve(&st, out).unwrap();
+        let k = rps3::kinematics::inverse_kinematics(robot, &st);
+        (out.tau, k)
+    };
+    let (ff0, _) = reference(0.0, &mut out);
+    let st0 = rps3::trajectory::state_at(robot, 0.0).unwrap();
+    let mut plant = ForwardPlant::new(robot, Settings::default());
+    let mut sample = plant.start(0.0, &st0.pos, &st0.vel, &ff0).unwrap();
+    let (kp, kd) = (1.1e5, 1.2e3);
+    let mut with_events = 0;
+    for k in 0..periods {
+        let t = k as f64 * 1e-3;
+        let (ff, want) = reference(t, &mut out);
+        let st = State {
+            pos: sample.pos,
+            vel: sample.vel,
+            acc: nalgebra::Vector3::zeros(),
+        };
+        let have = rps3::kinematics::inverse_kinematics(robot, &st);
+        let tau = ff
+            + nalgebra::Vector3::from_fn(|n, _| {
+                kp * (want.legs[n].q - have.legs[n].q) + kd * (want.legs[n].qd - have.legs[n].qd)
+            });
+        let events = plant.simulator().unwrap().events.len();
+        let mut next = None;
+        let n = count(|| next = Some(plant.step(&tau, (k + 1) as f64 * 1e-3)));
+        sample = next.unwrap().unwrap();
+        if plant.simulator().unwrap().events.len() == events {
+            assert_eq!(n, 0, "period {k} (t = {t} s) allocated {n} times");
+        } else {
+            with_events += 1;
+        }
+    }
+    (periods, with_events)
+}
+
+#[test]
+fn forward_plant_period_allocates_nothing() {
+    let mut robot = preset("zhang2018-regular").unwrap();
+    let (_, ev) = forward_plant_periods(&robot, 300);
+    assert!(ev < 100, "{ev} of 300 periods with events");
+    robot.friction = rps3::model::Friction::none();
+    let (_, ev) = forward_plant_periods(&robot, 300);
+    assert_eq!(ev, 0);
 }

@@ -353,6 +353,7 @@ fn bench_json_has_exactly_the_keys() {
             "batch_samples_per_s",
             "batch_speedup",
             "control_period_ns",
+            "control_wall_friction_s",
             "control_wall_s",
             "dense_general_ns",
             "dense_ns",

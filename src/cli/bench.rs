@@ -9,6 +9,8 @@
 //! feedforward and PD, [`rps3::control::bench::period_ns`]) and `control_wall_s` (wall time of
 //! a 2 s closed-loop run at 1 kHz on the default plant, robot without friction,
 //! [`rps3::control::bench::run_wall_s`]; with `RPS3_BENCH_BUDGET_S=0`, 0.02 s scaled to 2 s),
+//! `control_wall_friction_s` (the same run with the robot's friction on its configured plant,
+//! default exact stiction, [`rps3::control::bench::run_wall_friction_s`]),
 //! and the general structured path (any revolute axes) on the `tsai-3rps` preset:
 //! `solve_general_ideal_ns`, `solve_general_ns` (coupled friction), `dense_general_ns` and
 //! `fk_general_ns` ([`rps3::realtime::bench::GeneralBench`]); forward dynamics on the robot
@@ -28,8 +30,10 @@ use rps3::Result;
 pub struct ControlFigures {
     /// Median ns per controller period (coupled feedforward + PD).
     pub period_ns: f64,
-    /// Wall time of a 2 s closed-loop run at 1 kHz, s.
+    /// Wall time of a 2 s closed-loop run at 1 kHz, frictionless robot, s.
     pub wall_s: f64,
+    /// The same with the robot's friction on its configured plant, s.
+    pub wall_friction_s: f64,
 }
 
 /// The robot timed when `--config` is not given.
@@ -67,6 +71,7 @@ pub fn to_json(r: &BenchReport, c: &ControlFigures, f: &ForwardFigures) -> Strin
         "batch_speedup": r.batch_speedup,
         "control_period_ns": c.period_ns,
         "control_wall_s": c.wall_s,
+        "control_wall_friction_s": c.wall_friction_s,
         "solve_general_ideal_ns": r.general.ideal_ns,
         "solve_general_ns": r.general.friction_ns,
         "dense_general_ns": r.general.dense_ns,
@@ -137,6 +142,10 @@ pub fn to_table(name: &str, r: &BenchReport, c: &ControlFigures, f: &ForwardFigu
         c.wall_s
     );
     s += &format!(
+        "  closed loop, 2 s at 1 kHz on the plant, with friction (control_wall_friction_s): {:.4} s wall\n",
+        c.wall_friction_s
+    );
+    s += &format!(
         "  forward dynamics, one coupled evaluation (forward_step_ns)     {:>10.1}\n",
         f.step_ns
     );
@@ -157,17 +166,16 @@ pub fn run(args: &super::BenchArgs) -> Result<i32> {
     let robot = rps3::model::config::load_robot(spec)?;
     let st = settings();
     let r = bench_run(&robot, &st)?;
+    // A quick check (budget 0) runs 0.02 s of closed loop and scales it to 2 s.
+    let wall_duration = if st.budget_s > 0.0 {
+        rps3::control::bench::WALL_DURATION
+    } else {
+        0.02
+    };
     let c = ControlFigures {
         period_ns: rps3::control::bench::period_ns(&robot, st.budget_s)?,
-        // A quick check (budget 0) runs 0.02 s of closed loop and scales it to 2 s.
-        wall_s: rps3::control::bench::run_wall_s(
-            &robot,
-            if st.budget_s > 0.0 {
-                rps3::control::bench::WALL_DURATION
-            } else {
-                0.02
-            },
-        )?,
+        wall_s: rps3::control::bench::run_wall_s(&robot, wall_duration)?,
+        wall_friction_s: rps3::control::bench::run_wall_friction_s(&robot, wall_duration)?,
     };
     let f = rps3::dynamics::forward_bench::figures(&robot, st.budget_s)?;
     if args.json {

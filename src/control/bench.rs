@@ -10,10 +10,12 @@
 //!   the plant). One round = all periods; the figure is the median over rounds of round time /
 //!   periods, at least [`MIN_ROUNDS`] rounds and until the budget is spent.
 //! - `control_wall_s`: the wall time of one closed-loop run of the `coupled` law on the default
-//!   plant ([`super::plant_for`]) of the robot **without friction** (the exact-stiction plant
-//!   stops closed-loop runs with friction for now, docs/model.md §12) at [`WALL_RATE`] Hz,
+//!   plant ([`super::plant_for`]) of the robot **without friction** (the plant's rigid-body
+//!   cost alone) at [`WALL_RATE`] Hz,
 //!   scaled to [`WALL_DURATION`] s of motion (the run itself lasts `duration` s: 2 s normally,
 //!   less for quick checks): controller, plant, metrics and rows, no file output.
+//! - `control_wall_friction_s`: the same run with the robot's own friction on its configured
+//!   plant (default: exact stiction, rtol 1e-9), what `rps3 control` runs.
 
 use super::gains::choose;
 use super::law::Controller;
@@ -91,6 +93,20 @@ pub fn period_ns(robot: &Robot, budget_s: f64) -> Result<f64> {
 pub fn run_wall_s(robot: &Robot, duration: f64) -> Result<f64> {
     let mut r = robot.clone();
     r.friction = crate::model::Friction::none();
+    closed_loop_wall_s(r, duration)
+}
+
+/// `(robot, duration in s) => wall time (s) per [`WALL_DURATION`] s of closed loop` as
+/// [`run_wall_s`] but with the robot's own friction on its configured plant (default: exact
+/// stiction, rtol 1e-9): what `rps3 control` runs (`control_wall_friction_s`).
+pub fn run_wall_friction_s(robot: &Robot, duration: f64) -> Result<f64> {
+    closed_loop_wall_s(robot.clone(), duration)
+}
+
+/// `(robot, duration in s) => wall time per [`WALL_DURATION`] s` of one `coupled` run at
+/// [`WALL_RATE`] on the plant of `r` without `[plant]` overrides (the model is the plant),
+/// the trajectory cut or extended to `duration`.
+fn closed_loop_wall_s(mut r: Robot, duration: f64) -> Result<f64> {
     r.plant = None;
     if let Some(t) = r.trajectory.as_mut() {
         t.duration = duration;

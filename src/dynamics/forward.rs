@@ -24,7 +24,9 @@
 //! Ẍ = A⁻¹(τ − τ_b).
 
 use super::forward_affine::{components, friction_loads, Affine, LoadVector, NF};
-use crate::friction::coupled::{Failure, FixedPoint, LinearResponse, Method, NormalVector};
+use crate::friction::coupled::{
+    Failure, FixedPoint, LinearResponse, Method, NormalComponents, NormalVector, Response,
+};
 use crate::friction::FrictionLoads;
 use nalgebra::{SMatrix, Vector3};
 
@@ -91,6 +93,25 @@ pub struct Forward {
 }
 
 impl Forward {
+    /// A record of zeros (no solve), to be written by [`solve_weighted_into`].
+    pub fn zeroed() -> Self {
+        Forward {
+            acc: Vector3::zeros(),
+            normals: NormalVector::zeros(),
+            loads: LoadVector::zeros(),
+            fixed_point: FixedPoint {
+                normals: NormalVector::zeros(),
+                iterations: 0,
+                loop_gain: f64::NAN,
+                method: Method::Newton,
+            },
+            response: LinearResponse {
+                z0: NormalComponents::zeros(),
+                y: Response::zeros(),
+            },
+        }
+    }
+
     /// The friction loads as [`FrictionLoads`].
     pub fn friction_loads(&self) -> FrictionLoads {
         friction_loads(&self.loads)
@@ -181,22 +202,27 @@ pub fn solve(
     viscous: &LoadVector,
     warm: Option<&NormalVector>,
 ) -> Result<Forward, ForwardError> {
-    solve_weighted(af, tau, modes, viscous, warm, None)
+    let mut out = Forward::zeroed();
+    solve_weighted_into(&mut out, af, tau, modes, viscous, warm, None)?;
+    Ok(out)
 }
 
 /// [`solve`] with the stuck friction distributed by a weighted minimum norm: among the
 /// friction loads λ that hold the stuck constraints, the one minimising Σ_i (λ_i/d_i)² over the
 /// stuck components i (N or N·m; d_i > 0, e.g. the joint's static capacity μ_s r N:
 /// docs/model.md §11.2). With D = diag(d): λ = D (D G D)⁺ D r, still affine in the normals.
-/// `None` (or all d_i equal) is the plain minimum norm of [`solve`].
-pub fn solve_weighted(
+/// `None` (or all d_i equal) is the plain minimum norm of [`solve`]. Written into `out` (the
+/// integrator's path: the ≈ 2.2 KB record, most of it the normal map z(N), is not copied); on
+/// an error `out` holds partial data.
+pub fn solve_weighted_into(
+    out: &mut Forward,
     af: &Affine,
     tau: &Vector3<f64>,
     modes: &Modes,
     viscous: &LoadVector,
     warm: Option<&NormalVector>,
     weights: Option<&LoadVector>,
-) -> Result<Forward, ForwardError> {
+) -> Result<(), ForwardError> {
     // C (15 × 9): the Coulomb load per normal of each sliding joint; the stuck mask.
     let mut c = SMatrix::<f64, NF, 9>::zeros();
     let mut mask = [false; NF];
@@ -273,10 +299,9 @@ pub fn solve_weighted(
     let k = af.z_f - af.z_a * ait; // 24 × 15
     let f0 = fv + lambda0;
     let fnorm = c + l;
-    let response = LinearResponse {
-        z0: af.z_b + af.z_a * acc0 + k * f0,
-        y: super::forward_inverse::mul_sparse(&k, &fnorm),
-    };
+    let response = &mut out.response;
+    response.z0 = af.z_b + af.z_a * acc0 + k * f0;
+    super::forward_inverse::mul_sparse_into(&k, &fnorm, &mut response.y);
     let fixed_point = match warm.and_then(|n0| response.newton(n0, 1.0)) {
         Some((n, it)) => FixedPoint {
             normals: n,
@@ -287,15 +312,11 @@ pub fn solve_weighted(
         None => response.solve().map_err(ForwardError::Friction)?,
     };
     let n = fixed_point.normals;
-    let loads = f0 + fnorm * n;
-    let acc = acc0 - ait * loads;
-    Ok(Forward {
-        acc,
-        normals: n,
-        loads,
-        fixed_point,
-        response,
-    })
+    out.loads = f0 + fnorm * n;
+    out.acc = acc0 - ait * out.loads;
+    out.normals = n;
+    out.fixed_point = fixed_point;
+    Ok(())
 }
 
 #[cfg(test)]

@@ -16,7 +16,7 @@
 //! Part I kinematics, any revolute axes through the parasitic solve (docs/model.md §10), so
 //! the parasitic coordinates and all body motions follow from (X, Ẋ) and cannot drift.
 
-use super::forward_structured::{coefficients, PlatformJacobian};
+use super::forward_structured::{coefficients_into, CoefficientsMut, PlatformJacobian};
 use super::newton_euler::{right_hand_side, DenseSystem, Reactions, N_UNKNOWNS};
 use super::solve::{check_reach, normal_components, SampleError};
 use crate::friction::coupled::NormalComponents;
@@ -163,6 +163,15 @@ pub fn joint_acceleration_vector(kin: &Kinematics) -> LoadVector {
     v
 }
 
+/// `(X, Ẋ) => the state (X, Ẋ, Ẍ = 0)` at which the affine data are built.
+fn rest_state(pos: &Vector3<f64>, vel: &Vector3<f64>) -> State {
+    State {
+        pos: *pos,
+        vel: *vel,
+        acc: Vector3::zeros(),
+    }
+}
+
 /// `(system, kinematics, friction loads) => (τ, z)` of one reaction solve.
 fn solve_rhs(
     robot: &Robot,
@@ -189,38 +198,67 @@ impl Affine {
         vel: &Vector3<f64>,
         guess: [f64; 3],
     ) -> Result<Affine, SampleError> {
-        let st = State {
-            pos: *pos,
-            vel: *vel,
-            acc: Vector3::zeros(),
-        };
-        let (kin, parasitic, jac) = kinematics_with_jacobian(robot, task, &st, guess)?;
-        check_reach(robot, &kin).map_err(SampleError::Reach)?;
-        let Some(c) = coefficients(robot, &kin, &jac) else {
-            return Self::dense_from(robot, task, pos, vel, kin, parasitic);
-        };
-        let Some(a_inv) =
-            c.a.try_inverse()
-                .filter(|m| m.iter().all(|v| v.is_finite()))
-        else {
-            return Self::dense_from(robot, task, pos, vel, kin, parasitic);
-        };
-        let v = joint_velocity_vector(&kin);
-        let w_b = joint_acceleration_vector(&kin);
-        Ok(Affine {
+        let (kin, parasitic, jac) =
+            kinematics_with_jacobian(robot, task, &rest_state(pos, vel), guess)?;
+        let mut af = Affine {
             kin,
             parasitic,
-            tau_b: c.tau_b,
-            a: c.a,
-            a_inv,
-            t: c.t,
-            z_b: c.z_b,
-            z_a: c.z_a,
-            z_f: c.z_f,
-            w: c.w,
-            v,
-            w_b,
-        })
+            tau_b: Vector3::zeros(),
+            a: Matrix3::zeros(),
+            a_inv: Matrix3::zeros(),
+            t: SMatrix::zeros(),
+            z_b: NormalComponents::zeros(),
+            z_a: SMatrix::zeros(),
+            z_f: SMatrix::zeros(),
+            w: SMatrix::zeros(),
+            v: LoadVector::zeros(),
+            w_b: LoadVector::zeros(),
+        };
+        af.build(robot, task, pos, vel, &jac)?;
+        Ok(af)
+    }
+
+    /// [`Affine::new`] in place: `(robot, task, X, Ẋ, guess) => self` (the same data, the
+    /// record reused: no zeroing or copy of its ≈ 7.5 KB; the integrator's path). On an error
+    /// `self` holds partial data.
+    pub fn update(
+        &mut self,
+        robot: &Robot,
+        task: TaskCoordinates,
+        pos: &Vector3<f64>,
+        vel: &Vector3<f64>,
+        guess: [f64; 3],
+    ) -> Result<(), SampleError> {
+        let jac;
+        (self.kin, self.parasitic, jac) =
+            kinematics_with_jacobian(robot, task, &rest_state(pos, vel), guess)?;
+        self.build(robot, task, pos, vel, &jac)
+    }
+
+    /// `(self.kin at (X, Ẋ, Ẍ = 0), platform Jacobians) => the coefficients in self`: the
+    /// structured build, else (not served, singular A) the dense one; reach checked first.
+    fn build(
+        &mut self,
+        robot: &Robot,
+        task: TaskCoordinates,
+        pos: &Vector3<f64>,
+        vel: &Vector3<f64>,
+        jac: &PlatformJacobian,
+    ) -> Result<(), SampleError> {
+        check_reach(robot, &self.kin).map_err(SampleError::Reach)?;
+        let (kin, out) = self.coefficients_mut();
+        let a_inv = coefficients_into(robot, kin, jac, out)
+            .then(|| self.a.try_inverse())
+            .flatten()
+            .filter(|m| m.iter().all(|v| v.is_finite()));
+        let Some(a_inv) = a_inv else {
+            *self = Self::dense_from(robot, task, pos, vel, self.kin, self.parasitic)?;
+            return Ok(());
+        };
+        self.a_inv = a_inv;
+        self.v = joint_velocity_vector(&self.kin);
+        self.w_b = joint_acceleration_vector(&self.kin);
+        Ok(())
     }
 
     /// `(robot, task, X, Ẋ, guess) => affine data` by the dense build (module doc): one SVD of
@@ -233,12 +271,7 @@ impl Affine {
         vel: &Vector3<f64>,
         guess: [f64; 3],
     ) -> Result<Affine, SampleError> {
-        let st = State {
-            pos: *pos,
-            vel: *vel,
-            acc: Vector3::zeros(),
-        };
-        let (kin, parasitic) = kinematics_at(robot, task, &st, guess)?;
+        let (kin, parasitic) = kinematics_at(robot, task, &rest_state(pos, vel), guess)?;
         check_reach(robot, &kin).map_err(SampleError::Reach)?;
         Self::dense_from(robot, task, pos, vel, kin, parasitic)
     }
@@ -302,6 +335,21 @@ impl Affine {
             v,
             w_b,
         })
+    }
+
+    /// `=> (the kinematics, the coefficient fields as the destinations of the structured build`
+    /// [`coefficients_into`]`)`.
+    pub fn coefficients_mut(&mut self) -> (&Kinematics, CoefficientsMut<'_>) {
+        let out = CoefficientsMut {
+            tau_b: &mut self.tau_b,
+            a: &mut self.a,
+            t: &mut self.t,
+            z_b: &mut self.z_b,
+            z_a: &mut self.z_a,
+            z_f: &mut self.z_f,
+            w: &mut self.w,
+        };
+        (&self.kin, out)
     }
 
     /// `(Ẍ, f) => τ = τ_b + A Ẍ + T f`, N.

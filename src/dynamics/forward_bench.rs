@@ -1,7 +1,8 @@
 //! Timing of forward dynamics for `rps3 bench` (docs/interface.md):
 //!
 //! - `forward_step_ns`: the median cost of one coupled acceleration evaluation
-//!   ([`super::forward_run::evaluate`]: kinematics, the affine build of
+//!   ([`super::forward_run::evaluate_into`], in place as the integrator runs it: kinematics,
+//!   the affine build of
 //!   [`super::forward_affine::Affine`], the friction modes and the coupled solve of
 //!   [`super::forward::solve`]) at the robot's trajectory states, under the drive forces the
 //!   inverse model (real-time solver, coupled friction) gives there, exact stiction with the
@@ -16,7 +17,7 @@
 
 use super::forward_affine::Affine;
 use super::forward_drive::{Drive, InverseDrive};
-use super::forward_run::{evaluate, Settings, Simulator, Y};
+use super::forward_run::{evaluate, evaluate_into, Settings, Simulator, Y};
 use crate::friction::coupled::NormalVector;
 use crate::friction::stiction::{initial_states, JointState};
 use crate::integrate::Tolerances;
@@ -148,18 +149,25 @@ fn time_passes(budget_s: f64, mut pass: impl FnMut() -> usize) -> f64 {
 }
 
 /// `(robot, time budget s) => (median ns per evaluation, median ns per affine build)` (module
-/// doc).
+/// doc). Both are timed as the integrator runs them: written in place into one reused record
+/// ([`evaluate_into`], [`Affine::update`]).
 pub fn step_ns(robot: &Robot, budget_s: f64) -> Result<(f64, f64)> {
     let inputs = inputs(robot)?;
     let task = robot.task_coordinates();
     let settings = Settings::default();
+    let x0 = &inputs[0];
+    let mut rec = evaluate(
+        robot, task, &settings, &x0.states, x0.guess, None, x0.t, &x0.y, x0.tau,
+    )?;
     let step = time_passes(budget_s * 0.5, || {
         for x in &inputs {
-            let _ = black_box(evaluate(
+            let _ = black_box(evaluate_into(
+                &mut rec,
                 robot,
                 task,
                 &settings,
                 &x.states,
+                None,
                 x.guess,
                 x.warm.as_ref(),
                 x.t,
@@ -169,11 +177,12 @@ pub fn step_ns(robot: &Robot, budget_s: f64) -> Result<(f64, f64)> {
         }
         inputs.len()
     });
+    let mut af = rec.af;
     let affine = time_passes(budget_s * 0.5, || {
         for x in &inputs {
             let pos = x.y.fixed_rows::<3>(0).into_owned();
             let vel = x.y.fixed_rows::<3>(3).into_owned();
-            let _ = black_box(Affine::new(robot, task, black_box(&pos), &vel, x.guess));
+            let _ = black_box(af.update(robot, task, black_box(&pos), &vel, x.guess));
         }
         inputs.len()
     });

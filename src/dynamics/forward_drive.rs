@@ -41,14 +41,17 @@ pub struct InverseDrive {
 }
 
 /// What [`InverseDrive::tau`] carries from one call to the next: the parasitic guess and the
-/// normals of the last evaluation (the next parasitic solve's and Newton's starts), and the
-/// last value with its (t, segment) — the integrator asks for the same time several times per
-/// step (its last two stages and the refreshed evaluation at the new point).
-#[derive(Debug, Clone, Copy)]
+/// normals of the last evaluation (the next parasitic solve's and Newton's starts), the last
+/// value with its (t, segment) — the integrator asks for the same time several times per
+/// step (its last two stages and the refreshed evaluation at the new point) — and the affine
+/// record, rebuilt in place at each new t ([`Affine::update`]: no ≈ 7.5 KB record zeroed and
+/// copied per call).
+#[derive(Debug, Clone)]
 struct Memo {
     guess: [f64; 3],
     normals: Option<NormalVector>,
     last: Option<(f64, usize, Vector3<f64>)>,
+    af: Option<Affine>,
 }
 
 /// Ball-joint sliding speed (m/s at the surface) below which the inverse drive takes the
@@ -126,6 +129,7 @@ impl InverseDrive {
                 guess,
                 normals: None,
                 last: None,
+                af: None,
             }),
         })
     }
@@ -135,10 +139,11 @@ impl InverseDrive {
     /// Newton started from the previous call's normals; a repeated (t, segment) returns the
     /// value computed before.
     pub fn tau(&self, t: f64, seg: usize) -> Result<Vector3<f64>, String> {
-        let memo = *self
+        let mut guard = self
             .memo
             .lock()
             .map_err(|_| "poisoned drive state".to_string())?;
+        let memo = &mut *guard;
         if let Some((t0, s0, tau)) = memo.last {
             if t0.to_bits() == t.to_bits() && s0 == seg {
                 return Ok(tau);
@@ -146,13 +151,22 @@ impl InverseDrive {
         }
         let st = (self.reference)(t);
         let guess = memo.guess;
-        let af =
-            Affine::new(&self.robot, self.task, &st.pos, &st.vel, guess).map_err(|e| match e {
-                SampleError::Singular(_) => {
-                    format!("inverse drive at t = {t} s: singular reaction system")
-                }
-                e => format!("inverse drive at t = {t} s: {e}"),
-            })?;
+        let built = match memo.af.as_mut() {
+            Some(af) => af.update(&self.robot, self.task, &st.pos, &st.vel, guess),
+            None => Affine::new(&self.robot, self.task, &st.pos, &st.vel, guess)
+                .map(|af| memo.af = Some(af)),
+        };
+        // A failed build leaves partial data; the next call rebuilds every entry.
+        built.map_err(|e| match e {
+            SampleError::Singular(_) => {
+                format!("inverse drive at t = {t} s: singular reaction system")
+            }
+            e => format!("inverse drive at t = {t} s: {e}"),
+        })?;
+        let af = memo
+            .af
+            .as_ref()
+            .ok_or_else(|| format!("inverse drive at t = {t} s: no affine data"))?;
         let kin = &af.kin;
         let mut law = FrictionLaw::new(&self.robot.friction, kin);
         // Coulomb directions of this segment: the law at the velocities oriented like the
@@ -180,20 +194,16 @@ impl InverseDrive {
         // The coupled (or one-pass) inverse model on the affine data (the dense path's z0, Y and
         // fixed point, docs/model.md §7).
         let (tau, fp) = coupled_tau_from(
-            &af,
+            af,
             &st.acc,
             &law,
             self.robot.friction.coupling,
             memo.normals.as_ref(),
         )
         .map_err(|e| format!("inverse drive at t = {t} s: no friction solution ({e:?})"))?;
-        if let Ok(mut m) = self.memo.lock() {
-            *m = Memo {
-                guess: af.parasitic,
-                normals: Some(fp.normals),
-                last: Some((t, seg, tau)),
-            };
-        }
+        memo.guess = af.parasitic;
+        memo.normals = Some(fp.normals);
+        memo.last = Some((t, seg, tau));
         Ok(tau)
     }
 }

@@ -98,17 +98,27 @@ pub fn gain_bound(m: &SMatrix<f64, 9, 9>, x: &NormalVector) -> f64 {
 /// without the zero ones).
 pub fn mul_sparse(k: &SMatrix<f64, 24, NF>, c: &SMatrix<f64, NF, 9>) -> Response {
     let mut y = Response::zeros();
-    for j in 0..9 {
-        for i in 0..NF {
+    mul_sparse_into(k, c, &mut y);
+    y
+}
+
+/// [`mul_sparse`] written into `y` (overwritten): the same terms in the same order, over
+/// contiguous column slices (column-major storage; nalgebra's element iterator and indexed
+/// access cost ≈ 7 000 instructions here).
+pub fn mul_sparse_into(k: &SMatrix<f64, 24, NF>, c: &SMatrix<f64, NF, 9>, y: &mut Response) {
+    let ks = k.as_slice();
+    let ys = y.as_mut_slice();
+    ys.fill(0.0);
+    for (j, yc) in ys.chunks_exact_mut(24).enumerate() {
+        for (i, kc) in ks.chunks_exact(24).enumerate() {
             let cij = c[(i, j)];
             if cij != 0.0 {
-                for r in 0..24 {
-                    y[(r, j)] += k[(r, i)] * cij;
+                for (yr, kr) in yc.iter_mut().zip(kc) {
+                    *yr += kr * cij;
                 }
             }
         }
     }
-    y
 }
 
 /// `(affine data, Ẍ, law, coupling) => (τ (N), fixed point)` (module doc). Errors: the

@@ -22,7 +22,7 @@
 //! reaction system, a singular parametrisation) is retried shorter; below [`MIN_STEP`] the run
 //! stops with the time and the cause.
 
-use super::forward::{solve_weighted, Forward, ForwardError};
+use super::forward::{solve_weighted_into, Forward, ForwardError};
 use super::forward_affine::{load_vector, Affine, LoadVector, NF};
 use super::forward_drive::Drive;
 use crate::friction::coupled::NormalVector;
@@ -162,9 +162,15 @@ pub struct Simulator {
     guess: [f64; 3],
     warm: Option<NormalVector>,
     seg: usize,
-    current: Eval,
-    /// The last trial's evaluation at its step's end (t, y), for [`Simulator::refresh`].
-    last: Option<(f64, Y, Eval)>,
+    /// The evaluation at the current (t, y). The records are boxed and reused: a step moves
+    /// pointers, never a ≈ 10 KB record, and allocates nothing.
+    current: Box<Eval>,
+    /// The record the next evaluation is written into (swapped in on success).
+    scratch: Option<Box<Eval>>,
+    /// The last trial's evaluation at its step's end, for [`Simulator::refresh`], and the
+    /// (t, y) it is at (None: no such evaluation).
+    last: Option<Box<Eval>>,
+    last_at: Option<(f64, Y)>,
     h: f64,
     /// Accepted steps.
     pub steps: usize,
@@ -193,6 +199,7 @@ impl Simulator {
         y.fixed_rows_mut::<3>(0).copy_from(pos);
         y.fixed_rows_mut::<3>(3).copy_from(vel);
         let seg = drive.segment_of(t0);
+        let current = Box::new(placeholder_eval(robot, task, pos, vel, guess)?);
         let mut sim = Simulator {
             robot: robot.clone(),
             task,
@@ -205,8 +212,10 @@ impl Simulator {
             guess,
             warm: None,
             seg,
-            current: placeholder_eval(robot, task, pos, vel, guess)?,
-            last: None,
+            scratch: Some(current.clone()),
+            last: Some(current.clone()),
+            current,
+            last_at: None,
             h: 0.0,
             steps: 0,
             rejected: 0,
@@ -219,7 +228,7 @@ impl Simulator {
             sim.redecide(tau, &zero, false)?;
         }
         let tau = sim.tau_at(drive, t0)?;
-        sim.current = sim.eval(t0, &sim.y, tau)?;
+        sim.set_current(tau)?;
         sim.h = sim.rk.initial_h(&sim.y, &sim.current.dy, settings.max_step);
         Ok(sim)
     }
@@ -267,20 +276,36 @@ impl Simulator {
         })
     }
 
-    /// `(t, y, τ) => evaluation` under the current joint states.
-    fn eval(&self, t: f64, y: &Y, tau: Vector3<f64>) -> Result<Eval, SimError> {
-        evaluate_weighted(
-            &self.robot,
-            self.task,
-            &self.settings,
-            &self.states,
-            self.weights.as_ref(),
-            self.guess,
-            self.warm.as_ref(),
-            t,
-            y,
-            tau,
-        )
+    /// The coupled solve's inputs under the current joint states.
+    fn ctx(&self) -> SolveCtx<'_> {
+        let (w, n) = (self.weights.as_ref(), self.warm.as_ref());
+        SolveCtx::new(&self.robot, &self.settings, &self.states, w, n)
+    }
+
+    /// `(t, y, τ) => evaluation written into out` under the current joint states.
+    fn eval_into(&self, out: &mut Eval, t: f64, y: &Y, tau: Vector3<f64>) -> Result<(), SimError> {
+        let (pos, vel) = pos_vel(y);
+        out.af
+            .update(&self.robot, self.task, &pos, &vel, self.guess)
+            .map_err(|e| sample_error(t, e))?;
+        self.ctx().solve_eval(out, t, y, tau)
+    }
+
+    /// The spare record (allocated only if a previous error lost it).
+    fn take_spare(slot: &mut Option<Box<Eval>>, like: &Eval) -> Box<Eval> {
+        slot.take().unwrap_or_else(|| Box::new(like.clone()))
+    }
+
+    /// `τ => the evaluation at the current (t, y) as the current one` (a failed evaluation
+    /// leaves the current one as it was).
+    fn set_current(&mut self, tau: Vector3<f64>) -> Result<(), SimError> {
+        let mut e = Self::take_spare(&mut self.scratch, &self.current);
+        let r = self.eval_into(&mut e, self.t, &self.y, tau);
+        if r.is_ok() {
+            std::mem::swap(&mut self.current, &mut e);
+        }
+        self.scratch = Some(e);
+        r
     }
 
     /// Decide the modes of the `undecided` joints at the current state under τ, record the
@@ -399,44 +424,55 @@ impl Simulator {
 
     /// One trial step of length h from the current point: `h => (step, switching functions at
     /// its end, normals at its end)`; the evaluation at the step's end (the last stage, at
-    /// (t + h, y_new): first-same-as-last) is left in `self.last`.
+    /// (t + h, y_new): first-same-as-last) is left in `self.last` (its (t, y) in
+    /// `self.last_at`). Each stage is written into a reused record; a stage at t + h swaps
+    /// places with `last` (pointers, no copy).
     fn trial(&mut self, drive: &Drive, h: f64) -> Result<Trial, SimError> {
-        self.last = None;
+        self.last_at = None;
+        let mut work = Self::take_spare(&mut self.scratch, &self.current);
+        let mut end = Self::take_spare(&mut self.last, &self.current);
+        let mut end_at = None;
         let mut last_g = [1.0; 9];
         let mut last_n = None;
         let (t0, y0, k1) = (self.t, self.y, self.current.dy);
         let t_end = t0 + h;
         let mut rk = self.rk;
-        let mut last = None;
         let this = &*self;
         let mut f = |t: f64, y: &Y| -> Result<Y, SimError> {
             let tau = this.tau_at(drive, t)?;
-            let e = this.eval(t, y, tau)?;
-            last_g = e.g;
-            last_n = Some(e.fw.normals);
-            let dy = e.dy;
+            this.eval_into(&mut work, t, y, tau)?;
+            last_g = work.g;
+            last_n = Some(work.fw.normals);
+            let dy = work.dy;
             // Only the stages at t + h are kept (the last one is the step's end).
             if t.to_bits() == t_end.to_bits() {
-                last = Some((t, *y, e));
+                std::mem::swap(&mut work, &mut end);
+                end_at = Some((t, *y));
             }
             Ok(dy)
         };
         let r = rk.step(&mut f, t0, &y0, &k1, h);
         self.rk = rk;
-        self.last = last;
+        self.scratch = Some(work);
+        self.last = Some(end);
+        self.last_at = end_at;
         let s = r?;
         Ok((s, last_g, last_n))
     }
 
-    /// `τ => the evaluation at the current (t, y)`: the last trial's end-of-step evaluation
-    /// when it was at exactly this (t, y, τ) (the integrator's first-same-as-last stage, under
-    /// the joint states still in force), else a new one.
-    fn refresh(&mut self, tau: Vector3<f64>) -> Result<Eval, SimError> {
-        match self.last.take() {
-            Some((t, y, e)) if t.to_bits() == self.t.to_bits() && y == self.y && e.tau == tau => {
-                Ok(e)
+    /// `τ => the evaluation at the current (t, y) as the current one`: the last trial's
+    /// end-of-step evaluation when it was at exactly this (t, y, τ) (the integrator's
+    /// first-same-as-last stage, under the joint states still in force), else a new one.
+    fn refresh(&mut self, tau: Vector3<f64>) -> Result<(), SimError> {
+        let at = self.last_at.take();
+        match (at, self.last.as_mut()) {
+            (Some((t, y)), Some(e))
+                if t.to_bits() == self.t.to_bits() && y == self.y && e.tau == tau =>
+            {
+                std::mem::swap(&mut self.current, e);
+                Ok(())
             }
-            _ => self.eval(self.t, &self.y, tau),
+            _ => self.set_current(tau),
         }
     }
 
@@ -544,7 +580,7 @@ impl Simulator {
                     std::array::from_fn(|j| g_star[j] <= 0.0 || crossing.contains(&j) && snapped);
                 let tau = self.tau_at(drive, self.t)?;
                 self.redecide(tau, &undecided, true)?;
-                self.current = self.eval(self.t, &self.y, tau)?;
+                self.set_current(tau)?;
                 self.h = h_next.max(h_star);
                 continue;
             }
@@ -556,7 +592,7 @@ impl Simulator {
             // Refresh the current evaluation (also the parasitic guess for the next step): the
             // step's last stage when it was at this point.
             let tau = self.tau_at(drive, self.t)?;
-            self.current = self.refresh(tau)?;
+            self.refresh(tau)?;
             self.guess = self.current.af.parasitic;
             self.follow_ball_directions();
             if landing && next_break.is_some() {
@@ -564,14 +600,14 @@ impl Simulator {
                 // cone the new τ exceeds are decided again.
                 self.seg += 1;
                 let tau = self.tau_at(drive, self.t)?;
-                self.current = self.eval(self.t, &self.y, tau)?;
+                self.set_current(tau)?;
                 if self.settings.stiction == Stiction::Exact {
                     let undecided: [bool; 9] = std::array::from_fn(|j| {
                         self.current.g[j] < 0.0 || (at_break && crossing.contains(&j))
                     });
                     if undecided.iter().any(|&u| u) {
                         self.redecide(tau, &undecided, true)?;
-                        self.current = self.eval(self.t, &self.y, tau)?;
+                        self.set_current(tau)?;
                     }
                 }
             }
@@ -615,16 +651,29 @@ impl Simulator {
 
     /// Replace the drive's value from now on (a zero-order hold switching to a new τ): the
     /// current evaluation is refreshed and stuck joints whose cone the new τ exceeds are
-    /// decided again.
+    /// decided again. The refresh is the coupled solve alone on the current affine data
+    /// (which do not depend on τ: docs/model.md §11), not a new affine build; a failed solve
+    /// leaves the current evaluation as it was.
     pub fn hold(&mut self, drive: &Drive) -> Result<(), SimError> {
         self.seg = drive.segment_of(self.t);
         let tau = self.tau_at(drive, self.t)?;
-        self.current = self.eval(self.t, &self.y, tau)?;
+        self.last_at = None;
+        let mut spare = Self::take_spare(&mut self.scratch, &self.current);
+        let solved = self
+            .ctx()
+            .solve_at(&mut spare.fw, &self.current.af, self.t, &self.y, &tau);
+        if let Ok((g, dy, power)) = solved {
+            let cur = &mut *self.current;
+            cur.fw = spare.fw;
+            (cur.tau, cur.g, cur.dy, cur.power) = (tau, g, dy, power);
+        }
+        self.scratch = Some(spare);
+        solved?;
         if self.settings.stiction == Stiction::Exact {
             let undecided: [bool; 9] = std::array::from_fn(|j| self.current.g[j] < 0.0);
             if undecided.iter().any(|&u| u) {
                 self.redecide(tau, &undecided, true)?;
-                self.current = self.eval(self.t, &self.y, tau)?;
+                self.set_current(tau)?;
             }
         }
         Ok(())
@@ -666,7 +715,8 @@ fn placeholder_eval(
 
 /// `(robot, task, settings, joint states, parasitic guess, warm normals, t, y, τ) => evaluation`
 /// (module doc): affine build, modes, coupled solve, switching functions and powers; the stuck
-/// friction by the plain minimum norm ([`evaluate_weighted`] with `None`).
+/// friction by the plain minimum norm. A new record per call; the integrator writes in place
+/// ([`evaluate_into`]).
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     robot: &Robot,
@@ -679,14 +729,27 @@ pub fn evaluate(
     y: &Y,
     tau: Vector3<f64>,
 ) -> Result<Eval, SimError> {
-    evaluate_weighted(robot, task, settings, states, None, guess, warm, t, y, tau)
+    let (pos, vel) = pos_vel(y);
+    let af = Affine::new(robot, task, &pos, &vel, guess).map_err(|e| sample_error(t, e))?;
+    let mut e = Eval {
+        af,
+        fw: Forward::zeroed(),
+        tau,
+        g: [1.0; 9],
+        dy: Y::zeros(),
+        power: [0.0; 3],
+    };
+    SolveCtx::new(robot, settings, states, None, warm).solve_eval(&mut e, t, y, tau)?;
+    Ok(e)
 }
 
-/// `(robot, task, settings, joint states, weights of the stuck friction distribution,
-/// parasitic guess, warm normals, t, y, τ) => evaluation` (module doc): affine build, modes,
-/// coupled solve, switching functions and powers.
+/// `(record, robot, task, settings, joint states, weights of the stuck friction distribution
+/// (None: the plain minimum norm), parasitic guess, warm normals, t, y, τ) => evaluation
+/// written into the record` (module doc; the affine build in place, [`Affine::update`], and the
+/// solve in place: no record is zeroed or copied). On an error the record holds partial data.
 #[allow(clippy::too_many_arguments)]
-pub fn evaluate_weighted(
+pub fn evaluate_into(
+    out: &mut Eval,
     robot: &Robot,
     task: TaskCoordinates,
     settings: &Settings,
@@ -697,55 +760,118 @@ pub fn evaluate_weighted(
     t: f64,
     y: &Y,
     tau: Vector3<f64>,
-) -> Result<Eval, SimError> {
-    let pos = y.fixed_rows::<3>(0).into_owned();
-    let vel = y.fixed_rows::<3>(3).into_owned();
-    let af = Affine::new(robot, task, &pos, &vel, guess).map_err(|e| SimError {
+) -> Result<(), SimError> {
+    let (pos, vel) = pos_vel(y);
+    out.af
+        .update(robot, task, &pos, &vel, guess)
+        .map_err(|e| sample_error(t, e))?;
+    SolveCtx::new(robot, settings, states, weights, warm).solve_eval(out, t, y, tau)
+}
+
+/// `y => (X, Ẋ)`.
+fn pos_vel(y: &Y) -> (Vector3<f64>, Vector3<f64>) {
+    (
+        y.fixed_rows::<3>(0).into_owned(),
+        y.fixed_rows::<3>(3).into_owned(),
+    )
+}
+
+/// An affine build's error at t as the run's.
+fn sample_error(t: f64, e: crate::dynamics::solve::SampleError) -> SimError {
+    SimError {
         t,
         cause: e.to_string(),
         jamming: false,
-    })?;
-    let law = FrictionLaw::new(&robot.friction, &af.kin);
-    let viscous: LoadVector = load_vector(&law.viscous);
-    let modes = match settings.stiction {
-        Stiction::Exact => solver_modes(&robot.friction, states, &af.v),
-        Stiction::Regularized {
-            transition_velocity,
-        } => stiction_regularized::modes(&robot.friction, transition_velocity, &af.v),
-    };
-    let fw = solve_weighted(&af, &tau, &modes, &viscous, warm, weights).map_err(|e| SimError {
-        t,
-        cause: e.to_string(),
-        jamming: matches!(e, ForwardError::Friction(_)),
-    })?;
-    let g = match settings.stiction {
-        Stiction::Exact => switching(&robot.friction, states, &af.v, &fw),
-        Stiction::Regularized { .. } => [1.0; 9],
-    };
-    let kin = &af.kin;
-    let qd = Vector3::from_fn(|n, _| kin.legs[n].qd);
-    let p = &kin.platform;
-    let v_o2 = p.vel - p.omega.cross(&(p.pos - kin.o2));
-    let p_drive = tau.dot(&qd);
-    let p_load = robot.load.force.dot(&v_o2) + robot.load.moment.dot(&p.omega);
-    let p_fric = fw.loads.dot(&af.v);
-    let mut dy = Y::zeros();
-    dy.fixed_rows_mut::<3>(0).copy_from(&vel);
-    dy.fixed_rows_mut::<3>(3).copy_from(&fw.acc);
-    dy[6] = p_drive + p_load + p_fric;
-    if !dy.iter().all(|v| v.is_finite()) {
-        return Err(SimError {
-            t,
-            cause: "non-finite acceleration".into(),
-            jamming: false,
-        });
     }
-    Ok(Eval {
-        af,
-        fw,
-        tau,
-        g,
-        dy,
-        power: [p_drive, p_load, p_fric],
-    })
+}
+
+/// What the coupled solve of one evaluation needs besides the affine data: the robot, the
+/// settings (stiction model), the joint states, the weights of the stuck friction distribution
+/// and the warm-start normals.
+struct SolveCtx<'a> {
+    robot: &'a Robot,
+    settings: &'a Settings,
+    states: &'a [JointState; 9],
+    weights: Option<&'a LoadVector>,
+    warm: Option<&'a NormalVector>,
+}
+
+impl<'a> SolveCtx<'a> {
+    /// `(robot, settings, joint states, weights, warm normals) => context`.
+    fn new(
+        robot: &'a Robot,
+        settings: &'a Settings,
+        states: &'a [JointState; 9],
+        weights: Option<&'a LoadVector>,
+        warm: Option<&'a NormalVector>,
+    ) -> Self {
+        SolveCtx {
+            robot,
+            settings,
+            states,
+            weights,
+            warm,
+        }
+    }
+
+    /// `(record with the affine data at y, t, y, τ) => the record's solve, τ, switching
+    /// functions, dy/dt and powers` ([`SolveCtx::solve_at`]).
+    fn solve_eval(&self, e: &mut Eval, t: f64, y: &Y, tau: Vector3<f64>) -> Result<(), SimError> {
+        let (g, dy, power) = self.solve_at(&mut e.fw, &e.af, t, y, &tau)?;
+        (e.tau, e.g, e.dy, e.power) = (tau, g, dy, power);
+        Ok(())
+    }
+
+    /// `(affine data at (X, Ẋ) of y, t, y, τ) => the coupled solve written into fw, and
+    /// (switching functions, dy/dt, powers)` (module doc): the modes from the joint velocities,
+    /// [`solve_weighted_into`], the switching functions of exact stiction,
+    /// dy = (Ẋ, Ẍ, P_drive + P_load + P_friction).
+    fn solve_at(
+        &self,
+        fw: &mut Forward,
+        af: &Affine,
+        t: f64,
+        y: &Y,
+        tau: &Vector3<f64>,
+    ) -> Result<([f64; 9], Y, [f64; 3]), SimError> {
+        let (robot, settings, states) = (self.robot, self.settings, self.states);
+        let law = FrictionLaw::new(&robot.friction, &af.kin);
+        let viscous: LoadVector = load_vector(&law.viscous);
+        let modes = match settings.stiction {
+            Stiction::Exact => solver_modes(&robot.friction, states, &af.v),
+            Stiction::Regularized {
+                transition_velocity,
+            } => stiction_regularized::modes(&robot.friction, transition_velocity, &af.v),
+        };
+        solve_weighted_into(fw, af, tau, &modes, &viscous, self.warm, self.weights).map_err(
+            |e| SimError {
+                t,
+                cause: e.to_string(),
+                jamming: matches!(e, ForwardError::Friction(_)),
+            },
+        )?;
+        let g = match settings.stiction {
+            Stiction::Exact => switching(&robot.friction, states, &af.v, fw),
+            Stiction::Regularized { .. } => [1.0; 9],
+        };
+        let kin = &af.kin;
+        let qd = Vector3::from_fn(|n, _| kin.legs[n].qd);
+        let p = &kin.platform;
+        let v_o2 = p.vel - p.omega.cross(&(p.pos - kin.o2));
+        let p_drive = tau.dot(&qd);
+        let p_load = robot.load.force.dot(&v_o2) + robot.load.moment.dot(&p.omega);
+        let p_fric = fw.loads.dot(&af.v);
+        let mut dy = Y::zeros();
+        dy.fixed_rows_mut::<3>(0).copy_from(&y.fixed_rows::<3>(3));
+        dy.fixed_rows_mut::<3>(3).copy_from(&fw.acc);
+        dy[6] = p_drive + p_load + p_fric;
+        if !dy.iter().all(|v| v.is_finite()) {
+            return Err(SimError {
+                t,
+                cause: "non-finite acceleration".into(),
+                jamming: false,
+            });
+        }
+        Ok((g, dy, [p_drive, p_load, p_fric]))
+    }
 }

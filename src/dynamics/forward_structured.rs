@@ -82,25 +82,6 @@ impl PlatformJacobian {
     }
 }
 
-/// The coefficients of one (X, Ẋ) (units as [`super::forward_affine::Affine`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Coefficients {
-    /// τ at Ẍ = 0, f = 0, N.
-    pub tau_b: V3,
-    /// ∂τ/∂Ẍ.
-    pub a: M3,
-    /// ∂τ/∂f (3 × 15).
-    pub t: SMatrix<f64, 3, NF>,
-    /// z at Ẍ = 0, f = 0, N.
-    pub z_b: NormalComponents,
-    /// ∂z/∂Ẍ (24 × 3).
-    pub z_a: SMatrix<f64, 24, 3>,
-    /// ∂z/∂f (24 × 15).
-    pub z_f: SMatrix<f64, 24, NF>,
-    /// Joint velocities v = W Ẋ (15 × 3).
-    pub w: SMatrix<f64, NF, 3>,
-}
-
 /// `(robot, body, motion) => I_w = R I Rᵀ` of one body (fixed-frame inertia about its COM).
 #[inline]
 fn world_inertia(inertia: &M3, b: &BodyMotion) -> M3 {
@@ -123,13 +104,45 @@ struct Leg {
     ir: M3,
 }
 
-/// `(robot, kinematics, platform Jacobians) => coefficients` (module doc), or `None` when the
-/// structured build does not serve the pose (module doc: the dense build decides).
-pub fn coefficients(
+/// Where [`coefficients_into`] writes: the coefficient fields of an
+/// [`super::forward_affine::Affine`] ([`super::forward_affine::Affine::coefficients_mut`];
+/// every entry is overwritten when the build serves the pose). Units as the Affine's.
+pub struct CoefficientsMut<'a> {
+    /// τ at Ẍ = 0, f = 0, N.
+    pub tau_b: &'a mut V3,
+    /// ∂τ/∂Ẍ.
+    pub a: &'a mut M3,
+    /// ∂τ/∂f (3 × 15).
+    pub t: &'a mut SMatrix<f64, 3, NF>,
+    /// z at Ẍ = 0, f = 0, N.
+    pub z_b: &'a mut NormalComponents,
+    /// ∂z/∂Ẍ (24 × 3).
+    pub z_a: &'a mut SMatrix<f64, 24, 3>,
+    /// ∂z/∂f (24 × 15).
+    pub z_f: &'a mut SMatrix<f64, 24, NF>,
+    /// Joint velocities v = W Ẋ (15 × 3).
+    pub w: &'a mut SMatrix<f64, NF, 3>,
+}
+
+/// `(robot, kinematics, platform Jacobians) => coefficients written into out` (module doc):
+/// true when the structured build serves the pose, false when the dense build decides (then
+/// `out` holds partial data). Writing in place spares the ≈ 4.4 KB record's zeroing and copy.
+pub fn coefficients_into(
     robot: &Robot,
     kin: &Kinematics,
     jac: &PlatformJacobian,
-) -> Option<Coefficients> {
+    out: CoefficientsMut<'_>,
+) -> bool {
+    coefficients_opt(robot, kin, jac, out).is_some()
+}
+
+/// [`coefficients_into`] with `?` for the early exits.
+fn coefficients_opt(
+    robot: &Robot,
+    kin: &Kinematics,
+    jac: &PlatformJacobian,
+    out: CoefficientsMut<'_>,
+) -> Option<()> {
     let g = robot.gravity;
     let lc = robot.geometry.characteristic_length();
     if !(lc > 0.0 && lc.is_finite()) {
@@ -235,15 +248,6 @@ pub fn coefficients(
         legs: &legs,
         ip,
     };
-    let mut out = Coefficients {
-        tau_b: V3::zeros(),
-        a: M3::zeros(),
-        t: SMatrix::zeros(),
-        z_b: NormalComponents::zeros(),
-        z_a: SMatrix::zeros(),
-        z_f: SMatrix::zeros(),
-        w: SMatrix::zeros(),
-    };
     // Each cause writes its column of τ and z in place (contiguous column-major slices).
     // Ẍ = 0, f = 0: the full body wrenches.
     let (gin, fr, fb) = body.full(&g);
@@ -307,8 +311,7 @@ pub fn coefficients(
         + slice_sum(out.z_a.as_slice())
         + slice_sum(out.z_f.as_slice())
         + slice_sum(out.w.as_slice());
-    let fin = total.is_finite();
-    fin.then_some(out)
+    total.is_finite().then_some(())
 }
 
 /// `entries => their sum` in four interleaved partial sums (a NaN or ±∞ anywhere propagates).

@@ -41,7 +41,7 @@
 //! (rank W_S = 3) while some joint of Z slips is rejected without a solve (a locked mechanism
 //! cannot accelerate a slipping joint). No consistent candidate is jamming.
 
-use crate::dynamics::forward::{solve_weighted, Forward, ForwardError, Modes};
+use crate::dynamics::forward::{solve_weighted_into, Forward, ForwardError, Modes};
 use crate::dynamics::forward_affine::{components, Affine, LoadVector, NF};
 use crate::dynamics::newton_euler::joint_name;
 use crate::friction::coupled::NormalVector;
@@ -125,7 +125,7 @@ impl std::fmt::Display for DecideError {
 }
 
 /// A consistent mode: the joint states, the solve under them and the weights of the stuck
-/// friction distribution ([`crate::dynamics::forward::solve_weighted`]; None: the plain
+/// friction distribution ([`crate::dynamics::forward::solve_weighted_into`]; None: the plain
 /// minimum norm), to be kept while the mode lasts.
 pub type Decision = ([JointState; 9], Forward, Option<LoadVector>);
 
@@ -181,7 +181,17 @@ impl Search<'_> {
         weights: Option<&LoadVector>,
     ) -> Result<Forward, ForwardError> {
         let modes: Modes = solver_modes(self.p, states, &self.af.v);
-        solve_weighted(self.af, self.tau, &modes, self.viscous, self.warm, weights)
+        let mut fw = Forward::zeroed();
+        solve_weighted_into(
+            &mut fw,
+            self.af,
+            self.tau,
+            &modes,
+            self.viscous,
+            self.warm,
+            weights,
+        )?;
+        Ok(fw)
     }
 
     /// The stuck joints (solver mode stuck) whose friction exceeds k_j μ_s r N.
