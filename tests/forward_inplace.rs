@@ -7,7 +7,10 @@
 //! - [`Affine::update`] equals [`Affine::new`] entry by entry (the same tolerance);
 //! - [`Simulator::hold`] re-solves on the current affine data only (they do not depend on τ):
 //!   its evaluation under a new τ equals a whole new evaluation at the same state to 1e-9
-//!   relative (Newton's tolerance on the normals).
+//!   relative (Newton's tolerance on the normals);
+//! - without any Coulomb term (μ = 0, viscous friction kept) the solve takes N = |z0| without
+//!   iterating: the same normals as Newton from a perturbed start to 1e-12 relative, and the
+//!   fixed-point residual at round-off.
 
 use nalgebra::Vector3;
 use rps3::dynamics::forward_affine::Affine;
@@ -201,4 +204,35 @@ fn sparse_product_equals_the_dense_one() {
     mul_sparse_into(&k, &c, &mut y);
     assert!(rel(y.as_slice(), want.as_slice()) <= 1e-15);
     assert_eq!(mul_sparse(&k, &c), y);
+}
+
+#[test]
+fn uncoupled_solve_equals_newton() {
+    use rps3::dynamics::forward::{solve, Mode};
+    use rps3::dynamics::forward_affine::load_vector;
+    use rps3::friction::model::FrictionLaw;
+    let (robot, task, _, solver) = setup("zhang2018-regular");
+    let mut out = Output::default();
+    let mut nonzero = 0;
+    for i in 0..11 {
+        let st = rps3::trajectory::state_at(&robot, 0.1 * i as f64).unwrap();
+        solver.solve(&st, &mut out).unwrap();
+        // Every joint free (no Coulomb term), the preset's viscous friction kept (f0 ≠ 0).
+        let af = Affine::new(&robot, task, &st.pos, &st.vel, [0.0; 3]).unwrap();
+        let viscous = load_vector(&FrictionLaw::new(&robot.friction, &af.kin).viscous);
+        nonzero += usize::from(viscous.amax() > 0.0);
+        let fw = solve(&af, &out.tau, &[Mode::FREE; 9], &viscous, None).unwrap();
+        assert_eq!(fw.fixed_point.iterations, 0);
+        assert!(fw.response.y.amax() == 0.0);
+        let r = &fw.response;
+        let (n, _) = r.newton(&(r.start() * 1.3), 1.0).unwrap();
+        let scale = n.amax().max(1.0);
+        assert!(
+            (fw.normals - n).amax() <= 1e-12 * scale,
+            "t = {}",
+            0.1 * i as f64
+        );
+        assert!(r.relative_residual(&fw.normals, 1.0) <= 1e-14);
+    }
+    assert!(nonzero > 0);
 }

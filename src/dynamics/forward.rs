@@ -301,15 +301,29 @@ pub fn solve_weighted_into(
     let fnorm = c + l;
     let response = &mut out.response;
     response.z0 = af.z_b + af.z_a * acc0 + k * f0;
-    super::forward_inverse::mul_sparse_into(&k, &fnorm, &mut response.y);
-    let fixed_point = match warm.and_then(|n0| response.newton(n0, 1.0)) {
-        Some((n, it)) => FixedPoint {
-            normals: n,
-            iterations: it,
-            loop_gain: f64::NAN,
+    // No Coulomb term anywhere (μ = 0, or every joint free): z does not depend on N, so
+    // N = |z0| per joint is the exact fixed point (Newton's start already satisfies it; loop
+    // gain 0) and no iteration is needed.
+    let uncoupled = fnorm.as_slice().iter().all(|&v| v == 0.0);
+    let fixed_point = if uncoupled {
+        response.y.as_mut_slice().fill(0.0);
+        FixedPoint {
+            normals: response.start(),
+            iterations: 0,
+            loop_gain: 0.0,
             method: Method::Newton,
-        },
-        None => response.solve().map_err(ForwardError::Friction)?,
+        }
+    } else {
+        super::forward_inverse::mul_sparse_into(&k, &fnorm, &mut response.y);
+        match warm.and_then(|n0| response.newton(n0, 1.0)) {
+            Some((n, it)) => FixedPoint {
+                normals: n,
+                iterations: it,
+                loop_gain: f64::NAN,
+                method: Method::Newton,
+            },
+            None => response.solve().map_err(ForwardError::Friction)?,
+        }
     };
     let n = fixed_point.normals;
     out.loads = f0 + fnorm * n;

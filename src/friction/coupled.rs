@@ -402,13 +402,16 @@ impl LinearResponse {
 /// plain arrays (Newton's step; nalgebra's generic LU costs ≈ 3× more here). `None` for an
 /// exactly zero pivot (a singular matrix), as `A.lu().solve(b)`.
 pub fn solve9(a: &SMatrix<f64, 9, 9>, b: &NormalVector) -> Option<NormalVector> {
-    // Row-major copy with the right-hand side as a tenth column.
+    // Row-major copy with the right-hand side as a tenth column (from the column-major
+    // storage, without per-entry index checks).
     let mut m = [[0.0_f64; 10]; 9];
-    for i in 0..9 {
-        for j in 0..9 {
-            m[i][j] = a[(i, j)];
+    for (j, col) in a.as_slice().chunks_exact(9).enumerate() {
+        for (row, &v) in m.iter_mut().zip(col) {
+            row[j] = v;
         }
-        m[i][9] = b[i];
+    }
+    for (row, &v) in m.iter_mut().zip(b.as_slice()) {
+        row[9] = v;
     }
     for k in 0..9 {
         let mut p = k;
@@ -424,13 +427,16 @@ pub fn solve9(a: &SMatrix<f64, 9, 9>, b: &NormalVector) -> Option<NormalVector> 
             return None;
         }
         m.swap(k, p);
-        let inv = 1.0 / m[k][k];
-        let pivot_row = m[k];
-        for row in m.iter_mut().skip(k + 1) {
+        // The rows below the pivot, updated over slices (the same operations in the same
+        // order as an indexed loop, without its bounds checks).
+        let (top, below) = m.split_at_mut(k + 1);
+        let pivot_row = &top[k];
+        let inv = 1.0 / pivot_row[k];
+        for row in below.iter_mut() {
             let l = row[k] * inv;
             if l != 0.0 {
-                for j in k + 1..10 {
-                    row[j] -= l * pivot_row[j];
+                for (r, pv) in row[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
+                    *r -= l * pv;
                 }
             }
         }
