@@ -24,6 +24,7 @@
 //! kinematics (max |ρ_n(X) − ρ_n| ≤ [`VERIFY_TOL`]), deduplicated and sorted by θ.
 
 pub mod general;
+pub mod roots;
 pub mod track;
 
 use super::{check_stroke, inverse_kinematics, leg_lengths, platform_rotation, Pose, State};

@@ -822,14 +822,14 @@ fn hqr<const N: usize>(a: &mut [[f64; N]; N]) -> Option<[(f64, f64); N]> {
         .then_some(out)
 }
 
-/// The candidate angles φ_h of the hidden leg h, from the degree-16 polynomial (module notes,
-/// steps 2–4). Errors: f ≡ 0 (degenerate for this hidden leg), or the eigenvalue solve did not
-/// converge.
-fn hidden_angles(
+/// The degree-16 polynomial of the hidden leg h (module notes, steps 2–3): the resultant f
+/// sampled at [`SAMPLES`] angles, its Fourier coefficients, and p(t) = (1 + t²)⁸ f(φ₀ + 2 atan t).
+/// => (p in increasing powers of t, φ₀ in rad); `diag.alias` is set. Errors: f ≡ 0 (degenerate
+/// for this hidden leg), a non-finite f, or a vanishing leading coefficient.
+fn hidden_polynomial(
     el: &Eliminator,
-    out: &mut Vec<f64>,
     diag: &mut Elimination,
-) -> std::result::Result<(), String> {
+) -> std::result::Result<([f64; 17], f64), String> {
     let n = SAMPLES;
     let mut fs = [0.0; SAMPLES];
     let (mut fmax, mut hmax, mut kmax) = (0.0f64, 0.0f64, 0usize);
@@ -884,6 +884,36 @@ fn hidden_angles(
     if !(lead.abs() > 0.0) || !lead.is_finite() {
         return Err("the leading coefficient vanished".into());
     }
+    Ok((p, phi0))
+}
+
+/// The imaginary part of the angle ψ = 2 atan t at t = x + iy: |ln|w||, w = (1 + it)/(1 − it)
+/// = e^{iψ}; ∞ when it cannot be formed.
+fn imaginary_angle(x: f64, y: f64) -> f64 {
+    let num = ((1.0 - y).powi(2) + x * x).sqrt();
+    let den = ((1.0 + y).powi(2) + x * x).sqrt();
+    if !(num.is_finite() && den.is_finite()) || den == 0.0 {
+        return f64::INFINITY;
+    }
+    (num / den).ln().abs()
+}
+
+/// Candidate roots t of p by Rolle isolation ([`super::roots::real_roots`]): the real roots,
+/// and the critical points where a pair of complex roots lies within [`NEAR_REAL`] of the
+/// circle in angle (module notes, step 4). p => t values appended to `out`; None when the
+/// isolation cannot run (then [`companion_roots`] is used).
+fn isolated_roots(p: &[f64; 17], out: &mut Vec<f64>) -> Option<()> {
+    let mut t = [0.0; super::roots::MAX_DEGREE];
+    let k = super::roots::real_roots(p, |x, y| imaginary_angle(x, y) <= NEAR_REAL, &mut t)?;
+    out.extend_from_slice(&t[..k]);
+    Some(())
+}
+
+/// Candidate roots t of p from the eigenvalues of its balanced companion matrix ([`hqr`]): the
+/// real parts of those within [`NEAR_REAL`] of the circle in angle (module notes, steps 3–4).
+/// p => t values appended to `out`; Err when the QR does not converge.
+fn companion_roots(p: &[f64; 17], out: &mut Vec<f64>) -> std::result::Result<(), String> {
+    let lead = p[16];
     let mut comp = [[0.0f64; 16]; 16];
     for j in 0..16 {
         comp[0][j] = -p[15 - j] / lead;
@@ -896,17 +926,32 @@ fn hidden_angles(
         return Err("the companion eigenvalue solve did not converge".into());
     };
     for &(x, y) in eig.iter() {
-        // w = (1 + it)/(1 − it) = e^{iψ}: |ln|w|| is the imaginary part of ψ.
-        let num = ((1.0 - y).powi(2) + x * x).sqrt();
-        let den = ((1.0 + y).powi(2) + x * x).sqrt();
-        if !(num.is_finite() && den.is_finite()) || den == 0.0 {
-            continue;
-        }
-        if (num / den).ln().abs() <= NEAR_REAL {
-            out.push(wrap(phi0 + 2.0 * x.atan()));
+        if imaginary_angle(x, y) <= NEAR_REAL {
+            out.push(x);
         }
     }
-    diag.candidates = out.len();
+    Ok(())
+}
+
+/// The candidate angles φ_h of the hidden leg h (module notes, steps 2–4): the polynomial
+/// ([`hidden_polynomial`]), its candidate roots t by Rolle isolation ([`isolated_roots`]) or,
+/// should that not run, the companion eigenvalues ([`companion_roots`]), and φ_h = φ₀ + 2 atan t
+/// (rad, (−π, π]) appended to `out`. Errors: those of the two.
+fn hidden_angles(
+    el: &Eliminator,
+    out: &mut Vec<f64>,
+    diag: &mut Elimination,
+) -> std::result::Result<(), String> {
+    let (p, phi0) = hidden_polynomial(el, diag)?;
+    let start = out.len();
+    if isolated_roots(&p, out).is_none() {
+        out.truncate(start);
+        companion_roots(&p, out)?;
+    }
+    for v in &mut out[start..] {
+        *v = wrap(phi0 + 2.0 * v.atan());
+    }
+    diag.candidates = out.len() - start;
     Ok(())
 }
 
@@ -1352,13 +1397,8 @@ mod tests {
     /// included): the same eigenvalues.
     #[test]
     fn hqr_matches_nalgebra() {
-        let mut seed = 0x1234_5678_9abc_def1u64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut uniform = super::super::roots::test_rng(0x1234_5678_9abc_def1);
+        let mut rnd = || uniform() - 0.5;
         for _ in 0..50 {
             let mut a = [[0.0f64; 8]; 8];
             for i in 0..8usize {
@@ -1379,6 +1419,101 @@ mod tests {
                 assert!(d < 1e-9, "{w} not in {got:?}");
             }
         }
+    }
+
+    /// Rolle isolation against the companion eigenvalues on the hidden-leg polynomials of
+    /// random general robots (every hidden leg) and of the tangent layout along a path through
+    /// 12 and 16 real modes: every clearly real eigenvalue (|Im ψ| ≤ 1e-9) is among the
+    /// isolated roots to 1e-7 rad, every near-real one (|Im ψ| ≤ [`NEAR_REAL`]) has an isolated
+    /// candidate within 1e-7 rad + 2 |Im ψ|, and every isolated candidate is near an
+    /// eigenvalue the same way: nothing missed, nothing invented.
+    #[test]
+    fn isolated_roots_match_companion_eigenvalues() {
+        let mut uniform = super::super::roots::test_rng(0x2545_f491_4f6c_dd1d);
+        let mut rnd = || uniform() - 0.5;
+        let mut cases = Vec::new();
+        let ang = |k: usize| 2.0 * PI * k as f64 / 3.0;
+        let tangent = LegData {
+            base: std::array::from_fn(|k| {
+                Vector3::new(0.3 * ang(k).cos(), 0.3 * ang(k).sin(), 0.0)
+            }),
+            axes: std::array::from_fn(|k| Vector3::new(-ang(k).sin(), ang(k).cos(), 0.0)),
+            platform: std::array::from_fn(|k| {
+                Vector3::new(0.12 * ang(k).cos(), 0.12 * ang(k).sin(), 0.0)
+            }),
+        };
+        for i in 0..40 {
+            let t = i as f64 / 40.0;
+            let rho = [
+                0.45 + 0.04 * (2.0 * PI * t).sin(),
+                0.47 + 0.03 * (2.0 * PI * t).cos() - 0.03,
+                0.50 - 0.05 * (PI * t).sin(),
+            ];
+            cases.push((tangent, rho));
+        }
+        for _ in 0..150 {
+            let v = |r: &mut dyn FnMut() -> f64, s: f64| Vector3::new(r() * s, r() * s, r() * s);
+            let base = std::array::from_fn(|k| {
+                Vector3::new(0.3 * ang(k).cos(), 0.3 * ang(k).sin(), 0.0) + v(&mut rnd, 0.15)
+            });
+            let platform = std::array::from_fn(|k| {
+                Vector3::new(0.12 * ang(k).cos(), 0.12 * ang(k).sin(), 0.0) + v(&mut rnd, 0.06)
+            });
+            let axes = std::array::from_fn(|_| v(&mut rnd, 1.0));
+            let rho = std::array::from_fn(|_| 0.45 + 0.3 * rnd());
+            cases.push((
+                LegData {
+                    base,
+                    axes,
+                    platform,
+                },
+                rho,
+            ));
+        }
+        let psi = |t: f64| 2.0 * t.atan();
+        let gap = |a: f64, b: f64| wrap(a - b).abs();
+        let mut compared = 0;
+        for (legs, rho) in &cases {
+            let Ok(c) = legs.circles(rho) else { continue };
+            for h in 0..3 {
+                let mut diag = Elimination::default();
+                let Ok((p, _)) = hidden_polynomial(&Eliminator::new(&c, h), &mut diag) else {
+                    continue;
+                };
+                let mut iso = Vec::new();
+                isolated_roots(&p, &mut iso).unwrap();
+                let mut comp = [[0.0f64; 16]; 16];
+                for j in 0..16 {
+                    comp[0][j] = -p[15 - j] / p[16];
+                }
+                for i in 1..16 {
+                    comp[i][i - 1] = 1.0;
+                }
+                balance(&mut comp);
+                let eig = hqr(&mut comp).unwrap();
+                for &(x, y) in &eig {
+                    let im = imaginary_angle(x, y);
+                    if im > NEAR_REAL {
+                        continue;
+                    }
+                    let d = iso.iter().map(|&t| gap(psi(t), psi(x))).fold(9.0, f64::min);
+                    let tol = if im <= 1e-9 { 1e-7 } else { 1e-7 + 2.0 * im };
+                    assert!(
+                        d <= tol,
+                        "eigenvalue {x} + {y}i (Im ψ {im:e}): {d:e} from {iso:?}"
+                    );
+                }
+                for &t in &iso {
+                    let d = eig
+                        .iter()
+                        .map(|&(x, y)| gap(psi(t), psi(x)) - 2.0 * imaginary_angle(x, y))
+                        .fold(9.0, f64::min);
+                    assert!(d <= 1e-7, "isolated {t}: {d:e} from {eig:?}");
+                }
+                compared += 1;
+            }
+        }
+        assert!(compared > 500, "{compared}");
     }
 
     #[test]

@@ -1,0 +1,364 @@
+//! Real roots of a real polynomial by Rolle isolation, for the forward kinematics'
+//! hidden-leg polynomial (docs/model.md §10; [`super::general`], module notes step 3).
+//!
+//! # Method
+//! Between two consecutive real roots of p' the polynomial p is monotone, so it has at most one
+//! root there, and has one exactly when its values at the two ends differ in sign. The real
+//! roots of p' come the same way from those of p'', and so on down to p^(n−1), which is linear.
+//! With q_n = p and q_{d−1} = q_d' / d (degree d, the same roots as p^(n−d)), the roots of q_d
+//! are found for d = 1, 2, …, n, each level's roots being the interval ends ("knots") of the
+//! next, the outermost ends ±B with B a bound on every root's modulus (Fujiwara's bound on p;
+//! by the Gauss–Lucas theorem it bounds the roots of every derivative too). Each bracketed root
+//! is found by Newton's method safeguarded by bisection (it never leaves the bracket); the
+//! two outer intervals are first narrowed by probing outwards from their knot
+//! ([`outer_root`]), as the bound is often far beyond the outermost root.
+//!
+//! A real root of p is therefore missed only when round-off moves a knot across a root, which
+//! needs a root of p within round-off of a critical point: a (nearly) double root. Those show as
+//! a critical point c where p keeps its sign and the quadratic model
+//! p(c) + ½ p''(c) (t − c)² has the complex roots c ± iy with y small: such c are reported as
+//! candidates too, when the caller's test `near(c, y)` accepts them (the companion
+//! eigenvalues split a double root into such a pair: the caller keeps the same criterion).
+//!
+//! Data flow: coefficients a_0 … a_n (increasing powers, a_n ≠ 0, n ≤ [`MAX_DEGREE`]) =>
+//! the derivative ladder q_1 … q_n => the sorted real roots of p, then the near-real
+//! candidates. Real arithmetic only; at n = 16 on the forward kinematics' polynomials (14 real
+//! roots on average) ≈ 110 000 instructions against ≈ 260 000 for the balanced companion
+//! matrix's Francis QR (callgrind, `tsai-3rps` bench trajectory).
+
+/// Largest degree handled (the forward kinematics' 16).
+pub const MAX_DEGREE: usize = 16;
+/// A bracketed root t is refined until the bracket is below this × |t| + [`ROOT_ATOL`] …
+pub const ROOT_RTOL: f64 = 4.0 * f64::EPSILON;
+/// … or a Newton step is below this × |t| + [`ROOT_ATOL`] (quadratic convergence: the error
+/// left is of the order of its square).
+pub const NEWTON_RTOL: f64 = 1e-9;
+/// Absolute part of the stopping tests (t = tan(ψ/2): 2e-16 rad in the angle near t = 0).
+pub const ROOT_ATOL: f64 = 1e-16;
+/// Safeguarded Newton: at most this many iterations per root (bisection alone needs ≈ 60 to
+/// shrink a bracket of 10³ to round-off).
+pub const ROOT_ITER: usize = 120;
+
+/// Horner: coefficients c (increasing powers) and x => q(x).
+#[inline]
+fn value(c: &[f64], x: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &ck| acc * x + ck)
+}
+
+/// Horner: coefficients c (increasing powers) and x => (q(x), q'(x)).
+#[inline]
+fn value_slope(c: &[f64], x: f64) -> (f64, f64) {
+    let mut p = 0.0;
+    let mut dp = 0.0;
+    for &ck in c.iter().rev() {
+        dp = dp * x + p;
+        p = p * x + ck;
+    }
+    (p, dp)
+}
+
+/// Fujiwara's bound 2 max(|a_{n−1}/a_n|, |a_{n−2}/a_n|^{1/2}, …, |a_0/(2a_n)|^{1/n}) on the
+/// moduli of the roots, enlarged by 1 % so that p(±B) ≠ 0. a (degree n ≥ 1) => B, m-free.
+fn root_bound(a: &[f64]) -> f64 {
+    let n = a.len() - 1;
+    let lead = a[n].abs();
+    let mut m = 0.0f64;
+    for k in 1..=n {
+        let mut r = a[n - k].abs() / lead;
+        if k == n {
+            r *= 0.5;
+        }
+        if r > 0.0 {
+            m = m.max(r.powf(1.0 / k as f64));
+        }
+    }
+    // Only the zero polynomial's lower terms give m = 0: every root is 0.
+    2.02 * m.max(f64::MIN_POSITIVE)
+}
+
+/// The root of q in the bracket (a, b) where q(a) = fa and q(b) = fb have opposite signs and q
+/// is monotone: Newton from `x0` (inside the bracket; the midpoint otherwise), a bisection step
+/// instead whenever Newton
+/// would leave the bracket or does not halve the step (Numerical Recipes `rtsafe`). Stops
+/// after a Newton step below [`NEWTON_RTOL`] (the error is then of its square) or once the
+/// bracket is below [`ROOT_RTOL`] (plus [`ROOT_ATOL`] each).
+fn bracketed(c: &[f64], a: f64, b: f64, fa: f64, x0: f64) -> f64 {
+    // lo: q < 0, hi: q > 0.
+    let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) };
+    let mut x = x0;
+    if !(x > a.min(b) && x < a.max(b)) {
+        x = 0.5 * (a + b);
+    }
+    let mut dx_old = (b - a).abs();
+    let mut dx = dx_old;
+    for _ in 0..ROOT_ITER {
+        let (f, df) = value_slope(c, x);
+        if f == 0.0 {
+            break;
+        }
+        if f < 0.0 {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        let outside = ((x - hi) * df - f) * ((x - lo) * df - f) >= 0.0;
+        let slow = (2.0 * f).abs() > (dx_old * df).abs();
+        dx_old = dx;
+        if outside || slow {
+            dx = 0.5 * (hi - lo);
+            x = lo + dx;
+            if dx.abs() <= ROOT_RTOL * x.abs() + ROOT_ATOL {
+                break;
+            }
+        } else {
+            dx = f / df;
+            x -= dx;
+            if dx.abs() <= NEWTON_RTOL * x.abs() + ROOT_ATOL {
+                break;
+            }
+        }
+    }
+    x
+}
+
+/// The regula falsi point of the bracket (a, b) with q(a) = fa, q(b) = fb.
+fn secant(a: f64, b: f64, fa: f64, fb: f64) -> f64 {
+    a - fa * (b - a) / (fb - fa)
+}
+
+/// The outer interval (knot, end) of a level, end = ±B, where q is monotone and q(knot) = fk,
+/// q(end) = fe: probes knot + 2^i h, h = `step` (towards end), until q changes sign from fk,
+/// which gives a bracket of ratio 2 around the root (the outer root typically lies within a
+/// knot spacing, much nearer than the bound). => the root, or None when q keeps its sign
+/// (no root out there).
+fn outer_root(c: &[f64], knot: f64, end: f64, fk: f64, fe: f64, step: f64) -> Option<f64> {
+    if !(fk * fe < 0.0) {
+        return None;
+    }
+    let (mut xa, mut fa) = (knot, fk);
+    let mut h = step.abs().copysign(end - knot);
+    loop {
+        let x = knot + h;
+        if !((x - end) * h < 0.0) {
+            return Some(bracketed(c, xa, end, fa, secant(xa, end, fa, fe)));
+        }
+        let f = value(c, x);
+        if f * fk <= 0.0 {
+            if f == 0.0 {
+                return Some(x);
+            }
+            return Some(bracketed(c, xa, x, fa, secant(xa, x, fa, f)));
+        }
+        (xa, fa) = (x, f);
+        h *= 2.0;
+    }
+}
+
+/// Real roots and near-real candidates of p (module notes).
+///
+/// a: coefficients a_0 … a_n in increasing powers, 1 ≤ n ≤ [`MAX_DEGREE`], a_n ≠ 0, all finite.
+/// near(c, y): whether a critical point c of p, where p keeps its sign, with the quadratic
+/// model's roots c ± iy (y > 0), is to be a candidate. => the number k of values written to
+/// out: first the real roots of p in increasing order (a root at a critical point, exactly
+/// zero there, once), then the accepted critical points. None when the data are out of range
+/// or p overflows at the bound (the caller falls back to another method).
+pub fn real_roots(
+    a: &[f64],
+    near: impl Fn(f64, f64) -> bool,
+    out: &mut [f64; MAX_DEGREE],
+) -> Option<usize> {
+    let n = a.len().checked_sub(1)?;
+    if n == 0 || n > MAX_DEGREE || a[n] == 0.0 || !a.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    // The derivative ladder: q[d] has degree d; q[n] = p, q[d − 1] = q[d]' / d.
+    let mut q = [[0.0f64; MAX_DEGREE + 1]; MAX_DEGREE + 1];
+    q[n][..=n].copy_from_slice(a);
+    for d in (1..n).rev() {
+        let (lower, upper) = q.split_at_mut(d + 1);
+        let inv = 1.0 / (d + 1) as f64;
+        for (j, v) in lower[d][..=d].iter_mut().enumerate() {
+            *v = (j + 1) as f64 * upper[0][j + 1] * inv;
+        }
+    }
+    let b = root_bound(a);
+    // Level 1 (linear): its one root.
+    let mut roots = [0.0f64; MAX_DEGREE];
+    roots[0] = -q[1][0] / q[1][1];
+    let mut nr = 1;
+    let mut knots = [0.0f64; MAX_DEGREE];
+    for d in 2..=n {
+        let nk = nr;
+        knots[..nk].copy_from_slice(&roots[..nk]);
+        nr = 0;
+        let c = &q[d][..=d];
+        let (f_left, f_right) = (value(c, -b), value(c, b));
+        if !f_left.is_finite() || !f_right.is_finite() {
+            return None;
+        }
+        // The outer intervals are probed outwards from their knot in steps of the knots'
+        // mean spacing (or of max(|knot|, 1) for a single knot).
+        let step = if nk > 1 {
+            (knots[nk - 1] - knots[0]) / (nk - 1) as f64
+        } else {
+            knots[0].abs().max(1.0)
+        };
+        let fk0 = value(c, knots[0]);
+        if let Some(r) = outer_root(c, knots[0], -b, fk0, f_left, step) {
+            roots[nr] = r;
+            nr += 1;
+        }
+        let (mut xa, mut fa) = (knots[0], fk0);
+        for i in 1..=nk {
+            if fa == 0.0 {
+                // A multiple root exactly at a critical point.
+                roots[nr] = xa;
+                nr += 1;
+            }
+            if i == nk {
+                break;
+            }
+            let (xb, fb) = (knots[i], value(c, knots[i]));
+            if fa * fb < 0.0 {
+                roots[nr] = bracketed(c, xa, xb, fa, secant(xa, xb, fa, fb));
+                nr += 1;
+            }
+            (xa, fa) = (xb, fb);
+        }
+        if let Some(r) = outer_root(c, xa, b, fa, f_right, step) {
+            roots[nr] = r;
+            nr += 1;
+        }
+        if d == n {
+            // Critical points where p keeps its sign: near-real pairs c ± iy with
+            // y² = 2 p(c) / p''(c), p'' = n q[n−1]'.
+            out[..nr].copy_from_slice(&roots[..nr]);
+            let mut k = nr;
+            let dq = &q[n - 1][..n];
+            for &x in &knots[..nk] {
+                let f = value(c, x);
+                let (_, curv) = value_slope(dq, x);
+                let ratio = 2.0 * f / (n as f64 * curv);
+                if f != 0.0 && ratio > 0.0 && k < MAX_DEGREE && near(x, ratio.sqrt()) {
+                    out[k] = x;
+                    k += 1;
+                }
+            }
+            return Some(k);
+        }
+    }
+    // n == 1.
+    out[0] = roots[0];
+    Some(1)
+}
+
+/// A small deterministic generator for the tests (xorshift64): seed => uniform values in
+/// [0, 1).
+#[cfg(test)]
+pub(crate) fn test_rng(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Coefficients of lead · Π (t − r_k) in increasing powers.
+    fn from_roots(lead: f64, r: &[f64]) -> Vec<f64> {
+        let mut p = vec![lead];
+        for &rk in r {
+            let mut next = vec![0.0; p.len() + 1];
+            for (k, &a) in p.iter().enumerate() {
+                next[k + 1] += a;
+                next[k] -= rk * a;
+            }
+            p = next;
+        }
+        p
+    }
+
+    #[test]
+    fn wilkinson_sixteen_and_low_degrees() {
+        let r: Vec<f64> = (1..=16).map(|k| k as f64).collect();
+        let mut out = [0.0; MAX_DEGREE];
+        let k = real_roots(&from_roots(1.0, &r), |_, _| false, &mut out).unwrap();
+        assert_eq!(k, 16);
+        for (i, v) in out.iter().enumerate() {
+            assert!((v - (i + 1) as f64).abs() < 1e-3, "{out:?}");
+        }
+        // t² + 1: no real root, its critical point 0 with the pair ±i (y = 1).
+        let k = real_roots(&[1.0, 0.0, 1.0], |c, y| y > 0.5 && c == 0.0, &mut out).unwrap();
+        assert_eq!((k, out[0]), (1, 0.0));
+        assert_eq!(
+            real_roots(&[1.0, 0.0, 1.0], |_, y| y < 0.5, &mut out),
+            Some(0)
+        );
+        // Linear, and a double root exactly at a critical point (reported once).
+        assert_eq!(real_roots(&[-3.0, 2.0], |_, _| true, &mut out), Some(1));
+        assert_eq!(out[0], 1.5);
+        assert_eq!(
+            real_roots(&from_roots(2.0, &[1.0, 1.0]), |_, _| true, &mut out),
+            Some(1)
+        );
+        assert_eq!(out[0], 1.0);
+        // Bad data.
+        assert_eq!(real_roots(&[1.0, 0.0], |_, _| true, &mut out), None);
+        assert_eq!(
+            real_roots(&[1.0, f64::NAN, 1.0], |_, _| true, &mut out),
+            None
+        );
+        assert_eq!(real_roots(&[1.0], |_, _| true, &mut out), None);
+    }
+
+    /// Random polynomials of degree 16 with known roots: 0 to 16 real ones over four decades of
+    /// magnitude (at least 1e-3 apart relative), complex pairs near (Im ≥ 0.05) and far from
+    /// the axis. Every real root is found once, each a root to round-off
+    /// (backward error) and within 1e-6 of the true one, and nothing else.
+    #[test]
+    fn random_known_roots() {
+        let mut rnd = test_rng(0x9e37_79b9_7f4a_7c15);
+        for case in 0..2000 {
+            let n_real = 2 * (case % 9);
+            let mut real: Vec<f64> = (0..n_real)
+                .map(|_| (rnd() - 0.5) * 10f64.powf(3.0 * rnd() - 1.0))
+                .collect();
+            real.sort_by(f64::total_cmp);
+            // Well separated real roots only (the well-conditioned case): drop close ones.
+            real.dedup_by(|a, b| (*a - *b).abs() < 1e-3 * a.abs().max(b.abs()).max(1e-2));
+            if real.len() % 2 == 1 {
+                real.pop();
+            }
+            let mut p = from_roots(1.0 + rnd(), &real);
+            for _ in 0..(16 - real.len()) / 2 {
+                let (x, y) = ((rnd() - 0.5) * 20.0, 0.05 + 5.0 * rnd());
+                // × (t² − 2xt + x² + y²): the pair x ± iy.
+                let mut next = vec![0.0; p.len() + 2];
+                for (k, &a) in p.iter().enumerate() {
+                    next[k] += a * (x * x + y * y);
+                    next[k + 1] -= 2.0 * x * a;
+                    next[k + 2] += a;
+                }
+                p = next;
+            }
+            assert_eq!(p.len(), 17);
+            let mut out = [0.0; MAX_DEGREE];
+            let k = real_roots(&p, |_, _| false, &mut out).unwrap();
+            assert_eq!(k, real.len(), "case {case}: {:?} vs {real:?}", &out[..k]);
+            for (got, want) in out[..k].iter().zip(&real) {
+                // The coefficients' own rounding moves these roots by up to ~1e-9 relative.
+                assert!(
+                    (got - want).abs() <= 1e-6 * want.abs().max(1.0),
+                    "case {case}: {got} vs {want}"
+                );
+                // Backward error: a root of p to round-off.
+                let size = p.iter().rev().fold(0.0, |acc, c| acc * got.abs() + c.abs());
+                assert!(value(&p, *got).abs() <= 1e-13 * size, "case {case}: {got}");
+            }
+        }
+    }
+}
