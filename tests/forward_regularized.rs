@@ -5,13 +5,14 @@
 //! v_s → 0.
 
 use nalgebra::Vector3;
-use rps3::dynamics::forward::{solve, Mode};
-use rps3::dynamics::forward_affine::{Affine, LoadVector};
 use rps3::dynamics::forward_drive::Drive;
-use rps3::dynamics::forward_run::{Settings, Simulator, Stiction};
+use rps3::dynamics::forward_run::{Settings, Stiction};
 use rps3::integrate::Tolerances;
-use rps3::kinematics::TaskCoordinates;
 use rps3::model::presets::preset;
+
+#[path = "common/at_rest.rs"]
+mod at_rest;
+use at_rest::{locked_rest, rest_pose, start_at_rest};
 
 #[test]
 fn creep_vanishes_as_the_transition_velocity_goes_to_zero() {
@@ -19,15 +20,10 @@ fn creep_vanishes_as_the_transition_velocity_goes_to_zero() {
     for c in rps3::model::JointClass::ALL {
         r.friction.class_mut(c).stiction = 0.15;
     }
-    let x0 = Vector3::new(0.0, 0.515, 65f64.to_radians());
-    let af = Affine::new(&r, TaskCoordinates::PAPER, &x0, &Vector3::zeros(), [0.0; 3]).unwrap();
-    let mut modes = [Mode::FREE; 9];
-    for m in modes.iter_mut().skip(3).take(3) {
-        *m = Mode::Stick;
-    }
-    let fw = solve(&af, &af.tau_b, &modes, &LoadVector::zeros(), None).unwrap();
-    let d = Vector3::new(0.5 * 0.15 * fw.normals[3], 0.0, 0.0);
-    let drive = Drive::Constant(af.tau_b + d);
+    let x0 = rest_pose();
+    let (tau_b, np) = locked_rest(&r);
+    let d = Vector3::new(0.5 * 0.15 * np[0], 0.0, 0.0);
+    let drive = Drive::Constant(tau_b + d);
     let duration = 0.05;
     let creep = |vs: f64| {
         let settings = Settings {
@@ -40,17 +36,7 @@ fn creep_vanishes_as_the_transition_velocity_goes_to_zero() {
             },
             max_step: f64::INFINITY,
         };
-        let mut sim = Simulator::new(
-            &r,
-            TaskCoordinates::PAPER,
-            settings,
-            0.0,
-            &x0,
-            &Vector3::zeros(),
-            &drive,
-            [0.0; 3],
-        )
-        .unwrap();
+        let mut sim = start_at_rest(&r, &drive, settings);
         sim.advance_to(duration, &drive).unwrap();
         let c = (sim.y().fixed_rows::<3>(0) - x0).amax();
         eprintln!(
@@ -64,17 +50,7 @@ fn creep_vanishes_as_the_transition_velocity_goes_to_zero() {
     // Creep speed ≈ v_s·F/(μ_s N): linear in v_s.
     assert!(c2 < 0.2 * c1 && c3 < 0.2 * c2, "{c1} {c2} {c3}");
     // The exact model does not move at all (tests/forward_stiction.rs: ≤ 1e-9 m over 1 s).
-    let mut sim = Simulator::new(
-        &r,
-        TaskCoordinates::PAPER,
-        Settings::default(),
-        0.0,
-        &x0,
-        &Vector3::zeros(),
-        &drive,
-        [0.0; 3],
-    )
-    .unwrap();
+    let mut sim = start_at_rest(&r, &drive, Settings::default());
     sim.advance_to(duration, &drive).unwrap();
     assert!((sim.y().fixed_rows::<3>(0) - x0).amax() <= 1e-12);
 }
@@ -86,18 +62,7 @@ fn end_pose(
     drive: &Drive,
     duration: f64,
 ) -> (Vector3<f64>, usize) {
-    let x0 = Vector3::new(0.0, 0.515, 65f64.to_radians());
-    let mut sim = Simulator::new(
-        r,
-        TaskCoordinates::PAPER,
-        settings,
-        0.0,
-        &x0,
-        &Vector3::zeros(),
-        drive,
-        [0.0; 3],
-    )
-    .unwrap();
+    let mut sim = start_at_rest(r, drive, settings);
     sim.advance_to(duration, drive).unwrap();
     (sim.y().fixed_rows::<3>(0).into_owned(), sim.steps)
 }
@@ -112,14 +77,9 @@ fn regularized_motion_converges_to_the_exact_model() {
     }
     r.friction.revolute = rps3::model::ClassFriction::new(0.0, 0.0);
     r.friction.spherical = rps3::model::ClassFriction::new(0.0, 0.0);
-    let x0 = Vector3::new(0.0, 0.515, 65f64.to_radians());
-    let af = Affine::new(&r, TaskCoordinates::PAPER, &x0, &Vector3::zeros(), [0.0; 3]).unwrap();
-    let mut modes = [Mode::FREE; 9];
-    for m in modes.iter_mut().skip(3).take(3) {
-        *m = Mode::Stick;
-    }
-    let fw = solve(&af, &af.tau_b, &modes, &LoadVector::zeros(), None).unwrap();
-    let drive = Drive::Constant(af.tau_b + Vector3::new(1.5 * 0.15 * fw.normals[3], 0.0, 0.0));
+    let x0 = rest_pose();
+    let (tau_b, np) = locked_rest(&r);
+    let drive = Drive::Constant(tau_b + Vector3::new(1.5 * 0.15 * np[0], 0.0, 0.0));
     let duration = 0.02;
     let tol = Tolerances {
         rtol: 1e-8,

@@ -6,13 +6,14 @@
 //! they do (the stuck friction is statically indeterminate: §11.2).
 
 use nalgebra::Vector3;
-use rps3::dynamics::forward::{solve, Mode};
-use rps3::dynamics::forward_affine::{Affine, LoadVector};
 use rps3::dynamics::forward_drive::Drive;
 use rps3::dynamics::forward_run::{Settings, Simulator};
-use rps3::kinematics::TaskCoordinates;
 use rps3::model::presets::preset;
 use rps3::model::Robot;
+
+#[path = "common/at_rest.rs"]
+mod at_rest;
+use at_rest::{locked_rest as equilibrium, rest_pose, start_at_rest};
 
 fn robot() -> Robot {
     let mut r = preset("zhang2018-regular").unwrap();
@@ -23,28 +24,6 @@ fn robot() -> Robot {
     r
 }
 
-fn rest_pose() -> Vector3<f64> {
-    Vector3::new(0.0, 0.515, 65f64.to_radians())
-}
-
-/// τ_b (static equilibrium at rest, no friction) and N_P of the locked structure.
-fn equilibrium(r: &Robot) -> (Vector3<f64>, [f64; 3]) {
-    let af = Affine::new(
-        r,
-        TaskCoordinates::PAPER,
-        &rest_pose(),
-        &Vector3::zeros(),
-        [0.0; 3],
-    )
-    .unwrap();
-    let mut modes = [Mode::FREE; 9];
-    for m in modes.iter_mut().skip(3).take(3) {
-        *m = Mode::Stick;
-    }
-    let fw = solve(&af, &af.tau_b, &modes, &LoadVector::zeros(), None).unwrap();
-    (af.tau_b, [fw.normals[3], fw.normals[4], fw.normals[5]])
-}
-
 #[test]
 fn at_rest_inside_the_static_cone_the_robot_stays_put() {
     let r = robot();
@@ -53,17 +32,7 @@ fn at_rest_inside_the_static_cone_the_robot_stays_put() {
     let d = Vector3::new(0.8 * 0.15 * np[0], -0.8 * 0.15 * np[1], 0.8 * 0.15 * np[2]);
     let drive = Drive::Constant(tau_b + d);
     let x0 = rest_pose();
-    let mut sim = Simulator::new(
-        &r,
-        TaskCoordinates::PAPER,
-        Settings::default(),
-        0.0,
-        &x0,
-        &Vector3::zeros(),
-        &drive,
-        [0.0; 3],
-    )
-    .unwrap();
+    let mut sim = start_at_rest(&r, &drive, Settings::default());
     assert!(sim.stuck().iter().all(|&s| s), "{:?}", sim.states());
     sim.advance_to(1.0, &drive).unwrap();
     let moved = (sim.y().fixed_rows::<3>(0) - x0).amax();
@@ -73,32 +42,12 @@ fn at_rest_inside_the_static_cone_the_robot_stays_put() {
     // 20 % beyond the cone of P1 the passive joints' cones take up the rest (the friction is
     // statically indeterminate, docs/model.md §11.2): still stuck, with every cone holding.
     let drive = Drive::Constant(tau_b + Vector3::new(1.2 * 0.15 * np[0], 0.0, 0.0));
-    let sim = Simulator::new(
-        &r,
-        TaskCoordinates::PAPER,
-        Settings::default(),
-        0.0,
-        &x0,
-        &Vector3::zeros(),
-        &drive,
-        [0.0; 3],
-    )
-    .unwrap();
+    let sim = start_at_rest(&r, &drive, Settings::default());
     assert!(sim.stuck().iter().all(|&s| s), "{:?}", sim.states());
     assert_cones_hold(&r, sim.current());
     // Three times the cone of P1: beyond every distribution, P1 slips at once.
     let drive = Drive::Constant(tau_b + Vector3::new(3.0 * 0.15 * np[0], 0.0, 0.0));
-    let sim = Simulator::new(
-        &r,
-        TaskCoordinates::PAPER,
-        Settings::default(),
-        0.0,
-        &x0,
-        &Vector3::zeros(),
-        &drive,
-        [0.0; 3],
-    )
-    .unwrap();
+    let sim = start_at_rest(&r, &drive, Settings::default());
     assert!(!sim.stuck()[3], "{:?}", sim.states());
 }
 
@@ -126,17 +75,7 @@ fn ramp(r: &Robot, rate: f64, stop: f64) -> (Simulator, Drive, [f64; 3]) {
         t: vec![0.0, 2.0 * stop],
         tau: vec![tau_b, tau_b + Vector3::new(rate * 2.0 * stop, 0.0, 0.0)],
     };
-    let mut sim = Simulator::new(
-        r,
-        TaskCoordinates::PAPER,
-        Settings::default(),
-        0.0,
-        &rest_pose(),
-        &Vector3::zeros(),
-        &drive,
-        [0.0; 3],
-    )
-    .unwrap();
+    let mut sim = start_at_rest(r, &drive, Settings::default());
     sim.advance_to(stop, &drive).unwrap();
     (sim, drive, np)
 }

@@ -15,14 +15,15 @@
 //!   μ_s N − |λ| (≈ 1e-13 N, i.e. 1e-14 s at this rate): tested to 1e-11 s.
 
 use nalgebra::Vector3;
-use rps3::dynamics::forward::{solve, Mode};
-use rps3::dynamics::forward_affine::{Affine, LoadVector};
 use rps3::dynamics::forward_drive::Drive;
 use rps3::dynamics::forward_run::{Settings, Simulator};
 use rps3::friction::stiction_search::CONE_TOL;
-use rps3::kinematics::TaskCoordinates;
 use rps3::model::presets::preset;
 use rps3::model::{ClassFriction, Robot};
+
+#[path = "common/at_rest.rs"]
+mod at_rest;
+use at_rest::{locked_rest, rest_pose, start_at_rest};
 
 const MU_S: f64 = 0.15;
 /// Ramp rate on leg 1, N/s.
@@ -36,40 +37,14 @@ fn robot() -> Robot {
     r
 }
 
-fn rest_pose() -> Vector3<f64> {
-    Vector3::new(0.0, 0.515, 65f64.to_radians())
-}
-
 /// `robot => (τ_b (N), C = μ_s N_P1 (N))` of the locked structure at rest.
 fn cone(r: &Robot) -> (Vector3<f64>, f64) {
-    let af = Affine::new(
-        r,
-        TaskCoordinates::PAPER,
-        &rest_pose(),
-        &Vector3::zeros(),
-        [0.0; 3],
-    )
-    .unwrap();
-    let mut modes = [Mode::FREE; 9];
-    for m in modes.iter_mut().skip(3).take(3) {
-        *m = Mode::Stick;
-    }
-    let fw = solve(&af, &af.tau_b, &modes, &LoadVector::zeros(), None).unwrap();
-    (af.tau_b, MU_S * fw.normals[3])
+    let (tau_b, np) = locked_rest(r);
+    (tau_b, MU_S * np[0])
 }
 
 fn start(r: &Robot, drive: &Drive) -> Simulator {
-    Simulator::new(
-        r,
-        TaskCoordinates::PAPER,
-        Settings::default(),
-        0.0,
-        &rest_pose(),
-        &Vector3::zeros(),
-        drive,
-        [0.0; 3],
-    )
-    .unwrap()
+    start_at_rest(r, drive, Settings::default())
 }
 
 #[test]
