@@ -6,7 +6,8 @@
 //! carry only finite drive forces.
 //!
 //! The default suite runs 10⁴ cases of each kind (`RPS3_FUZZ_CASES` overrides); the long runs
-//! of 10⁶ are `#[ignore]`d: `cargo test --release --test fuzz -- --ignored`.
+//! of 10⁶ are `#[ignore]`d, spread over every core: `cargo test --release --test fuzz --
+//! --ignored` (add `--nocapture` for the progress lines).
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
@@ -259,7 +260,8 @@ fn cases(default: u32) -> u32 {
 }
 
 /// Counts the cases run and, on a long run (≥ 10⁵ cases), states the count on stderr every
-/// 10⁵ cases, so that an interrupted run still reports how far it got.
+/// 10⁵ cases, so that an interrupted run still reports how far it got (seen with
+/// `-- --ignored --nocapture`; each thread of [`on_every_core`] counts its own part).
 fn progress(done: &std::cell::Cell<u64>, n: u32, what: &str, t0: Instant) {
     let k = done.get() + 1;
     done.set(k);
@@ -325,14 +327,27 @@ fn random_measurement_files_never_panic() {
     run_measurements(cases(10_000));
 }
 
+/// Runs `n` cases as k independent runs of about n/k cases each on k threads, k = the
+/// machine's cores (each run draws its own random cases, so together they are n cases).
+/// A failing case panics its thread, and the scope passes the panic on.
+fn on_every_core(n: u32, run: fn(u32)) {
+    let k = std::thread::available_parallelism().map_or(1, |k| k.get()) as u32;
+    std::thread::scope(|s| {
+        for i in 0..k {
+            let part = n / k + u32::from(i < n % k);
+            s.spawn(move || run(part));
+        }
+    });
+}
+
 #[test]
 #[ignore = "long: 10^6 mutated configs (cargo test --release --test fuzz -- --ignored)"]
 fn mutated_preset_configs_never_panic_long() {
-    run_configs(cases(1_000_000));
+    on_every_core(cases(1_000_000), run_configs);
 }
 
 #[test]
 #[ignore = "long: 10^6 measurement files (cargo test --release --test fuzz -- --ignored)"]
 fn random_measurement_files_never_panic_long() {
-    run_measurements(cases(1_000_000));
+    on_every_core(cases(1_000_000), run_measurements);
 }
