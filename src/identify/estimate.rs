@@ -97,6 +97,9 @@ pub struct Identification {
     pub robot: Robot,
     /// The model's drive forces at the samples used, N.
     pub tau_model: Vec<Vector3<f64>>,
+    /// The filter-bias check ([`super::bias`]); `None` from [`estimate`] alone (filled in by
+    /// [`super::identify`], which has the measurements).
+    pub filter_bias: Option<super::bias::FilterBias>,
 }
 
 /// `(robot, states) => stacked τ (3n)` by the real-time solver (the robot's coupling), in
@@ -422,6 +425,7 @@ pub fn estimate(nominal: &Robot, prep: &Prepared, set: ParamSet) -> Result<Ident
         converged: out.converged,
         robot,
         tau_model,
+        filter_bias: None,
     })
 }
 

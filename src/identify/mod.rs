@@ -6,7 +6,9 @@
 //! (one-pass linear least squares, then Levenberg–Marquardt [`lm`] on the coupled model; std,
 //! identifiability, cond) over the parameters of [`params`]. [`excite`] designs a [`fourier`]
 //! trajectory that makes the estimator's Jacobian well conditioned ([`nelder_mead`]).
+//! [`bias`] checks the estimates against a shorter filter window (the filter's own bias).
 
+pub mod bias;
 pub mod data;
 pub mod estimate;
 pub mod excite;
@@ -24,14 +26,18 @@ pub use params::{Param, ParamSet};
 pub use prepare::{prepare, Prepare, Prepared};
 
 /// `(nominal robot, measurements, settings, parameter set) => identification`:
-/// [`prepare`] then [`estimate`].
+/// [`prepare`] then [`estimate`], then the filter-bias check of [`bias`] (its result in
+/// `filter_bias`, its warning, if any, appended to the prepared samples' `warnings`).
 pub fn identify(
     robot: &crate::Robot,
     meas: &Measurements,
     settings: &Prepare,
     set: ParamSet,
 ) -> crate::Result<(Prepared, Identification)> {
-    let prep = prepare(robot, meas, settings)?;
-    let id = estimate(robot, &prep, set)?;
+    let mut prep = prepare(robot, meas, settings)?;
+    let mut id = estimate(robot, &prep, set)?;
+    let check = bias::filter_bias(robot, meas, settings, &prep, &id);
+    prep.warnings.extend(check.warning.clone());
+    id.filter_bias = Some(check);
     Ok((prep, id))
 }

@@ -81,6 +81,25 @@ pub fn to_json(prep: &Prepared, id: &Identification) -> String {
             "threshold_m_per_s": prep.reversal_speeds.iter().map(|x| num(*x)).collect::<Vec<_>>(),
             "joints": ["R1", "R2", "R3", "P1", "P2", "P3", "S1", "S2", "S3"],
         },
+        "filter_bias": id.filter_bias.as_ref().map(|b| json!({
+            "rule": format!(
+                "one-pass estimates with the window scaled by {} (same order) minus those with                  the window used; an identifiable parameter shifting by more than {}                  std_correlated is biased by the filter (docs/model.md §13)",
+                crate::identify::bias::SHORT_WINDOW_FACTOR,
+                b.threshold_std
+            ),
+            "short_window_s": num(b.short_window_s),
+            "threshold_std": num(b.threshold_std),
+            "parameters": b.shifts.iter().map(|s| json!({
+                "name": s.name,
+                "one_pass": num(s.one_pass),
+                "one_pass_short": num(s.one_pass_short),
+                "shift": num(s.shift),
+                "shift_std": num(s.shift_std),
+                "biased": s.biased,
+            })).collect::<Vec<_>>(),
+            "skipped": b.skipped,
+            "warning": b.warning,
+        })),
         "optimizer": {
             "name": "levenberg-marquardt",
             "iterations": id.iterations,
