@@ -351,11 +351,34 @@ impl LegData {
     }
 }
 
-/// u(φ) = (cos φ, sin φ, 1).
+/// (cos φ_n, sin φ_n) of the three legs: how the back-substitution carries the leg angles
+/// (module notes, steps 4–5), so that no trigonometric function is called until the reported
+/// angles.
+pub(crate) type Dirs = [(f64, f64); 3];
+
+/// φ (rad) => (cos φ_n, sin φ_n).
+fn dirs_of(phi: &[f64; 3]) -> Dirs {
+    phi.map(|p| {
+        let (s, c) = p.sin_cos();
+        (c, s)
+    })
+}
+
+/// (cos φ, sin φ) => u = (cos φ, sin φ, 1).
 #[inline]
-fn u_of(phi: f64) -> Vector3<f64> {
-    let (s, c) = phi.sin_cos();
+fn u_of((c, s): (f64, f64)) -> Vector3<f64> {
     Vector3::new(c, s, 1.0)
+}
+
+/// (cos φ, sin φ) turned by the angle 2 atan(d/2) = d − d³/12 + … (the rational rotation
+/// ((1 − τ²), 2τ)/(1 + τ²), τ = d/2: unit length to round-off, no trigonometric call). A Newton
+/// step d taken this way keeps its quadratic convergence.
+#[inline]
+fn turn((c, s): (f64, f64), d: f64) -> (f64, f64) {
+    let tau = 0.5 * d;
+    let k = 1.0 / (1.0 + tau * tau);
+    let (ct, st) = ((1.0 - tau * tau) * k, 2.0 * tau * k);
+    (c * ct - s * st, s * ct + c * st)
 }
 
 /// P with (1 + t²)(cos φ, sin φ, 1) = P (1, t, t²), t = tan(φ/2).
@@ -366,17 +389,26 @@ fn p_matrix() -> Matrix3<f64> {
 impl Circles {
     /// φ => S_n(φ_n) / L, the ball centres on their circles (scaled units).
     pub(crate) fn points(&self, phi: &[f64; 3]) -> [Vector3<f64>; 3] {
+        self.points_of(&dirs_of(phi))
+    }
+
+    /// (cos φ_n, sin φ_n) => S_n / L (scaled units).
+    fn points_of(&self, cs: &Dirs) -> [Vector3<f64>; 3] {
         std::array::from_fn(|n| {
-            let (s, c) = phi[n].sin_cos();
+            let (c, s) = cs[n];
             self.centre[n] + self.rho[n] * (c * self.e1[n] + s * self.e2[n])
         })
     }
 
     /// φ => (F_12, F_23, F_13) (scaled units, L²) and ∂F/∂φ.
     pub(crate) fn equations(&self, phi: &[f64; 3]) -> (Vector3<f64>, Matrix3<f64>) {
-        let sc = phi.map(f64::sin_cos);
-        let u = sc.map(|(s, c)| Vector3::new(c, s, 1.0));
-        let du = sc.map(|(s, c)| Vector3::new(-s, c, 0.0));
+        self.equations_of(&dirs_of(phi))
+    }
+
+    /// (cos φ_n, sin φ_n) => (F_12, F_23, F_13) (scaled units, L²) and ∂F/∂φ.
+    fn equations_of(&self, cs: &Dirs) -> (Vector3<f64>, Matrix3<f64>) {
+        let u = cs.map(u_of);
+        let du = cs.map(|(c, s)| Vector3::new(-s, c, 0.0));
         let mut f = Vector3::zeros();
         let mut j = Matrix3::zeros();
         for (k, (a, b)) in PAIRS.into_iter().enumerate() {
@@ -393,12 +425,20 @@ impl Circles {
         self.m[k].iter().map(|v| v.abs()).sum::<f64>()
     }
 
-    /// Damped Newton on F(φ) = 0 from φ₀: steps capped at 0.5 rad, at most [`POLISH_ITER`]
-    /// iterations; stops at |F|∞ ≤ 1e-15·size or when |F| stops decreasing. φ₀ => (φ, |F|∞).
+    /// Damped Newton on F(φ) = 0 from φ₀ ([`Circles::polish_dirs`]). φ₀ => (φ in (−π, π],
+    /// |F|∞).
     pub(crate) fn polish(&self, phi0: [f64; 3]) -> ([f64; 3], f64) {
+        let (cs, best, _) = self.polish_dirs(dirs_of(&phi0));
+        (angles_of(&cs), best)
+    }
+
+    /// Damped Newton on F(φ) = 0 from (cos φ₀, sin φ₀): steps capped at 0.5 rad, each taken as
+    /// a rational rotation ([`turn`]), at most [`POLISH_ITER`] iterations; stops at
+    /// |F|∞ ≤ 1e-15·size or when |F| stops decreasing. => ((cos φ, sin φ), |F|∞, ∂F/∂φ there).
+    fn polish_dirs(&self, cs0: Dirs) -> (Dirs, f64, Matrix3<f64>) {
         let size = (0..3).map(|k| self.m_size(k)).fold(0.0, f64::max);
-        let mut phi = phi0;
-        let (mut f, mut j) = self.equations(&phi);
+        let mut phi = cs0;
+        let (mut f, mut j) = self.equations_of(&phi);
         let mut best = f.amax();
         for _ in 0..POLISH_ITER {
             if !(best > 1e-15 * size) {
@@ -414,8 +454,8 @@ impl Circles {
             if big > 0.5 {
                 d *= 0.5 / big;
             }
-            let trial = [phi[0] + d[0], phi[1] + d[1], phi[2] + d[2]];
-            let (ft, jt) = self.equations(&trial);
+            let trial = [turn(phi[0], d[0]), turn(phi[1], d[1]), turn(phi[2], d[2])];
+            let (ft, jt) = self.equations_of(&trial);
             let rt = ft.amax();
             if !(rt < best) {
                 // Round-off floor reached (or no progress): keep the best iterate.
@@ -426,18 +466,13 @@ impl Circles {
             j = jt;
             best = rt;
         }
-        (phi.map(wrap), best)
+        (phi, best, j)
     }
 }
 
-/// θ => θ − 2πk in (−π, π].
-fn wrap(theta: f64) -> f64 {
-    let t = theta.rem_euclid(2.0 * PI);
-    if t > PI {
-        t - 2.0 * PI
-    } else {
-        t
-    }
+/// (cos φ_n, sin φ_n) => φ_n = atan2(sin, cos) (rad, [−π, π]).
+fn angles_of(cs: &Dirs) -> [f64; 3] {
+    cs.map(|(c, s)| s.atan2(c))
 }
 
 /// Product of two polynomials of degree 2 (coefficients in increasing powers) => degree 4.
@@ -824,12 +859,12 @@ fn hqr<const N: usize>(a: &mut [[f64; N]; N]) -> Option<[(f64, f64); N]> {
 
 /// The degree-16 polynomial of the hidden leg h (module notes, steps 2–3): the resultant f
 /// sampled at [`SAMPLES`] angles, its Fourier coefficients, and p(t) = (1 + t²)⁸ f(φ₀ + 2 atan t).
-/// => (p in increasing powers of t, φ₀ in rad); `diag.alias` is set. Errors: f ≡ 0 (degenerate
+/// => (p in increasing powers of t, (cos φ₀, sin φ₀)); `diag.alias` is set. Errors: f ≡ 0 (degenerate
 /// for this hidden leg), a non-finite f, or a vanishing leading coefficient.
 fn hidden_polynomial(
     el: &Eliminator,
     diag: &mut Elimination,
-) -> std::result::Result<([f64; 17], f64), String> {
+) -> std::result::Result<([f64; 17], (f64, f64)), String> {
     let n = SAMPLES;
     let mut fs = [0.0; SAMPLES];
     let (mut fmax, mut hmax, mut kmax) = (0.0f64, 0.0f64, 0usize);
@@ -867,12 +902,13 @@ fn hidden_polynomial(
     let low = c[..=8].iter().map(|&z| norm(z)).fold(0.0, f64::max);
     let high = c[9..=half].iter().map(|&z| norm(z)).fold(0.0, f64::max);
     diag.alias = high / low;
-    // Shift: φ₀ + π at the sample of largest |f|.
-    let phi0 = 2.0 * PI * kmax as f64 / n as f64 - PI;
+    // Shift: φ₀ + π at the sample of largest |f|, so e^{imφ₀} = (−1)^m e^{2πi mk/N}.
     let b = basis();
     let mut p = [0.0f64; 17];
     for m in 0..=8 {
-        let (s, co) = (m as f64 * phi0).sin_cos();
+        let sign = if m % 2 == 0 { 1.0 } else { -1.0 };
+        let (co, s) = tw[(m * kmax) % n];
+        let (co, s) = (sign * co, sign * s);
         let d = (c[m].0 * co - c[m].1 * s, c[m].0 * s + c[m].1 * co);
         let w = if m == 0 { 1.0 } else { 2.0 };
         for (j, pj) in p.iter_mut().enumerate() {
@@ -884,7 +920,7 @@ fn hidden_polynomial(
     if !(lead.abs() > 0.0) || !lead.is_finite() {
         return Err("the leading coefficient vanished".into());
     }
-    Ok((p, phi0))
+    Ok((p, (-tw[kmax].0, -tw[kmax].1)))
 }
 
 /// The imaginary part of the angle ψ = 2 atan t at t = x + iy: |ln|w||, w = (1 + it)/(1 − it)
@@ -900,19 +936,16 @@ fn imaginary_angle(x: f64, y: f64) -> f64 {
 
 /// Candidate roots t of p by Rolle isolation ([`super::roots::real_roots`]): the real roots,
 /// and the critical points where a pair of complex roots lies within [`NEAR_REAL`] of the
-/// circle in angle (module notes, step 4). p => t values appended to `out`; None when the
-/// isolation cannot run (then [`companion_roots`] is used).
-fn isolated_roots(p: &[f64; 17], out: &mut Vec<f64>) -> Option<()> {
-    let mut t = [0.0; super::roots::MAX_DEGREE];
-    let k = super::roots::real_roots(p, |x, y| imaginary_angle(x, y) <= NEAR_REAL, &mut t)?;
-    out.extend_from_slice(&t[..k]);
-    Some(())
+/// circle in angle (module notes, step 4). p => the number of t values written to `out`; None
+/// when the isolation cannot run (then [`companion_roots`] is used).
+fn isolated_roots(p: &[f64; 17], out: &mut [f64; 16]) -> Option<usize> {
+    super::roots::real_roots(p, |x, y| imaginary_angle(x, y) <= NEAR_REAL, out)
 }
 
 /// Candidate roots t of p from the eigenvalues of its balanced companion matrix ([`hqr`]): the
 /// real parts of those within [`NEAR_REAL`] of the circle in angle (module notes, steps 3–4).
-/// p => t values appended to `out`; Err when the QR does not converge.
-fn companion_roots(p: &[f64; 17], out: &mut Vec<f64>) -> std::result::Result<(), String> {
+/// p => the number of t values written to `out`; Err when the QR does not converge.
+fn companion_roots(p: &[f64; 17], out: &mut [f64; 16]) -> std::result::Result<usize, String> {
     let lead = p[16];
     let mut comp = [[0.0f64; 16]; 16];
     for j in 0..16 {
@@ -925,39 +958,45 @@ fn companion_roots(p: &[f64; 17], out: &mut Vec<f64>) -> std::result::Result<(),
     let Some(eig) = hqr(&mut comp) else {
         return Err("the companion eigenvalue solve did not converge".into());
     };
+    let mut k = 0;
     for &(x, y) in eig.iter() {
         if imaginary_angle(x, y) <= NEAR_REAL {
-            out.push(x);
+            out[k] = x;
+            k += 1;
         }
     }
-    Ok(())
+    Ok(k)
 }
 
 /// The candidate angles φ_h of the hidden leg h (module notes, steps 2–4): the polynomial
 /// ([`hidden_polynomial`]), its candidate roots t by Rolle isolation ([`isolated_roots`]) or,
-/// should that not run, the companion eigenvalues ([`companion_roots`]), and φ_h = φ₀ + 2 atan t
-/// (rad, (−π, π]) appended to `out`. Errors: those of the two.
+/// should that not run, the companion eigenvalues ([`companion_roots`]), and φ_h = φ₀ + ψ,
+/// ψ = 2 atan t, appended to `out` as (cos φ_h, sin φ_h) with
+/// (cos ψ, sin ψ) = (1 − t², 2t)/(1 + t²). Errors: those of the two.
 fn hidden_angles(
     el: &Eliminator,
-    out: &mut Vec<f64>,
+    out: &mut Vec<(f64, f64)>,
     diag: &mut Elimination,
 ) -> std::result::Result<(), String> {
-    let (p, phi0) = hidden_polynomial(el, diag)?;
-    let start = out.len();
-    if isolated_roots(&p, out).is_none() {
-        out.truncate(start);
-        companion_roots(&p, out)?;
-    }
-    for v in &mut out[start..] {
-        *v = wrap(phi0 + 2.0 * v.atan());
-    }
-    diag.candidates = out.len() - start;
+    let (p, (c0, s0)) = hidden_polynomial(el, diag)?;
+    let mut t = [0.0; 16];
+    let k = match isolated_roots(&p, &mut t) {
+        Some(k) => k,
+        None => companion_roots(&p, &mut t)?,
+    };
+    out.extend(t[..k].iter().map(|&x| {
+        let w = 1.0 / (1.0 + x * x);
+        let (cp, sp) = ((1.0 - x * x) * w, 2.0 * x * w);
+        (c0 * cp - s0 * sp, s0 * cp + c0 * sp)
+    }));
+    diag.candidates = k;
     Ok(())
 }
 
-/// A cos φ + B sin φ + C = 0 => its real solutions φ (0, 1 or 2), with |C| allowed to exceed
-/// √(A² + B²) by a relative 1e-6 (a tangency: one solution).
-fn trig_roots(v: &Vector3<f64>, out: &mut [f64; 2]) -> usize {
+/// A cos φ + B sin φ + C = 0 => its real solutions as (cos φ, sin φ) (0, 1 or 2): with
+/// (A, B) = r (cos β, sin β) and cos δ = −C/r, φ = β ± δ, formed without trigonometric calls.
+/// |C| may exceed r = √(A² + B²) by a relative 1e-6 (a tangency: one solution).
+fn trig_roots(v: &Vector3<f64>, out: &mut [(f64, f64); 2]) -> usize {
     let r = v[0].hypot(v[1]);
     let size = r + v[2].abs();
     if !(r > 1e-12 * size) {
@@ -967,13 +1006,14 @@ fn trig_roots(v: &Vector3<f64>, out: &mut [f64; 2]) -> usize {
     if c.abs() > 1.0 + 1e-6 {
         return 0;
     }
-    let base = v[1].atan2(v[0]);
-    let d = c.clamp(-1.0, 1.0).acos();
-    out[0] = base + d;
-    if d == 0.0 {
+    let c = c.clamp(-1.0, 1.0);
+    let s = (1.0 - c * c).sqrt();
+    let (cb, sb) = (v[0] / r, v[1] / r);
+    out[0] = (cb * c - sb * s, sb * c + cb * s);
+    if s == 0.0 {
         return 1;
     }
-    out[1] = base - d;
+    out[1] = (cb * c + sb * s, sb * c - cb * s);
     2
 }
 
@@ -1032,12 +1072,26 @@ impl Circles {
         rho: &[f64; 3],
         phi: [f64; 3],
     ) -> Option<AssemblyMode> {
+        let cs = dirs_of(&phi);
+        let (_, j) = self.equations_of(&cs);
+        self.mode_of_dirs(legs, rho, &cs, phi, &j)
+    }
+
+    /// A solution as (cos φ_n, sin φ_n), its angles φ (reported as given) and ∂F/∂φ there =>
+    /// the assembly mode (pose, residual in m, label).
+    fn mode_of_dirs(
+        &self,
+        legs: &LegData,
+        rho: &[f64; 3],
+        cs: &Dirs,
+        phi: [f64; 3],
+        j: &Matrix3<f64>,
+    ) -> Option<AssemblyMode> {
         let l = self.scale;
-        let pts = self.points(&phi).map(|p| p * l);
+        let pts = self.points_of(cs).map(|p| p * l);
         let (o, r) = pose_from_points(&legs.platform, &pts)?;
         let res = residual(legs, rho, &o, &r);
         let rpy = rpy_from_rotation(&r);
-        let (_, j) = self.equations(&phi);
         let det = j.determinant();
         let rbar = (legs.base[0] + legs.base[1] + legs.base[2]) / 3.0;
         let h = (o - rbar).dot(&self.normal);
@@ -1051,7 +1105,7 @@ impl Circles {
         let label = ModeLabel {
             side,
             upright: (r * Vector3::z()).dot(&self.normal) >= 0.0,
-            legs: phi.map(|p| (p.sin() >= 0.0, p.cos() >= 0.0)),
+            legs: cs.map(|(c, s)| (s >= 0.0, c >= 0.0)),
             jacobian_sign: if det > 0.0 {
                 1
             } else if det < 0.0 {
@@ -1116,42 +1170,42 @@ pub fn solve(
     let size13 = c.m_size(k13);
     let mut modes: Vec<AssemblyMode> = Vec::new();
     let tol = DEDUP_TOL * c.scale;
-    let mut tries: Vec<([f64; 3], f64)> = Vec::with_capacity(4);
-    for &ph in &cand {
-        let u = u_of(ph);
+    let mut tries: Vec<(Dirs, f64)> = Vec::with_capacity(4);
+    for &dh in &cand {
+        let u = u_of(dh);
         // F(first, h) = u_firstᵀ (A u_h) and F(h, third) = (Bᵀ u_h)ᵀ u_third: A cos + B sin + C.
         let v1 = el.a * u;
         let v3 = el.b.transpose() * u;
-        let mut r1 = [0.0; 2];
-        let mut r3 = [0.0; 2];
+        let mut r1 = [(0.0, 0.0); 2];
+        let mut r3 = [(0.0, 0.0); 2];
         let n1 = trig_roots(&v1, &mut r1);
         let n3 = trig_roots(&v3, &mut r3);
         tries.clear();
-        for &p1 in &r1[..n1] {
-            for &p3 in &r3[..n3] {
-                let mut phi = [0.0; 3];
-                phi[first] = p1;
-                phi[h] = ph;
-                phi[third] = p3;
-                let (f, _) = c.equations(&phi);
-                tries.push((phi, f[k13].abs()));
+        for &d1 in &r1[..n1] {
+            for &d3 in &r3[..n3] {
+                let mut cs = [(0.0, 0.0); 3];
+                cs[first] = d1;
+                cs[h] = dh;
+                cs[third] = d3;
+                // F(first, third) = u_firstᵀ M u_third.
+                tries.push((cs, u_of(d1).dot(&(c.m[k13] * u_of(d3))).abs()));
             }
         }
         let best = tries.iter().map(|t| t.1).fold(f64::INFINITY, f64::min);
-        for &(phi, g) in &tries {
+        for &(cs, g) in &tries {
             if !(g <= COMBINE_TOL * size13 || g == best) {
                 continue;
             }
-            let (phi, _) = c.polish(phi);
+            let (cs, _, j) = c.polish_dirs(cs);
             // A duplicate of a mode already found (polished to round-off): skip it early.
-            let pts = c.points(&phi).map(|p| p * c.scale);
+            let pts = c.points_of(&cs).map(|p| p * c.scale);
             if modes
                 .iter()
                 .any(|o| (0..3).all(|n| (o.joints[n] - pts[n]).amax() <= tol))
             {
                 continue;
             }
-            let Some(m) = c.mode(legs, rho, phi) else {
+            let Some(m) = c.mode_of_dirs(legs, rho, &cs, angles_of(&cs), &j) else {
                 continue;
             };
             if m.residual <= ACCEPT_TOL {
@@ -1471,7 +1525,7 @@ mod tests {
             ));
         }
         let psi = |t: f64| 2.0 * t.atan();
-        let gap = |a: f64, b: f64| wrap(a - b).abs();
+        let gap = |a: f64, b: f64| (a - b).sin().atan2((a - b).cos()).abs();
         let mut compared = 0;
         for (legs, rho) in &cases {
             let Ok(c) = legs.circles(rho) else { continue };
@@ -1480,8 +1534,9 @@ mod tests {
                 let Ok((p, _)) = hidden_polynomial(&Eliminator::new(&c, h), &mut diag) else {
                     continue;
                 };
-                let mut iso = Vec::new();
-                isolated_roots(&p, &mut iso).unwrap();
+                let mut buf = [0.0; 16];
+                let k = isolated_roots(&p, &mut buf).unwrap();
+                let iso = &buf[..k];
                 let mut comp = [[0.0f64; 16]; 16];
                 for j in 0..16 {
                     comp[0][j] = -p[15 - j] / p[16];
@@ -1503,7 +1558,7 @@ mod tests {
                         "eigenvalue {x} + {y}i (Im ψ {im:e}): {d:e} from {iso:?}"
                     );
                 }
-                for &t in &iso {
+                for &t in iso {
                     let d = eig
                         .iter()
                         .map(|&(x, y)| gap(psi(t), psi(x)) - 2.0 * imaginary_angle(x, y))

@@ -23,8 +23,9 @@
 //! Data flow: coefficients a_0 … a_n (increasing powers, a_n ≠ 0, n ≤ [`MAX_DEGREE`]) =>
 //! the derivative ladder q_1 … q_n => the sorted real roots of p, then the near-real
 //! candidates. Real arithmetic only; at n = 16 on the forward kinematics' polynomials (14 real
-//! roots on average) ≈ 110 000 instructions against ≈ 260 000 for the balanced companion
-//! matrix's Francis QR (callgrind, `tsai-3rps` bench trajectory).
+//! roots on average, so nearly every level has all its roots real: ≈ 130 brackets) ≈ 145 000
+//! instructions against ≈ 260 000 for the balanced companion matrix's Francis QR (callgrind,
+//! `tsai-3rps` bench trajectory).
 
 /// Largest degree handled (the forward kinematics' 16).
 pub const MAX_DEGREE: usize = 16;
@@ -39,22 +40,30 @@ pub const ROOT_ATOL: f64 = 1e-16;
 /// shrink a bracket of 10³ to round-off).
 pub const ROOT_ITER: usize = 120;
 
-/// Horner: coefficients c (increasing powers) and x => q(x).
+/// Coefficients c (increasing powers) and x => q(x), by Horner's rule on the even and the odd
+/// part in x² (q = E(x²) + x O(x²)): two independent chains of half the length, since a
+/// single Horner chain is bound by the latency of its multiply–add pairs.
 #[inline]
 fn value(c: &[f64], x: f64) -> f64 {
-    c.iter().rev().fold(0.0, |acc, &ck| acc * x + ck)
+    let y = x * x;
+    let pairs = c.chunks_exact(2);
+    let mut e = match pairs.remainder() {
+        [top] => *top,
+        _ => 0.0,
+    };
+    let mut o = 0.0;
+    for pr in pairs.rev() {
+        e = e * y + pr[0];
+        o = o * y + pr[1];
+    }
+    e + x * o
 }
 
-/// Horner: coefficients c (increasing powers) and x => (q(x), q'(x)).
+/// The ladder's level d (coefficients c) and the level below (dc, so that q_d' = d·q_{d−1})
+/// at x => (q_d(x), q_d'(x)): two independent [`value`] evaluations.
 #[inline]
-fn value_slope(c: &[f64], x: f64) -> (f64, f64) {
-    let mut p = 0.0;
-    let mut dp = 0.0;
-    for &ck in c.iter().rev() {
-        dp = dp * x + p;
-        p = p * x + ck;
-    }
-    (p, dp)
+fn value_slope(c: &[f64], dc: &[f64], x: f64) -> (f64, f64) {
+    (value(c, x), (c.len() - 1) as f64 * value(dc, x))
 }
 
 /// Fujiwara's bound 2 max(|a_{n−1}/a_n|, |a_{n−2}/a_n|^{1/2}, …, |a_0/(2a_n)|^{1/n}) on the
@@ -82,7 +91,7 @@ fn root_bound(a: &[f64]) -> f64 {
 /// would leave the bracket or does not halve the step (Numerical Recipes `rtsafe`). Stops
 /// after a Newton step below [`NEWTON_RTOL`] (the error is then of its square) or once the
 /// bracket is below [`ROOT_RTOL`] (plus [`ROOT_ATOL`] each).
-fn bracketed(c: &[f64], a: f64, b: f64, fa: f64, x0: f64) -> f64 {
+fn bracketed(c: &[f64], dc: &[f64], a: f64, b: f64, fa: f64, x0: f64) -> f64 {
     // lo: q < 0, hi: q > 0.
     let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) };
     let mut x = x0;
@@ -92,7 +101,7 @@ fn bracketed(c: &[f64], a: f64, b: f64, fa: f64, x0: f64) -> f64 {
     let mut dx_old = (b - a).abs();
     let mut dx = dx_old;
     for _ in 0..ROOT_ITER {
-        let (f, df) = value_slope(c, x);
+        let (f, df) = value_slope(c, dc, x);
         if f == 0.0 {
             break;
         }
@@ -131,7 +140,15 @@ fn secant(a: f64, b: f64, fa: f64, fb: f64) -> f64 {
 /// which gives a bracket of ratio 2 around the root (the outer root typically lies within a
 /// knot spacing, much nearer than the bound). => the root, or None when q keeps its sign
 /// (no root out there).
-fn outer_root(c: &[f64], knot: f64, end: f64, fk: f64, fe: f64, step: f64) -> Option<f64> {
+fn outer_root(
+    c: &[f64],
+    dc: &[f64],
+    knot: f64,
+    end: f64,
+    fk: f64,
+    fe: f64,
+    step: f64,
+) -> Option<f64> {
     if !(fk * fe < 0.0) {
         return None;
     }
@@ -140,14 +157,14 @@ fn outer_root(c: &[f64], knot: f64, end: f64, fk: f64, fe: f64, step: f64) -> Op
     loop {
         let x = knot + h;
         if !((x - end) * h < 0.0) {
-            return Some(bracketed(c, xa, end, fa, secant(xa, end, fa, fe)));
+            return Some(bracketed(c, dc, xa, end, fa, secant(xa, end, fa, fe)));
         }
         let f = value(c, x);
         if f * fk <= 0.0 {
             if f == 0.0 {
                 return Some(x);
             }
-            return Some(bracketed(c, xa, x, fa, secant(xa, x, fa, f)));
+            return Some(bracketed(c, dc, xa, x, fa, secant(xa, x, fa, f)));
         }
         (xa, fa) = (x, f);
         h *= 2.0;
@@ -174,7 +191,7 @@ pub fn real_roots(
     // The derivative ladder: q[d] has degree d; q[n] = p, q[d − 1] = q[d]' / d.
     let mut q = [[0.0f64; MAX_DEGREE + 1]; MAX_DEGREE + 1];
     q[n][..=n].copy_from_slice(a);
-    for d in (1..n).rev() {
+    for d in (0..n).rev() {
         let (lower, upper) = q.split_at_mut(d + 1);
         let inv = 1.0 / (d + 1) as f64;
         for (j, v) in lower[d][..=d].iter_mut().enumerate() {
@@ -192,6 +209,7 @@ pub fn real_roots(
         knots[..nk].copy_from_slice(&roots[..nk]);
         nr = 0;
         let c = &q[d][..=d];
+        let dc = &q[d - 1][..d];
         let (f_left, f_right) = (value(c, -b), value(c, b));
         if !f_left.is_finite() || !f_right.is_finite() {
             return None;
@@ -204,7 +222,7 @@ pub fn real_roots(
             knots[0].abs().max(1.0)
         };
         let fk0 = value(c, knots[0]);
-        if let Some(r) = outer_root(c, knots[0], -b, fk0, f_left, step) {
+        if let Some(r) = outer_root(c, dc, knots[0], -b, fk0, f_left, step) {
             roots[nr] = r;
             nr += 1;
         }
@@ -220,12 +238,12 @@ pub fn real_roots(
             }
             let (xb, fb) = (knots[i], value(c, knots[i]));
             if fa * fb < 0.0 {
-                roots[nr] = bracketed(c, xa, xb, fa, secant(xa, xb, fa, fb));
+                roots[nr] = bracketed(c, dc, xa, xb, fa, secant(xa, xb, fa, fb));
                 nr += 1;
             }
             (xa, fa) = (xb, fb);
         }
-        if let Some(r) = outer_root(c, xa, b, fa, f_right, step) {
+        if let Some(r) = outer_root(c, dc, xa, b, fa, f_right, step) {
             roots[nr] = r;
             nr += 1;
         }
@@ -234,11 +252,12 @@ pub fn real_roots(
             // y² = 2 p(c) / p''(c), p'' = n q[n−1]'.
             out[..nr].copy_from_slice(&roots[..nr]);
             let mut k = nr;
-            let dq = &q[n - 1][..n];
+            let ddc = &q[n - 2][..n - 1];
             for &x in &knots[..nk] {
                 let f = value(c, x);
-                let (_, curv) = value_slope(dq, x);
-                let ratio = 2.0 * f / (n as f64 * curv);
+                // p'' = n q_{n−1}' = n (n − 1) q_{n−2}.
+                let curv = (n * (n - 1)) as f64 * value(ddc, x);
+                let ratio = 2.0 * f / curv;
                 if f != 0.0 && ratio > 0.0 && k < MAX_DEGREE && near(x, ratio.sqrt()) {
                     out[k] = x;
                     k += 1;
