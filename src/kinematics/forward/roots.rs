@@ -11,7 +11,9 @@
 //! by the Gauss–Lucas theorem it bounds the roots of every derivative too). Each bracketed root
 //! is found by Newton's method safeguarded by bisection (it never leaves the bracket); the
 //! two outer intervals are first narrowed by probing outwards from their knot
-//! ([`outer_root`]), as the bound is often far beyond the outermost root.
+//! ([`outer_search`]), as the bound is often far beyond the outermost root; the searches of
+//! one level then run side by side, a step each in turn ([`Search`]), so that the processor
+//! overlaps their Horner chains.
 //!
 //! A real root of p is therefore missed only when round-off moves a knot across a root, which
 //! needs a root of p within round-off of a critical point: a (nearly) double root. Those show as
@@ -85,49 +87,83 @@ fn root_bound(a: &[f64]) -> f64 {
     2.02 * m.max(f64::MIN_POSITIVE)
 }
 
-/// The root of q in the bracket (a, b) where q(a) = fa and q(b) = fb have opposite signs and q
-/// is monotone: Newton from `x0` (inside the bracket; the midpoint otherwise), a bisection step
-/// instead whenever Newton
-/// would leave the bracket or does not halve the step (Numerical Recipes `rtsafe`). Stops
-/// after a Newton step below [`NEWTON_RTOL`] (the error is then of its square) or once the
-/// bracket is below [`ROOT_RTOL`] (plus [`ROOT_ATOL`] each).
-fn bracketed(c: &[f64], dc: &[f64], a: f64, b: f64, fa: f64, x0: f64) -> f64 {
-    // lo: q < 0, hi: q > 0.
-    let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) };
-    let mut x = x0;
-    if !(x > a.min(b) && x < a.max(b)) {
-        x = 0.5 * (a + b);
+/// A search for the root of q in a bracket (a, b) where q(a) = fa and q(b) = fb have
+/// opposite signs and q is monotone, advanced one step at a time ([`Search::step`]) so that the
+/// searches of one level run side by side: their Horner chains are independent, and the
+/// processor overlaps them. Newton from `x0` (inside the bracket; the midpoint otherwise), a
+/// bisection step instead whenever Newton would leave the bracket or does not halve the step
+/// (Numerical Recipes `rtsafe`); done after a Newton step below [`NEWTON_RTOL`] (the error is
+/// then of its square) or once the bracket is below [`ROOT_RTOL`] (plus [`ROOT_ATOL`] each).
+#[derive(Debug, Clone, Copy, Default)]
+struct Search {
+    /// Bracket ends with q(lo) < 0 < q(hi).
+    lo: f64,
+    hi: f64,
+    /// Current iterate.
+    x: f64,
+    /// Last and previous step.
+    dx: f64,
+    dx_old: f64,
+    /// Converged (or an exact root).
+    done: bool,
+}
+
+impl Search {
+    /// (a, b, q(a), start) => the search (module notes).
+    fn new(a: f64, b: f64, fa: f64, x0: f64) -> Self {
+        let (lo, hi) = if fa < 0.0 { (a, b) } else { (b, a) };
+        let x = if x0 > a.min(b) && x0 < a.max(b) {
+            x0
+        } else {
+            0.5 * (a + b)
+        };
+        let w = (b - a).abs();
+        Search {
+            lo,
+            hi,
+            x,
+            dx: w,
+            dx_old: w,
+            done: false,
+        }
     }
-    let mut dx_old = (b - a).abs();
-    let mut dx = dx_old;
-    for _ in 0..ROOT_ITER {
+
+    /// An exact root x: a finished search.
+    fn exact(x: f64) -> Self {
+        Search {
+            x,
+            done: true,
+            ..Search::default()
+        }
+    }
+
+    /// One safeguarded Newton step on q (coefficients c; q' = d·q_{d−1} from dc).
+    #[inline]
+    fn step(&mut self, c: &[f64], dc: &[f64]) {
+        let x = self.x;
         let (f, df) = value_slope(c, dc, x);
         if f == 0.0 {
-            break;
+            self.done = true;
+            return;
         }
         if f < 0.0 {
-            lo = x;
+            self.lo = x;
         } else {
-            hi = x;
+            self.hi = x;
         }
-        let outside = ((x - hi) * df - f) * ((x - lo) * df - f) >= 0.0;
-        let slow = (2.0 * f).abs() > (dx_old * df).abs();
-        dx_old = dx;
+        let outside = ((x - self.hi) * df - f) * ((x - self.lo) * df - f) >= 0.0;
+        let slow = (2.0 * f).abs() > (self.dx_old * df).abs();
+        self.dx_old = self.dx;
         if outside || slow {
-            dx = 0.5 * (hi - lo);
-            x = lo + dx;
-            if dx.abs() <= ROOT_RTOL * x.abs() + ROOT_ATOL {
-                break;
-            }
+            self.dx = 0.5 * (self.hi - self.lo);
+            self.x = self.lo + self.dx;
+            self.done = self.dx.abs() <= ROOT_RTOL * self.x.abs() + ROOT_ATOL;
         } else {
-            dx = f / df;
-            x -= dx;
-            if dx.abs() <= NEWTON_RTOL * x.abs() + ROOT_ATOL {
-                break;
-            }
+            self.dx = f / df;
+            self.x = x - self.dx;
+            self.done = self.dx.abs() <= NEWTON_RTOL * self.x.abs() + ROOT_ATOL;
         }
     }
-    x
 }
 
 /// The regula falsi point of the bracket (a, b) with q(a) = fa, q(b) = fb.
@@ -138,17 +174,9 @@ fn secant(a: f64, b: f64, fa: f64, fb: f64) -> f64 {
 /// The outer interval (knot, end) of a level, end = ±B, where q is monotone and q(knot) = fk,
 /// q(end) = fe: probes knot + 2^i h, h = `step` (towards end), until q changes sign from fk,
 /// which gives a bracket of ratio 2 around the root (the outer root typically lies within a
-/// knot spacing, much nearer than the bound). => the root, or None when q keeps its sign
-/// (no root out there).
-fn outer_root(
-    c: &[f64],
-    dc: &[f64],
-    knot: f64,
-    end: f64,
-    fk: f64,
-    fe: f64,
-    step: f64,
-) -> Option<f64> {
+/// knot spacing, much nearer than the bound). => the search for the root in that bracket, or
+/// None when q keeps its sign (no root out there).
+fn outer_search(c: &[f64], knot: f64, end: f64, fk: f64, fe: f64, step: f64) -> Option<Search> {
     if !(fk * fe < 0.0) {
         return None;
     }
@@ -157,14 +185,14 @@ fn outer_root(
     loop {
         let x = knot + h;
         if !((x - end) * h < 0.0) {
-            return Some(bracketed(c, dc, xa, end, fa, secant(xa, end, fa, fe)));
+            return Some(Search::new(xa, end, fa, secant(xa, end, fa, fe)));
         }
         let f = value(c, x);
         if f * fk <= 0.0 {
             if f == 0.0 {
-                return Some(x);
+                return Some(Search::exact(x));
             }
-            return Some(bracketed(c, dc, xa, x, fa, secant(xa, x, fa, f)));
+            return Some(Search::new(xa, x, fa, secant(xa, x, fa, f)));
         }
         (xa, fa) = (x, f);
         h *= 2.0;
@@ -222,15 +250,17 @@ pub fn real_roots(
             knots[0].abs().max(1.0)
         };
         let fk0 = value(c, knots[0]);
-        if let Some(r) = outer_root(c, dc, knots[0], -b, fk0, f_left, step) {
-            roots[nr] = r;
+        // The level's searches, in the order of their roots.
+        let mut search = [Search::default(); MAX_DEGREE];
+        if let Some(s) = outer_search(c, knots[0], -b, fk0, f_left, step) {
+            search[nr] = s;
             nr += 1;
         }
         let (mut xa, mut fa) = (knots[0], fk0);
         for i in 1..=nk {
             if fa == 0.0 {
                 // A multiple root exactly at a critical point.
-                roots[nr] = xa;
+                search[nr] = Search::exact(xa);
                 nr += 1;
             }
             if i == nk {
@@ -238,14 +268,28 @@ pub fn real_roots(
             }
             let (xb, fb) = (knots[i], value(c, knots[i]));
             if fa * fb < 0.0 {
-                roots[nr] = bracketed(c, dc, xa, xb, fa, secant(xa, xb, fa, fb));
+                search[nr] = Search::new(xa, xb, fa, secant(xa, xb, fa, fb));
                 nr += 1;
             }
             (xa, fa) = (xb, fb);
         }
-        if let Some(r) = outer_root(c, dc, xa, b, fa, f_right, step) {
-            roots[nr] = r;
+        if let Some(s) = outer_search(c, xa, b, fa, f_right, step) {
+            search[nr] = s;
             nr += 1;
+        }
+        // All searches of the level a step at a time, side by side.
+        for _ in 0..ROOT_ITER {
+            let mut running = false;
+            for s in search[..nr].iter_mut().filter(|s| !s.done) {
+                s.step(c, dc);
+                running = true;
+            }
+            if !running {
+                break;
+            }
+        }
+        for (r, s) in roots.iter_mut().zip(&search[..nr]) {
+            *r = s.x;
         }
         if d == n {
             // Critical points where p keeps its sign: near-real pairs c ± iy with
