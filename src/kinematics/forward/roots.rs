@@ -11,7 +11,9 @@
 //! by the Gauss–Lucas theorem it bounds the roots of every derivative too). Each bracketed root
 //! is found by Newton's method safeguarded by bisection (it never leaves the bracket); the
 //! two outer intervals are first narrowed by probing outwards from their knot
-//! ([`outer_root`]), as the bound is often far beyond the outermost root.
+//! ([`outer_search`]), as the bound is often far beyond the outermost root; the searches of
+//! one level then run side by side, a step each in turn ([`Search`]), so that the processor
+//! overlaps their Horner chains.
 //!
 //! A real root of p is therefore missed only when round-off moves a knot across a root, which
 //! needs a root of p within round-off of a critical point: a (nearly) double root. Those show as
@@ -23,8 +25,9 @@
 //! Data flow: coefficients a_0 … a_n (increasing powers, a_n ≠ 0, n ≤ [`MAX_DEGREE`]) =>
 //! the derivative ladder q_1 … q_n => the sorted real roots of p, then the near-real
 //! candidates. Real arithmetic only; at n = 16 on the forward kinematics' polynomials (14 real
-//! roots on average) ≈ 110 000 instructions against ≈ 260 000 for the balanced companion
-//! matrix's Francis QR (callgrind, `tsai-3rps` bench trajectory).
+//! roots on average, so nearly every level has all its roots real: ≈ 130 brackets) ≈ 145 000
+//! instructions against ≈ 260 000 for the balanced companion matrix's Francis QR (callgrind,
+//! `tsai-3rps` bench trajectory).
 
 /// Largest degree handled (the forward kinematics' 16).
 pub const MAX_DEGREE: usize = 16;
@@ -39,22 +42,30 @@ pub const ROOT_ATOL: f64 = 1e-16;
 /// shrink a bracket of 10³ to round-off).
 pub const ROOT_ITER: usize = 120;
 
-/// Horner: coefficients c (increasing powers) and x => q(x).
+/// Coefficients c (increasing powers) and x => q(x), by Horner's rule on the even and the odd
+/// part in x² (q = E(x²) + x O(x²)): two independent chains of half the length, since a
+/// single Horner chain is bound by the latency of its multiply–add pairs.
 #[inline]
 fn value(c: &[f64], x: f64) -> f64 {
-    c.iter().rev().fold(0.0, |acc, &ck| acc * x + ck)
+    let y = x * x;
+    let pairs = c.chunks_exact(2);
+    let mut e = match pairs.remainder() {
+        [top] => *top,
+        _ => 0.0,
+    };
+    let mut o = 0.0;
+    for pr in pairs.rev() {
+        e = e * y + pr[0];
+        o = o * y + pr[1];
+    }
+    e + x * o
 }
 
-/// Horner: coefficients c (increasing powers) and x => (q(x), q'(x)).
+/// The ladder's level d (coefficients c) and the level below (dc, so that q_d' = d·q_{d−1})
+/// at x => (q_d(x), q_d'(x)): two independent [`value`] evaluations.
 #[inline]
-fn value_slope(c: &[f64], x: f64) -> (f64, f64) {
-    let mut p = 0.0;
-    let mut dp = 0.0;
-    for &ck in c.iter().rev() {
-        dp = dp * x + p;
-        p = p * x + ck;
-    }
-    (p, dp)
+fn value_slope(c: &[f64], dc: &[f64], x: f64) -> (f64, f64) {
+    (value(c, x), (c.len() - 1) as f64 * value(dc, x))
 }
 
 /// Fujiwara's bound 2 max(|a_{n−1}/a_n|, |a_{n−2}/a_n|^{1/2}, …, |a_0/(2a_n)|^{1/n}) on the
@@ -76,49 +87,83 @@ fn root_bound(a: &[f64]) -> f64 {
     2.02 * m.max(f64::MIN_POSITIVE)
 }
 
-/// The root of q in the bracket (a, b) where q(a) = fa and q(b) = fb have opposite signs and q
-/// is monotone: Newton from `x0` (inside the bracket; the midpoint otherwise), a bisection step
-/// instead whenever Newton
-/// would leave the bracket or does not halve the step (Numerical Recipes `rtsafe`). Stops
-/// after a Newton step below [`NEWTON_RTOL`] (the error is then of its square) or once the
-/// bracket is below [`ROOT_RTOL`] (plus [`ROOT_ATOL`] each).
-fn bracketed(c: &[f64], a: f64, b: f64, fa: f64, x0: f64) -> f64 {
-    // lo: q < 0, hi: q > 0.
-    let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) };
-    let mut x = x0;
-    if !(x > a.min(b) && x < a.max(b)) {
-        x = 0.5 * (a + b);
+/// A search for the root of q in a bracket (a, b) where q(a) = fa and q(b) = fb have
+/// opposite signs and q is monotone, advanced one step at a time ([`Search::step`]) so that the
+/// searches of one level run side by side: their Horner chains are independent, and the
+/// processor overlaps them. Newton from `x0` (inside the bracket; the midpoint otherwise), a
+/// bisection step instead whenever Newton would leave the bracket or does not halve the step
+/// (Numerical Recipes `rtsafe`); done after a Newton step below [`NEWTON_RTOL`] (the error is
+/// then of its square) or once the bracket is below [`ROOT_RTOL`] (plus [`ROOT_ATOL`] each).
+#[derive(Debug, Clone, Copy, Default)]
+struct Search {
+    /// Bracket ends with q(lo) < 0 < q(hi).
+    lo: f64,
+    hi: f64,
+    /// Current iterate.
+    x: f64,
+    /// Last and previous step.
+    dx: f64,
+    dx_old: f64,
+    /// Converged (or an exact root).
+    done: bool,
+}
+
+impl Search {
+    /// (a, b, q(a), start) => the search (module notes).
+    fn new(a: f64, b: f64, fa: f64, x0: f64) -> Self {
+        let (lo, hi) = if fa < 0.0 { (a, b) } else { (b, a) };
+        let x = if x0 > a.min(b) && x0 < a.max(b) {
+            x0
+        } else {
+            0.5 * (a + b)
+        };
+        let w = (b - a).abs();
+        Search {
+            lo,
+            hi,
+            x,
+            dx: w,
+            dx_old: w,
+            done: false,
+        }
     }
-    let mut dx_old = (b - a).abs();
-    let mut dx = dx_old;
-    for _ in 0..ROOT_ITER {
-        let (f, df) = value_slope(c, x);
+
+    /// An exact root x: a finished search.
+    fn exact(x: f64) -> Self {
+        Search {
+            x,
+            done: true,
+            ..Search::default()
+        }
+    }
+
+    /// One safeguarded Newton step on q (coefficients c; q' = d·q_{d−1} from dc).
+    #[inline]
+    fn step(&mut self, c: &[f64], dc: &[f64]) {
+        let x = self.x;
+        let (f, df) = value_slope(c, dc, x);
         if f == 0.0 {
-            break;
+            self.done = true;
+            return;
         }
         if f < 0.0 {
-            lo = x;
+            self.lo = x;
         } else {
-            hi = x;
+            self.hi = x;
         }
-        let outside = ((x - hi) * df - f) * ((x - lo) * df - f) >= 0.0;
-        let slow = (2.0 * f).abs() > (dx_old * df).abs();
-        dx_old = dx;
+        let outside = ((x - self.hi) * df - f) * ((x - self.lo) * df - f) >= 0.0;
+        let slow = (2.0 * f).abs() > (self.dx_old * df).abs();
+        self.dx_old = self.dx;
         if outside || slow {
-            dx = 0.5 * (hi - lo);
-            x = lo + dx;
-            if dx.abs() <= ROOT_RTOL * x.abs() + ROOT_ATOL {
-                break;
-            }
+            self.dx = 0.5 * (self.hi - self.lo);
+            self.x = self.lo + self.dx;
+            self.done = self.dx.abs() <= ROOT_RTOL * self.x.abs() + ROOT_ATOL;
         } else {
-            dx = f / df;
-            x -= dx;
-            if dx.abs() <= NEWTON_RTOL * x.abs() + ROOT_ATOL {
-                break;
-            }
+            self.dx = f / df;
+            self.x = x - self.dx;
+            self.done = self.dx.abs() <= NEWTON_RTOL * self.x.abs() + ROOT_ATOL;
         }
     }
-    x
 }
 
 /// The regula falsi point of the bracket (a, b) with q(a) = fa, q(b) = fb.
@@ -129,9 +174,9 @@ fn secant(a: f64, b: f64, fa: f64, fb: f64) -> f64 {
 /// The outer interval (knot, end) of a level, end = ±B, where q is monotone and q(knot) = fk,
 /// q(end) = fe: probes knot + 2^i h, h = `step` (towards end), until q changes sign from fk,
 /// which gives a bracket of ratio 2 around the root (the outer root typically lies within a
-/// knot spacing, much nearer than the bound). => the root, or None when q keeps its sign
-/// (no root out there).
-fn outer_root(c: &[f64], knot: f64, end: f64, fk: f64, fe: f64, step: f64) -> Option<f64> {
+/// knot spacing, much nearer than the bound). => the search for the root in that bracket, or
+/// None when q keeps its sign (no root out there).
+fn outer_search(c: &[f64], knot: f64, end: f64, fk: f64, fe: f64, step: f64) -> Option<Search> {
     if !(fk * fe < 0.0) {
         return None;
     }
@@ -140,14 +185,14 @@ fn outer_root(c: &[f64], knot: f64, end: f64, fk: f64, fe: f64, step: f64) -> Op
     loop {
         let x = knot + h;
         if !((x - end) * h < 0.0) {
-            return Some(bracketed(c, xa, end, fa, secant(xa, end, fa, fe)));
+            return Some(Search::new(xa, end, fa, secant(xa, end, fa, fe)));
         }
         let f = value(c, x);
         if f * fk <= 0.0 {
             if f == 0.0 {
-                return Some(x);
+                return Some(Search::exact(x));
             }
-            return Some(bracketed(c, xa, x, fa, secant(xa, x, fa, f)));
+            return Some(Search::new(xa, x, fa, secant(xa, x, fa, f)));
         }
         (xa, fa) = (x, f);
         h *= 2.0;
@@ -174,7 +219,7 @@ pub fn real_roots(
     // The derivative ladder: q[d] has degree d; q[n] = p, q[d − 1] = q[d]' / d.
     let mut q = [[0.0f64; MAX_DEGREE + 1]; MAX_DEGREE + 1];
     q[n][..=n].copy_from_slice(a);
-    for d in (1..n).rev() {
+    for d in (0..n).rev() {
         let (lower, upper) = q.split_at_mut(d + 1);
         let inv = 1.0 / (d + 1) as f64;
         for (j, v) in lower[d][..=d].iter_mut().enumerate() {
@@ -192,6 +237,7 @@ pub fn real_roots(
         knots[..nk].copy_from_slice(&roots[..nk]);
         nr = 0;
         let c = &q[d][..=d];
+        let dc = &q[d - 1][..d];
         let (f_left, f_right) = (value(c, -b), value(c, b));
         if !f_left.is_finite() || !f_right.is_finite() {
             return None;
@@ -204,15 +250,17 @@ pub fn real_roots(
             knots[0].abs().max(1.0)
         };
         let fk0 = value(c, knots[0]);
-        if let Some(r) = outer_root(c, knots[0], -b, fk0, f_left, step) {
-            roots[nr] = r;
+        // The level's searches, in the order of their roots.
+        let mut search = [Search::default(); MAX_DEGREE];
+        if let Some(s) = outer_search(c, knots[0], -b, fk0, f_left, step) {
+            search[nr] = s;
             nr += 1;
         }
         let (mut xa, mut fa) = (knots[0], fk0);
         for i in 1..=nk {
             if fa == 0.0 {
                 // A multiple root exactly at a critical point.
-                roots[nr] = xa;
+                search[nr] = Search::exact(xa);
                 nr += 1;
             }
             if i == nk {
@@ -220,25 +268,40 @@ pub fn real_roots(
             }
             let (xb, fb) = (knots[i], value(c, knots[i]));
             if fa * fb < 0.0 {
-                roots[nr] = bracketed(c, xa, xb, fa, secant(xa, xb, fa, fb));
+                search[nr] = Search::new(xa, xb, fa, secant(xa, xb, fa, fb));
                 nr += 1;
             }
             (xa, fa) = (xb, fb);
         }
-        if let Some(r) = outer_root(c, xa, b, fa, f_right, step) {
-            roots[nr] = r;
+        if let Some(s) = outer_search(c, xa, b, fa, f_right, step) {
+            search[nr] = s;
             nr += 1;
+        }
+        // All searches of the level a step at a time, side by side.
+        for _ in 0..ROOT_ITER {
+            let mut running = false;
+            for s in search[..nr].iter_mut().filter(|s| !s.done) {
+                s.step(c, dc);
+                running = true;
+            }
+            if !running {
+                break;
+            }
+        }
+        for (r, s) in roots.iter_mut().zip(&search[..nr]) {
+            *r = s.x;
         }
         if d == n {
             // Critical points where p keeps its sign: near-real pairs c ± iy with
             // y² = 2 p(c) / p''(c), p'' = n q[n−1]'.
             out[..nr].copy_from_slice(&roots[..nr]);
             let mut k = nr;
-            let dq = &q[n - 1][..n];
+            let ddc = &q[n - 2][..n - 1];
             for &x in &knots[..nk] {
                 let f = value(c, x);
-                let (_, curv) = value_slope(dq, x);
-                let ratio = 2.0 * f / (n as f64 * curv);
+                // p'' = n q_{n−1}' = n (n − 1) q_{n−2}.
+                let curv = (n * (n - 1)) as f64 * value(ddc, x);
+                let ratio = 2.0 * f / curv;
                 if f != 0.0 && ratio > 0.0 && k < MAX_DEGREE && near(x, ratio.sqrt()) {
                     out[k] = x;
                     k += 1;
