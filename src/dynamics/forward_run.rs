@@ -282,13 +282,22 @@ impl Simulator {
         SolveCtx::new(&self.robot, &self.settings, &self.states, w, n)
     }
 
-    /// `(t, y, τ) => evaluation written into out` under the current joint states.
+    /// `(t, y, τ) => evaluation written into out` under the current joint states
+    /// ([`evaluate_into`] with the simulator's robot, settings, states, weights and guesses).
     fn eval_into(&self, out: &mut Eval, t: f64, y: &Y, tau: Vector3<f64>) -> Result<(), SimError> {
-        let (pos, vel) = pos_vel(y);
-        out.af
-            .update(&self.robot, self.task, &pos, &vel, self.guess)
-            .map_err(|e| sample_error(t, e))?;
-        self.ctx().solve_eval(out, t, y, tau)
+        evaluate_into(
+            out,
+            &self.robot,
+            self.task,
+            &self.settings,
+            &self.states,
+            self.weights.as_ref(),
+            self.guess,
+            self.warm.as_ref(),
+            t,
+            y,
+            tau,
+        )
     }
 
     /// The spare record (allocated only if a previous error lost it).
