@@ -6,12 +6,20 @@
 //! z, roll, pitch) and random general robots (random axes, non-equilateral triangles, off-centre
 //! COM, full inertias, a load, random task coordinates). Near singularities the dense build
 //! decides, with the same error.
+//!
+//! The output rows of `rps3 forward` (`forward_job::row_reactions`: the structured elimination's
+//! 42 reactions at (X, Ẋ, Ẍ) under given friction loads) against the dense 42 × 42 solve
+//! (`forward_job::dense_reactions`): every component to 1e-10 relative to the largest, at random
+//! states, accelerations and friction loads on the same robots, and on every row of a run.
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
 use rps3::dynamics::forward_affine::{kinematics_with_jacobian, Affine};
-use rps3::dynamics::forward_structured::coefficients_into;
+use rps3::dynamics::forward_job::{self, dense_reactions, row_reactions};
+use rps3::dynamics::forward_structured::{coefficients_into, reactions};
+use rps3::dynamics::newton_euler::Reactions;
 use rps3::dynamics::solve::SampleError;
+use rps3::friction::FrictionLoads;
 use rps3::kinematics::parasitic::solve;
 use rps3::kinematics::State;
 use rps3::model::presets::preset;
@@ -46,6 +54,50 @@ fn worst(s: &Affine, d: &Affine) -> f64 {
     ]
     .into_iter()
     .fold(0.0, f64::max)
+}
+
+/// Relative tolerance of the output rows' reactions (of the largest component).
+const ROW_TOL: f64 = 1e-10;
+
+/// `(a, b) =>` max |a − b| over the 48 components / max |b|.
+fn rel_reactions(a: &Reactions, b: &Reactions) -> f64 {
+    let (a, b) = (a.components(), b.components());
+    let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+    a.iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+        / scale
+}
+
+/// Friction loads from 15 numbers in [−1, 1]: revolute and ball torques up to 5 N·m, prismatic
+/// forces up to 20 N.
+fn loads(r: &[f64; 15]) -> FrictionLoads {
+    FrictionLoads {
+        revolute: [5.0 * r[0], 5.0 * r[1], 5.0 * r[2]],
+        prismatic: [20.0 * r[3], 20.0 * r[4], 20.0 * r[5]],
+        spherical: std::array::from_fn(|n| {
+            5.0 * Vector3::new(r[6 + 3 * n], r[7 + 3 * n], r[8 + 3 * n])
+        }),
+    }
+}
+
+/// The row reactions at (X, Ẋ, Ẍ) under `fl`, structured vs dense: the worst relative difference
+/// of the frictionless and the loaded reactions; the structured elimination must serve the state
+/// (no silent dense fallback). None when the kinematics refuse the state.
+fn compare_rows(robot: &Robot, st: &State, guess: [f64; 3], fl: &FrictionLoads) -> Option<f64> {
+    let kin = if robot.is_paper_family() {
+        rps3::kinematics::inverse_kinematics(robot, st)
+    } else {
+        let task = robot.task_coordinates();
+        rps3::kinematics::inverse_kinematics_general(robot, task, st, guess)
+            .ok()?
+            .0
+    };
+    assert!(reactions(robot, &kin, fl).is_some(), "structured refused");
+    let (si, sf) = row_reactions(robot, &kin, fl);
+    let (di, df) = dense_reactions(robot, &kin, fl);
+    Some(rel_reactions(&si, &di).max(rel_reactions(&sf, &df)))
 }
 
 /// Both builds at (X, Ẋ): `Some(worst relative difference)`, `None` when both refuse with the
@@ -129,6 +181,51 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0xf0_5eed), ..ProptestConfig::default() })]
 
     #[test]
+    fn row_reactions_equal_dense_on_the_regular_preset_and_tsai(
+        t in 0.0f64..1.0,
+        dv in prop::array::uniform3(-1.0f64..1.0),
+        da in prop::array::uniform3(-1.0f64..1.0),
+        r in prop::array::uniform15(-1.0f64..1.0),
+    ) {
+        for name in ["zhang2018-regular", "tsai-3rps"] {
+            let robot = preset(name).unwrap();
+            let mut st = rps3::trajectory::state_at(&robot, t).unwrap();
+            st.vel += Vector3::new(0.05 * dv[0], 0.2 * dv[1], 0.3 * dv[2]);
+            st.acc += Vector3::new(2.0 * da[0], 2.0 * da[1], 5.0 * da[2]);
+            let w = compare_rows(&robot, &st, robot.parasitic_guess(), &loads(&r));
+            prop_assert!(w.is_some(), "{name} refused at t = {t}");
+            let w = w.unwrap();
+            prop_assert!(w <= ROW_TOL, "{name}: row reactions structured vs dense {w:e} at t = {t}");
+        }
+    }
+
+    #[test]
+    fn row_reactions_equal_dense_on_random_general_robots(
+        base in prop::array::uniform3((0.15f64..0.45, -0.3f64..0.3)),
+        plat in prop::array::uniform3((0.06f64..0.2, -0.3f64..0.3, -0.05f64..0.05)),
+        p0 in (-0.03f64..0.03, -0.03f64..0.03, 0.35f64..0.6, -0.2f64..0.2, -0.2f64..0.2, -0.2f64..0.2),
+        dirs in prop::array::uniform3((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0)),
+        com in (-0.02f64..0.02, -0.02f64..0.02, -0.02f64..0.02),
+        which in 0usize..4,
+        vel in prop::array::uniform3(-0.3f64..0.3),
+        acc in prop::array::uniform3(-2.0f64..2.0),
+        r in prop::array::uniform15(-1.0f64..1.0),
+    ) {
+        let p0 = [p0.0, p0.1, p0.2, p0.3, p0.4, p0.5];
+        let made = general_robot(base, plat, p0, dirs, which, com);
+        prop_assume!(made.is_some());
+        let (robot, x0, guess) = made.unwrap();
+        prop_assume!(!robot.is_paper_family());
+        // Only poses the coefficient build serves (the same elimination).
+        prop_assume!(compare(&robot, x0, Vector3::from(vel), guess).is_some());
+        let st = State { pos: x0, vel: Vector3::from(vel), acc: Vector3::from(acc) };
+        let w = compare_rows(&robot, &st, guess, &loads(&r));
+        prop_assume!(w.is_some());
+        let w = w.unwrap();
+        prop_assert!(w <= ROW_TOL, "row reactions structured vs dense {w:e}");
+    }
+
+    #[test]
     fn structured_equals_dense_on_the_regular_preset(
         t in 0.0f64..1.0,
         dx in prop::array::uniform3(-1.0f64..1.0),
@@ -210,4 +307,40 @@ fn structured_equals_dense_along_the_preset_trajectories() {
         eprintln!("{name}: structured vs dense, worst relative difference {w:.2e}");
         assert!(w <= TOL, "{name}: {w:e}");
     }
+}
+
+#[test]
+fn every_row_of_a_forward_run_equals_the_dense_solve() {
+    // 0.2 s of the regular preset under the inverse drive with coupled friction: each row's
+    // reactions (frictionless and with the row's friction loads) against the dense solve at the
+    // row's kinematics; the drive column is the applied τ in both (the row replaces τ_NE by it).
+    use rps3::model::forward::{DriveSpec, ForwardSpec, StartSpec, Stiction};
+    let mut robot = preset("zhang2018-regular").unwrap();
+    robot.forward = Some(ForwardSpec {
+        duration: 0.2,
+        samples: 21,
+        drive: DriveSpec::Inverse,
+        start: StartSpec::Trajectory,
+        stiction: Stiction::Exact,
+        rtol: 1e-9,
+        atol: 1e-12,
+    });
+    let run = forward_job::run(&robot, &|| {}).unwrap();
+    assert!(run.failure.is_none());
+    assert_eq!(run.rows.len(), 21);
+    let mut w = 0.0f64;
+    for row in &run.rows {
+        let sol = row.record.solution.as_ref().unwrap();
+        let fs = sol.friction.as_ref().unwrap();
+        let (di, mut df) = dense_reactions(&robot, &sol.kin, &fs.loads);
+        for n in 0..3 {
+            df.legs[n].drive = row.tau[n];
+        }
+        w = w
+            .max(rel_reactions(&sol.ideal, &di))
+            .max(rel_reactions(&fs.reactions, &df));
+        assert!(row.tau_residual <= 1e-8, "{}", row.tau_residual);
+    }
+    eprintln!("forward rows: structured vs dense, worst relative difference {w:.2e}");
+    assert!(w <= ROW_TOL, "{w:e}");
 }

@@ -3,7 +3,8 @@
 //! statistics, and the failure that stopped it early (if any)`.
 //!
 //! Per row: the state (X, Ẋ) from the integrator, Ẍ and the friction from the evaluation at
-//! that state, then the dense reaction solve at (X, Ẋ, Ẍ) with those friction loads (reactions,
+//! that state, then the reaction solve at (X, Ẋ, Ẍ) with those friction loads ([`row_reactions`]:
+//! the structured elimination, the dense 42 × 42 solve near singularities; reactions,
 //! τ_NE = the applied τ to round-off), the frictionless forces that would produce the computed
 //! motion (`tau_ideal`), and the energy audit: the power balance at the row (docs/model.md §7) and
 //! the energy balance E = T + V − W − (T₀ + V₀) with W the integrated work of drive, load and
@@ -15,12 +16,13 @@ use super::forward::Forward;
 use super::forward_affine::{friction_loads, kinematics_at};
 use super::forward_drive::{Drive, InverseDrive};
 use super::forward_run::{Settings, SimError, Simulator, SwitchEvent};
-use super::newton_euler::DenseSystem;
+use super::newton_euler::{DenseSystem, Reactions};
 use super::solve::{FrictionSolution, SampleSolution};
 use crate::friction::coupled::FixedPoint;
 use crate::friction::model::FrictionLaw;
+use crate::friction::FrictionLoads;
 use crate::integrate::Tolerances;
-use crate::kinematics::State;
+use crate::kinematics::{Kinematics, State};
 use crate::model::forward::{DriveSpec, ForwardSpec, StartSpec};
 use crate::model::Robot;
 use crate::simulate::{audit_sample, Record, Status};
@@ -127,6 +129,34 @@ fn setup(robot: &Robot, spec: &ForwardSpec) -> Result<(Drive, Vector3<f64>, Vect
     Ok((drive, pos, vel))
 }
 
+/// `(robot, kinematics at (X, Ẋ, Ẍ), friction loads) => (frictionless reactions, reactions
+/// with the loads)` of one row: the structured elimination
+/// ([`super::forward_structured::reactions`]), else (near a singularity) [`dense_reactions`].
+pub fn row_reactions(
+    robot: &Robot,
+    kin: &Kinematics,
+    loads: &FrictionLoads,
+) -> (Reactions, Reactions) {
+    let structured = |fl: &FrictionLoads| super::forward_structured::reactions(robot, kin, fl);
+    match (structured(&FrictionLoads::zero()), structured(loads)) {
+        (Some(ideal), Some(with)) => (ideal, with),
+        _ => dense_reactions(robot, kin, loads),
+    }
+}
+
+/// [`row_reactions`] by the dense 42 × 42 solve ([`DenseSystem`]; the reference).
+pub fn dense_reactions(
+    robot: &Robot,
+    kin: &Kinematics,
+    loads: &FrictionLoads,
+) -> (Reactions, Reactions) {
+    let sys = DenseSystem::new(robot, kin);
+    (
+        sys.reactions(robot, kin, &FrictionLoads::zero()),
+        sys.reactions(robot, kin, loads),
+    )
+}
+
 /// `(robot, simulator, evaluation) => row` (module doc).
 fn row(robot: &Robot, sim: &Simulator, e0: f64) -> std::result::Result<Row, SimError> {
     let task = robot.task_coordinates();
@@ -152,10 +182,8 @@ fn row(robot: &Robot, sim: &Simulator, e0: f64) -> std::result::Result<Row, SimE
                 .map_err(|e| fail(e.to_string()))?;
         (k, Some(p.full))
     };
-    let sys = DenseSystem::new(robot, &kin);
     let loads = friction_loads(&fw.loads);
-    let ideal = sys.reactions(robot, &kin, &Default::default());
-    let mut reactions = sys.reactions(robot, &kin, &loads);
+    let (ideal, mut reactions) = row_reactions(robot, &kin, &loads);
     let tau_residual = (reactions.drive() - cur.tau).amax();
     for n in 0..3 {
         reactions.legs[n].drive = cur.tau[n];

@@ -33,7 +33,9 @@
 //! matrix K with κ₁ above [`K_COND_MAX`], a singular A or anything non-finite.
 
 use super::forward_affine::{LoadVector, NF};
+use crate::dynamics::newton_euler::{LegReactions, Reactions};
 use crate::friction::coupled::NormalComponents;
+use crate::friction::FrictionLoads;
 use crate::kinematics::{leg_plane_basis, BodyMotion, Kinematics};
 use crate::model::Robot;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
@@ -136,21 +138,24 @@ pub fn coefficients_into(
     coefficients_opt(robot, kin, jac, out).is_some()
 }
 
-/// [`coefficients_into`] with `?` for the early exits.
-fn coefficients_opt(
-    robot: &Robot,
-    kin: &Kinematics,
-    jac: &PlatformJacobian,
-    out: CoefficientsMut<'_>,
-) -> Option<()> {
-    let g = robot.gravity;
+/// The per-pose elimination (module doc): the legs' constants, B (9 × 9: F_S per platform
+/// input g = (c_1..3, F_p, M_p)) and the platform's fixed-frame inertia. Built from the
+/// kinematics' poses alone (velocities and accelerations enter only the right-hand sides).
+struct Elimination {
+    legs: [Leg; 3],
+    bm: SMatrix<f64, 9, 9>,
+    ip: M3,
+}
+
+/// `(robot, kinematics) => elimination`, or None where the structured solve does not serve the
+/// pose (a leg near its revolute axis, K̃ with κ₁ above [`K_COND_MAX`], a bad L_c).
+fn elimination(robot: &Robot, kin: &Kinematics) -> Option<Elimination> {
     let lc = robot.geometry.characteristic_length();
     if !(lc > 0.0 && lc.is_finite()) {
         return None;
     }
     let il = 1.0 / lc;
     let cp = kin.platform.pos;
-    let ip = world_inertia(&robot.platform.inertia, &kin.platform);
     // Per-leg constants and the platform matrix K̃ (rows force, moment/L_c; columns α, γ).
     let mut k = SMatrix::<f64, 6, 6>::zeros();
     let mut bvec = [V3::zeros(); 3];
@@ -242,6 +247,22 @@ fn coefficients_opt(
             bm[(3 * m + i, m)] += beta * bvec[m][i];
         }
     }
+    Some(Elimination {
+        legs,
+        bm,
+        ip: world_inertia(&robot.platform.inertia, &kin.platform),
+    })
+}
+
+/// [`coefficients_into`] with `?` for the early exits.
+fn coefficients_opt(
+    robot: &Robot,
+    kin: &Kinematics,
+    jac: &PlatformJacobian,
+    out: CoefficientsMut<'_>,
+) -> Option<()> {
+    let g = robot.gravity;
+    let Elimination { legs, bm, ip } = elimination(robot, kin)?;
     let body = Bodies {
         robot,
         kin,
@@ -250,12 +271,12 @@ fn coefficients_opt(
     };
     // Each cause writes its column of τ and z in place (contiguous column-major slices).
     // Ẍ = 0, f = 0: the full body wrenches.
-    let (gin, fr, fb) = body.full(&g);
+    let w = body.full(&g);
     outputs(
         &legs,
-        &(bm * gin),
-        &fr,
-        &fb,
+        &(bm * w.gin),
+        &w.fr,
+        &w.fb,
         &[0.0; 3],
         out.tau_b.as_mut_slice(),
         out.z_b.as_mut_slice(),
@@ -328,6 +349,71 @@ fn slice_sum(v: &[f64]) -> f64 {
     acc[0] + acc[1] + acc[2] + acc[3] + rest
 }
 
+/// The body right-hand sides of one cause (inertial minus gravity, N and N·m) and the platform
+/// inputs g = (c_1..3, F_p, M_p) they give: rod and base forces f_r, f_b, their Euler moments
+/// m_r, m_b.
+struct Wrenches {
+    gin: SVector<f64, 9>,
+    fr: [V3; 3],
+    fb: [V3; 3],
+    mr: [V3; 3],
+    mb: [V3; 3],
+}
+
+/// `(robot, kinematics at (X, Ẋ, Ẍ), friction loads) => all 42 reactions` by the structured
+/// elimination (module doc; docs/model.md §6 layout, physical units), or None where the dense
+/// [`crate::dynamics::newton_euler::DenseSystem`] must decide (the poses the coefficient build
+/// refuses, or a non-finite result). Friction changes only the right-hand sides: a revolute
+/// torque T_R,n changes c_n by −T_R and the base moment by −T_R a_n; a ball torque T_S,n
+/// changes c_n by a_n·T_S, M_p by −T_S and the rod moment by +T_S; a prismatic force f_P,n
+/// changes τ_n by −f_P. Per leg: F_P = F_S + f_r − f_P u_n (τ_n = t_n·F_P, the lateral force
+/// F_P − τ_n u_n), F_R = F_S + f_r + f_b (drive and prismatic friction are internal to the leg), M_P = m_r + (S_n − c_r) × F_S, M_R = m_b − (R_n − c_b) × F_R
+/// + M_P + (c_r − c_b) × F_P without its a_n component (the balance that fixed β_n).
+pub fn reactions(robot: &Robot, kin: &Kinematics, fl: &FrictionLoads) -> Option<Reactions> {
+    let el = elimination(robot, kin)?;
+    let body = Bodies {
+        robot,
+        kin,
+        legs: &el.legs,
+        ip: el.ip,
+    };
+    let w = body.full(&robot.gravity);
+    let mut gin = w.gin;
+    for n in 0..3 {
+        gin[n] += fl.spherical[n].dot(&el.legs[n].axis) - fl.revolute[n];
+        for k in 0..3 {
+            gin[6 + k] -= fl.spherical[n][k];
+        }
+    }
+    let fs = el.bm * gin;
+    let r = Reactions {
+        legs: std::array::from_fn(|n| {
+            let (l, lk) = (&el.legs[n], &kin.legs[n]);
+            let a = l.axis;
+            let f_s = V3::new(fs[3 * n], fs[3 * n + 1], fs[3 * n + 2]);
+            let fpv = f_s + w.fr[n] - fl.prismatic[n] * l.u;
+            let tau = l.t.dot(&fpv);
+            let f_r = f_s + w.fr[n] + w.fb[n];
+            let mpm = w.mr[n] + fl.spherical[n] + (lk.s - lk.rod.pos).cross(&f_s);
+            let rn = robot.geometry.base_joints[n];
+            let mut mrv = w.mb[n] - fl.revolute[n] * a - (rn - lk.base.pos).cross(&f_r)
+                + mpm
+                + (lk.rod.pos - lk.base.pos).cross(&fpv);
+            mrv -= mrv.dot(&a) * a;
+            LegReactions {
+                revolute_axis: a,
+                revolute_force: f_r,
+                revolute_moment: mrv,
+                prismatic_force: fpv - tau * l.u,
+                drive: tau,
+                prismatic_moment: mpm,
+                ball_force: f_s,
+            }
+        }),
+    };
+    r.components().iter().all(|v| v.is_finite()).then_some(r)
+}
+
 /// What the body right-hand sides need: the robot, the kinematics, the legs' constants and the
 /// platform's fixed-frame inertia.
 struct Bodies<'a> {
@@ -338,33 +424,38 @@ struct Bodies<'a> {
 }
 
 impl Bodies<'_> {
-    /// `gravity => (g = (c, F_p, M_p), f_r, f_b)` at the kinematics given: inertial minus
-    /// gravity wrenches (m (a − g), I_w α + ω × I_w ω), the load at O2 moved to the platform's
-    /// right-hand side (as [`crate::dynamics::newton_euler::right_hand_side`]).
-    fn full(&self, g: &V3) -> (SVector<f64, 9>, [V3; 3], [V3; 3]) {
+    /// `gravity => the body right-hand sides` at the kinematics given: inertial minus gravity
+    /// wrenches (m (a − g), I_w α + ω × I_w ω), the load at O2 moved to the platform's
+    /// right-hand side (as [`crate::dynamics::newton_euler::right_hand_side`]), and the
+    /// platform inputs g = (c, F_p, M_p) they give.
+    fn full(&self, g: &V3) -> Wrenches {
         let (robot, kin) = (self.robot, self.kin);
         let p = &kin.platform;
         let fp = robot.platform.mass * (p.acc - g) - robot.load.force;
         let mp = self.ip * p.alpha + p.omega.cross(&(self.ip * p.omega))
             - robot.load.moment
             - (kin.o2 - p.pos).cross(&robot.load.force);
-        let mut gin = SVector::<f64, 9>::zeros();
-        let mut fr = [V3::zeros(); 3];
-        let mut fb = [V3::zeros(); 3];
+        let mut w = Wrenches {
+            gin: SVector::<f64, 9>::zeros(),
+            fr: [V3::zeros(); 3],
+            fb: [V3::zeros(); 3],
+            mr: [V3::zeros(); 3],
+            mb: [V3::zeros(); 3],
+        };
         for n in 0..3 {
             let (l, lk) = (&self.legs[n], &kin.legs[n]);
             let (b, r) = (&lk.base, &lk.rod);
-            fb[n] = robot.base.mass * (b.acc - g);
-            fr[n] = robot.rod.mass * (r.acc - g);
-            let mb = l.ib * b.alpha + b.omega.cross(&(l.ib * b.omega));
-            let mr = l.ir * r.alpha + r.omega.cross(&(l.ir * r.omega));
-            gin[n] = l
+            w.fb[n] = robot.base.mass * (b.acc - g);
+            w.fr[n] = robot.rod.mass * (r.acc - g);
+            w.mb[n] = l.ib * b.alpha + b.omega.cross(&(l.ib * b.omega));
+            w.mr[n] = l.ir * r.alpha + r.omega.cross(&(l.ir * r.omega));
+            w.gin[n] = l
                 .axis
-                .dot(&(mb + mr + l.lb.cross(&fb[n]) + l.lr.cross(&fr[n])));
+                .dot(&(w.mb[n] + w.mr[n] + l.lb.cross(&w.fb[n]) + l.lr.cross(&w.fr[n])));
         }
-        gin.fixed_rows_mut::<3>(3).copy_from(&fp);
-        gin.fixed_rows_mut::<3>(6).copy_from(&mp);
-        (gin, fr, fb)
+        w.gin.fixed_rows_mut::<3>(3).copy_from(&fp);
+        w.gin.fixed_rows_mut::<3>(6).copy_from(&mp);
+        w
     }
 
     /// `(platform Jacobians, i) => (g, f_r, f_b, column i of W)` for Ẍ = e_i at Ẋ = 0 (the
