@@ -22,6 +22,8 @@ use crate::friction::model::FrictionLaw;
 use crate::friction::stiction::part;
 use crate::kinematics::{State, TaskCoordinates};
 use crate::model::Robot;
+use crate::model::SignModel;
+use crate::realtime::Solver;
 use nalgebra::Vector3;
 use std::sync::Mutex;
 
@@ -37,6 +39,9 @@ pub struct InverseDrive {
     /// Per segment (between breaks), the friction directions (layout of the joint velocities,
     /// [`crate::dynamics::forward_affine::LoadVector`]) at the segment's midpoint.
     directions: Vec<crate::dynamics::forward_affine::LoadVector>,
+    /// The real-time solver of the fast path ([`InverseDrive::tau`]): the paper's family with
+    /// the planar fast path and the exact sign model; None elsewhere.
+    fast: Option<Solver>,
     memo: Mutex<Memo>,
 }
 
@@ -52,6 +57,8 @@ struct Memo {
     normals: Option<NormalVector>,
     last: Option<(f64, usize, Vector3<f64>)>,
     af: Option<Affine>,
+    /// Values computed by the fast path and by the reference path (statistics).
+    served: (usize, usize),
 }
 
 /// Ball-joint sliding speed (m/s at the surface) below which the inverse drive takes the
@@ -119,25 +126,35 @@ impl InverseDrive {
         for w in edges.windows(2) {
             directions.push(speeds((0.5 * (w[0] + w[1])).min(duration), &mut g)?);
         }
+        let solver = Solver::new(robot);
+        let exact_sign = matches!(robot.friction.sign, SignModel::Exact { .. });
+        let fast =
+            (robot.is_paper_family() && solver.has_fast_path() && exact_sign).then_some(solver);
         Ok(InverseDrive {
             robot: robot.clone(),
             task,
             reference,
             breaks,
             directions,
+            fast,
             memo: Mutex::new(Memo {
                 guess,
                 normals: None,
                 last: None,
                 af: None,
+                served: (0, 0),
             }),
         })
     }
 
     /// `(t, segment) => τ(t)`: the inverse model at the reference state with the segment's
-    /// friction directions (coupled fixed point, or one-pass as the robot's config says), its
-    /// Newton started from the previous call's normals; a repeated (t, segment) returns the
-    /// value computed before.
+    /// friction directions (coupled fixed point, or one-pass as the robot's config says); a
+    /// repeated (t, segment) returns the value computed before. Where every joint slides at
+    /// the reference state in its segment's direction (surface speed above
+    /// [`BALL_REVERSAL_SPEED`] and the sign model's zero band), the friction law at the actual
+    /// velocities is the segment's, and the real-time solver computes τ
+    /// ([`InverseDrive::tau_fast`], ≈ 5× cheaper); elsewhere — at and next to a reversal, other
+    /// geometries, a sample the solver refuses — [`InverseDrive::tau_reference`] does.
     pub fn tau(&self, t: f64, seg: usize) -> Result<Vector3<f64>, String> {
         let mut guard = self
             .memo
@@ -150,6 +167,91 @@ impl InverseDrive {
             }
         }
         let st = (self.reference)(t);
+        let tau = match self.tau_fast(&st, seg, memo) {
+            Some(tau) => {
+                memo.served.0 += 1;
+                tau
+            }
+            None => {
+                memo.served.1 += 1;
+                self.reference_at(t, &st, seg, memo)?
+            }
+        };
+        memo.last = Some((t, seg, tau));
+        Ok(tau)
+    }
+
+    /// The reference's sliding-speed reversals, s (ascending): the drive's breaks.
+    pub fn breaks(&self) -> &[f64] {
+        &self.breaks
+    }
+
+    /// `=> (values of` [`InverseDrive::tau`] `computed by the fast path, by the reference
+    /// path)` so far.
+    pub fn served(&self) -> (usize, usize) {
+        self.memo.lock().map(|m| m.served).unwrap_or((0, 0))
+    }
+
+    /// [`InverseDrive::tau`] without the fast path and the memo of the last value: the
+    /// inverse model on the affine data with the segment's directions (the reference the fast
+    /// path is tested against).
+    pub fn tau_reference(&self, t: f64, seg: usize) -> Result<Vector3<f64>, String> {
+        let mut guard = self
+            .memo
+            .lock()
+            .map_err(|_| "poisoned drive state".to_string())?;
+        let st = (self.reference)(t);
+        self.reference_at(t, &st, seg, &mut guard)
+    }
+
+    /// `(reference state, segment) => τ` by the real-time solver (coupled friction at the
+    /// actual velocities), when its friction law is the segment's (every joint's surface speed
+    /// above [`BALL_REVERSAL_SPEED`] and the sign model's zero band, revolute and prismatic
+    /// signs the segment's; a ball joint's direction is ω̂_rel in both); None otherwise or when
+    /// the solver refuses the sample. The normals continue the reference path's warm start.
+    fn tau_fast(&self, st: &State, seg: usize, memo: &mut Memo) -> Option<Vector3<f64>> {
+        let solver = self.fast.as_ref()?;
+        // The joint velocities as the real-time path sees them (its lean kinematics; every
+        // revolute axis of the paper's family is ŷ).
+        let kin = crate::realtime::kin::lean_kinematics(&self.robot, st);
+        let y = crate::kinematics::axis();
+        let mut v = crate::dynamics::forward_affine::LoadVector::zeros();
+        for n in 0..3 {
+            let l = &kin.legs[n];
+            v[n] = l.base.omega.dot(&y);
+            v[3 + n] = l.qd;
+            v.fixed_rows_mut::<3>(6 + 3 * n)
+                .copy_from(&(kin.platform.omega - l.base.omega));
+        }
+        let dirs = &self.directions[seg.min(self.directions.len() - 1)];
+        let p = &self.robot.friction;
+        let band = match p.sign {
+            SignModel::Exact { zero_velocity } => zero_velocity.max(BALL_REVERSAL_SPEED),
+            SignModel::Tanh { .. } => return None,
+        };
+        for n in 0..3 {
+            let slides = |speed: f64, d: f64| speed.abs() > band && speed.signum() == d.signum();
+            let ball = p.spherical_radius * part(&v, 6 + n).norm() > band;
+            if !(slides(p.revolute_radius * v[n], dirs[n]) && slides(v[3 + n], dirs[3 + n]) && ball)
+            {
+                return None;
+            }
+        }
+        let mut out = crate::realtime::Output::default();
+        solver.solve(st, &mut out).ok()?;
+        memo.normals = Some(NormalVector::from(out.normals.to_array()));
+        Some(out.tau)
+    }
+
+    /// `(t, reference state, segment, memo) => τ` on the affine data (module doc), its Newton
+    /// started from the memo's normals; the memo's guess and normals continue from it.
+    fn reference_at(
+        &self,
+        t: f64,
+        st: &State,
+        seg: usize,
+        memo: &mut Memo,
+    ) -> Result<Vector3<f64>, String> {
         let guess = memo.guess;
         let built = match memo.af.as_mut() {
             Some(af) => af.update(&self.robot, self.task, &st.pos, &st.vel, guess),
@@ -203,7 +305,6 @@ impl InverseDrive {
         .map_err(|e| format!("inverse drive at t = {t} s: no friction solution ({e:?})"))?;
         memo.guess = af.parasitic;
         memo.normals = Some(fp.normals);
-        memo.last = Some((t, seg, tau));
         Ok(tau)
     }
 }
@@ -229,7 +330,7 @@ impl Drive {
         match self {
             Drive::Constant(_) => &[],
             Drive::Table { t, .. } => t,
-            Drive::Inverse(d) => &d.breaks,
+            Drive::Inverse(d) => d.breaks(),
         }
     }
 
