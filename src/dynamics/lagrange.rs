@@ -80,14 +80,11 @@ pub(crate) fn sub_f<D: Scalar>(a: &Vector3<D>, b: &Vector3<f64>) -> Vector3<D> {
 /// Energies of the whole robot, generic: (X, Ẋ) => (T, V), J.
 ///
 /// T = Σ_bodies ½ m |v_G|² + ½ ω_bᵀ I ω_b (ω_b = Rᵀ ω in the body frame, I about the COM in
-/// the body frame), V = Σ −m g·c_G (docs/model.md §5). Per leg n, from the geometry as data:
-/// S_n = O2 + R_p s_n, Ṡ_n = v_O2 + ω_p × R_p s_n, d = S_n − R_n, ρ = |d|, u = d/ρ,
-/// u̇ = (ḋ − u (u·ḋ))/ρ, ω_leg = u × ḋ/ρ; base COM R_n + p u (velocity p u̇), rod COM
-/// S_n − m u (velocity Ṡ_n − m u̇); platform O2 = (x, O2_y, z), R_p = R_y(π/2 − θ),
-/// ω_p = −θ̇ ŷ, COM O2 + R_p c (velocity v_O2 + ω_p × R_p c).
+/// the body frame), V = Σ −m g·c_G (docs/model.md §5), from the geometry as data: platform
+/// O2 = (x, O2_y, z), R_p = R_y(π/2 − θ), ω_p = −θ̇ ŷ, COM O2 + R_p c (velocity
+/// v_O2 + ω_p × R_p c); the legs as in [`body_energies`] with every axis ŷ.
 pub fn energies_generic<D: Scalar>(robot: &Robot, pos: &Vector3<D>, vel: &Vector3<D>) -> (D, D) {
     let geo = &robot.geometry;
-    let g = &robot.gravity;
     let (x, z, th) = (pos[0], pos[1], pos[2]);
     let (xd, zd, thd) = (vel[0], vel[1], vel[2]);
     let zero = D::zero();
@@ -99,19 +96,37 @@ pub fn energies_generic<D: Scalar>(robot: &Robot, pos: &Vector3<D>, vel: &Vector
     let v_o2 = Vector3::new(xd, zero, zd);
     let w_p = Vector3::new(zero, -thd, zero);
 
-    // Platform.
+    body_energies(robot, &o2, &v_o2, &rp, &w_p, &[Vector3::y(); 3])
+}
+
+/// Energies of the platform and the legs from the platform's motion, generic:
+/// `(O2, v_O2, R_p, ω_p, revolute axes a_n) => (T, V)`, J (the sums of [`energies_generic`],
+/// shared by the parallel family, a_n = ŷ, and [`super::lagrange_general`]).
+///
+/// Per leg n: S_n = O2 + R_p s_n, Ṡ_n = v_O2 + ω_p × R_p s_n, d = S_n − R_n, ρ = |d|, u = d/ρ,
+/// u̇ = (ḋ − u (u·ḋ))/ρ, ω_leg = u × ḋ/ρ in the leg frame z = u, y = a_n, x = a_n × u; base COM
+/// R_n + p u (velocity p u̇), rod COM S_n − m u (velocity Ṡ_n − m u̇); base and rod rotate
+/// together, so one rotational term with the summed inertia.
+pub(crate) fn body_energies<D: Scalar>(
+    robot: &Robot,
+    o2: &Vector3<D>,
+    v_o2: &Vector3<D>,
+    rp: &Matrix3<D>,
+    w_p: &Vector3<D>,
+    axes: &[Vector3<f64>; 3],
+) -> (D, D) {
+    let geo = &robot.geometry;
+    let g = &robot.gravity;
     let pl = &robot.platform;
-    let rc = mul_f(&rp, &pl.com);
+    let rc = mul_f(rp, &pl.com);
     let v_c = v_o2 + w_p.cross(&rc);
     let w_pb = rp.transpose() * w_p;
     let mut t = v_c.dot(&v_c) * (0.5 * pl.mass) + rot_energy(&pl.inertia, &w_pb);
     let mut v = -dot_f(&(o2 + rc), g) * pl.mass;
-
     let (base, rod) = (&robot.base, &robot.rod);
-    // Base and rod rotate together (same ω, same body frame): one rotational term.
     let leg_inertia = base.inertia + rod.inertia;
-    for n in 0..3 {
-        let r = mul_f(&rp, &geo.platform_joints[n]);
+    for (n, a) in axes.iter().enumerate() {
+        let r = mul_f(rp, &geo.platform_joints[n]);
         let sn = o2 + r;
         let sd = v_o2 + w_p.cross(&r);
         let d = sub_f(&sn, &geo.base_joints[n]);
@@ -120,16 +135,16 @@ pub fn energies_generic<D: Scalar>(robot: &Robot, pos: &Vector3<D>, vel: &Vector
         let u = scale_d(&d, inv);
         let ud = scale_d(&(sd - scale_d(&u, u.dot(&sd))), inv);
         let w_l = scale_d(&u.cross(&sd), inv);
-        // Leg body frame z = u, y = ŷ, x = ŷ × u = (u_z, 0, −u_x): ω_b = (x·ω, y·ω, z·ω).
-        let ex = Vector3::new(u.z, zero, -u.x);
-        let ey = Vector3::new(zero, one, zero);
-        let w_lb = Vector3::new(ex.dot(&w_l), ey.dot(&w_l), u.dot(&w_l));
+        let ex = Vector3::new(
+            u[2] * a[1] - u[1] * a[2],
+            u[0] * a[2] - u[2] * a[0],
+            u[1] * a[0] - u[0] * a[1],
+        );
+        let w_lb = Vector3::new(ex.dot(&w_l), dot_f(&w_l, a), u.dot(&w_l));
         t += rot_energy(&leg_inertia, &w_lb);
-        // Base: COM R_n + p u, velocity p u̇.
         let vb = scale(&ud, base.com_offset);
         t += vb.dot(&vb) * (0.5 * base.mass);
         v -= (dot_f(&u, g) * base.com_offset + geo.base_joints[n].dot(g)) * base.mass;
-        // Rod: COM S_n − m u, velocity Ṡ_n − m u̇.
         let vr = sd - scale(&ud, rod.com_offset);
         t += vr.dot(&vr) * (0.5 * rod.mass);
         let cr = sn - scale(&u, rod.com_offset);

@@ -15,8 +15,7 @@
 //! friction Q_f = Σ_j (∂v_j/∂Ẋ)ᵀ f_j; drive forces J_qᵀ τ = EL − Q_W − Q_f.
 
 use super::lagrange::{
-    dot_f, leg_omega_jacobian, mul_f, rot_energy, scale, scale_d, split, stack, sub_f, Scalar,
-    JQ_COND_MAX,
+    body_energies, dot_f, leg_omega_jacobian, mul_f, split, stack, sub_f, Scalar, JQ_COND_MAX,
 };
 use crate::error::{Error, Result};
 use crate::friction::FrictionLoads;
@@ -77,7 +76,6 @@ pub fn energies_general<D: Scalar>(
     p_real: &[f64; 6],
 ) -> (D, D) {
     let geo = &robot.geometry;
-    let g = &robot.gravity;
     let par = task.parasitic_indices();
     // Full pose and rates: task parts from X, Ẋ; parasitic from the f64 root.
     let mut p: [D; 6] = p_real.map(D::from);
@@ -136,42 +134,7 @@ pub fn energies_general<D: Scalar>(
     let v_o2 = Vector3::new(pd[0], pd[1], pd[2]);
     let w_p = e * Vector3::new(pd[3], pd[4], pd[5]);
 
-    let pl = &robot.platform;
-    let rc = mul_f(&rp, &pl.com);
-    let v_c = v_o2 + w_p.cross(&rc);
-    let w_pb = rp.transpose() * w_p;
-    let mut t = v_c.dot(&v_c) * (0.5 * pl.mass) + rot_energy(&pl.inertia, &w_pb);
-    let mut v = -dot_f(&(o2 + rc), g) * pl.mass;
-    let (base, rod) = (&robot.base, &robot.rod);
-    let leg_inertia = base.inertia + rod.inertia;
-    for n in 0..3 {
-        let a = geo.revolute_axes[n];
-        let r = mul_f(&rp, &geo.platform_joints[n]);
-        let sn = o2 + r;
-        let sd = v_o2 + w_p.cross(&r);
-        let d = sub_f(&sn, &geo.base_joints[n]);
-        let rho = d.dot(&d).sqrt();
-        let inv = rho.recip();
-        let u = scale_d(&d, inv);
-        let ud = scale_d(&(sd - scale_d(&u, u.dot(&sd))), inv);
-        let w_l = scale_d(&u.cross(&sd), inv);
-        // Leg body frame z = u, y = a, x = a × u: ω_b = (x·ω, y·ω, z·ω).
-        let ex = Vector3::new(
-            u[2] * a[1] - u[1] * a[2],
-            u[0] * a[2] - u[2] * a[0],
-            u[1] * a[0] - u[0] * a[1],
-        );
-        let w_lb = Vector3::new(ex.dot(&w_l), dot_f(&w_l, &a), u.dot(&w_l));
-        t += rot_energy(&leg_inertia, &w_lb);
-        let vb = scale(&ud, base.com_offset);
-        t += vb.dot(&vb) * (0.5 * base.mass);
-        v -= (dot_f(&u, g) * base.com_offset + geo.base_joints[n].dot(g)) * base.mass;
-        let vr = sd - scale(&ud, rod.com_offset);
-        t += vr.dot(&vr) * (0.5 * rod.mass);
-        let cr = sn - scale(&u, rod.com_offset);
-        v -= dot_f(&cr, g) * rod.mass;
-    }
-    (t, v)
+    body_energies(robot, &o2, &v_o2, &rp, &w_p, &geo.revolute_axes)
 }
 
 /// `(robot, task, X, Ẋ, Ẍ, f64 full pose at X) => EL = d/dt ∂L/∂Ẋ − ∂L/∂X` (N, N·m per task
