@@ -391,20 +391,22 @@ pub fn stream_sample(
     r
 }
 
-/// One computed sample of a streamed run: the record, its CSV line, whether the line is finite.
-type Computed = (Record, String, bool);
+/// One computed sample of a streamed run: the record and its line (or why it has none).
+type Computed = (Record, crate::Result<String>);
 
 /// `(robot, policy) => records, streamed`: the robot's trajectory in chunks of [`CHUNK`]
-/// samples (computed in parallel, handed to `sink` in order with their CSV line, then
-/// dropped), so memory stays bounded for any number of samples. Per sample
-/// [`stream_sample`]. While `sink` takes one chunk (on the calling thread), the next chunk is
-/// computed (on the rayon pool). `progress` is called once per finished sample. A line with a
-/// non-finite number stops the run with [`crate::report::timeseries::check_finite`]'s error
-/// before `sink` sees it; a `sink` error stops the run.
+/// samples (computed in parallel, handed to `sink` in order with their line, then dropped),
+/// so memory stays bounded for any number of samples. Per sample [`stream_sample`]; its line
+/// is `line_of(sample index, record)`, formatted on the worker threads too (the CLI and the
+/// Python binding pass `timeseries.csv`'s checked line). While `sink` takes one chunk (on the
+/// calling thread), the next chunk is computed (on the rayon pool). `progress` is called once
+/// per finished sample. A `line_of` error (e.g. a non-finite number) stops the run before
+/// `sink` sees that sample; a `sink` error stops the run.
 pub fn stream(
     robot: &Robot,
     policy: CheckPolicy,
     progress: &(dyn Fn() + Sync),
+    line_of: &(dyn Fn(usize, &Record) -> crate::Result<String> + Sync),
     sink: &mut dyn FnMut(&Record, &str) -> crate::Result<()>,
 ) -> crate::Result<()> {
     let spec = robot.trajectory.as_ref().ok_or_else(|| {
@@ -431,40 +433,37 @@ pub fn stream(
             .map(|(j, (s, g))| {
                 let i = c * CHUNK + j;
                 let r = stream_sample(robot, &solver, s.t, &s.state, *g, is_checked(i, n, policy));
-                let (line, finite) = crate::report::timeseries::line_checked(&r);
+                let line = line_of(i, &r);
                 progress();
-                (r, line, finite)
+                (r, line)
             })
             .collect::<Vec<Computed>>()
     };
-    let mut deliver = |c: usize, done: Vec<Computed>| -> crate::Result<()> {
-        for (j, (r, line, finite)) in done.iter().enumerate() {
-            if !finite {
-                crate::report::timeseries::check_finite(c * CHUNK + j, line)?;
-            }
-            sink(r, line)?;
+    let mut deliver = |done: Vec<Computed>| -> crate::Result<()> {
+        for (r, line) in done {
+            sink(&r, &line?)?;
         }
         Ok(())
     };
     let mut start = robot.parasitic_guess();
-    let mut pending: Option<(usize, Vec<Computed>)> = None;
+    let mut pending: Option<Vec<Computed>> = None;
     std::thread::scope(|scope| {
         for (c, chunk) in samples.chunks(CHUNK).enumerate() {
             let (guess, next) = trajectory::parasitic_starts(robot, chunk, start);
             start = next;
             let worker = scope.spawn(move || compute(c, chunk, &guess));
             let delivered = match pending.take() {
-                Some((pc, done)) => deliver(pc, done),
+                Some(done) => deliver(done),
                 None => Ok(()),
             };
             let done = worker
                 .join()
                 .unwrap_or_else(|p| std::panic::resume_unwind(p));
             delivered?;
-            pending = Some((c, done));
+            pending = Some(done);
         }
         match pending.take() {
-            Some((pc, done)) => deliver(pc, done),
+            Some(done) => deliver(done),
             None => Ok(()),
         }
     })
@@ -547,14 +546,19 @@ mod tests {
         robot.trajectory.as_mut().unwrap().samples = 3001;
         let dense = run(&robot, &|| {}).unwrap();
         let mut got = Vec::new();
-        stream(&robot, CheckPolicy::default(), &|| {}, &mut |r, line| {
-            assert_eq!(
-                line.matches(',').count() + 1,
-                crate::report::timeseries::header().len()
-            );
-            got.push(r.clone());
-            Ok(())
-        })
+        let line_of = |i: usize, r: &Record| Ok(format!("{i},{}", r.t));
+        stream(
+            &robot,
+            CheckPolicy::default(),
+            &|| {},
+            &line_of,
+            &mut |r, line| {
+                // In order, each with its own line.
+                assert_eq!(line, format!("{},{}", got.len(), r.t));
+                got.push(r.clone());
+                Ok(())
+            },
+        )
         .unwrap();
         assert_eq!(got.len(), dense.len());
         let (mut checked, mut fast) = (0, 0);
@@ -583,6 +587,7 @@ mod tests {
             &robot,
             CheckPolicy { every_sample: true },
             &|| {},
+            &line_of,
             &mut |r, _| {
                 all += r.realtime_vs_dense.is_some() as usize;
                 Ok(())
@@ -596,11 +601,18 @@ mod tests {
     fn refused_samples_take_the_dense_path_with_its_diagnostics() {
         let robot = preset("zhang2018").unwrap();
         let mut n = 0;
-        stream(&robot, CheckPolicy::default(), &|| {}, &mut |r, _| {
-            assert_eq!(r.status.tag(), "singular");
-            n += 1;
-            Ok(())
-        })
+        let line_of = |_: usize, _: &Record| Ok(String::new());
+        stream(
+            &robot,
+            CheckPolicy::default(),
+            &|| {},
+            &line_of,
+            &mut |r, _| {
+                assert_eq!(r.status.tag(), "singular");
+                n += 1;
+                Ok(())
+            },
+        )
         .unwrap();
         assert_eq!(n, 1001);
     }

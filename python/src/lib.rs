@@ -844,7 +844,8 @@ impl Robot {
                 let policy = rps3::simulate::CheckPolicy {
                     every_sample: false,
                 };
-                rps3::simulate::stream(robot, policy, &|| {}, &mut |r, line| {
+                let line_of = timeseries::checked_line;
+                rps3::simulate::stream(robot, policy, &|| {}, &line_of, &mut |r, line| {
                     builder.push(r);
                     rows.push(line.trim_end().split(',').map(String::from).collect());
                     Ok(())

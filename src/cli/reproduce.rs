@@ -3,7 +3,8 @@
 //! report was written.
 
 use super::{eprint, print, ReproduceArgs};
-use rps3::report::reproduce::{metrics_table, reproduce_into};
+use rps3::report::reproduce::reproduce_into;
+use rps3::report::variant_run::metrics_table;
 use rps3::Result;
 use std::fmt::Write as _;
 use std::io::IsTerminal;

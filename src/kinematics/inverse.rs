@@ -115,6 +115,26 @@ fn point_motion(
     (v_o + w_r, a_o + alpha.cross(r) + omega.cross(&w_r))
 }
 
+/// (O2, R_p, [v_O2, a_O2, ω, α]) => the platform's COM motion: c = O2 + R_p c_b,
+/// v = v_O2 + ω × r, a = a_O2 + α × r + ω × (ω × r) with r = R_p c_b (m, m/s, m/s², rad/s, rad/s²).
+fn platform_motion(
+    robot: &Robot,
+    o2: &Vector3<f64>,
+    rp: &Matrix3<f64>,
+    [v_o2, a_o2, w_p, al_p]: [Vector3<f64>; 4],
+) -> BodyMotion {
+    let rc = rp * robot.platform.com;
+    let (vel, acc) = point_motion(&v_o2, &a_o2, &w_p, &al_p, &rc);
+    BodyMotion {
+        pos: o2 + rc,
+        vel,
+        acc,
+        rot: *rp,
+        omega: w_p,
+        alpha: al_p,
+    }
+}
+
 /// (X, Ẋ, Ẍ) => every leg's ρ, u, φ and rates, J_q, J̇_qẊ and every body's motion.
 ///
 /// Does not check reachability: the shared type-I check (ρ_n, stroke) is
@@ -129,16 +149,7 @@ pub fn inverse_kinematics(robot: &Robot, state: &State) -> Kinematics {
     let a_o2 = Vector3::new(xdd[0], 0.0, xdd[1]);
     let w_p = -xd[2] * y;
     let al_p = -xdd[2] * y;
-    let rc = rp * robot.platform.com;
-    let (pv, pa) = point_motion(&v_o2, &a_o2, &w_p, &al_p, &rc);
-    let platform = BodyMotion {
-        pos: o2 + rc,
-        vel: pv,
-        acc: pa,
-        rot: rp,
-        omega: w_p,
-        alpha: al_p,
-    };
+    let platform = platform_motion(robot, &o2, &rp, [v_o2, a_o2, w_p, al_p]);
     let mut jq = Matrix3::zeros();
     let mut jqd_xd = Vector3::zeros();
     let legs = std::array::from_fn(|n| {
@@ -218,16 +229,7 @@ pub fn inverse_kinematics_general(
     let (v_o2, a_o2) = full.linear();
     let (w_p, al_p) = full.angular();
     let e = euler_rate_matrix(pose.pitch, pose.yaw);
-    let rc = rp * robot.platform.com;
-    let (pv, pa) = point_motion(&v_o2, &a_o2, &w_p, &al_p, &rc);
-    let platform = BodyMotion {
-        pos: o2 + rc,
-        vel: pv,
-        acc: pa,
-        rot: rp,
-        omega: w_p,
-        alpha: al_p,
-    };
+    let platform = platform_motion(robot, &o2, &rp, [v_o2, a_o2, w_p, al_p]);
     let mut jq = Matrix3::zeros();
     let mut jqd_xd = Vector3::zeros();
     let legs = std::array::from_fn(|n| {

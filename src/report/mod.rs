@@ -30,3 +30,5 @@ pub mod reproduce;
 pub mod reproduce_tsai;
 pub mod summary;
 pub mod timeseries;
+#[cfg(feature = "cli")]
+pub mod variant_run;

@@ -66,8 +66,9 @@ pub fn write_stream(
     let mut builder = SummaryBuilder::new(robot);
     let mut plotted = Vec::new();
     let mut i = 0usize;
-    let streamed = crate::simulate::stream(robot, policy, progress, &mut |r, line| {
-        // (stream refuses a line with a non-finite number before it gets here.)
+    let line_of = super::timeseries::checked_line;
+    let streamed = crate::simulate::stream(robot, policy, progress, &line_of, &mut |r, line| {
+        // (checked_line refuses a line with a non-finite number before it gets here.)
         w.write_all(line.as_bytes()).map_err(io)?;
         builder.push(r);
         if i.is_multiple_of(every) || i + 1 == n {

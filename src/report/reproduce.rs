@@ -19,6 +19,7 @@ use super::plot::{
     singular_pose::{singular_pose_figure, PoseSketch},
 };
 use super::summary::Summary;
+use super::variant_run::{metrics_table, VariantRun, PAPER_PERCENT};
 use crate::dynamics::energy::{kinetic_energy, paper_kinetic_energy};
 use crate::kinematics::{inverse_kinematics, Pose};
 use crate::model::presets::preset;
@@ -28,9 +29,6 @@ use crate::{simulate, trajectory, Error, Result};
 use plotters::style::RGBColor;
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// The paper's relative differences of the drive forces with and without friction, legs 1–3.
-pub const PAPER_PERCENT: [f64; 3] = [18.1, 12.6, 16.5];
 
 /// Singularity evidence over one preset's trajectory.
 #[derive(Debug, Clone)]
@@ -103,19 +101,6 @@ fn gather_evidence(name: &str, stride: usize) -> Result<SingularEvidence> {
     Ok(e)
 }
 
-/// One regular run of the reproduction.
-#[derive(Debug, Clone)]
-pub struct VariantRun {
-    /// Preset name.
-    pub robot: String,
-    /// Coupling.
-    pub coupling: Coupling,
-    /// Output sub-directory (relative to the report directory).
-    pub dir: String,
-    /// Its summary.
-    pub summary: Summary,
-}
-
 /// What `reproduce` produced.
 #[derive(Debug, Clone)]
 pub struct Reproduction {
@@ -129,40 +114,6 @@ pub struct Reproduction {
     pub tsai_check: super::reproduce_tsai::TsaiCheck,
     /// The markdown report text (also written to `report.md`).
     pub markdown: String,
-}
-
-fn pct(v: f64) -> String {
-    if v.is_finite() {
-        format!("{:.1} %", 100.0 * v)
-    } else {
-        "—".into()
-    }
-}
-
-/// The metrics table of one run, legs as rows, paper beside.
-pub fn metrics_table(s: &Summary) -> String {
-    let mut t = String::from(
-        "| leg | paper | peak Δ | rms Δ | mean pointwise Δ | max pointwise Δ | excluded | peak τ0 (N) | peak τ (N) |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
-    );
-    for n in 0..3 {
-        if let Some(e) = s.friction_effect.get(n) {
-            let _ = writeln!(
-                t,
-                "| {} | {:.1} % | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
-                n + 1,
-                PAPER_PERCENT[n],
-                pct(e.peak),
-                pct(e.rms),
-                pct(e.mean_pointwise),
-                pct(e.max_pointwise),
-                e.excluded,
-                s.tau_ideal.peak[n],
-                s.tau.peak[n]
-            );
-        }
-    }
-    t
 }
 
 /// Zero-input inconsistency (docs/model.md §8): leg lengths and angles at x = 0, z = L1, θ = 90°.

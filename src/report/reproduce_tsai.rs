@@ -4,7 +4,7 @@
 //! both couplings. `(output directory, progress) => (markdown section, runs, check)`.
 
 use super::out_dir::OutDir;
-use super::reproduce::{metrics_table, VariantRun};
+use super::variant_run::{metrics_table, VariantRun};
 use crate::model::presets::preset;
 use crate::model::Coupling;
 use crate::statics::singularity::analyse_from;

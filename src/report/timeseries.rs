@@ -286,6 +286,17 @@ pub fn line_checked(r: &Record) -> (String, bool) {
     (l.s, l.finite)
 }
 
+/// `(sample index, record) => its CSV line` with the newline, or [`check_finite`]'s error
+/// when a number in it is not finite: the line a streamed `timeseries.csv` writes
+/// ([`crate::simulate::stream`]'s `line_of`).
+pub fn checked_line(i: usize, r: &Record) -> crate::Result<String> {
+    let (line, finite) = line_checked(r);
+    if !finite {
+        check_finite(i, &line)?;
+    }
+    Ok(line)
+}
+
 /// Write all records as CSV to `w`.
 pub fn write<W: Write>(w: W, records: &[Record]) -> csv::Result<()> {
     let mut wr = csv::Writer::from_writer(w);
