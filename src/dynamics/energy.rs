@@ -120,7 +120,7 @@ mod tests {
     #[test]
     fn energy_rates_match_finite_differences() {
         // Full, non-diagonal inertias and an offset platform COM exercise every term.
-        let robot = crate::dynamics::lagrange::tests::full_robot();
+        let robot = crate::dynamics::full_robot();
         let h = 1e-5;
         for &t in &[0.0, 0.4, 1.3, 2.9] {
             let k = inverse_kinematics(&robot, &state(t));

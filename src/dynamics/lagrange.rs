@@ -376,19 +376,7 @@ pub(crate) mod tests {
     }
 
     /// A robot with full inertia tensors and an offset platform COM, so every term of T acts.
-    pub(crate) fn full_robot() -> Robot {
-        let mut robot = preset("zhang2018-regular").unwrap();
-        robot.platform.inertia = Matrix3::new(
-            0.02, 0.001, -0.002, 0.001, 0.0142, 0.003, -0.002, 0.003, 0.03,
-        );
-        robot.platform.com = Vector3::new(0.01, -0.005, 0.02);
-        robot.base.inertia = Matrix3::new(
-            0.04, 0.002, 0.001, 0.002, 0.0502, -0.001, 0.001, -0.001, 0.01,
-        );
-        robot.rod.inertia =
-            Matrix3::new(0.015, -0.001, 0.0, -0.001, 0.0185, 0.002, 0.0, 0.002, 0.005);
-        robot
-    }
+    use super::super::full_robot;
 
     use crate::kinematics::smooth_test_state as state;
 

@@ -17,8 +17,8 @@
 use super::bodies::{RawPlatform, RawPlatformPatch};
 use super::friction::RawFriction;
 use super::load::RawLoad;
+use super::value::fmt_f64;
 use super::value::{Int, Num, Text, Vec3};
-use super::write::fmt_f64;
 use super::{non_negative, positive, Ctx, MAX_SAMPLES};
 use crate::error::{Error, Result};
 use crate::model::{

@@ -10,8 +10,8 @@
 //! `stiction` (`"exact"` | `"regularized"` with `transition_velocity` > 0, m/s), `rtol` (> 0,
 //! < 1), `atol` (> 0). Every error names `forward.<key>` (file errors: the file, row and column).
 
+use super::value::fmt_f64;
 use super::value::{Int, Num, Text, Vec3};
-use super::write::fmt_f64;
 use super::{positive, Ctx, MAX_SAMPLES};
 use crate::error::Result;
 use crate::kinematics::TaskCoordinates;

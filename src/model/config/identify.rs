@@ -6,8 +6,8 @@
 //! `[trajectory]` pose at t = 0). Its magnitudes are bounded with the trajectory's (bounds.rs).
 //! Errors name `identify.guess.<coordinate>`.
 
+use super::value::fmt_f64;
 use super::value::Num;
-use super::write::fmt_f64;
 use super::Ctx;
 use crate::error::Result;
 use crate::kinematics::TaskCoordinates;

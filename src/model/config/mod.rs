@@ -45,7 +45,8 @@ mod tests;
 
 pub use forward::read_forces_csv;
 pub use trajectory::{read_poses_csv, read_task_poses_csv};
-pub use write::{fmt_f64, to_toml};
+pub use value::fmt_f64;
+pub use write::to_toml;
 
 use super::presets::preset;
 use super::*;

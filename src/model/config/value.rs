@@ -1,7 +1,8 @@
 //! The leaf value types of the config's serde structs: finite numbers, fixed-length arrays,
 //! inertia tensors, integers and strings, each with a message that says what was expected and
 //! what was found ("expected a number, found a string"). The key path is added by
-//! `serde_path_to_error` in [`super::parse_config`].
+//! `serde_path_to_error` in [`super::parse_config`]. The other way, [`fmt_f64`] writes a float
+//! as TOML that reads back to the same bits.
 
 use nalgebra::{Matrix3, Vector3};
 use serde::de::{self, Deserialize, Deserializer, MapAccess, SeqAccess, Visitor};
@@ -271,5 +272,21 @@ impl<'de> Visitor<'de> for TextVisitor {
 impl<'de> Deserialize<'de> for Text {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         d.deserialize_any(TextVisitor)
+    }
+}
+
+/// A float in TOML syntax that reads back to the same bits (Rust's shortest round-trip
+/// formatting; `nan`, `inf`, `-inf` for the non-finite values).
+pub fn fmt_f64(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 {
+            "inf".into()
+        } else {
+            "-inf".into()
+        }
+    } else {
+        format!("{x:?}")
     }
 }

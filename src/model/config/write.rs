@@ -2,26 +2,11 @@
 //! equal `Robot` (floats written with round-trip formatting).
 
 use super::super::presets::{preset, PRESETS};
+use super::value::fmt_f64;
 use crate::model::*;
 use nalgebra::{Matrix3, Vector3};
 use std::fmt::Write as _;
 use toml::Value;
-
-/// A float in TOML syntax that reads back to the same bits (Rust's shortest round-trip
-/// formatting; `nan`, `inf`, `-inf` for the non-finite values).
-pub fn fmt_f64(x: f64) -> String {
-    if x.is_nan() {
-        "nan".into()
-    } else if x.is_infinite() {
-        if x > 0.0 {
-            "inf".into()
-        } else {
-            "-inf".into()
-        }
-    } else {
-        format!("{x:?}")
-    }
-}
 
 /// `[a, b, c]`.
 fn fmt_vec3(v: &Vector3<f64>) -> String {
