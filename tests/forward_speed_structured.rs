@@ -200,32 +200,6 @@ proptest! {
     }
 
     #[test]
-    fn row_reactions_equal_dense_on_random_general_robots(
-        base in prop::array::uniform3((0.15f64..0.45, -0.3f64..0.3)),
-        plat in prop::array::uniform3((0.06f64..0.2, -0.3f64..0.3, -0.05f64..0.05)),
-        p0 in (-0.03f64..0.03, -0.03f64..0.03, 0.35f64..0.6, -0.2f64..0.2, -0.2f64..0.2, -0.2f64..0.2),
-        dirs in prop::array::uniform3((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0)),
-        com in (-0.02f64..0.02, -0.02f64..0.02, -0.02f64..0.02),
-        which in 0usize..4,
-        vel in prop::array::uniform3(-0.3f64..0.3),
-        acc in prop::array::uniform3(-2.0f64..2.0),
-        r in prop::array::uniform15(-1.0f64..1.0),
-    ) {
-        let p0 = [p0.0, p0.1, p0.2, p0.3, p0.4, p0.5];
-        let made = general_robot(base, plat, p0, dirs, which, com);
-        prop_assume!(made.is_some());
-        let (robot, x0, guess) = made.unwrap();
-        prop_assume!(!robot.is_paper_family());
-        // Only poses the coefficient build serves (the same elimination).
-        prop_assume!(compare(&robot, x0, Vector3::from(vel), guess).is_some());
-        let st = State { pos: x0, vel: Vector3::from(vel), acc: Vector3::from(acc) };
-        let w = compare_rows(&robot, &st, guess, &loads(&r));
-        prop_assume!(w.is_some());
-        let w = w.unwrap();
-        prop_assert!(w <= ROW_TOL, "row reactions structured vs dense {w:e}");
-    }
-
-    #[test]
     fn structured_equals_dense_on_the_regular_preset(
         t in 0.0f64..1.0,
         dx in prop::array::uniform3(-1.0f64..1.0),
@@ -264,6 +238,8 @@ proptest! {
         com in (-0.02f64..0.02, -0.02f64..0.02, -0.02f64..0.02),
         which in 0usize..4,
         vel in prop::array::uniform3(-0.3f64..0.3),
+        acc in prop::array::uniform3(-2.0f64..2.0),
+        r in prop::array::uniform15(-1.0f64..1.0),
     ) {
         let p0 = [p0.0, p0.1, p0.2, p0.3, p0.4, p0.5];
         let made = general_robot(base, plat, p0, dirs, which, com);
@@ -274,6 +250,10 @@ proptest! {
         prop_assume!(w.is_some());
         let w = w.unwrap();
         prop_assert!(w <= TOL, "structured vs dense {w:e}");
+        // The output rows' reactions at the same pose, with an acceleration and friction loads.
+        let st = State { pos: x0, vel: Vector3::from(vel), acc: Vector3::from(acc) };
+        let w = compare_rows(&robot, &st, guess, &loads(&r)).unwrap();
+        prop_assert!(w <= ROW_TOL, "row reactions structured vs dense {w:e}");
     }
 }
 
