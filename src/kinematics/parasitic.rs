@@ -83,14 +83,30 @@ pub fn constraints_with(
     rot: &Matrix3<f64>,
     e: &Matrix3<f64>,
 ) -> (Vector3<f64>, SMatrix<f64, 3, 6>) {
+    constraints_from(g, p, &platform_joints(g, rot), e)
+}
+
+/// `(geometry, R) => R s_n` for n = 1..3, m: the platform joints relative to O2, fixed frame.
+#[inline]
+pub fn platform_joints(g: &Geometry, rot: &Matrix3<f64>) -> [Vector3<f64>; 3] {
+    g.platform_joints.map(|s| rot * s)
+}
+
+/// [`constraints`] with r_n = R s_n ([`platform_joints`]) and the rate matrix E at p formed.
+#[inline]
+pub fn constraints_from(
+    g: &Geometry,
+    p: &[f64; 6],
+    r: &[Vector3<f64>; 3],
+    e: &Matrix3<f64>,
+) -> (Vector3<f64>, SMatrix<f64, 3, 6>) {
     let o2 = Vector3::new(p[0], p[1], p[2]);
     let mut c = Vector3::zeros();
     let mut jac = SMatrix::<f64, 3, 6>::zeros();
     for n in 0..3 {
         let a = g.revolute_axes[n];
-        let r = rot * g.platform_joints[n];
-        c[n] = (o2 + r - g.base_joints[n]).dot(&a);
-        let era = e.tr_mul(&r.cross(&a));
+        c[n] = (o2 + r[n] - g.base_joints[n]).dot(&a);
+        let era = e.tr_mul(&r[n].cross(&a));
         for k in 0..3 {
             jac[(n, k)] = a[k];
             jac[(n, 3 + k)] = era[k];
@@ -173,10 +189,25 @@ pub fn acceleration_rhs_with(
 ) -> Vector3<f64> {
     let rates = Vector3::new(v[3], v[4], v[5]);
     let (omega, edot) = angular_motion_with(e, &rates, &Vector3::zeros());
+    acceleration_rhs_from(g, task_idx, &platform_joints(g, rot), &omega, &edot, a, jac)
+}
+
+/// [`acceleration_rhs`] with r_n = R s_n, the platform's ω and the rate term Ė ȧ (the angular
+/// acceleration at zero angle accelerations, [`angular_motion_with`]) formed.
+#[inline]
+pub fn acceleration_rhs_from(
+    g: &Geometry,
+    task_idx: &[usize; 3],
+    r: &[Vector3<f64>; 3],
+    omega: &Vector3<f64>,
+    edot: &Vector3<f64>,
+    a: &[f64; 6],
+    jac: &SMatrix<f64, 3, 6>,
+) -> Vector3<f64> {
     Vector3::from_fn(|n, _| {
         let an = g.revolute_axes[n];
-        let r = rot * g.platform_joints[n];
-        let b = an.dot(&(edot.cross(&r) + omega.cross(&omega.cross(&r))));
+        let rn = &r[n];
+        let b = an.dot(&(edot.cross(rn) + omega.cross(&omega.cross(rn))));
         let ct: f64 = task_idx.iter().map(|&k| jac[(n, k)] * a[k]).sum();
         -(b + ct)
     })

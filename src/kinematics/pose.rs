@@ -225,6 +225,10 @@ pub fn angular_motion_with(
     (omega, alpha)
 }
 
+/// Largest angle change (rad) that [`AngleTrig::update`] applies by the addition theorem
+/// (the Taylor remainders δ⁷/5040 and δ⁸/40320 are below 10⁻²⁴ there).
+pub const ANGLE_STEP_SERIES_MAX: f64 = 1e-3;
+
 /// The sines and cosines of (roll, pitch, yaw), kept with the angles (rad) they belong to, so
 /// that a Newton loop over some of them recomputes only the ones it changed; the rotation R and
 /// the rate matrix E from them (the same formulas as [`rotation`], [`euler_rate_matrix`]).
@@ -250,13 +254,25 @@ impl AngleTrig {
         }
     }
 
-    /// `p => self` for the angles of p, recomputing only those that changed.
+    /// `p => self` for the angles of p, recomputing only those that changed. A change δ with
+    /// |δ| ≤ [`ANGLE_STEP_SERIES_MAX`] (a Newton correction) goes through the addition theorem
+    /// with sin δ, cos δ from their Taylor series (truncation below 10⁻²⁴ there), else sin_cos.
     #[inline]
     pub fn update(&mut self, p: &[f64; 6]) {
         for i in 0..3 {
             if p[3 + i] != self.angle[i] {
+                let d = p[3 + i] - self.angle[i];
                 self.angle[i] = p[3 + i];
-                (self.sin[i], self.cos[i]) = p[3 + i].sin_cos();
+                if d.abs() <= ANGLE_STEP_SERIES_MAX {
+                    let d2 = d * d;
+                    let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0));
+                    let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
+                    let (s, c) = (self.sin[i], self.cos[i]);
+                    self.sin[i] = s * cd + c * sd;
+                    self.cos[i] = c * cd - s * sd;
+                } else {
+                    (self.sin[i], self.cos[i]) = p[3 + i].sin_cos();
+                }
             }
         }
     }
@@ -397,6 +413,17 @@ mod tests {
             p[3 + k % 3] += 0.37;
             t.update(&p);
         }
+        // Small steps (a Newton loop's corrections) by the addition theorem, chained: still
+        // the directly computed sines and cosines to round-off.
+        for k in 0..30 {
+            p[3 + k % 3] += [1e-3, -7e-4, 3e-9][k % 3];
+            t.update(&p);
+            for i in 0..3 {
+                let (s, c) = p[3 + i].sin_cos();
+                assert!((t.sin[i] - s).abs() < 1e-15 && (t.cos[i] - c).abs() < 1e-15, "{k}");
+            }
+        }
+        assert!((t.rotation() - rotation(p[3], p[4], p[5])).amax() < 1e-15);
     }
 
     #[test]

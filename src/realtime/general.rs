@@ -24,14 +24,15 @@
 //!    fixed point on the six revolute and spherical normals, the same fallbacks.
 
 use super::common::{inverse3, Lu, Output, RtError, BLOCK_COND_MAX, M6};
-use super::kin::{lean_general_with, Lean};
+use super::kin::{lean_general_motion, Lean, PlatformMotion};
 use super::structured::{finish, Legs, Structured};
 use crate::friction::coupled::LinearResponse;
 use crate::friction::model::FrictionLaw;
 use crate::kinematics::parasitic::{
-    acceleration_rhs_with, constraints_with, newton, task_state_with, ParasiticError,
+    acceleration_rhs_from, constraints_from, newton, platform_joints, task_state_with,
+    ParasiticError,
 };
-use crate::kinematics::pose::{AngleTrig, FullState};
+use crate::kinematics::pose::{angular_motion_with, AngleTrig, FullState};
 use crate::kinematics::{check_leg, leg_plane_basis, State};
 use crate::model::{Load, Robot};
 use nalgebra::{Matrix3, Vector3};
@@ -93,9 +94,9 @@ impl General {
         load: &Load,
         out: &mut Output,
     ) -> Result<(), RtError> {
-        let (full, rot, e) = self.parasitic(robot, state, guess)?;
+        let (full, pm) = self.parasitic(robot, state, guess)?;
         let mut kin = Lean::default();
-        lean_general_with(robot, &full, &rot, &e, &mut kin);
+        lean_general_motion(robot, &pm, &mut kin);
         for (n, l) in kin.legs.iter().enumerate() {
             check_leg(n, l.rho, l.q, self.min_rho, robot.geometry.stroke)
                 .map_err(RtError::Reach)?;
@@ -106,24 +107,25 @@ impl General {
         Ok(())
     }
 
-    /// `(X, Ẋ, Ẍ, guess) => (p, ṗ, p̈), R, E` (module doc, step 1; R the platform rotation and
-    /// E the ZYX rate matrix at p); errors are [`RtError::Parametrisation`] (or
-    /// [`RtError::NonFinite`]). The sines and cosines of the angles are computed once and
-    /// again only for the parasitic angles Newton moves.
+    /// `(X, Ẋ, Ẍ, guess) => (p, ṗ, p̈), the platform's motion` (module doc, step 1: R, R s_n,
+    /// v, a, ω, α at p); errors are [`RtError::Parametrisation`] (or [`RtError::NonFinite`]).
+    /// The sines and cosines of the angles are computed once and again only for the parasitic
+    /// angles Newton moves; R s_n of the last Newton evaluation serves the accelerations and
+    /// the leg kinematics.
     #[inline]
     pub(super) fn parasitic(
         &self,
         robot: &Robot,
         state: &State,
         guess: [f64; 3],
-    ) -> Result<(FullState, M3, M3), RtError> {
+    ) -> Result<(FullState, PlatformMotion), RtError> {
         let g = &robot.geometry;
         let (par, lc) = (&self.par, self.lc);
         let (mut p, mut v, mut a) =
             task_state_with(&self.map, par, state, guess).map_err(|_| RtError::NonFinite)?;
         let singular = |cond: f64| RtError::Parametrisation(ParasiticError::Singular { cond });
         let mut trig = AngleTrig::new(&p);
-        let (mut rot, mut e) = (M3::zeros(), M3::zeros());
+        let (mut rot, mut e, mut r) = (M3::zeros(), M3::zeros(), [V3::zeros(); 3]);
         let (_, jac, _) = newton(
             &mut p,
             par,
@@ -131,7 +133,8 @@ impl General {
             |p| {
                 trig.update(p);
                 (rot, e) = (trig.rotation(), trig.rate_matrix());
-                constraints_with(g, p, &rot, &e)
+                r = platform_joints(g, &rot);
+                constraints_from(g, p, &r, &e)
             },
             |jac, c| {
                 let inv = self
@@ -157,7 +160,8 @@ impl General {
             v[par[j]] = vp[j];
         }
         // C p̈ = −b with b_n = a_n·((Ė ȧ) × r_n + ω × (ω × r_n)).
-        let rhs = acceleration_rhs_with(g, &self.task_idx, &rot, &e, &v, &a, &jac);
+        let (omega, edot) = angular_motion_with(&e, &V3::new(v[3], v[4], v[5]), &V3::zeros());
+        let rhs = acceleration_rhs_from(g, &self.task_idx, &r, &omega, &edot, &a, &jac);
         let ap = inv * rhs;
         for j in 0..3 {
             a[par[j]] = ap[j];
@@ -165,12 +169,22 @@ impl General {
         if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
             return Err(RtError::NonFinite);
         }
+        // α = E ä + Ė ȧ.
+        let pm = PlatformMotion {
+            o2: V3::new(p[0], p[1], p[2]),
+            rot,
+            joints: r,
+            vel: V3::new(v[0], v[1], v[2]),
+            acc: V3::new(a[0], a[1], a[2]),
+            omega,
+            alpha: e * V3::new(a[3], a[4], a[5]) + edot,
+        };
         let full = FullState {
             pos: p,
             vel: v,
             acc: a,
         };
-        Ok((full, rot, e))
+        Ok((full, pm))
     }
 
     /// `C => C_p⁻¹` (the parasitic columns), or the non-dimensional κ₁ when above
@@ -196,9 +210,9 @@ impl General {
         state: &State,
         guess: [f64; 3],
     ) -> Result<LinearResponse, RtError> {
-        let (full, rot, e) = self.parasitic(robot, state, guess)?;
+        let (_, pm) = self.parasitic(robot, state, guess)?;
         let mut kin = Lean::default();
-        lean_general_with(robot, &full, &rot, &e, &mut kin);
+        lean_general_motion(robot, &pm, &mut kin);
         let fr = GeneralFrame::new(self, robot, &kin, &robot.load)?;
         let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
         Ok(fr.response(&law))
@@ -282,7 +296,7 @@ fn lu_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
 
 impl<'k> GeneralFrame<'k> {
     /// `(constants, robot, kinematics, load) => frame`: right-hand sides, per-leg vectors, K̃⁻¹.
-    #[inline]
+    #[inline(always)]
     fn new(
         gen: &'k General,
         robot: &'k Robot,

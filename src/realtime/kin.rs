@@ -42,6 +42,10 @@ pub struct Leg {
     pub q: f64,
     /// q̇_n, m/s.
     pub qd: f64,
+    /// (ω_n, α_n) = the leg's angular velocity (rad/s) and acceleration (rad/s²) about its
+    /// revolute axis a_n when the leg is known to rotate about a_n only (the general path,
+    /// docs/model.md §10: ω_leg = ω_n a_n); `None` when ω_leg = u × Ṡ/ρ is kept as a vector.
+    pub axis_rate: Option<[f64; 2]>,
     /// Base cylinder (COM R_n + p u_n).
     pub base: Body,
     /// Rod (COM S_n − m u_n).
@@ -80,26 +84,35 @@ pub fn lean_kinematics_into(robot: &Robot, state: &State, k: &mut Lean) {
     let g = &robot.geometry;
     let (x, xd, xdd) = (state.pos, state.vel, state.acc);
     let y = axis();
+    let rot = platform_rotation(x[2]);
     let platform = PlatformMotion {
         o2: V3::new(x[0], g.platform_y(), x[1]),
-        rot: platform_rotation(x[2]),
+        rot,
+        joints: g.platform_joints.map(|s| rot * s),
         vel: V3::new(xd[0], 0.0, xd[1]),
         acc: V3::new(xdd[0], 0.0, xdd[1]),
         omega: -xd[2] * y,
         alpha: -xdd[2] * y,
     };
     // The leg rotation R_y(π/2 − φ_n) from d_n: cos φ = d_x/h, sin φ = d_z/h, h = |d_xz|.
-    fill(robot, &platform, k, |_, d, _| {
-        let h = (d.x * d.x + d.z * d.z).sqrt();
-        let (c, sn) = (d.x / h, d.z / h);
-        Matrix3::new(sn, 0.0, c, 0.0, 1.0, 0.0, -c, 0.0, sn)
-    });
+    fill(
+        robot,
+        &platform,
+        k,
+        LegFrame::Vector(|d: &V3| {
+            let h = (d.x * d.x + d.z * d.z).sqrt();
+            let (c, sn) = (d.x / h, d.z / h);
+            Matrix3::new(sn, 0.0, c, 0.0, 1.0, 0.0, -c, 0.0, sn)
+        }),
+    );
 }
 
 /// `(robot, full state p, ṗ, p̈) => lean kinematics` for any revolute axes (docs/model.md §10):
 /// O2 = (x, y, z), R = R_z(yaw) R_y(pitch) R_x(roll), (ω, α) from the ZYX rates; then per leg the
-/// formulas of [`lean_kinematics`] with the leg frame x = a_n × u_n, y = a_n, z = u_n. Written in
-/// place into `k`; no heap.
+/// formulas of [`lean_kinematics`] with the leg frame x = b_n = a_n × u_n, y = a_n, z = u_n and
+/// the leg's rotation about a_n only (u_n ⟂ a_n by the leg-plane constraint): ω_leg = ω_n a_n with
+/// ω_n = b_n·Ṡ/ρ, α_leg = α_n a_n with α_n = (b_n·S̈ − 2 q̇ ω_n)/ρ, so a point r u_n on the leg
+/// accelerates by r (α_n b_n − ω_n² u_n). Written in place into `k`; no heap.
 pub fn lean_general_into(robot: &Robot, full: &FullState, k: &mut Lean) {
     let p = &full.pos;
     lean_general_with(
@@ -128,37 +141,58 @@ pub fn lean_general_with(
     let platform = PlatformMotion {
         o2: V3::new(full.pos[0], full.pos[1], full.pos[2]),
         rot: *rot,
+        joints: robot.geometry.platform_joints.map(|s| rot * s),
         vel,
         acc,
         omega,
         alpha,
     };
-    let axes = &robot.geometry.revolute_axes;
-    fill(robot, &platform, k, |n, _, u| {
-        Matrix3::from_columns(&[axes[n].cross(u), axes[n], *u])
-    });
+    lean_general_motion(robot, &platform, k);
 }
 
-/// The platform's motion: O2 (m), rotation platform → fixed, v_O2 (m/s), a_O2 (m/s²), ω (rad/s),
-/// α (rad/s²), fixed frame.
-struct PlatformMotion {
-    o2: V3,
-    rot: Matrix3<f64>,
-    vel: V3,
-    acc: V3,
-    omega: V3,
-    alpha: V3,
+/// [`lean_general_with`] from the platform's motion already formed (the general real-time
+/// path has R, R s_n, ω and α from its parasitic solve).
+#[inline]
+pub(super) fn lean_general_motion(robot: &Robot, platform: &PlatformMotion, k: &mut Lean) {
+    fill(
+        robot,
+        platform,
+        k,
+        LegFrame::<fn(&V3) -> Matrix3<f64>>::Axes(&robot.geometry.revolute_axes),
+    );
 }
 
-/// `(robot, platform motion, leg rotation (n, d_n, u_n) => R_leg) => k`: the platform body
-/// (COM O2 + R c) and per leg S = O2 + R s, Ṡ, S̈, ρ, u, q̇, q̈, ω_leg, α_leg and the base and
-/// rod COM motions (the formulas of [`lean_kinematics`]), both lean paths' common part.
+/// How [`fill`] forms a leg's rotation and angular motion.
+enum LegFrame<'a, F: Fn(&V3) -> Matrix3<f64>> {
+    /// ω_leg = u × Ṡ/ρ and α_leg = (u × S̈ − 2 q̇ ω)/ρ as vectors, the rotation from d_n.
+    Vector(F),
+    /// Rotation about the revolute axes a_n only (docs/model.md §10, [`lean_general_with`]).
+    Axes(&'a [V3; 3]),
+}
+
+/// The platform's motion: O2 (m), rotation platform → fixed, the joints r_n = R s_n relative to
+/// O2 (m), v_O2 (m/s), a_O2 (m/s²), ω (rad/s), α (rad/s²), fixed frame.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct PlatformMotion {
+    pub(super) o2: V3,
+    pub(super) rot: Matrix3<f64>,
+    pub(super) joints: [V3; 3],
+    pub(super) vel: V3,
+    pub(super) acc: V3,
+    pub(super) omega: V3,
+    pub(super) alpha: V3,
+}
+
+/// `(robot, platform motion, leg frame) => k`: the platform body (COM O2 + R c) and per leg
+/// S = O2 + R s, Ṡ, S̈, ρ, u, q̇, q̈, ω_leg, α_leg and the base and rod COM motions (the formulas
+/// of [`lean_kinematics`]; about the axes as in [`lean_general_with`]), both lean paths' common
+/// part.
 #[inline(always)]
-fn fill<F: Fn(usize, &V3, &V3) -> Matrix3<f64>>(
+fn fill<F: Fn(&V3) -> Matrix3<f64>>(
     robot: &Robot,
     pm: &PlatformMotion,
     k: &mut Lean,
-    leg_rot: F,
+    frame: LegFrame<'_, F>,
 ) {
     let g = &robot.geometry;
     let (o2, rp, v_o2, a_o2, w_p, al_p) = (pm.o2, pm.rot, pm.vel, pm.acc, pm.omega, pm.alpha);
@@ -174,7 +208,7 @@ fn fill<F: Fn(usize, &V3, &V3) -> Matrix3<f64>>(
     };
     let (p, m) = (robot.base.com_offset, robot.rod.com_offset);
     for (n, leg) in k.legs.iter_mut().enumerate() {
-        let r = rp * g.platform_joints[n];
+        let r = pm.joints[n];
         let s = o2 + r;
         let (rv, ra) = rigid(&w_p, &al_p, &r);
         let s_vel = v_o2 + rv;
@@ -184,17 +218,32 @@ fn fill<F: Fn(usize, &V3, &V3) -> Matrix3<f64>>(
         let u = d / rho;
         let qd = u.dot(&s_vel);
         let qdd = u.dot(&s_acc) + (s_vel.norm_squared() - qd * qd) / rho;
-        let w_l = u.cross(&s_vel) / rho;
-        let al_l = (u.cross(&s_acc) - 2.0 * qd * w_l) / rho;
-        let rot = leg_rot(n, &d, &u);
-        let (_, ba) = rigid(&w_l, &al_l, &(p * u));
-        let (_, ra0) = rigid(&w_l, &al_l, &((rho - m) * u));
+        let (rot, w_l, al_l, ba, ra0, axis_rate) = match &frame {
+            LegFrame::Vector(leg_rot) => {
+                let w_l = u.cross(&s_vel) / rho;
+                let al_l = (u.cross(&s_acc) - 2.0 * qd * w_l) / rho;
+                let (_, ba) = rigid(&w_l, &al_l, &(p * u));
+                let (_, ra0) = rigid(&w_l, &al_l, &((rho - m) * u));
+                (leg_rot(&d), w_l, al_l, ba, ra0, None)
+            }
+            LegFrame::Axes(axes) => {
+                let a = axes[n];
+                let b = a.cross(&u);
+                let w = b.dot(&s_vel) / rho;
+                let al = (b.dot(&s_acc) - 2.0 * qd * w) / rho;
+                // A point r u on the leg: α × r u + ω × (ω × r u) = r (α_n b − ω_n² u).
+                let unit = al * b - (w * w) * u;
+                let rot = Matrix3::from_columns(&[b, a, u]);
+                (rot, w * a, al * a, p * unit, (rho - m) * unit, Some([w, al]))
+            }
+        };
         leg.s = s;
         leg.d = d;
         leg.rho = rho;
         leg.u = u;
         leg.q = rho - g.zero_lengths[n];
         leg.qd = qd;
+        leg.axis_rate = axis_rate;
         leg.base.pos = g.base_joints[n] + p * u;
         leg.base.acc = ba;
         leg.base.rot = rot;

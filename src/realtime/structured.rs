@@ -206,7 +206,7 @@ impl<'k> Legs<'k> {
     /// `(masses, inertias, gravity, load, R_n, axes, bases, kinematics) => legs`: the ideal
     /// right-hand sides and per-leg vectors. Errors: a leg along its axis (|w·b|/ρ below
     /// [`MIN_AXIS_LEVER`]).
-    #[inline]
+    #[inline(always)]
     pub(super) fn new(
         robot: &'k Robot,
         kin: &'k Lean,
@@ -470,14 +470,29 @@ pub(super) fn inertial_wrench(m: f64, inertia: &M3, b: &Body, g: &V3) -> (V3, V3
 }
 
 /// `(robot, leg, g) => ((f_b, m_b), (f_r, m_r))`: [`inertial_wrench`] of the base and the rod,
-/// which share the leg's rotation and angular motion (Rᵀω and Rᵀα formed once).
+/// which share the leg's rotation and angular motion (Rᵀω and Rᵀα formed once). A leg rotating
+/// about its axis only ([`super::kin::Leg::axis_rate`]: ω = ω_n a, α = α_n a, R = [b, a, u])
+/// has Rᵀω = ω_n ŷ, so with v = R (I ŷ) = I_xy b + I_yy a + I_zy u the Euler moment is
+/// α_n v + ω_n² a × v = α_n v + ω_n² (I_zy b − I_xy u) (a × b = −u, a × u = b).
 #[inline]
 fn leg_wrenches(robot: &Robot, lk: &super::kin::Leg, g: &V3) -> ((V3, V3), (V3, V3)) {
     let rot = &lk.base.rot;
-    let (w, al) = (rot.tr_mul(&lk.base.omega), rot.tr_mul(&lk.base.alpha));
-    let euler = |inertia: &M3| {
-        let iw = rot * (inertia * w);
-        rot * (inertia * al) + lk.base.omega.cross(&iw)
+    let (w, al) = match lk.axis_rate {
+        Some([w, al]) => (V3::new(0.0, w, 0.0), V3::new(0.0, al, 0.0)),
+        None => (rot.tr_mul(&lk.base.omega), rot.tr_mul(&lk.base.alpha)),
+    };
+    let euler = |inertia: &M3| match lk.axis_rate {
+        Some([w, al]) => {
+            let (ixy, iyy, izy) = (inertia[(0, 1)], inertia[(1, 1)], inertia[(2, 1)]);
+            let ww = w * w;
+            (al * ixy + ww * izy) * rot.column(0)
+                + (al * iyy) * rot.column(1)
+                + (al * izy - ww * ixy) * rot.column(2)
+        }
+        None => {
+            let iw = rot * (inertia * w);
+            rot * (inertia * al) + lk.base.omega.cross(&iw)
+        }
     };
     (
         (
