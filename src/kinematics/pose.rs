@@ -420,7 +420,10 @@ mod tests {
             t.update(&p);
             for i in 0..3 {
                 let (s, c) = p[3 + i].sin_cos();
-                assert!((t.sin[i] - s).abs() < 1e-15 && (t.cos[i] - c).abs() < 1e-15, "{k}");
+                assert!(
+                    (t.sin[i] - s).abs() < 1e-15 && (t.cos[i] - c).abs() < 1e-15,
+                    "{k}"
+                );
             }
         }
         assert!((t.rotation() - rotation(p[3], p[4], p[5])).amax() < 1e-15);

@@ -234,7 +234,14 @@ fn fill<F: Fn(&V3) -> Matrix3<f64>>(
                 // A point r u on the leg: α × r u + ω × (ω × r u) = r (α_n b − ω_n² u).
                 let unit = al * b - (w * w) * u;
                 let rot = Matrix3::from_columns(&[b, a, u]);
-                (rot, w * a, al * a, p * unit, (rho - m) * unit, Some([w, al]))
+                (
+                    rot,
+                    w * a,
+                    al * a,
+                    p * unit,
+                    (rho - m) * unit,
+                    Some([w, al]),
+                )
             }
         };
         leg.s = s;

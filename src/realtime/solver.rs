@@ -441,7 +441,7 @@ mod tests {
             assert_eq!(a.z0a, b.z0a);
             for r in 0..15 {
                 for c in 0..6 {
-                    assert!((a.ya[r][c] - b.ya[r][c]).abs() <= 1e-15 * full.y.amax());
+                    assert!((a.yc[c][r] - b.yc[c][r]).abs() <= 1e-15 * full.y.amax());
                 }
             }
             // The prismatic columns of the full map are exactly zero.

@@ -99,22 +99,22 @@ pub(super) trait Structured {
         for (k, &row) in ACTIVE_ROWS.iter().enumerate() {
             z0a[k] = z0[row];
         }
-        let mut ya = [[0.0; 6]; 15];
-        for (c, &j) in ACTIVE.iter().enumerate() {
+        let mut yc = [[0.0; 15]; 6];
+        for (col, &j) in yc.iter_mut().zip(&ACTIVE) {
             let Some(dfs) = self.unit_response(law, j) else {
                 continue;
             };
             for (l, d) in dfs.iter().enumerate() {
                 let (e1, e2) = &lg.basis[l];
                 let b = 5 * l;
-                ya[b][c] = d.dot(e1);
-                ya[b + 1][c] = d.dot(e2);
-                ya[b + 2][c] = d.x;
-                ya[b + 3][c] = d.y;
-                ya[b + 4][c] = d.z;
+                col[b] = d.dot(e1);
+                col[b + 1] = d.dot(e2);
+                col[b + 2] = d.x;
+                col[b + 3] = d.y;
+                col[b + 4] = d.z;
             }
         }
-        Reduced { z0a, ya }
+        Reduced { z0a, yc }
     }
 
     /// `law => the full z(N) = z0 + Y·N` (for the reference continuation; the same affine map
@@ -512,8 +512,9 @@ pub(super) struct Reduced {
     /// The 15 active rows of z0 (per leg: F_R in the leg plane (x, z for a_n = ŷ), F_S,x,
     /// F_S,y, F_S,z), contiguous.
     pub(super) z0a: [f64; 15],
-    /// The 15 active rows × 6 active columns of Y, contiguous.
-    pub(super) ya: [[f64; 6]; 15],
+    /// The 6 active columns × 15 active rows of Y, column-major (each column contiguous, so
+    /// that z0a + Ya·x is six 15-long axpys).
+    pub(super) yc: [[f64; 15]; 6],
 }
 
 /// The z rows of the active groups: per leg the revolute pair then the ball force.
@@ -524,14 +525,14 @@ impl Reduced {
     #[cfg(test)]
     pub(super) fn from_response(r: &LinearResponse) -> Self {
         let mut z0a = [0.0; 15];
-        let mut ya = [[0.0; 6]; 15];
+        let mut yc = [[0.0; 15]; 6];
         for (k, &row) in ACTIVE_ROWS.iter().enumerate() {
             z0a[k] = r.z0[row];
             for (c, &jc) in ACTIVE.iter().enumerate() {
-                ya[k][c] = r.y[(row, jc)];
+                yc[c][k] = r.y[(row, jc)];
             }
         }
-        Reduced { z0a, ya }
+        Reduced { z0a, yc }
     }
 
     /// The frictionless start g(z0) on the active joints.
@@ -544,14 +545,11 @@ impl Reduced {
     /// `x => z = z0a + Ya·x`: the 15 active normal components.
     #[inline]
     fn z(&self, x: &[f64; 6]) -> [f64; 15] {
-        let mut z = [0.0; 15];
-        for r in 0..15 {
-            let row = &self.ya[r];
-            let mut v = self.z0a[r];
-            for c in 0..6 {
-                v += row[c] * x[c];
+        let mut z = self.z0a;
+        for (col, &xc) in self.yc.iter().zip(x) {
+            for (zr, yr) in z.iter_mut().zip(col) {
+                *zr += yr * xc;
             }
-            z[r] = v;
         }
         z
     }
@@ -585,12 +583,12 @@ impl Reduced {
                 *mi = [0.0; 6];
                 if nrm > 0.0 {
                     let inv = 1.0 / nrm;
-                    for k in 0..len {
-                        let w = z[lo + k] * inv;
-                        let row = &self.ya[lo + k];
-                        for c in 0..6 {
-                            mi[c] += w * row[c];
+                    for (mic, col) in mi.iter_mut().zip(&self.yc) {
+                        let mut v = 0.0;
+                        for k in 0..len {
+                            v += z[lo + k] * col[lo + k];
                         }
+                        *mic = v * inv;
                     }
                 }
             }
