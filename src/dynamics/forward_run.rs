@@ -8,7 +8,7 @@
 //! evaluation, so the loop closure cannot drift. Each evaluation is one affine build
 //! ([`super::forward_affine`]) and one coupled solve ([`super::forward::solve`]).
 //!
-//! Integration: Dormand–Prince 5(4) with error control ([`crate::integrate`]); each step is
+//! Integration: DOP853 (Dormand–Prince 8(5,3)) with error control ([`crate::integrate`]); each step is
 //! clipped to land exactly on the next requested time and the next break of the drive.
 //! `exact` stiction: between events the joint modes are fixed (sliding with a fixed direction,
 //! or stuck), so the right-hand side is smooth; after each accepted step the switching
@@ -30,7 +30,7 @@ use crate::friction::model::FrictionLaw;
 use crate::friction::stiction::{initial_states, solver_modes, switching, JointState};
 use crate::friction::stiction_regularized;
 use crate::friction::stiction_search::decide;
-use crate::integrate::{event, Dopri5, Tolerances};
+use crate::integrate::{event, Dop853, Tolerances};
 use crate::kinematics::TaskCoordinates;
 use crate::model::Robot;
 use nalgebra::{SMatrix, SVector, Vector3};
@@ -152,7 +152,7 @@ pub struct Simulator {
     robot: Robot,
     task: TaskCoordinates,
     settings: Settings,
-    rk: Dopri5,
+    rk: Dop853,
     t: f64,
     y: Y,
     states: [JointState; 9],
@@ -204,7 +204,7 @@ impl Simulator {
             robot: robot.clone(),
             task,
             settings,
-            rk: Dopri5::new(settings.tol),
+            rk: Dop853::new(settings.tol),
             t: t0,
             y,
             states: [JointState::Free; 9],
@@ -517,7 +517,7 @@ impl Simulator {
             };
             if !(step.err <= 1.0) {
                 self.rejected += 1;
-                self.h = Dopri5::next_h(h, step.err, true);
+                self.h = Dop853::next_h(h, step.err, true);
                 after_reject = true;
                 if self.h < h_min {
                     return Err(SimError {
@@ -533,7 +533,7 @@ impl Simulator {
             }
             let g0 = self.current.g;
             let crossing: Vec<usize> = (0..9).filter(|&j| g0[j] > 0.0 && g1[j] <= 0.0).collect();
-            let h_next = Dopri5::next_h(h, step.err, after_reject);
+            let h_next = Dop853::next_h(h, step.err, after_reject);
             after_reject = false;
             // An event within BREAK_SNAP before a break of the drive is decided at the break,
             // under the drive's next piece (a reversal that the drive's own break causes).

@@ -139,16 +139,7 @@ impl Dopri5 {
 
     /// `(h, error norm, rejected just before) => next step length` (module doc).
     pub fn next_h(h: f64, err: f64, after_reject: bool) -> f64 {
-        let fac = if err == 0.0 {
-            5.0
-        } else {
-            (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
-        };
-        if after_reject {
-            h * fac.min(1.0)
-        } else {
-            h * fac
-        }
+        next_step(h, err, after_reject, 0.2)
     }
 
     /// `(f, t0, y0, rates) => initial step`: Hairer's estimate from the first derivatives
@@ -159,15 +150,43 @@ impl Dopri5 {
         dy: &SVector<f64, N>,
         h_max: f64,
     ) -> f64 {
-        let sc = |i: usize| self.tol.atol + self.tol.rtol * y[i].abs();
-        let d0 = (0..N).map(|i| (y[i] / sc(i)).powi(2)).sum::<f64>().sqrt();
-        let d1 = (0..N).map(|i| (dy[i] / sc(i)).powi(2)).sum::<f64>().sqrt();
-        let h = if d0 < 1e-5 || d1 < 1e-5 {
-            1e-6
-        } else {
-            0.01 * d0 / d1
-        };
-        h.min(h_max)
+        initial_step(&self.tol, y, dy, h_max)
+    }
+}
+
+/// `(tolerances, y, f(t, y), h_max) => initial step`: Hairer's estimate from the first
+/// derivatives (h = 0.01·‖y‖/‖f‖ in the scaled norm, 1e-6 s when either is tiny, at most
+/// `h_max`).
+pub fn initial_step<const N: usize>(
+    tol: &Tolerances,
+    y: &SVector<f64, N>,
+    dy: &SVector<f64, N>,
+    h_max: f64,
+) -> f64 {
+    let sc = |i: usize| tol.atol + tol.rtol * y[i].abs();
+    let d0 = (0..N).map(|i| (y[i] / sc(i)).powi(2)).sum::<f64>().sqrt();
+    let d1 = (0..N).map(|i| (dy[i] / sc(i)).powi(2)).sum::<f64>().sqrt();
+    let h = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6
+    } else {
+        0.01 * d0 / d1
+    };
+    h.min(h_max)
+}
+
+/// `(h, error norm, rejected just before, exponent 1/(q + 1) of the error estimate's order q)
+/// => next step length`: h·min(5, max(0.2, 0.9·err^(−exponent))), not above h right after a
+/// rejection.
+pub fn next_step(h: f64, err: f64, after_reject: bool, exponent: f64) -> f64 {
+    let fac = if err == 0.0 {
+        5.0
+    } else {
+        (0.9 * err.powf(-exponent)).clamp(0.2, 5.0)
+    };
+    if after_reject {
+        h * fac.min(1.0)
+    } else {
+        h * fac
     }
 }
 

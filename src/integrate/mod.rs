@@ -1,6 +1,7 @@
 //! Numerical integration of ordinary differential equations for forward dynamics
-//! (docs/model.md §11): an explicit embedded Runge–Kutta pair with error control
-//! ([`dopri5`]) and the event location built on its exact steps ([`event`]).
+//! (docs/model.md §11): explicit embedded Runge–Kutta pairs with error control — DOP853
+//! ([`dop853`], what forward dynamics integrates with) and Dormand–Prince 5(4) ([`dopri5`]) —
+//! and the event location built on their exact steps ([`event`]).
 //!
 //! The integrator never interpolates: the driver clips each step to land exactly on every
 //! output time and every break of the drive input, and an event (a sign change of a switching
@@ -8,7 +9,9 @@
 //! the step length as the unknown ([`event::locate`]), so every reported state carries the
 //! integrator's local accuracy, not a dense-output approximation.
 
+pub mod dop853;
 pub mod dopri5;
 pub mod event;
 
+pub use dop853::Dop853;
 pub use dopri5::{Dopri5, Step, Tolerances};
