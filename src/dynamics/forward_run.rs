@@ -101,6 +101,19 @@ type Trial = (
     Option<NormalVector>,
 );
 
+/// Everything a trial step depends on besides the drive: (t, y, h, drive segment, joint
+/// states, stuck-friction weights, warm normals, parasitic guess).
+type TrialKey = (
+    f64,
+    Y,
+    f64,
+    usize,
+    [JointState; 9],
+    Option<LoadVector>,
+    Option<NormalVector>,
+    [f64; 3],
+);
+
 /// A change of a joint's stick/slip state.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SwitchEvent {
@@ -171,6 +184,11 @@ pub struct Simulator {
     /// (t, y) it is at (None: no such evaluation).
     last: Option<Box<Eval>>,
     last_at: Option<(f64, Y)>,
+    /// The last successful trial with its inputs: event location asks for the step it ended on
+    /// again (to read the switching functions at the located end, then to take it), and gets
+    /// it without re-stepping. Always the most recent trial (cleared when one fails), so
+    /// `last` is still its end-of-step evaluation.
+    last_trial: Option<(TrialKey, Trial)>,
     h: f64,
     /// Accepted steps.
     pub steps: usize,
@@ -216,6 +234,7 @@ impl Simulator {
             last: Some(current.clone()),
             current,
             last_at: None,
+            last_trial: None,
             h: 0.0,
             steps: 0,
             rejected: 0,
@@ -341,17 +360,8 @@ impl Simulator {
         let viscous = load_vector(&law.viscous);
         // Sliding joints at zero speed together with the event's are decided with it (e.g. a
         // revolute and a ball joint whose speeds the platform's rotation ties).
-        let p = &self.robot.friction;
-        let undecided: [bool; 9] = std::array::from_fn(|j| {
-            let r = match j / 3 {
-                0 => p.revolute_radius,
-                1 => 1.0,
-                _ => p.spherical_radius,
-            };
-            undecided[j]
-                || matches!(self.states[j], JointState::Slip { .. })
-                    && r * crate::friction::stiction::part(&af.v, j).norm() <= GROUP_SPEED
-        });
+        let slow = self.slow_sliding(&af.v);
+        let undecided: [bool; 9] = std::array::from_fn(|j| undecided[j] || slow[j]);
         let (new, _, weights) = decide(
             &af,
             &tau,
@@ -398,6 +408,21 @@ impl Simulator {
         Ok(())
     }
 
+    /// `joint velocities => the sliding joints slower than` [`GROUP_SPEED`] (m/s at the
+    /// sliding surface).
+    fn slow_sliding(&self, v: &LoadVector) -> [bool; 9] {
+        let p = &self.robot.friction;
+        std::array::from_fn(|j| {
+            let r = match j / 3 {
+                0 => p.revolute_radius,
+                1 => 1.0,
+                _ => p.spherical_radius,
+            };
+            matches!(self.states[j], JointState::Slip { .. })
+                && r * crate::friction::stiction::part(v, j).norm() <= GROUP_SPEED
+        })
+    }
+
     /// Ẋ ← Ẋ − W_S⁺ W_S Ẋ for the stuck joints' rows W_S of W (their sliding speeds become
     /// exactly zero; the smallest change of Ẋ).
     fn project_stuck(&mut self, af: &Affine) {
@@ -432,11 +457,36 @@ impl Simulator {
     }
 
     /// One trial step of length h from the current point: `h => (step, switching functions at
-    /// its end, normals at its end)`; the evaluation at the step's end (the last stage, at
+    /// its end, normals at its end)`, the last trial's result when nothing it depends on has
+    /// changed ([`TrialKey`]); the evaluation at the step's end (the last stage, at
     /// (t + h, y_new): first-same-as-last) is left in `self.last` (its (t, y) in
     /// `self.last_at`). Each stage is written into a reused record; a stage at t + h swaps
     /// places with `last` (pointers, no copy).
     fn trial(&mut self, drive: &Drive, h: f64) -> Result<Trial, SimError> {
+        let key: TrialKey = (
+            self.t,
+            self.y,
+            h,
+            self.seg,
+            self.states,
+            self.weights,
+            self.warm,
+            self.guess,
+        );
+        if let Some((k, tr)) = &self.last_trial {
+            if k.0.to_bits() == key.0.to_bits() && k.2.to_bits() == key.2.to_bits() && *k == key {
+                return Ok(*tr);
+            }
+        }
+        self.last_trial = None;
+        let tr = self.step_from_current(drive, h)?;
+        self.last_trial = Some((key, tr));
+        Ok(tr)
+    }
+
+    /// [`Simulator::trial`] without the reuse: one integrator step of length h from the
+    /// current point, its evaluations written into the reused records.
+    fn step_from_current(&mut self, drive: &Drive, h: f64) -> Result<Trial, SimError> {
         self.last_at = None;
         let mut work = Self::take_spare(&mut self.scratch, &self.current);
         let mut end = Self::take_spare(&mut self.last, &self.current);
@@ -488,6 +538,8 @@ impl Simulator {
     /// Integrate to `t_end` (s) under `drive`, stepping exactly to every break of the drive and
     /// handling stick/slip events on the way. Errors stop at the last good state.
     pub fn advance_to(&mut self, t_end: f64, drive: &Drive) -> Result<(), SimError> {
+        // The drive may be another one than the last call's: no trial carries over.
+        self.last_trial = None;
         let mut after_reject = false;
         while self.t < t_end {
             let next_break = drive
@@ -611,8 +663,12 @@ impl Simulator {
                 let tau = self.tau_at(drive, self.t)?;
                 self.set_current(tau)?;
                 if self.settings.stiction == Stiction::Exact {
+                    // Stuck joints past their cone, the crossings snapped to the break, and
+                    // sliding joints at zero speed there (a reversal the break causes: decided
+                    // at the break instead of located a round-off later by re-stepping).
+                    let slow = self.slow_sliding(&self.current.af.v);
                     let undecided: [bool; 9] = std::array::from_fn(|j| {
-                        self.current.g[j] < 0.0 || (at_break && crossing.contains(&j))
+                        self.current.g[j] < 0.0 || (at_break && crossing.contains(&j)) || slow[j]
                     });
                     if undecided.iter().any(|&u| u) {
                         self.redecide(tau, &undecided, true)?;
@@ -667,6 +723,7 @@ impl Simulator {
         self.seg = drive.segment_of(self.t);
         let tau = self.tau_at(drive, self.t)?;
         self.last_at = None;
+        self.last_trial = None;
         let mut spare = Self::take_spare(&mut self.scratch, &self.current);
         let solved = self
             .ctx()
@@ -882,5 +939,47 @@ impl<'a> SolveCtx<'a> {
             });
         }
         Ok((g, dy, [p_drive, p_load, p_fric]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::presets::preset;
+
+    /// A repeated trial returns what a new one computes, bit for bit, and a trial after any
+    /// change of its inputs (the state after a step, the segment) is computed anew.
+    #[test]
+    fn a_repeated_trial_equals_a_new_one() {
+        let robot = preset("zhang2018-regular").unwrap();
+        let task = robot.task_coordinates();
+        let st = crate::trajectory::state_at(&robot, 0.1).unwrap();
+        let sol = crate::realtime::Solver::new(&robot);
+        let mut out = crate::realtime::Output::default();
+        sol.solve(&st, &mut out).unwrap();
+        let drive = Drive::Constant(out.tau);
+        let settings = Settings::default();
+        let mut sim = Simulator::new(
+            &robot, task, settings, 0.0, &st.pos, &st.vel, &drive, [0.0; 3],
+        )
+        .unwrap();
+        let a = sim.trial(&drive, 1e-3).unwrap();
+        let n = sim.evaluations();
+        let b = sim.trial(&drive, 1e-3).unwrap();
+        assert_eq!(sim.evaluations(), n, "reused");
+        sim.last_trial = None;
+        let c = sim.trial(&drive, 1e-3).unwrap();
+        assert_eq!(sim.evaluations(), n + 12);
+        assert_eq!((a.0, a.1, a.2), (b.0, b.1, b.2));
+        assert_eq!((a.0, a.1, a.2), (c.0, c.1, c.2));
+        // After a step the same h is a new trial from the new state.
+        sim.advance_to(2e-3, &drive).unwrap();
+        let m = sim.evaluations();
+        let d = sim.trial(&drive, 1e-3).unwrap();
+        assert_eq!(sim.evaluations(), m + 12);
+        sim.last_trial = None;
+        let e = sim.trial(&drive, 1e-3).unwrap();
+        assert_eq!((d.0, d.1, d.2), (e.0, e.1, e.2));
+        assert_ne!(d.0.y, a.0.y);
     }
 }
