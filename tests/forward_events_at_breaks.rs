@@ -3,14 +3,18 @@
 //! stick/slip event is a `reverse` at exactly one of the drive's breaks, every break has one, and
 //! the run needs far fewer evaluations than the 12 per step of a run that locates each reversal
 //! a round-off after its break by re-stepping (about 1000 against 1668 measured before).
+//!
+//! Steps that land on targets much closer than the DOP853 step (output rows every 1 ms) are
+//! taken by Dormand–Prince 5(4) (`forward_run::SHORT_SPAN`): the states at the rows agree with a
+//! run without rows to the tolerance, at 6 evaluations per row, not 12.
 
 use rps3::dynamics::forward_drive::{Drive, InverseDrive};
 use rps3::dynamics::forward_run::{Settings, Simulator};
 use rps3::kinematics::State;
 use rps3::model::presets::preset;
 
-#[test]
-fn reversals_at_the_drive_breaks_are_decided_there() {
+/// The regular preset, its inverse drive over `duration` and a simulator at t = 0.
+fn setup(duration: f64) -> (rps3::Robot, Drive, Simulator) {
     let robot = preset("zhang2018-regular").unwrap();
     let task = robot.task_coordinates();
     let r = robot.clone();
@@ -39,6 +43,12 @@ fn reversals_at_the_drive_breaks_are_decided_there() {
         robot.parasitic_guess(),
     )
     .unwrap();
+    (robot, drive, sim)
+}
+
+#[test]
+fn reversals_at_the_drive_breaks_are_decided_there() {
+    let (robot, drive, mut sim) = setup(1.0);
     sim.advance_to(1.0, &drive).unwrap();
     let breaks = drive.breaks();
     assert!(!breaks.is_empty());
@@ -64,4 +74,27 @@ fn reversals_at_the_drive_breaks_are_decided_there() {
         sim.evaluations()
     );
     assert!(sim.evaluations() < 1300, "{}", sim.evaluations());
+}
+
+#[test]
+fn short_landings_agree_with_long_steps() {
+    let (_, drive, mut long) = setup(0.3);
+    let (_, drive2, mut rows) = setup(0.3);
+    long.advance_to(0.3, &drive).unwrap();
+    for i in 1..=300 {
+        rows.advance_to(1e-3 * i as f64, &drive2).unwrap();
+    }
+    let d = (long.y() - rows.y()).amax();
+    eprintln!(
+        "long {} evaluations, rows {} evaluations ({} steps); state difference {d:e}",
+        long.evaluations(),
+        rows.evaluations(),
+        rows.steps
+    );
+    assert!(d <= 1e-9, "{d:e}");
+    assert!(
+        rows.evaluations() < 7 * 300 + long.evaluations(),
+        "{}",
+        rows.evaluations()
+    );
 }

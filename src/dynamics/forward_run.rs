@@ -30,7 +30,7 @@ use crate::friction::model::FrictionLaw;
 use crate::friction::stiction::{initial_states, solver_modes, switching, JointState};
 use crate::friction::stiction_regularized;
 use crate::friction::stiction_search::decide;
-use crate::integrate::{event, Dop853, Tolerances};
+use crate::integrate::{event, Dop853, Dopri5, Tolerances};
 use crate::kinematics::TaskCoordinates;
 use crate::model::Robot;
 use nalgebra::{SMatrix, SVector, Vector3};
@@ -47,6 +47,10 @@ pub const EVENT_TOL: f64 = 1e-13;
 pub const BREAK_SNAP: f64 = 1e-7;
 /// Sliding joints this slow at an event (m/s at the sliding surface) are decided with it.
 pub const GROUP_SPEED: f64 = 1e-9;
+/// A step that lands on an output time or a break this much shorter than the DOP853 step
+/// proposed (span ≤ SHORT_SPAN·h) is taken by Dormand–Prince 5(4): 6 evaluations instead of 12
+/// where the targets, not the accuracy, limit the step (dense output rows, a controller period).
+pub const SHORT_SPAN: f64 = 0.25;
 /// Shortest step before a failing evaluation stops the run, s (relative to max(1, t)).
 pub const MIN_STEP: f64 = 1e-12;
 
@@ -101,12 +105,13 @@ type Trial = (
     Option<NormalVector>,
 );
 
-/// Everything a trial step depends on besides the drive: (t, y, h, drive segment, joint
+/// Everything a trial step depends on besides the drive: (t, y, h, short step, drive segment, joint
 /// states, stuck-friction weights, warm normals, parasitic guess).
 type TrialKey = (
     f64,
     Y,
     f64,
+    bool,
     usize,
     [JointState; 9],
     Option<LoadVector>,
@@ -189,6 +194,8 @@ pub struct Simulator {
     /// it without re-stepping. Always the most recent trial (cleared when one fails), so
     /// `last` is still its end-of-step evaluation.
     last_trial: Option<(TrialKey, Trial)>,
+    /// The step being taken is a short landing ([`SHORT_SPAN`]): Dormand–Prince 5(4).
+    short: bool,
     h: f64,
     /// Accepted steps.
     pub steps: usize,
@@ -235,6 +242,7 @@ impl Simulator {
             current,
             last_at: None,
             last_trial: None,
+            short: false,
             h: 0.0,
             steps: 0,
             rejected: 0,
@@ -467,6 +475,7 @@ impl Simulator {
             self.t,
             self.y,
             h,
+            self.short,
             self.seg,
             self.states,
             self.weights,
@@ -510,7 +519,17 @@ impl Simulator {
             }
             Ok(dy)
         };
-        let r = rk.step(&mut f, t0, &y0, &k1, h);
+        let r = if this.short {
+            let mut rk5 = Dopri5 {
+                tol: rk.tol,
+                evaluations: rk.evaluations,
+            };
+            let r = rk5.step(&mut f, t0, &y0, &k1, h);
+            rk.evaluations = rk5.evaluations;
+            r
+        } else {
+            rk.step(&mut f, t0, &y0, &k1, h)
+        };
         self.rk = rk;
         self.scratch = Some(work);
         self.last = Some(end);
@@ -551,6 +570,7 @@ impl Simulator {
             let span = stop - self.t;
             let mut h = self.h.min(self.settings.max_step);
             let landing = h >= span * (1.0 - 1e-12);
+            self.short = landing && span <= SHORT_SPAN * h;
             if landing {
                 h = span;
             }
@@ -569,7 +589,7 @@ impl Simulator {
             };
             if !(step.err <= 1.0) {
                 self.rejected += 1;
-                self.h = Dop853::next_h(h, step.err, true);
+                self.h = self.next_h(h, step.err, true);
                 after_reject = true;
                 if self.h < h_min {
                     return Err(SimError {
@@ -585,7 +605,7 @@ impl Simulator {
             }
             let g0 = self.current.g;
             let crossing: Vec<usize> = (0..9).filter(|&j| g0[j] > 0.0 && g1[j] <= 0.0).collect();
-            let h_next = Dop853::next_h(h, step.err, after_reject);
+            let h_next = self.next_h(h, step.err, after_reject);
             after_reject = false;
             // An event within BREAK_SNAP before a break of the drive is decided at the break,
             // under the drive's next piece (a reversal that the drive's own break causes).
@@ -678,6 +698,16 @@ impl Simulator {
             }
         }
         Ok(())
+    }
+
+    /// `(h, error norm, rejected just before) => next step length` by the rule of the method
+    /// that took the step (DOP853, or Dormand–Prince 5(4) for a short landing).
+    fn next_h(&self, h: f64, err: f64, after_reject: bool) -> f64 {
+        if self.short {
+            Dopri5::next_h(h, err, after_reject)
+        } else {
+            Dop853::next_h(h, err, after_reject)
+        }
     }
 
     /// Sliding ball joints: the reference direction follows ω̂_rel (oriented along the previous
