@@ -30,6 +30,9 @@ use rps3::{Robot, State};
 
 #[path = "common/random_robot.rs"]
 mod random_robot;
+#[path = "common/angles.rs"]
+mod angles;
+use angles::{wrap, zyz};
 
 fn close(a: f64, b: f64, tol: f64, what: &str) {
     assert!((a - b).abs() <= tol, "{what}: {a} vs {b}");
@@ -131,19 +134,6 @@ fn tangent_robot(rb: f64, h: f64) -> Robot {
     g.zero_lengths = [0.4; 3];
     r.trajectory = None;
     r
-}
-
-/// ZYZ angles (α, β, γ) of R = R_z(α) R_y(β) R_z(γ), β ∈ (0, π).
-fn zyz(r: &Matrix3<f64>) -> (f64, f64, f64) {
-    let beta = r[(2, 2)].clamp(-1.0, 1.0).acos();
-    let alpha = r[(1, 2)].atan2(r[(0, 2)]);
-    let gamma = r[(2, 1)].atan2(-r[(2, 0)]);
-    (alpha, beta, gamma)
-}
-
-fn wrap(a: f64) -> f64 {
-    let t = std::f64::consts::TAU;
-    a - t * (a / t).round()
 }
 
 proptest! {

@@ -5,24 +5,15 @@
 //! path equals the dense path at every sample (this trajectory found an inaccurate dense SVD
 //! solve at t = 0.872 s, now re-solved by LU: `DenseSystem::solve`).
 
-use nalgebra::Matrix3;
 use rps3::dynamics::solve::solve_sample_general;
 use rps3::kinematics::TaskCoordinates;
 use rps3::model::presets::preset;
 use rps3::realtime::{Output, Solver};
 use rps3::statics::singularity::analyse_from;
 
-fn zyz(r: &Matrix3<f64>) -> (f64, f64, f64) {
-    let beta = r[(2, 2)].clamp(-1.0, 1.0).acos();
-    let alpha = r[(1, 2)].atan2(r[(0, 2)]);
-    let gamma = r[(2, 1)].atan2(-r[(2, 0)]);
-    (alpha, beta, gamma)
-}
-
-fn wrap(a: f64) -> f64 {
-    let t = std::f64::consts::TAU;
-    a - t * (a / t).round()
-}
+#[path = "common/angles.rs"]
+mod angles;
+use angles::{wrap, zyz};
 
 #[test]
 fn regular_along_its_trajectory_with_the_classic_parasitic_motion() {
