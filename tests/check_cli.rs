@@ -136,3 +136,36 @@ fn named_pose_is_the_same_pose() {
         assert!(err.contains("--pose"), "{bad}: {err}");
     }
 }
+
+#[test]
+fn a_pose_outside_the_preset_stroke_is_refused_naming_the_leg_and_the_stroke() {
+    // Every zhang2018 preset has q ∈ [−0.3, 0.3] m (docs/interface.md, Built-in robots):
+    // z = 1.5 m needs q ≈ +0.8 … +1.05 m, so `check` refuses it (exit 4, type I) naming each
+    // leg, its q and the stroke, instead of answering.
+    for preset in ["zhang2018-regular", "zhang2018", "zhang2018-near-singular"] {
+        let (code, out, err) = rps3(&["check", "--config", preset, "--pose", "0,1.5,65deg"]);
+        assert_eq!(code, 4, "{preset}: {out}{err}");
+        for leg in 1..=3 {
+            let named = format!("leg {leg} outside its stroke (q = ");
+            assert!(out.contains(&named), "{preset}: {out}");
+        }
+        assert!(out.contains(" m, stroke [-0.3, 0.3] m)"), "{preset}: {out}");
+        if preset == "zhang2018-regular" {
+            assert!(
+                out.contains("leg 1 outside its stroke (q = 0.816444 m"),
+                "{out}"
+            );
+        }
+        assert!(err.contains("type I"), "{err}");
+    }
+    // Inside the stroke the same robot answers (exit 0).
+    let (code, out, err) = rps3(&[
+        "check",
+        "--config",
+        "zhang2018-regular",
+        "--pose",
+        "0,0.515,65deg",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(!out.contains("outside its stroke"), "{out}");
+}

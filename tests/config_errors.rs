@@ -93,8 +93,8 @@ fn malformed_toml_names_the_line() {
     expect_error(
         "[platform]\n",
         "[platform\n",
-        "line 15",
-        "malformed TOML at line 15",
+        "line 17",
+        "malformed TOML at line 17",
     );
 }
 
@@ -240,8 +240,8 @@ fn zero_length_not_positive() {
 #[test]
 fn bad_stroke() {
     expect_error(
-        "zero_lengths = [",
-        "stroke = [0.2, 0.1]\nzero_lengths = [",
+        "stroke = [-0.3, 0.3]",
+        "stroke = [0.2, 0.1]",
         "geometry.stroke",
         "must be < q_max",
     );

@@ -124,15 +124,62 @@ fn bad_excite_options_and_configs_name_the_cause() {
     assert!(err.contains("[trajectory]"), "{err}");
 }
 
+#[test]
+fn the_design_bounds_the_filter_bias_so_noise_free_estimates_stay_exact() {
+    // On zhang2018-regular with its stroke, 10 s of noise-free measurements along the design,
+    // identified through the default Savitzky–Golay filter: with the default bound ρ_f ≤ 1 mN
+    // the Coulomb coefficients and the prismatic viscous one come out within 2e-4 relative
+    // (measured ≤ 8.9e-5); without it the design fills the stroke at 1.5 Hz, ρ_f ≈ 1.8e-2 N,
+    // and the revolute μ_c misses the 1e-3 tolerance of identify_recovery.rs (measured
+    // 0.149803 for 0.15, 1.3e-3).
+    let nominal = preset("zhang2018-regular").unwrap();
+    let params: Vec<Param> = ParamSet::Friction.params();
+    let truth = rps3::identify::params::with_values(&nominal, &params, &TRUTH);
+    let times: Vec<f64> = (0..=10_000).map(|i| i as f64 / 1000.0).collect();
+    let worst = |max_filter_bias: f64| {
+        let exc = design(
+            &nominal,
+            &Settings {
+                max_filter_bias,
+                ..Settings::default()
+            },
+        )
+        .unwrap();
+        let meas = measurements_along(&truth, &times, &Noise::none(), &|t| {
+            Ok(exc.trajectory.state_at(t))
+        })
+        .unwrap();
+        let (_, id) = identify(&nominal, &meas, &Prepare::default(), ParamSet::Friction).unwrap();
+        show(&format!("max_filter_bias {max_filter_bias}"), &id);
+        let rel = id
+            .parameters
+            .iter()
+            .zip(TRUTH)
+            .take(4)
+            .map(|(e, v)| (e.estimate - v).abs() / v)
+            .fold(0.0, f64::max);
+        (exc.filter_bias, rel)
+    };
+    let (rho, rel) = worst(rps3::identify::excite::MAX_FILTER_BIAS);
+    assert!(rho <= rps3::identify::excite::MAX_FILTER_BIAS, "{rho}");
+    assert!(rel < 2e-4, "bounded design: worst relative error {rel:.3e}");
+    let (rho, rel) = worst(f64::INFINITY);
+    assert!(rho > 1e-2, "{rho}");
+    assert!(
+        rel > 1e-3,
+        "unbounded design: worst relative error {rel:.3e}"
+    );
+}
+
 /// Per-class truth (μ_c P, R, S; f_v P, R, S), different from the preset's uniform 0.12 / 0.02
-/// except the rotary viscous terms: they act at sliding speeds of mm/s, neither trajectory makes
-/// them identifiable, and `identify` holds them at nominal — a wrong nominal there would bias
-/// the others on both trajectories alike (identify_recovery.rs does the same).
+/// except the rotary viscous terms: they act at sliding speeds of mm/s, the preset's trajectory
+/// does not make them identifiable (the excitation only the spherical one, loosely), and
+/// `identify` holds them at nominal when not — a wrong nominal there would bias the others
+/// (identify_recovery.rs does the same).
 const TRUTH: [f64; 6] = [0.10, 0.15, 0.08, 40.0, 0.02, 0.02];
 
-/// Over the three Coulomb coefficients and the prismatic viscous one (the parameters a motion
-/// inside the strokes can make identifiable; the rotary viscous terms act at sliding speeds of
-/// mm/s and stay at nominal on both trajectories): (Σ |estimate − truth| / plausible magnitude,
+/// Over the three Coulomb coefficients and the prismatic viscous one (the parameters both
+/// trajectories make identifiable; the rotary viscous terms act at sliding speeds of mm/s): (Σ |estimate − truth| / plausible magnitude,
 /// Σ reported std / plausible magnitude), a parameter the data cannot identify counting with
 /// its nominal value's error.
 fn errors(id: &Identification, nominal: &Robot) -> (f64, f64) {
@@ -226,10 +273,10 @@ fn identify_on_the_excitation_determines_the_friction_better_than_the_default_tr
          excitation {e_exc:.3e} (Σ std {s_exc:.3e}), default {e_def:.3e} (Σ std {s_def:.3e})",
         exc.cond, exc.cond_config
     );
-    // Measured (6 seeds): Σ std 8.9e-3 on the excitation vs 1.9e-2 on the default trajectory;
-    // the mean errors are alike (6.5e-3 vs 6.3e-3): on the default trajectory they come out
-    // well inside its std (0.33 Σ std), on the excitation as expected of Gaussian errors
-    // (0.73 Σ std, E|e| = 0.8 σ).
+    // Measured (6 seeds, the preset's stroke [−0.3, 0.3] m, filter bias ≤ 1 mN): Σ std 3.3e-3
+    // on the excitation vs 1.9e-2 on the default trajectory; mean errors 3.2e-3 vs 6.3e-3: on
+    // the default trajectory they come out well inside its std (0.33 Σ std), on the
+    // excitation as expected of Gaussian errors (0.97 Σ std, E|e| = 0.8 σ).
     assert!(s_exc < 0.7 * s_def, "std {s_exc} vs {s_def}");
     assert!(e_exc < s_def, "error {e_exc} vs the default's std {s_def}");
     assert!(e_exc < 1.5 * s_exc, "error {e_exc} vs its std {s_exc}");

@@ -66,17 +66,37 @@ fn exit_codes() {
     // Unknown config: 3.
     let out = rps3(&["fk", "--config", "no-such-robot", "--q", "0,0,0"]);
     assert_eq!(out.status.code(), Some(3));
-    // A leg length ρ = q + L ≤ 0: 4, naming the leg.
-    let out = rps3(&["fk", "--config", "zhang2018-regular", "--q", "0,-2,0"]);
+    // A leg length ρ = q + L ≤ 0: 4, naming the leg (the preset without its stroke, which
+    // would refuse q = −2 m first).
+    let (code, text, _) = {
+        let o = rps3(&["preset", "zhang2018-regular"]);
+        (o.status.code(), String::from_utf8(o.stdout).unwrap(), ())
+    };
+    assert_eq!(code, Some(0));
+    let dir = tempfile::tempdir().unwrap();
+    let free = dir.path().join("free.toml");
+    let unlimited = text.replacen("stroke = [-0.3, 0.3]", "", 1);
+    assert_ne!(unlimited, text);
+    std::fs::write(&free, unlimited).unwrap();
+    let out = rps3(&["fk", "--config", free.to_str().unwrap(), "--q", "0,-2,0"]);
     assert_eq!(out.status.code(), Some(4));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("leg 2"));
-    // Legs too short for the platform to fit: no real assembly, 4.
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("leg 2") && !err.contains("stroke"), "{err}");
+    // Outside the preset's stroke [−0.3, 0.3] m: 4, naming the leg and the stroke.
+    let out = rps3(&["fk", "--config", "zhang2018-regular", "--q", "0,-0.45,0"]);
+    assert_eq!(out.status.code(), Some(4));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("leg 2") && err.contains("outside the stroke [-0.3, 0.3] m"),
+        "{err}"
+    );
+    // Legs too short for the platform to fit (inside the stroke): no real assembly, 4.
     let out = rps3(&[
         "fk",
         "--config",
         "zhang2018-regular",
         "--q",
-        "-0.45,-0.45,-0.45",
+        "-0.29,-0.29,-0.29",
     ]);
     assert_eq!(out.status.code(), Some(4));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no real assembly"));

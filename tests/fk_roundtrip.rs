@@ -38,6 +38,9 @@ fn planar_robot(b: [[f64; 2]; 3], s: [[f64; 2]; 3]) -> Robot {
     r.geometry.base_joints = std::array::from_fn(|n| Vector3::new(b[n][0], 0.0, b[n][1]));
     r.geometry.platform_joints = std::array::from_fn(|n| Vector3::new(s[n][0], 0.0, s[n][1]));
     r.geometry.zero_lengths = [0.0; 3];
+    // q is the whole leg length here: the preset's stroke (about its own zero lengths) does
+    // not apply.
+    r.geometry.stroke = None;
     r
 }
 
@@ -287,10 +290,20 @@ fn paper_trajectory_on_type_two_singularity() {
 /// Bad input: unreachable q, non-finite q or guess, stroke limits — errors, never panics.
 #[test]
 fn bad_input_is_an_error_not_a_panic() {
-    let robot = preset("zhang2018-regular").unwrap();
+    let limited_preset = preset("zhang2018-regular").unwrap();
     let guess = Pose::new(0.0, 0.5, 65f64.to_radians());
-    // Legs far too short to span the base: no mode, Newton fails naming residual and cond.
+    // The preset's stroke [−0.3, 0.3] m refuses q = −0.4 m first, naming the leg; the
+    // unreachable and negative-length paths below are those of the same robot without it.
     let short = Vector3::new(-0.4, -0.4, -0.4);
+    let e = forward_newton(&limited_preset, &short, guess).unwrap_err();
+    assert!(
+        e.to_string().contains("leg 1") && e.to_string().contains("stroke"),
+        "{e}"
+    );
+    assert!(assembly_modes(&limited_preset, &short).is_empty());
+    let mut robot = limited_preset.clone();
+    robot.geometry.stroke = None;
+    // Legs far too short to span the base: no mode, Newton fails naming residual and cond.
     assert!(assembly_modes(&robot, &short).is_empty());
     let e = forward_newton(&robot, &short, guess).unwrap_err();
     assert!(

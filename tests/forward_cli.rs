@@ -7,11 +7,16 @@ use std::path::Path;
 mod common;
 use common::*;
 
-/// The regular preset with `extra` appended (and `geometry_extra` in [geometry]).
+/// The regular preset with `extra` appended (and `geometry_extra` in [geometry]; a `stroke`
+/// there replaces the preset's).
 fn config(dir: &Path, geometry_extra: &str, extra: &str) -> String {
     let (code, text, _) = rps3(&["preset", "zhang2018-regular"]);
     assert_eq!(code, 0);
-    let text = text.replacen("[geometry]", &format!("[geometry]\n{geometry_extra}"), 1);
+    let text = match geometry_extra.strip_prefix("stroke = ") {
+        Some(_) => text.replacen("stroke = [-0.3, 0.3]", geometry_extra, 1),
+        None => text.replacen("[geometry]", &format!("[geometry]\n{geometry_extra}"), 1),
+    };
+    assert!(text.contains(geometry_extra), "{geometry_extra} not set");
     let path = dir.join("robot.toml");
     std::fs::write(&path, format!("{text}\n{extra}\n")).unwrap();
     path.to_str().unwrap().to_string()

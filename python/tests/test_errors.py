@@ -77,14 +77,18 @@ def test_unreachable_and_stroke():
     x, xd, xdd = regular_state(robot)
     far = x + np.array([0.0, 100.0, 0.0])
     text = robot.to_toml()
-    limited_text = re.sub(r"(?m)^\[geometry\].*$", r"\g<0>\nstroke = [0.0, 0.001]", text, count=1)
+    # The preset's own stroke [-0.3, 0.3] m narrowed to one the state leaves.
+    limited_text = re.sub(r"(?m)^stroke = .*$", "stroke = [0.0, 0.001]", text, count=1)
     assert limited_text != text
     limited = rps3.Robot.from_toml_str(limited_text)
     r = limited.inverse(x, xd, xdd)
     assert r.status == "stroke"
     with pytest.raises(rps3.UnreachableError, match="outside the stroke"):
         limited.inverse(x, xd, xdd, raise_on_error=True)
-    r = robot.inverse(far)
+    # 100 m away: the preset refuses it by its stroke; without a stroke it is answered.
+    assert robot.inverse(far).status == "stroke"
+    unlimited = rps3.Robot.from_toml_str(re.sub(r"(?m)^stroke = .*$", "", text, count=1))
+    r = unlimited.inverse(far)
     assert r.status in ("ok", "singular", "leg_length")
     with pytest.raises(rps3.UnreachableError):
         robot.fk([-10.0, -10.0, -10.0], guess=x)

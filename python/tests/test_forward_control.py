@@ -76,7 +76,8 @@ def test_forward_stopping_early_returns_rows_or_raises(cli, tmp_path):
         "start = { x = 0.0, z = 0.515, theta = 1.1344640137963142 }",
         coulomb="0.0",
     )
-    text = text.replace("[geometry]", "[geometry]\nstroke = [-0.17, 0.12]", 1)
+    text, n = re.subn(r"(?m)^stroke = .*$", "stroke = [-0.17, 0.12]", text, count=1)
+    assert n == 1
     path = tmp_path / "stroke.toml"
     path.write_text(text)
     out = tmp_path / "out"
@@ -171,7 +172,8 @@ def test_control_failure_part_way_raises_its_class(cli, tmp_path):
     q = np.column_stack([sim[f"q{n}"] for n in (1, 2, 3)])
     lo, hi = np.nanmin(q) - 5e-4, np.nanmax(q) + 5e-4
     assert np.isfinite([lo, hi]).all()
-    text = path.read_text().replace("[geometry]", f"[geometry]\nstroke = [{float(lo)!r}, {float(hi)!r}]", 1)
+    text, n = re.subn(r"(?m)^stroke = .*$", f"stroke = [{float(lo)!r}, {float(hi)!r}]", path.read_text(), count=1)
+    assert n == 1
     path.write_text(text)
     p = cli("control", "--config", str(path), "--out", str(tmp_path / "out"))
     assert p.returncode == 4, p.stderr

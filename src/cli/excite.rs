@@ -24,6 +24,9 @@ pub fn run(args: &ExciteArgs) -> Result<i32> {
         stroke_margin: args.stroke_margin,
         max_jq_cond: args.max_jq_cond,
         params: ParamSet::parse(&args.params).unwrap_or(ParamSet::Friction),
+        window_s: args.window,
+        order: args.order,
+        max_filter_bias: args.max_filter_bias,
     };
     let e = design(&robot, &settings)?;
     excitation::write(&out, &e)?;

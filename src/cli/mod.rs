@@ -290,6 +290,17 @@ pub struct ExciteArgs {
     /// Singularity margin: the largest cond(J̃_q) allowed along the motion.
     #[arg(long, default_value_t = 100.0)]
     pub max_jq_cond: f64,
+    /// The Savitzky–Golay window `identify` will use, s (its `--window`): the design keeps the
+    /// filter's bias within --max-filter-bias.
+    #[arg(long, default_value_t = rps3::identify::filter::DEFAULT_WINDOW_S)]
+    pub window: f64,
+    /// The filter's polynomial order (`identify --order`).
+    #[arg(long, default_value_t = rps3::identify::filter::DEFAULT_ORDER)]
+    pub order: usize,
+    /// Largest RMS force error, N, that the filter's bias may leave in the span of the
+    /// identification Jacobian (docs/model.md §13; inf: no limit).
+    #[arg(long, default_value_t = rps3::identify::excite::MAX_FILTER_BIAS)]
+    pub max_filter_bias: f64,
     /// The parameters whose Jacobian is conditioned.
     #[arg(long, default_value = "friction", value_parser = ["friction", "friction+payload"])]
     pub params: String,

@@ -138,40 +138,80 @@ fn stacked(tau: &[Vector3<f64>]) -> DVector<f64> {
     DVector::from_fn(3 * tau.len(), |k, _| tau[k / 3][k % 3])
 }
 
+/// The one-pass linear least-squares problem of module doc step 1 over a subset of the friction
+/// parameters: rhs = W·d in the least-squares sense, θ_k = (nom_k + d_k)·s_k.
+#[derive(Debug, Clone)]
+pub struct OnePass {
+    /// The regressor W (3n × p, row 3i + leg for sample i), its columns scaled by s_k, N.
+    pub w: DMatrix<f64>,
+    /// τ_meas − τ_ideal − W·nom (3n), N.
+    pub rhs: DVector<f64>,
+    /// The nominal values in scaled units, nom_k = θ_nominal,k/s_k.
+    pub nom: Vec<f64>,
+    /// The plausible magnitudes s_k.
+    pub scale: Vec<f64>,
+}
+
+impl OnePass {
+    /// `(nominal, prepared, friction subset) => the problem` (module doc, step 1): 1 + p
+    /// one-pass model evaluations over the samples. Errors name the failed sample (exit 4).
+    pub fn new(nominal: &Robot, prep: &Prepared, friction: &[Param]) -> Result<Self> {
+        let mut base = nominal.clone();
+        base.friction.coupling = Coupling::OnePass;
+        let zero = vec![0.0; friction.len()];
+        let r0 = with_values(&base, friction, &zero);
+        let tau0 = model_forces(&r0, &prep.states)
+            .map_err(|i| sample_error(&r0, prep, i, "one-pass regressor"))?;
+        let scale: Vec<f64> = friction.iter().map(|p| p.plausible(nominal)).collect();
+        let mut w = DMatrix::zeros(tau0.len(), friction.len());
+        for k in 0..friction.len() {
+            let mut e = zero.clone();
+            e[k] = 1.0;
+            let rk = with_values(&base, friction, &e);
+            let tk = model_forces(&rk, &prep.states)
+                .map_err(|i| sample_error(&rk, prep, i, "one-pass regressor"))?;
+            w.set_column(k, &((tk - &tau0) * scale[k]));
+        }
+        let nom: Vec<f64> = friction
+            .iter()
+            .zip(&scale)
+            .map(|(p, s)| p.get(nominal) / s)
+            .collect();
+        let rhs = stacked(&prep.tau) - &tau0 - &w * DVector::from_column_slice(&nom);
+        Ok(OnePass { w, rhs, nom, scale })
+    }
+
+    /// `samples (indices into the prepared samples, increasing) => θ` (SI, in the order of the
+    /// subset): the minimum-norm least-squares solution over the rows of those samples (SVD,
+    /// singular values below 1e-12 of the largest treated as zero).
+    pub fn solve(&self, samples: &[usize]) -> Result<Vec<f64>> {
+        let rows: Vec<usize> = samples
+            .iter()
+            .flat_map(|&i| [3 * i, 3 * i + 1, 3 * i + 2])
+            .collect();
+        let w = self.w.select_rows(rows.iter());
+        let rhs = self.rhs.select_rows(rows.iter());
+        let svd = w.svd(true, true);
+        let tol = 1e-12 * svd.singular_values.max();
+        let d = svd
+            .solve(&rhs, tol)
+            .map_err(|e| Error::Infeasible(format!("one-pass least squares failed: {e}")))?;
+        Ok((0..self.nom.len())
+            .map(|k| (self.nom[k] + d[k]) * self.scale[k])
+            .collect())
+    }
+
+    /// The number of samples (rows / 3).
+    pub fn samples(&self) -> usize {
+        self.rhs.len() / 3
+    }
+}
+
 /// `(nominal, prepared) => the one-pass least-squares friction coefficients` (module doc,
 /// step 1), in the order of `friction` (a subset of the friction parameters).
 pub fn one_pass_start(nominal: &Robot, prep: &Prepared, friction: &[Param]) -> Result<Vec<f64>> {
-    let mut base = nominal.clone();
-    base.friction.coupling = Coupling::OnePass;
-    let zero = vec![0.0; friction.len()];
-    let r0 = with_values(&base, friction, &zero);
-    let tau0 = model_forces(&r0, &prep.states)
-        .map_err(|i| sample_error(&r0, prep, i, "one-pass regressor"))?;
-    let mut w = DMatrix::zeros(tau0.len(), friction.len());
-    for k in 0..friction.len() {
-        let mut e = zero.clone();
-        e[k] = 1.0;
-        let rk = with_values(&base, friction, &e);
-        let tk = model_forces(&rk, &prep.states)
-            .map_err(|i| sample_error(&rk, prep, i, "one-pass regressor"))?;
-        let s = friction[k].plausible(nominal);
-        w.set_column(k, &((tk - &tau0) * s));
-    }
-    let nom: Vec<f64> = friction
-        .iter()
-        .map(|p| p.get(nominal) / p.plausible(nominal))
-        .collect();
-    let rhs = stacked(&prep.tau) - &tau0 - &w * DVector::from_column_slice(&nom);
-    let svd = w.svd(true, true);
-    let tol = 1e-12 * svd.singular_values.max();
-    let d = svd
-        .solve(&rhs, tol)
-        .map_err(|e| Error::Infeasible(format!("one-pass least squares failed: {e}")))?;
-    Ok(friction
-        .iter()
-        .enumerate()
-        .map(|(k, p)| (nom[k] + d[k]) * p.plausible(nominal))
-        .collect())
+    let p = OnePass::new(nominal, prep, friction)?;
+    p.solve(&(0..p.samples()).collect::<Vec<_>>())
 }
 
 /// `(stacked residual y − ŷ of n samples × 3 legs) => (lag-1 autocorrelation per leg, the

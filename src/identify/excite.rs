@@ -18,10 +18,24 @@
 //!   at every grid sample. Without a configured `[geometry] stroke`, each leg gets
 //!   q_n,centre ± [`DEFAULT_EXCURSION`]·L_c (stated in `excitation.json`). A sample where the
 //!   model has no drive forces (unreachable, singular, jamming) makes the point infeasible.
+//! - **Filter bias** (the identification's derivative filter must handle the motion): the rates
+//!   and accelerations `identify` uses come through its Savitzky–Golay filter (`window_s`,
+//!   `order`, at the output rate), whose response to harmonic l is the gain g_k(lω₀) of
+//!   [`super::filter::SavitzkyGolay::gains`]; so the filtered states of the series are known
+//!   exactly ([`Fourier::scaled`]). δτ = τ(filtered states) − τ(exact states) at the nominal
+//!   parameters is the force error the filter leaves, and only its part in the span of J can
+//!   move the estimates: the least-squares bias of parameter k is δθ_k = −[J⁺δτ]_k, and
+//!   |δθ_k| ≤ ‖P_J δτ‖·√((JᵀJ)⁻¹_kk) (Cauchy–Schwarz; P_J the orthogonal projector on J's
+//!   columns). With ρ_f = ‖P_J δτ‖/√(3·grid) (N, RMS per force sample) and n samples of force
+//!   noise σ_τ, the filter's bias of every parameter — of any subset fitted with the others
+//!   held — is at most ρ_f·√(3n)/σ_τ of its std. The design requires ρ_f ≤ `max_filter_bias`
+//!   (default [`MAX_FILTER_BIAS`] = 1 mN: ≤ 0.35 std at σ_τ = 0.5 N over 10 s at 1 kHz) as a
+//!   penalty; a motion larger or faster than the window handles is shrunk instead.
 //! - **Optimiser**: Nelder–Mead ([`super::nelder_mead`]) from a fixed start (every coordinate
 //!   moving in every harmonic, shrunk by halves until feasible), with an evaluation budget.
 
 use super::estimate::model_forces;
+use super::filter::{SavitzkyGolay, DEFAULT_ORDER, DEFAULT_WINDOW_S};
 use super::fourier::Fourier;
 use super::lm;
 use super::nelder_mead;
@@ -29,7 +43,7 @@ use super::params::{with_values, Param, ParamSet};
 use crate::kinematics::{inverse_kinematics, jq_condition_task, State, TaskCoordinates};
 use crate::model::{Robot, TrajectorySource};
 use crate::{Error, Result};
-use nalgebra::{DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Vector3};
 
 /// Without `[geometry] stroke`: each leg may move ± this × L_c around its centre q (m/m).
 pub const DEFAULT_EXCURSION: f64 = 0.1;
@@ -37,6 +51,9 @@ pub const DEFAULT_EXCURSION: f64 = 0.1;
 pub const INFEASIBLE: f64 = 1e3;
 /// Lowest output rate, Hz (docs/interface.md: excitation.csv at ≥ 1 kHz).
 pub const MIN_RATE: f64 = 1000.0;
+/// Default largest RMS force error (N) that the identification filter's bias may leave in the
+/// span of the Jacobian, ρ_f (module doc).
+pub const MAX_FILTER_BIAS: f64 = 1e-3;
 
 /// What to design.
 #[derive(Debug, Clone, PartialEq)]
@@ -59,6 +76,12 @@ pub struct Settings {
     pub max_jq_cond: f64,
     /// The parameters whose Jacobian is conditioned.
     pub params: ParamSet,
+    /// The Savitzky–Golay window `identify` will use (`--window`), s.
+    pub window_s: f64,
+    /// Its polynomial order (`--order`).
+    pub order: usize,
+    /// Largest ρ_f, N (module doc; ∞: no filter-bias constraint).
+    pub max_filter_bias: f64,
 }
 
 impl Default for Settings {
@@ -73,6 +96,9 @@ impl Default for Settings {
             stroke_margin: 0.05,
             max_jq_cond: 100.0,
             params: ParamSet::Friction,
+            window_s: DEFAULT_WINDOW_S,
+            order: DEFAULT_ORDER,
+            max_filter_bias: MAX_FILTER_BIAS,
         }
     }
 }
@@ -110,6 +136,8 @@ pub struct Excitation {
     pub cond_config: Option<f64>,
     /// Margins reached on the output samples (one period at the output rate).
     pub margins: Margins,
+    /// ρ_f of the identification filter on the objective's grid, N (module doc).
+    pub filter_bias: f64,
     /// The optimiser's record: (evaluations, best cond).
     pub record: Vec<(usize, f64)>,
     /// Nelder–Mead evaluations.
@@ -118,9 +146,13 @@ pub struct Excitation {
     pub params: Vec<Param>,
 }
 
-/// `(nominal, params, states) => cond of the scaled coupled Jacobian` (module doc), `None` when
-/// the model fails at a sample.
-pub fn jacobian_cond(nominal: &Robot, params: &[Param], states: &[State]) -> Option<f64> {
+/// `(nominal, params, states) => the scaled coupled Jacobian J·diag(s)` (module doc), `None`
+/// when the model fails at a sample.
+pub fn scaled_jacobian(
+    nominal: &Robot,
+    params: &[Param],
+    states: &[State],
+) -> Option<DMatrix<f64>> {
     let scale: Vec<f64> = params.iter().map(|p| p.plausible(nominal)).collect();
     let phi0: Vec<f64> = params
         .iter()
@@ -131,9 +163,36 @@ pub fn jacobian_cond(nominal: &Robot, params: &[Param], states: &[State]) -> Opt
         let v: Vec<f64> = phi.iter().zip(&scale).map(|(a, s)| a * s).collect();
         model_forces(&with_values(nominal, params, &v), states).ok()
     };
-    let j = lm::jacobian(&model, &phi0, lm::Options::default().step)?;
+    lm::jacobian(&model, &phi0, lm::Options::default().step)
+}
+
+/// `(nominal, params, states) => cond of the scaled coupled Jacobian` (module doc), `None` when
+/// the model fails at a sample.
+pub fn jacobian_cond(nominal: &Robot, params: &[Param], states: &[State]) -> Option<f64> {
+    let j = scaled_jacobian(nominal, params, states)?;
     let (_, cond) = lm::covariance(&j, 1.0);
     cond.is_finite().then_some(cond)
+}
+
+/// `(nominal, J over the exact states, exact states, the same filtered) => ρ_f = ‖P_J δτ‖/√(3n)`,
+/// N (module doc), δτ = τ(filtered) − τ(exact) at the nominal parameters; `None` when the model
+/// fails at a sample.
+pub fn filter_bias_force(
+    nominal: &Robot,
+    j: &DMatrix<f64>,
+    exact: &[State],
+    filtered: &[State],
+) -> Option<f64> {
+    let d = model_forces(nominal, filtered).ok()? - model_forces(nominal, exact).ok()?;
+    let svd = j.clone().svd(true, false);
+    let u = svd.u.as_ref()?;
+    let tol = 1e-12 * svd.singular_values.max();
+    let projected: f64 = (0..svd.singular_values.len())
+        .filter(|&i| svd.singular_values[i] > tol)
+        .map(|i| u.column(i).dot(&d).powi(2))
+        .sum();
+    let rho = (projected / d.len() as f64).sqrt();
+    rho.is_finite().then_some(rho)
 }
 
 /// The centre of the config's trajectory (module doc); errors name the missing `[trajectory]`.
@@ -209,6 +268,12 @@ fn check_settings(s: &Settings) -> Result<()> {
             s.max_jq_cond
         ));
     }
+    if !(s.max_filter_bias > 0.0) {
+        return bad(format!(
+            "--max-filter-bias {}: give a force > 0 N (inf: no filter-bias constraint)",
+            s.max_filter_bias
+        ));
+    }
     Ok(())
 }
 
@@ -222,6 +287,8 @@ struct Problem<'a> {
     stroke: [[f64; 2]; 3],
     lc: f64,
     task: TaskCoordinates,
+    /// The identification filter at the output rate.
+    filter: SavitzkyGolay,
 }
 
 impl Problem<'_> {
@@ -292,18 +359,52 @@ impl Problem<'_> {
             .collect()
     }
 
-    /// φ => (objective, cond): log₁₀ cond on the grid, or a penalised value ≥ [`INFEASIBLE`].
-    fn objective(&self, phi: &[f64]) -> (f64, f64) {
+    /// `(series, its samples) => the same samples with the rates and accelerations the
+    /// identification filter gives` (module doc; positions exact, as `identify` keeps them).
+    fn filtered_states(&self, f: &Fourier, exact: &[State]) -> Vec<State> {
+        let rate = f.scaled(&|w| self.filter.gains(w)[0]);
+        let acc = f.scaled(&|w| self.filter.gains(w)[1]);
+        let n = exact.len();
+        exact
+            .iter()
+            .enumerate()
+            .map(|(i, st)| {
+                let t = i as f64 * f.period() / n as f64;
+                State {
+                    pos: st.pos,
+                    vel: rate.state_at(t).vel,
+                    acc: acc.state_at(t).acc,
+                }
+            })
+            .collect()
+    }
+
+    /// φ => (objective, cond, ρ_f): log₁₀ cond on the grid, or a penalised value ≥
+    /// [`INFEASIBLE`] (margins, a failed model, ρ_f above `max_filter_bias`).
+    fn objective(&self, phi: &[f64]) -> (f64, f64, f64) {
+        let failed = (INFEASIBLE, f64::INFINITY, f64::INFINITY);
         let f = self.trajectory(phi);
         let states = self.period_states(&f, self.settings.grid);
         let (_, penalty) = self.margins(&states);
         if penalty > 0.0 {
-            return (INFEASIBLE * (1.0 + penalty), f64::INFINITY);
+            return (INFEASIBLE * (1.0 + penalty), f64::INFINITY, f64::INFINITY);
         }
-        match jacobian_cond(self.robot, &self.params, &states) {
-            Some(c) => (c.log10(), c),
-            None => (INFEASIBLE, f64::INFINITY),
+        let Some(j) = scaled_jacobian(self.robot, &self.params, &states) else {
+            return failed;
+        };
+        let (_, cond) = lm::covariance(&j, 1.0);
+        let filtered = self.filtered_states(&f, &states);
+        let Some(rho) = filter_bias_force(self.robot, &j, &states, &filtered) else {
+            return failed;
+        };
+        if !cond.is_finite() {
+            return failed;
         }
+        let limit = self.settings.max_filter_bias;
+        if rho > limit {
+            return (INFEASIBLE * (1.0 + (rho / limit).log10()), cond, rho);
+        }
+        (cond.log10(), cond, rho)
     }
 }
 
@@ -321,6 +422,12 @@ pub fn design(robot: &Robot, settings: &Settings) -> Result<Excitation> {
         }
     };
     let task = robot.task_coordinates();
+    let filter = SavitzkyGolay::with_duration(
+        settings.window_s,
+        settings.order,
+        1.0 / settings.rate,
+        "--window",
+    )?;
     let at_centre = inverse_kinematics(
         robot,
         &State {
@@ -357,6 +464,7 @@ pub fn design(robot: &Robot, settings: &Settings) -> Result<Excitation> {
         stroke,
         lc,
         task,
+        filter,
     };
     let n = settings.harmonics;
     // The fixed start: every coordinate in every harmonic, a different phase pattern per
@@ -383,21 +491,18 @@ pub fn design(robot: &Robot, settings: &Settings) -> Result<Excitation> {
         let (m, _) = p.margins(&p.period_states(&f, settings.grid));
         return Err(Error::Infeasible(format!(
             "excite: no feasible start around the centre pose {:?}: stroke distance {:.3e} m \
-             (required {:.1} % of the range), cond(J̃_q) {:.3e} (limit {}), or the model has \
-             no drive forces there",
+             (required {:.1} % of the range), cond(J̃_q) {:.3e} (limit {}), the filter bias \
+             {:.3e} N (limit {} N), or the model has no drive forces there",
             c.as_slice(),
             m.stroke_distance,
             100.0 * settings.stroke_margin,
             m.max_jq_cond,
-            settings.max_jq_cond
+            settings.max_jq_cond,
+            start.2,
+            settings.max_filter_bias
         )));
     }
-    let mut conds: Vec<(f64, f64)> = Vec::new();
-    let mut f = |phi: &[f64]| {
-        let (v, c) = p.objective(phi);
-        conds.push((v, c));
-        v
-    };
+    let mut f = |phi: &[f64]| p.objective(phi).0;
     let out = nelder_mead::minimize(&mut f, &phi0, 0.2, settings.evaluations, 1e-6);
     let record: Vec<(usize, f64)> = out
         .record
@@ -409,7 +514,7 @@ pub fn design(robot: &Robot, settings: &Settings) -> Result<Excitation> {
     let traj = p.trajectory(&best);
     let per_period = (settings.rate * traj.period()).round().max(1.0) as usize;
     let (margins, _) = p.margins(&p.period_states(&traj, per_period));
-    let cond = p.objective(&best).1;
+    let (_, cond, filter_bias) = p.objective(&best);
     let cond_config = robot.trajectory.as_ref().and_then(|spec| {
         let all = crate::trajectory::samples(spec);
         let stride = (all.len() / (settings.grid * settings.periods).max(1)).max(1);
@@ -426,6 +531,7 @@ pub fn design(robot: &Robot, settings: &Settings) -> Result<Excitation> {
         cond_start: start.1,
         cond_config,
         margins,
+        filter_bias,
         record,
         evaluations: out.evaluations,
         params: p.params.clone(),

@@ -94,6 +94,23 @@ impl SavitzkyGolay {
         self.weights[k].iter().map(|w| w * w).sum::<f64>().sqrt()
     }
 
+    /// `ω (rad/s) => [g₁, g₂]`: the filter's rate and acceleration of a sinusoid of angular
+    /// frequency ω relative to the exact ones (1 for an exact filter). The weights are odd
+    /// (k = 1) and even (k = 2) about the centre, so the filter has zero phase and
+    /// g₁ = Σ_j w₁[j] sin(ωτ_j)/ω, g₂ = −Σ_j w₂[j] cos(ωτ_j)/ω², τ_j = (j − m)Δt; the relative
+    /// errors g − 1 grow like (ω m Δt)^(order + 1 − k) (module doc).
+    pub fn gains(&self, omega: f64) -> [f64; 2] {
+        let m = self.half_width as f64;
+        let tau = |j: usize| omega * (j as f64 - m) * self.dt;
+        let g1: f64 = (self.weights[1].iter().enumerate())
+            .map(|(j, w)| w * tau(j).sin())
+            .sum();
+        let g2: f64 = (self.weights[2].iter().enumerate())
+            .map(|(j, w)| w * tau(j).cos())
+            .sum();
+        [g1 / omega, -g2 / (omega * omega)]
+    }
+
     /// `f => [(f̂, ḟ, f̈)]` at samples m … n − m − 1 (empty when n < 2m + 1); entry i of the
     /// result belongs to sample i + m.
     pub fn apply(&self, f: &[f64]) -> Vec<[f64; 3]> {
@@ -171,6 +188,29 @@ mod tests {
         }
         assert!(err[2] < 1e-4, "{err:?}");
         assert!((sg.noise_gain(2) - 285.65).abs() < 0.1);
+    }
+
+    #[test]
+    fn gains_are_the_filter_s_response_to_a_sinusoid() {
+        // The filter is linear: on sin(ωt + φ) its rate and acceleration are exactly g₁ and g₂
+        // times the true ones, at every interior sample (fast enough for the error to show).
+        let dt = 1e-3;
+        let sg = SavitzkyGolay::with_duration(DEFAULT_WINDOW_S, DEFAULT_ORDER, dt, "k").unwrap();
+        let (w, phi) = (2.0 * std::f64::consts::PI * 3.0, 0.4);
+        let f: Vec<f64> = (0..1000).map(|i| (w * i as f64 * dt + phi).sin()).collect();
+        let [g1, g2] = sg.gains(w);
+        assert!(g1 < 1.0 - 1e-4 && g2 < 1.0 - 1e-3, "{g1} {g2}");
+        for (i, o) in sg.apply(&f).iter().enumerate() {
+            let t = (i + sg.half_width) as f64 * dt;
+            assert!((o[1] - g1 * w * (w * t + phi).cos()).abs() < 1e-9 * w);
+            assert!((o[2] + g2 * w * w * (w * t + phi).sin()).abs() < 1e-7 * w * w);
+        }
+        // The default filter at 1.5 Hz: the acceleration is 4.1e-4 low (docs/model.md §13).
+        let [g1, g2] = sg.gains(2.0 * std::f64::consts::PI * 1.5);
+        assert!(
+            (g2 - 1.0 + 4.12e-4).abs() < 1e-5 && (g1 - 1.0).abs() < 1e-5,
+            "{g2}"
+        );
     }
 
     #[test]

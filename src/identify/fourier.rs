@@ -50,6 +50,22 @@ impl Fourier {
         }
         State { pos, vel, acc }
     }
+
+    /// `g => the series with harmonic l scaled by g(l ω₀)` (centre kept): with the gains of a
+    /// linear zero-phase filter ([`super::filter::SavitzkyGolay::gains`]) its rate or
+    /// acceleration is the filtered one of this series.
+    pub fn scaled(&self, g: &dyn Fn(f64) -> f64) -> Fourier {
+        let w0 = 2.0 * std::f64::consts::PI * self.base_frequency;
+        let mut out = self.clone();
+        for k in 0..3 {
+            for l in 0..self.sine[k].len() {
+                let s = g(w0 * (l + 1) as f64);
+                out.sine[k][l] *= s;
+                out.cosine[k][l] *= s;
+            }
+        }
+        out
+    }
 }
 
 #[cfg(test)]
@@ -76,6 +92,31 @@ mod tests {
             assert!((vel - s.vel).norm() < 1e-8, "{vel} {}", s.vel);
             assert!((acc - s.acc).norm() < 1e-7, "{acc} {}", s.acc);
         }
+    }
+
+    #[test]
+    fn scaled_by_the_filter_gains_is_the_filtered_series() {
+        // Sampled at 1 kHz and filtered, the series' rate and acceleration are those of the
+        // series scaled by the filter's gains (the filter is linear and the series a sum of
+        // sinusoids).
+        use crate::identify::filter::SavitzkyGolay;
+        let mut f = example();
+        f.base_frequency = 2.0;
+        let dt = 1e-3;
+        let sg = SavitzkyGolay::with_duration(0.16, 5, dt, "k").unwrap();
+        let (fv, fa) = (f.scaled(&|w| sg.gains(w)[0]), f.scaled(&|w| sg.gains(w)[1]));
+        let x: Vec<f64> = (0..600).map(|i| f.state_at(i as f64 * dt).pos[2]).collect();
+        let mut moved = 0.0f64;
+        for (i, o) in sg.apply(&x).iter().enumerate() {
+            let t = (i + sg.half_width) as f64 * dt;
+            let (exact, v, a) = (f.state_at(t), fv.state_at(t).vel[2], fa.state_at(t).acc[2]);
+            assert!(
+                (o[1] - v).abs() < 1e-10 && (o[2] - a).abs() < 1e-7,
+                "{o:?} {v} {a}"
+            );
+            moved = moved.max((a - exact.acc[2]).abs());
+        }
+        assert!(moved > 1e-3, "the filter's error should show: {moved}");
     }
 
     #[test]

@@ -651,7 +651,10 @@ mod tests {
         let q = q_of(&robot, truth);
         let got = forward_newton(&robot, &q, Pose::new(0.0, 0.5, 65f64.to_radians())).unwrap();
         assert!((got.to_vector() - truth.to_vector()).amax() < 1e-12);
-        // Unreachable: all legs far too short.
+        // Unreachable: all legs far too short (the preset without its stroke, which refuses
+        // q = −0.45 m first).
+        let mut robot = robot;
+        robot.geometry.stroke = None;
         let err = forward_newton(&robot, &Vector3::new(-0.45, -0.45, -0.45), truth).unwrap_err();
         let msg = err.to_string();
         assert!(matches!(err, Error::Infeasible(_)));

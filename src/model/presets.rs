@@ -53,6 +53,15 @@ pub const TSAI_PLATFORM_RADIUS: f64 = 0.15;
 /// `tsai-3rps`: height of O2 above the base at the home pose (q = 0), m.
 pub const TSAI_HOME_HEIGHT: f64 = 0.45;
 
+/// Stroke of every `zhang2018*` preset, [q_min, q_max] in m of leg displacement q = ρ − L from
+/// the zero lengths (docs/interface.md `geometry.stroke`). The paper gives none. These legs are
+/// about 0.5 m long at q = 0 (L = 0.505, 0.543 m); a 0.6 m stroke centred there keeps every
+/// leg between 0.2 and 0.85 m — never near zero length — and holds every pose the paper and
+/// rps3's examples use (the paper's trajectory in the regular variants moves q from −0.18 to
+/// +0.12 m, at least 0.12 m from either end), while a pose such as z = 1.5 m (q ≈ +1 m) is
+/// refused as out of stroke rather than answered.
+pub const ZHANG_STROKE: [f64; 2] = [-0.3, 0.3];
+
 /// Half base side l, m (paper §6: 2l = 900 mm).
 pub const L_HALF_BASE: f64 = 0.45;
 /// Half platform side k, m (paper §6: 2k = 300 mm).
@@ -72,7 +81,8 @@ pub fn preset(name: &str) -> Option<Robot> {
 }
 
 /// The paper's robot (§6) with S1 dropped by `drop` (m) along the platform normal and θ held
-/// at `theta` (rad); `load_b` selects the load reading F = (100, 100, 0) N.
+/// at `theta` (rad); `load_b` selects the load reading F = (100, 100, 0) N; stroke
+/// [`ZHANG_STROKE`].
 pub fn zhang2018(drop: f64, theta: f64, load_b: bool, name: &str) -> Robot {
     let (l, k) = (L_HALF_BASE, K_HALF_PLATFORM);
     let s3 = 3f64.sqrt();
@@ -94,7 +104,7 @@ pub fn zhang2018(drop: f64, theta: f64, load_b: bool, name: &str) -> Robot {
             ],
             // Paper §6; inconsistent with the side lengths (docs/model.md §8), only offsets q_n.
             zero_lengths: [0.505, 0.54316, 0.54316],
-            stroke: None,
+            stroke: Some(ZHANG_STROKE),
         },
         platform: PlatformBody {
             mass: 5.83,

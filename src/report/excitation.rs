@@ -113,9 +113,23 @@ pub fn to_json(e: &Excitation) -> Result<Value> {
                 "max_jq_cond": num("margins.singularity.max_jq_cond", e.margins.max_jq_cond)?,
                 "limit": num("margins.singularity.limit", s.max_jq_cond)?,
             },
+            "filter_bias": {
+                "rule": "rho_f = |P_J dtau| / sqrt(3 grid): the force error of the \
+                         identification filter in the span of the Jacobian; every parameter's \
+                         filter bias is at most rho_f sqrt(3 n) / sigma_tau of its std \
+                         (docs/model.md §13)",
+                "rms_force": num("margins.filter_bias.rms_force", e.filter_bias)?,
+                "limit": if s.max_filter_bias.is_finite() {
+                    json!(s.max_filter_bias)
+                } else {
+                    Value::Null
+                },
+                "window_s": num("margins.filter_bias.window_s", s.window_s)?,
+                "order": s.order,
+            },
         },
         "optimiser": {
-            "method": "Nelder–Mead on log10 cond (penalised stroke and singularity margins)",
+            "method": "Nelder–Mead on log10 cond (penalised stroke, singularity and filter-bias margins)",
             "grid_per_period": s.grid,
             "evaluations": e.evaluations,
             "budget": s.evaluations,
@@ -153,6 +167,12 @@ pub fn table(e: &Excitation) -> String {
         100.0 * e.settings.stroke_margin,
         e.margins.max_jq_cond,
         e.settings.max_jq_cond
+    );
+    let _ = writeln!(
+        s,
+        "filter bias: {:.3e} N RMS in the Jacobian's span (limit {} N) for identify's \
+         Savitzky–Golay window {} s, order {}",
+        e.filter_bias, e.settings.max_filter_bias, e.settings.window_s, e.settings.order
     );
     s
 }

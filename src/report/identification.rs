@@ -83,10 +83,15 @@ pub fn to_json(prep: &Prepared, id: &Identification) -> String {
         },
         "filter_bias": id.filter_bias.as_ref().map(|b| json!({
             "rule": format!(
-                "one-pass estimates with the window scaled by {} (same order) minus those with                  the window used; an identifiable parameter shifting by more than {}                  std_correlated is biased by the filter (docs/model.md §13)",
+                "one-pass estimates with the window scaled by {} (same order) minus those with \
+                 the window used, over the same samples; the shift's noise std by the \
+                 delete-a-block jackknife over jackknife_blocks blocks; an identifiable \
+                 parameter whose |shift| exceeds {} times both that noise and its \
+                 std_correlated is biased by the filter (docs/model.md §13)",
                 crate::identify::bias::SHORT_WINDOW_FACTOR,
                 b.threshold_std
             ),
+            "jackknife_blocks": b.jackknife_blocks,
             "short_window_s": num(b.short_window_s),
             "threshold_std": num(b.threshold_std),
             "parameters": b.shifts.iter().map(|s| json!({
@@ -95,6 +100,8 @@ pub fn to_json(prep: &Prepared, id: &Identification) -> String {
                 "one_pass_short": num(s.one_pass_short),
                 "shift": num(s.shift),
                 "shift_std": num(s.shift_std),
+                "shift_noise_std": num(s.shift_noise_std),
+                "shift_z": num(s.shift_z),
                 "biased": s.biased,
             })).collect::<Vec<_>>(),
             "skipped": b.skipped,

@@ -51,6 +51,8 @@ pub struct LegStatus {
     pub degenerate: bool,
     /// q_n outside `geometry.stroke` (false when no stroke is configured).
     pub out_of_stroke: bool,
+    /// The stroke checked, [q_min, q_max] in m (`None`: none configured).
+    pub stroke: Option<[f64; 2]>,
 }
 
 /// The three leg lines' common point in the xz plane.
@@ -453,6 +455,7 @@ pub fn analyse_from(robot: &Robot, state: &State, guess: [f64; 3]) -> Singularit
                 q: f64::NAN,
                 degenerate: false,
                 out_of_stroke: false,
+                stroke: robot.geometry.stroke,
             };
             SingularityReport {
                 state: *state,
@@ -502,6 +505,7 @@ fn analyse_parts(
             q: l.q,
             degenerate,
             out_of_stroke,
+            stroke: robot.geometry.stroke,
         }
     });
     let type_i = legs.iter().any(|l| l.degenerate || l.out_of_stroke);
@@ -682,16 +686,14 @@ impl SingularityReport {
                     .iter()
                     .enumerate()
                     .filter(|(_, l)| l.degenerate || l.out_of_stroke)
-                    .map(|(n, l)| {
-                        format!(
-                            "leg {} {}",
+                    .map(|(n, l)| match (l.degenerate, l.stroke) {
+                        (true, _) => format!("leg {} of zero length / undefined", n + 1),
+                        (false, Some([lo, hi])) => format!(
+                            "leg {} outside its stroke (q = {:.6} m, stroke [{lo}, {hi}] m)",
                             n + 1,
-                            if l.degenerate {
-                                "of zero length / undefined"
-                            } else {
-                                "outside its stroke"
-                            }
-                        )
+                            l.q
+                        ),
+                        (false, None) => format!("leg {} outside its stroke", n + 1),
                     })
                     .collect();
                 format!("SINGULAR: {}", bad.join(", "))

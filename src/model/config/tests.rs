@@ -249,7 +249,7 @@ fn missing_keys() {
 #[test]
 fn bad_stroke() {
     let (k, _) =
-        key_of(parse(&edited("[geometry]", "[geometry]\nstroke = [0.1, -0.1]")).unwrap_err());
+        key_of(parse(&edited("stroke = [-0.3, 0.3]", "stroke = [0.1, -0.1]")).unwrap_err());
     assert_eq!(k, "geometry.stroke");
 }
 

@@ -92,7 +92,8 @@ pub fn to_toml(robot: &Robot) -> String {
                 "# Source: Zhang, Jin, Gong, Liu 2018, Trans. CSAM 49(9):374-381, §6. Readings (docs/model.md §8):\n\
                  #   z of trajectory (29) measured from z0 = L1 = 0.505 m; the five load numbers read as a\n\
                  #   wrench at O2 in fixed-frame components; the paper's zero-input leg lengths are kept\n\
-                 #   although inconsistent with its side lengths (they only offset q_n)."
+                 #   although inconsistent with its side lengths (they only offset q_n); the stroke is rps3's\n\
+                 #   (the paper gives none): 0.6 m for legs of about 0.5 m, holding every pose it uses."
             );
         }
     }
