@@ -99,22 +99,22 @@ pub(super) trait Structured {
         for (k, &row) in ACTIVE_ROWS.iter().enumerate() {
             z0a[k] = z0[row];
         }
-        let mut ya = [[0.0; 6]; 15];
-        for (c, &j) in ACTIVE.iter().enumerate() {
+        let mut yc = [[0.0; 15]; 6];
+        for (col, &j) in yc.iter_mut().zip(&ACTIVE) {
             let Some(dfs) = self.unit_response(law, j) else {
                 continue;
             };
             for (l, d) in dfs.iter().enumerate() {
                 let (e1, e2) = &lg.basis[l];
                 let b = 5 * l;
-                ya[b][c] = d.dot(e1);
-                ya[b + 1][c] = d.dot(e2);
-                ya[b + 2][c] = d.x;
-                ya[b + 3][c] = d.y;
-                ya[b + 4][c] = d.z;
+                col[b] = d.dot(e1);
+                col[b + 1] = d.dot(e2);
+                col[b + 2] = d.x;
+                col[b + 3] = d.y;
+                col[b + 4] = d.z;
             }
         }
-        Reduced { z0a, ya }
+        Reduced { z0a, yc }
     }
 
     /// `law => the full z(N) = z0 + Y·N` (for the reference continuation; the same affine map
@@ -206,7 +206,7 @@ impl<'k> Legs<'k> {
     /// `(masses, inertias, gravity, load, R_n, axes, bases, kinematics) => legs`: the ideal
     /// right-hand sides and per-leg vectors. Errors: a leg along its axis (|w·b|/ρ below
     /// [`MIN_AXIS_LEVER`]).
-    #[inline]
+    #[inline(always)]
     pub(super) fn new(
         robot: &'k Robot,
         kin: &'k Lean,
@@ -470,14 +470,29 @@ pub(super) fn inertial_wrench(m: f64, inertia: &M3, b: &Body, g: &V3) -> (V3, V3
 }
 
 /// `(robot, leg, g) => ((f_b, m_b), (f_r, m_r))`: [`inertial_wrench`] of the base and the rod,
-/// which share the leg's rotation and angular motion (Rᵀω and Rᵀα formed once).
+/// which share the leg's rotation and angular motion (Rᵀω and Rᵀα formed once). A leg rotating
+/// about its axis only ([`super::kin::Leg::axis_rate`]: ω = ω_n a, α = α_n a, R = [b, a, u])
+/// has Rᵀω = ω_n ŷ, so with v = R (I ŷ) = I_xy b + I_yy a + I_zy u the Euler moment is
+/// α_n v + ω_n² a × v = α_n v + ω_n² (I_zy b − I_xy u) (a × b = −u, a × u = b).
 #[inline]
 fn leg_wrenches(robot: &Robot, lk: &super::kin::Leg, g: &V3) -> ((V3, V3), (V3, V3)) {
     let rot = &lk.base.rot;
-    let (w, al) = (rot.tr_mul(&lk.base.omega), rot.tr_mul(&lk.base.alpha));
-    let euler = |inertia: &M3| {
-        let iw = rot * (inertia * w);
-        rot * (inertia * al) + lk.base.omega.cross(&iw)
+    let (w, al) = match lk.axis_rate {
+        Some([w, al]) => (V3::new(0.0, w, 0.0), V3::new(0.0, al, 0.0)),
+        None => (rot.tr_mul(&lk.base.omega), rot.tr_mul(&lk.base.alpha)),
+    };
+    let euler = |inertia: &M3| match lk.axis_rate {
+        Some([w, al]) => {
+            let (ixy, iyy, izy) = (inertia[(0, 1)], inertia[(1, 1)], inertia[(2, 1)]);
+            let ww = w * w;
+            (al * ixy + ww * izy) * rot.column(0)
+                + (al * iyy) * rot.column(1)
+                + (al * izy - ww * ixy) * rot.column(2)
+        }
+        None => {
+            let iw = rot * (inertia * w);
+            rot * (inertia * al) + lk.base.omega.cross(&iw)
+        }
     };
     (
         (
@@ -497,8 +512,9 @@ pub(super) struct Reduced {
     /// The 15 active rows of z0 (per leg: F_R in the leg plane (x, z for a_n = ŷ), F_S,x,
     /// F_S,y, F_S,z), contiguous.
     pub(super) z0a: [f64; 15],
-    /// The 15 active rows × 6 active columns of Y, contiguous.
-    pub(super) ya: [[f64; 6]; 15],
+    /// The 6 active columns × 15 active rows of Y, column-major (each column contiguous, so
+    /// that z0a + Ya·x is six 15-long axpys).
+    pub(super) yc: [[f64; 15]; 6],
 }
 
 /// The z rows of the active groups: per leg the revolute pair then the ball force.
@@ -509,14 +525,14 @@ impl Reduced {
     #[cfg(test)]
     pub(super) fn from_response(r: &LinearResponse) -> Self {
         let mut z0a = [0.0; 15];
-        let mut ya = [[0.0; 6]; 15];
+        let mut yc = [[0.0; 15]; 6];
         for (k, &row) in ACTIVE_ROWS.iter().enumerate() {
             z0a[k] = r.z0[row];
             for (c, &jc) in ACTIVE.iter().enumerate() {
-                ya[k][c] = r.y[(row, jc)];
+                yc[c][k] = r.y[(row, jc)];
             }
         }
-        Reduced { z0a, ya }
+        Reduced { z0a, yc }
     }
 
     /// The frictionless start g(z0) on the active joints.
@@ -529,14 +545,11 @@ impl Reduced {
     /// `x => z = z0a + Ya·x`: the 15 active normal components.
     #[inline]
     fn z(&self, x: &[f64; 6]) -> [f64; 15] {
-        let mut z = [0.0; 15];
-        for r in 0..15 {
-            let row = &self.ya[r];
-            let mut v = self.z0a[r];
-            for c in 0..6 {
-                v += row[c] * x[c];
+        let mut z = self.z0a;
+        for (col, &xc) in self.yc.iter().zip(x) {
+            for (zr, yr) in z.iter_mut().zip(col) {
+                *zr += yr * xc;
             }
-            z[r] = v;
         }
         z
     }
@@ -570,12 +583,12 @@ impl Reduced {
                 *mi = [0.0; 6];
                 if nrm > 0.0 {
                     let inv = 1.0 / nrm;
-                    for k in 0..len {
-                        let w = z[lo + k] * inv;
-                        let row = &self.ya[lo + k];
-                        for c in 0..6 {
-                            mi[c] += w * row[c];
+                    for (mic, col) in mi.iter_mut().zip(&self.yc) {
+                        let mut v = 0.0;
+                        for k in 0..len {
+                            v += z[lo + k] * col[lo + k];
                         }
+                        *mic = v * inv;
                     }
                 }
             }
