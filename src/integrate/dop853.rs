@@ -9,7 +9,7 @@
 //! Step-size control: h_new = h·min(5, max(0.2, 0.9·‖e‖^(−1/8))), no increase right after a
 //! rejection. Order 8 (local error O(h⁹)).
 
-use super::dopri5::{initial_step, next_step, Step, Tolerances};
+use super::dopri5::{combine, initial_step, next_step, Step, Tolerances};
 use nalgebra::SVector;
 
 /// The DOP853 stepper with its statistics.
@@ -189,15 +189,7 @@ impl Dop853 {
     where
         F: FnMut(f64, &SVector<f64, N>) -> Result<SVector<f64, N>, E>,
     {
-        let comb = |ks: &[SVector<f64, N>], a: &[f64]| {
-            let mut s = *y;
-            for (k, &c) in ks.iter().zip(a) {
-                if c != 0.0 {
-                    s += k * (h * c);
-                }
-            }
-            s
-        };
+        let comb = |ks: &[SVector<f64, N>], a: &[f64]| combine(y, ks, a, h);
         let mut ks: [SVector<f64, N>; 12] = [*k1; 12];
         self.evaluations += 12;
         for i in 1..12 {

@@ -96,15 +96,7 @@ impl Dopri5 {
     where
         F: FnMut(f64, &SVector<f64, N>) -> Result<SVector<f64, N>, E>,
     {
-        let comb = |ks: &[SVector<f64, N>], a: &[f64]| {
-            let mut s = *y;
-            for (k, &c) in ks.iter().zip(a) {
-                if c != 0.0 {
-                    s += k * (h * c);
-                }
-            }
-            s
-        };
+        let comb = |ks: &[SVector<f64, N>], a: &[f64]| combine(y, ks, a, h);
         let mut ks: [SVector<f64, N>; 7] = [*k1; 7];
         self.evaluations += 6;
         ks[1] = f(t + C[1] * h, &comb(&ks[..1], &A2))?;
@@ -172,6 +164,23 @@ pub fn initial_step<const N: usize>(
         0.01 * d0 / d1
     };
     h.min(h_max)
+}
+
+/// `(y, stage derivatives k_j, weights a_j, h) => y + h Σ_j a_j k_j` (zero weights skipped): a
+/// stage's input or the new solution.
+pub fn combine<const N: usize>(
+    y: &SVector<f64, N>,
+    ks: &[SVector<f64, N>],
+    a: &[f64],
+    h: f64,
+) -> SVector<f64, N> {
+    let mut s = *y;
+    for (k, &c) in ks.iter().zip(a) {
+        if c != 0.0 {
+            s += k * (h * c);
+        }
+    }
+    s
 }
 
 /// `(h, error norm, rejected just before, exponent 1/(q + 1) of the error estimate's order q)
