@@ -26,13 +26,13 @@ fn setup(duration: f64) -> (rps3::Robot, Drive, Simulator) {
             &robot,
             task,
             Box::new(reference),
-            1.0,
+            duration,
             robot.parasitic_guess(),
         )
         .unwrap(),
     ));
     let st0 = rps3::trajectory::state_at(&robot, 0.0).unwrap();
-    let mut sim = Simulator::new(
+    let sim = Simulator::new(
         &robot,
         task,
         Settings::default(),

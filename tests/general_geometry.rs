@@ -28,10 +28,10 @@ use rps3::model::presets::preset;
 use rps3::simulate::audit_sample;
 use rps3::{Robot, State};
 
-#[path = "common/random_robot.rs"]
-mod random_robot;
 #[path = "common/angles.rs"]
 mod angles;
+#[path = "common/random_robot.rs"]
+mod random_robot;
 use angles::{wrap, zyz};
 
 fn close(a: f64, b: f64, tol: f64, what: &str) {

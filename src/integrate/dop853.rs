@@ -9,6 +9,9 @@
 //! Step-size control: h_new = h·min(5, max(0.2, 0.9·‖e‖^(−1/8))), no increase right after a
 //! rejection. Order 8 (local error O(h⁹)).
 
+// The coefficients as published (30 digits; the compiler rounds them to f64).
+#![allow(clippy::excessive_precision)]
+
 use super::dopri5::{combine, initial_step, next_step, Step, Tolerances};
 use nalgebra::SVector;
 
