@@ -1213,14 +1213,16 @@ pub fn solve(
             }
         }
     }
-    modes.sort_by(|a, b| {
-        a.pose
-            .position
-            .z
-            .total_cmp(&b.pose.position.z)
-            .then(a.pose.position.x.total_cmp(&b.pose.position.x))
-            .then(a.pose.position.y.total_cmp(&b.pose.position.y))
+    // Sorted by (z, x, y) of O2 through an index permutation (each mode moved once).
+    let mut order: Vec<usize> = (0..modes.len()).collect();
+    order.sort_by(|&i, &k| {
+        let (a, b) = (&modes[i].pose.position, &modes[k].pose.position);
+        a.z.total_cmp(&b.z)
+            .then(a.x.total_cmp(&b.x))
+            .then(a.y.total_cmp(&b.y))
     });
+    let mut slots: Vec<Option<AssemblyMode>> = modes.into_iter().map(Some).collect();
+    let modes = order.iter().filter_map(|&i| slots[i].take()).collect();
     Ok((modes, diag))
 }
 

@@ -61,11 +61,13 @@ fn value(c: &[f64], x: f64) -> f64 {
     e + x * o
 }
 
-/// The ladder's level d (coefficients c) and the level below (dc, so that q_d' = d·q_{d−1})
-/// at x => (q_d(x), q_d'(x)): two independent [`value`] evaluations.
+/// The ladder's level d (coefficients c) and the two below (dc, ddc: q_d' = d·q_{d−1},
+/// q_d'' = d (d − 1)·q_{d−2}) at x => (q_d(x), q_d'(x), q_d''(x)): three independent [`value`]
+/// evaluations.
 #[inline]
-fn value_slope(c: &[f64], dc: &[f64], x: f64) -> (f64, f64) {
-    (value(c, x), (c.len() - 1) as f64 * value(dc, x))
+fn value_slope_curvature(c: &[f64], dc: &[f64], ddc: &[f64], x: f64) -> (f64, f64, f64) {
+    let d = (c.len() - 1) as f64;
+    (value(c, x), d * value(dc, x), d * (d - 1.0) * value(ddc, x))
 }
 
 /// Fujiwara's bound 2 max(|a_{n−1}/a_n|, |a_{n−2}/a_n|^{1/2}, …, |a_0/(2a_n)|^{1/n}) on the
@@ -93,7 +95,9 @@ fn root_bound(a: &[f64]) -> f64 {
 /// processor overlaps them. Newton from `x0` (inside the bracket; the midpoint otherwise), a
 /// bisection step instead whenever Newton would leave the bracket or does not halve the step
 /// (Numerical Recipes `rtsafe`); done after a Newton step below [`NEWTON_RTOL`] (the error is
-/// then of its square) or once the bracket is below [`ROOT_RTOL`] (plus [`ROOT_ATOL`] each).
+/// then of its square), after a Newton step h following one of h0 ≥ 2h whose predicted error
+/// K h² ≈ h³/h0² (K = q''/(2q') estimated from the two steps) is below [`ROOT_RTOL`] × |t|, or
+/// once the bracket is below [`ROOT_RTOL`] (plus [`ROOT_ATOL`] each).
 #[derive(Debug, Clone, Copy, Default)]
 struct Search {
     /// Bracket ends with q(lo) < 0 < q(hi).
@@ -104,6 +108,8 @@ struct Search {
     /// Last and previous step.
     dx: f64,
     dx_old: f64,
+    /// |last step| when it was a Newton step, else ∞ (the quadratic-convergence estimate).
+    newton_prev: f64,
     /// Converged (or an exact root).
     done: bool,
 }
@@ -124,6 +130,7 @@ impl Search {
             x,
             dx: w,
             dx_old: w,
+            newton_prev: f64::INFINITY,
             done: false,
         }
     }
@@ -137,15 +144,31 @@ impl Search {
         }
     }
 
-    /// One safeguarded Newton step on q (coefficients c; q' = d·q_{d−1} from dc).
+    /// One safeguarded Laguerre step on q of degree d (coefficients c; q' = d·q_{d−1} from dc,
+    /// q'' = d (d − 1)·q_{d−2} from ddc): with G = q'/q and H = G² − q''/q the step is
+    /// d / (G + sign(G) √((d − 1)(d H − G²))), in Newton's direction and, for a polynomial whose
+    /// roots are all real, never beyond the nearest root that way (the bracket's root: q is
+    /// monotone in the bracket), with cubic convergence and no slow start far from the roots
+    /// (Newton's (1 − 1/d) contraction there). The bracket safeguard and the tests are those
+    /// of Newton; a negative discriminant (possible when q has complex roots) gives the Newton
+    /// step.
     #[inline]
-    fn step(&mut self, c: &[f64], dc: &[f64]) {
+    fn step(&mut self, c: &[f64], dc: &[f64], ddc: &[f64]) {
         let x = self.x;
-        let (f, df) = value_slope(c, dc, x);
+        let (f, df, ddf) = value_slope_curvature(c, dc, ddc, x);
         if f == 0.0 {
             self.done = true;
             return;
         }
+        let deg = (c.len() - 1) as f64;
+        let g = df / f;
+        let disc = (deg - 1.0) * (deg * (g * g - ddf / f) - g * g);
+        // The Laguerre step written as a Newton step f/df' with df' = f·denom/d.
+        let df = if disc >= 0.0 {
+            f * (g + disc.sqrt().copysign(g)) / deg
+        } else {
+            df
+        };
         if f < 0.0 {
             self.lo = x;
         } else {
@@ -158,10 +181,17 @@ impl Search {
             self.dx = 0.5 * (self.hi - self.lo);
             self.x = self.lo + self.dx;
             self.done = self.dx.abs() <= ROOT_RTOL * self.x.abs() + ROOT_ATOL;
+            self.newton_prev = f64::INFINITY;
         } else {
             self.dx = f / df;
             self.x = x - self.dx;
-            self.done = self.dx.abs() <= NEWTON_RTOL * self.x.abs() + ROOT_ATOL;
+            let (h, h0) = (self.dx.abs(), self.newton_prev);
+            // Two Newton steps in a row, the second at most half the first: the error left
+            // is ≈ K h² with K ≈ h/h0² (module notes), so h³/h0² at round-off is converged.
+            let quadratic =
+                h0.is_finite() && h <= 0.5 * h0 && h * h * h <= ROOT_RTOL * self.x.abs() * h0 * h0;
+            self.done = h <= NEWTON_RTOL * self.x.abs() + ROOT_ATOL || quadratic;
+            self.newton_prev = h;
         }
     }
 }
@@ -238,6 +268,7 @@ pub fn real_roots(
         nr = 0;
         let c = &q[d][..=d];
         let dc = &q[d - 1][..d];
+        let ddc = &q[d - 2][..d - 1];
         let (f_left, f_right) = (value(c, -b), value(c, b));
         if !f_left.is_finite() || !f_right.is_finite() {
             return None;
@@ -281,7 +312,7 @@ pub fn real_roots(
         for _ in 0..ROOT_ITER {
             let mut running = false;
             for s in search[..nr].iter_mut().filter(|s| !s.done) {
-                s.step(c, dc);
+                s.step(c, dc, ddc);
                 running = true;
             }
             if !running {
