@@ -32,7 +32,7 @@ use crate::kinematics::parasitic::{
     acceleration_rhs_from, constraints_from, newton, platform_joints, task_state_with,
     ParasiticError,
 };
-use crate::kinematics::pose::{angular_motion_with, AngleTrig, FullState};
+use crate::kinematics::pose::{angular_motion_with, AngleTrig};
 use crate::kinematics::{check_leg, leg_plane_basis, State};
 use crate::model::{Load, Robot};
 use nalgebra::{Matrix3, Vector3};
@@ -94,21 +94,32 @@ impl General {
         load: &Load,
         out: &mut Output,
     ) -> Result<(), RtError> {
-        let (full, pm) = self.parasitic(robot, state, guess)?;
+        let mut pm = PlatformMotion::default();
+        let pose = self.parasitic(robot, state, guess, &mut pm)?;
         let mut kin = Lean::default();
         lean_general_motion(robot, &pm, &mut kin);
         for (n, l) in kin.legs.iter().enumerate() {
             check_leg(n, l.rho, l.q, self.min_rho, robot.geometry.stroke)
                 .map_err(RtError::Reach)?;
         }
-        let fr = GeneralFrame::new(self, robot, &kin, load)?;
+        // Built in place (no `Result` around the large struct), then checked.
+        let legs = Legs::build(
+            robot,
+            &kin,
+            load,
+            &robot.geometry.revolute_axes,
+            &self.basis,
+        );
+        legs.check()?;
+        let fr = GeneralFrame::new(self, &legs)?;
         finish(&fr, &robot.friction, options, out)?;
-        out.pose = full.pos;
+        out.pose = pose;
         Ok(())
     }
 
-    /// `(X, Ẋ, Ẍ, guess) => (p, ṗ, p̈), the platform's motion` (module doc, step 1: R, R s_n,
-    /// v, a, ω, α at p); errors are [`RtError::Parametrisation`] (or [`RtError::NonFinite`]).
+    /// `(X, Ẋ, Ẍ, guess) => p, and the platform's motion into pm` (module doc, step 1: R, R s_n,
+    /// v, a, ω, α at p); errors are [`RtError::Parametrisation`] (or [`RtError::NonFinite`]),
+    /// pm then unspecified.
     /// The sines and cosines of the angles are computed once and again only for the parasitic
     /// angles Newton moves; R s_n of the last Newton evaluation serves the accelerations and
     /// the leg kinematics.
@@ -118,7 +129,8 @@ impl General {
         robot: &Robot,
         state: &State,
         guess: [f64; 3],
-    ) -> Result<(FullState, PlatformMotion), RtError> {
+        pm: &mut PlatformMotion,
+    ) -> Result<[f64; 6], RtError> {
         let g = &robot.geometry;
         let (par, lc) = (&self.par, self.lc);
         let (mut p, mut v, mut a) =
@@ -170,7 +182,7 @@ impl General {
             return Err(RtError::NonFinite);
         }
         // α = E ä + Ė ȧ.
-        let pm = PlatformMotion {
+        *pm = PlatformMotion {
             o2: V3::new(p[0], p[1], p[2]),
             rot,
             joints: r,
@@ -179,12 +191,7 @@ impl General {
             omega,
             alpha: e * V3::new(a[3], a[4], a[5]) + edot,
         };
-        let full = FullState {
-            pos: p,
-            vel: v,
-            acc: a,
-        };
-        Ok((full, pm))
+        Ok(p)
     }
 
     /// `C => C_p⁻¹` (the parasitic columns), or the non-dimensional κ₁ when above
@@ -210,10 +217,19 @@ impl General {
         state: &State,
         guess: [f64; 3],
     ) -> Result<LinearResponse, RtError> {
-        let (_, pm) = self.parasitic(robot, state, guess)?;
+        let mut pm = PlatformMotion::default();
+        self.parasitic(robot, state, guess, &mut pm)?;
         let mut kin = Lean::default();
         lean_general_motion(robot, &pm, &mut kin);
-        let fr = GeneralFrame::new(self, robot, &kin, &robot.load)?;
+        let legs = Legs::build(
+            robot,
+            &kin,
+            &robot.load,
+            &robot.geometry.revolute_axes,
+            &self.basis,
+        );
+        legs.check()?;
+        let fr = GeneralFrame::new(self, &legs)?;
         let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
         Ok(fr.response(&law))
     }
@@ -222,7 +238,7 @@ impl General {
 /// One sample's block system for any axes (module doc, steps 3–4): the shared per-leg terms
 /// and K̃⁻¹ in 3 × 3 blocks.
 struct GeneralFrame<'k> {
-    legs: Legs<'k>,
+    legs: &'k Legs<'k>,
     /// K̃⁻¹ = [[P, Q], [R, T]]: α = P f + Q m̃, γ = R f + T m̃ (f the force rows, m̃ the moment
     /// rows / L_c).
     kinv: [M3; 4],
@@ -295,15 +311,9 @@ fn lu_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
 }
 
 impl<'k> GeneralFrame<'k> {
-    /// `(constants, robot, kinematics, load) => frame`: right-hand sides, per-leg vectors, K̃⁻¹.
+    /// `(constants, per-leg terms) => frame`: K̃⁻¹ over the legs' right-hand sides and vectors.
     #[inline(always)]
-    fn new(
-        gen: &'k General,
-        robot: &'k Robot,
-        kin: &'k Lean,
-        load: &Load,
-    ) -> Result<GeneralFrame<'k>, RtError> {
-        let legs = Legs::new(robot, kin, load, &robot.geometry.revolute_axes, &gen.basis)?;
+    fn new(gen: &General, legs: &'k Legs<'k>) -> Result<GeneralFrame<'k>, RtError> {
         let il = gen.inv_lc;
         let mut k = [M3::zeros(); 4];
         for n in 0..3 {
@@ -338,14 +348,14 @@ impl<'k> GeneralFrame<'k> {
 
 impl Structured for GeneralFrame<'_> {
     fn legs(&self) -> &Legs<'_> {
-        &self.legs
+        self.legs
     }
 
     /// `(c, F_p, M_p) => F_S,1..3`: β_n = −c_n/(w_n·b_n), then (α, γ) = K̃⁻¹ [F_p − Σ β b;
     /// (M_p − Σ β r × b)/L_c]; F_S,n = α_n u_n + β_n b_n + γ_n a_n. Linear in (c, F_p, M_p).
     #[inline]
     fn ball_forces(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> [V3; 3] {
-        let lg = &self.legs;
+        let lg = self.legs;
         let beta = lg.beta(c);
         let mut f = *fp;
         let mut m = *mp;

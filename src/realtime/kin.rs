@@ -172,7 +172,7 @@ enum LegFrame<'a, F: Fn(&V3) -> Matrix3<f64>> {
 
 /// The platform's motion: O2 (m), rotation platform → fixed, the joints r_n = R s_n relative to
 /// O2 (m), v_O2 (m/s), a_O2 (m/s²), ω (rad/s), α (rad/s²), fixed frame.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub(super) struct PlatformMotion {
     pub(super) o2: V3,
     pub(super) rot: Matrix3<f64>,

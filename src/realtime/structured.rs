@@ -197,6 +197,9 @@ pub(super) struct Legs<'k> {
     pub(super) mr: [V3; 3],
     /// Ideal axis moments c_n, N·m.
     pub(super) c0: [f64; 3],
+    /// The first leg along its axis (|w·b|/ρ below [`MIN_AXIS_LEVER`]), if any: its β and the
+    /// frame are meaningless ([`Legs::check`]).
+    pub(super) along_axis: Option<usize>,
     /// Platform force and moment right-hand sides (with the load), N, N·m.
     pub(super) fp: V3,
     pub(super) mp: V3,
@@ -214,6 +217,30 @@ impl<'k> Legs<'k> {
         axis: &'k [V3; 3],
         basis: &'k [(V3, V3); 3],
     ) -> Result<Legs<'k>, RtError> {
+        let legs = Self::build(robot, kin, load, axis, basis);
+        legs.check()?;
+        Ok(legs)
+    }
+
+    /// `Err(RtError::LegAlongAxis)` for a leg along its axis ([`Legs::along_axis`]).
+    #[inline]
+    pub(super) fn check(&self) -> Result<(), RtError> {
+        match self.along_axis {
+            Some(leg) => Err(RtError::LegAlongAxis { leg }),
+            None => Ok(()),
+        }
+    }
+
+    /// [`Legs::new`] returning the legs by value whatever their levers (returned in place, no
+    /// `Result` around the large struct); call [`Legs::check`] before using them.
+    #[inline(always)]
+    pub(super) fn build(
+        robot: &'k Robot,
+        kin: &'k Lean,
+        load: &Load,
+        axis: &'k [V3; 3],
+        basis: &'k [(V3, V3); 3],
+    ) -> Legs<'k> {
         let g = robot.gravity;
         let cp = kin.platform.pos;
         let (pf, mut pm) = inertial_wrench(
@@ -240,6 +267,7 @@ impl<'k> Legs<'k> {
             fr: z3,
             mr: z3,
             c0: [0.0; 3],
+            along_axis: None,
             fp: pf - load.force,
             mp: pm,
         };
@@ -250,8 +278,8 @@ impl<'k> Legs<'k> {
             let b = a.cross(&u);
             let w = a.cross(&lk.d);
             let wb = w.dot(&b);
-            if !(wb.abs() > MIN_AXIS_LEVER * lk.rho) {
-                return Err(RtError::LegAlongAxis { leg: n });
+            if !(wb.abs() > MIN_AXIS_LEVER * lk.rho) && f.along_axis.is_none() {
+                f.along_axis = Some(n);
             }
             let ua = u.dot(&a);
             let rn = f.rn[n];
@@ -270,7 +298,7 @@ impl<'k> Legs<'k> {
             f.fr[n] = fr;
             f.mr[n] = mr;
         }
-        Ok(f)
+        f
     }
 
     /// `c => β_n = −c_n/(w_n·b_n)`, N.
