@@ -8,7 +8,8 @@
 //!    cofactors; its non-dimensional (angle columns / L_c) 1-norm condition above
 //!    [`PARAMETRISATION_COND_MAX`] is a singular parametrisation. Rates ṗ = (∂p/∂X) Ẋ and
 //!    accelerations from C p̈ + b = 0 as in [`crate::kinematics::parasitic::solve`].
-//! 2. **Lean kinematics** of the full state ([`super::kin::lean_general_into`]); type-I checks.
+//! 2. **Lean kinematics** of the full state ([`super::kin::lean_general_motion`], each leg
+//!    turning about its axis); type-I checks.
 //! 3. **Elimination per leg** as in the ŷ path of `solver.rs` with ŷ replaced by a_n: writing
 //!    F_S,n = α_n u_n + β_n b_n + γ_n a_n with b_n = a_n × u_n, the leg's moment balance about
 //!    its axis gives β_n = −c_n/(w_n·b_n), w_n = a_n × d_n,

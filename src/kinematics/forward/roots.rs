@@ -9,7 +9,8 @@
 //! are found for d = 1, 2, …, n, each level's roots being the interval ends ("knots") of the
 //! next, the outermost ends ±B with B a bound on every root's modulus (Fujiwara's bound on p;
 //! by the Gauss–Lucas theorem it bounds the roots of every derivative too). Each bracketed root
-//! is found by Newton's method safeguarded by bisection (it never leaves the bracket); the
+//! is found by Laguerre's method (cubic, with q, q', q'' from the ladder) safeguarded by
+//! bisection (it never leaves the bracket; [`Search::step`]); the
 //! two outer intervals are first narrowed by probing outwards from their knot
 //! ([`outer_search`]), as the bound is often far beyond the outermost root; the searches of
 //! one level then run side by side, a step each in turn ([`Search`]), so that the processor
@@ -27,7 +28,8 @@
 //! candidates. Real arithmetic only; at n = 16 on the forward kinematics' polynomials (14 real
 //! roots on average, so nearly every level has all its roots real: ≈ 130 brackets) ≈ 145 000
 //! instructions against ≈ 260 000 for the balanced companion matrix's Francis QR (callgrind,
-//! `tsai-3rps` bench trajectory).
+//! `tsai-3rps` bench trajectory); Laguerre instead of Newton steps took the whole forward
+//! kinematics call from ≈ 266 000 to ≈ 241 000.
 
 /// Largest degree handled (the forward kinematics' 16).
 pub const MAX_DEGREE: usize = 16;
