@@ -95,7 +95,8 @@ impl<'k> Frame<'k> {
 
     /// [`Frame::new`] with the load wrench at O2 given for this sample instead of the robot's.
     fn with_load(sv: &'k Solver, kin: &'k Lean, load: &Load) -> Result<Frame<'k>, RtError> {
-        let legs = Legs::new(&sv.robot, kin, load, &Y_AXES, &Y_BASIS)?;
+        let legs = Legs::build(&sv.robot, kin, load, &Y_AXES, &Y_BASIS);
+        legs.check()?;
         let inv_lc = 1.0 / sv.lc;
         let mut p = M3::zeros();
         let mut q = M3::zeros();

@@ -206,22 +206,6 @@ pub(super) struct Legs<'k> {
 }
 
 impl<'k> Legs<'k> {
-    /// `(masses, inertias, gravity, load, R_n, axes, bases, kinematics) => legs`: the ideal
-    /// right-hand sides and per-leg vectors. Errors: a leg along its axis (|w·b|/ρ below
-    /// [`MIN_AXIS_LEVER`]).
-    #[inline(always)]
-    pub(super) fn new(
-        robot: &'k Robot,
-        kin: &'k Lean,
-        load: &Load,
-        axis: &'k [V3; 3],
-        basis: &'k [(V3, V3); 3],
-    ) -> Result<Legs<'k>, RtError> {
-        let legs = Self::build(robot, kin, load, axis, basis);
-        legs.check()?;
-        Ok(legs)
-    }
-
     /// `Err(RtError::LegAlongAxis)` for a leg along its axis ([`Legs::along_axis`]).
     #[inline]
     pub(super) fn check(&self) -> Result<(), RtError> {
@@ -231,8 +215,10 @@ impl<'k> Legs<'k> {
         }
     }
 
-    /// [`Legs::new`] returning the legs by value whatever their levers (returned in place, no
-    /// `Result` around the large struct); call [`Legs::check`] before using them.
+    /// `(masses, inertias, gravity, load, R_n, axes, bases, kinematics) => legs`: the ideal
+    /// right-hand sides and per-leg vectors, returned by value whatever the legs' levers (in
+    /// place, no `Result` around the large struct); [`Legs::check`] reports a leg along its
+    /// axis (|w·b|/ρ below [`MIN_AXIS_LEVER`]) before they are used.
     #[inline(always)]
     pub(super) fn build(
         robot: &'k Robot,
