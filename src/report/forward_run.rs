@@ -44,36 +44,72 @@ pub fn header() -> Vec<String> {
 /// One row of a run => its CSV cells (same length as [`header`]).
 pub fn row(r: &Row) -> Vec<String> {
     let mut row = timeseries::row(&r.record);
-    // Stuck flags in the order P, R, S (the run's joints are R, P, S).
-    for j in [3, 4, 5, 0, 1, 2, 6, 7, 8] {
-        row.push(if r.stuck[j] { "1" } else { "0" }.into());
-    }
-    for v in [r.energy, r.work, r.balance, r.tau_residual] {
-        row.push(format!("{v}"));
-    }
+    row.extend(stuck_flags(r).map(String::from));
+    row.extend(extra_values(r).map(super::float_text::text));
     row
 }
 
+/// Stuck flags in the order P, R, S (the run's joints are R, P, S).
+fn stuck_flags(r: &Row) -> [&'static str; 9] {
+    [3, 4, 5, 0, 1, 2, 6, 7, 8].map(|j| if r.stuck[j] { "1" } else { "0" })
+}
+
+/// energy, work, energy_balance, tau_residual.
+fn extra_values(r: &Row) -> [f64; 4] {
+    [r.energy, r.work, r.balance, r.tau_residual]
+}
+
+/// One row => (its CSV line with the newline, as [`row`] joined by commas; whether every
+/// number in it is finite), formatting each number once.
+pub fn line_checked(r: &Row) -> (String, bool) {
+    let (mut s, mut finite) = timeseries::line_checked(&r.record);
+    s.pop();
+    for f in stuck_flags(r) {
+        s.push(',');
+        s.push_str(f);
+    }
+    for v in extra_values(r) {
+        s.push(',');
+        finite &= v.is_finite();
+        super::float_text::push(&mut s, v);
+    }
+    s.push('\n');
+    (s, finite)
+}
+
+/// `(row index, row) => its CSV line`, or the error naming the sample, its time and the first
+/// non-finite column (exit 4: simulate's guard, [`timeseries::check_finite_in`]).
+fn checked_line(header: &[String], i: usize, r: &Row) -> crate::Result<String> {
+    let (line, finite) = line_checked(r);
+    if !finite {
+        timeseries::check_finite_in("timeseries.csv", header, i, &line)?;
+    }
+    Ok(line)
+}
+
 /// `run => Ok` when every cell is empty, a tag or finite; else the first non-finite cell
-/// (exit 4, naming the sample, its time and the column: simulate's guard,
-/// [`timeseries::check_finite_in`]).
+/// ([`checked_line`]'s error).
 pub fn check_finite(run: &Run) -> crate::Result<()> {
     let h = header();
     for (i, r) in run.rows.iter().enumerate() {
-        timeseries::check_finite_in("timeseries.csv", &h, i, &row(r).join(","))?;
+        checked_line(&h, i, r)?;
     }
     Ok(())
 }
 
+/// `(writer, final path for messages, run) => timeseries.csv`, each number formatted once; a non-finite value stops
+/// the writing with [`checked_line`]'s error (the caller drops the temporary file).
 #[cfg(feature = "cli")]
-fn write_csv<W: Write>(w: W, run: &Run) -> csv::Result<()> {
-    let mut wr = csv::Writer::from_writer(w);
-    wr.write_record(header())?;
-    for r in &run.rows {
-        wr.write_record(row(r))?;
+fn write_csv<W: Write>(w: &mut W, path: &std::path::Path, run: &Run) -> Result<()> {
+    let h = header();
+    let io = |e: std::io::Error| Error::output(path.display(), e);
+    w.write_all(h.join(",").as_bytes()).map_err(io)?;
+    w.write_all(b"\n").map_err(io)?;
+    for (i, r) in run.rows.iter().enumerate() {
+        w.write_all(checked_line(&h, i, r)?.as_bytes())
+            .map_err(io)?;
     }
-    wr.flush()?;
-    Ok(())
+    w.flush().map_err(io)
 }
 
 /// `(robot, run) => summary.json text`.
@@ -126,19 +162,17 @@ pub fn summary_json(robot: &Robot, run: &Run) -> String {
 }
 
 /// `(out, robot, run) => timeseries.csv, forward.svg, report.html, summary.json` (module doc).
-/// A non-finite value in a row is refused before anything is written ([`check_finite`]).
+/// A non-finite value in a row is refused before any file gets its final name
+/// ([`checked_line`]; the temporary `timeseries.csv` is removed).
 #[cfg(feature = "cli")]
 pub fn write(out: &OutDir, robot: &Robot, run: &Run) -> Result<()> {
-    check_finite(run)?;
     let name = "timeseries.csv";
-    let f = out.create(name)?;
-    let mut w = std::io::BufWriter::new(f);
-    write_csv(&mut w, run)
-        .map_err(|e| Error::output(out.join(name).display(), e))
-        .and_then(|_| {
-            w.flush()
-                .map_err(|e| Error::output(out.join(name).display(), e))
-        })?;
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, out.create(name)?);
+    if let Err(e) = write_csv(&mut w, &out.join(name), run) {
+        drop(w);
+        let _ = std::fs::remove_file(out.temp_path(name));
+        return Err(e);
+    }
     drop(w);
     out.commit(name)?;
     let t: Vec<f64> = run.rows.iter().map(|r| r.record.t).collect();
@@ -217,4 +251,55 @@ pub fn write(out: &OutDir, robot: &Robot, run: &Run) -> Result<()> {
         &super::html::forward::forward_report(robot, run, exit_code),
     )?;
     out.write("summary.json", summary_json(robot, run).as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::presets::preset;
+    use std::path::Path;
+
+    /// A short inverse-drive run of the regular preset (6 rows).
+    fn short_run() -> (Robot, Run) {
+        let text = crate::model::config::to_toml(&preset("zhang2018-regular").unwrap())
+            + "\n[forward]\nduration = 0.05\nsamples = 6\ndrive = \"inverse\"\n";
+        let robot = crate::model::config::parse_config(&text, "t.toml", Path::new(".")).unwrap();
+        let run = crate::dynamics::forward_job::run(&robot, &|| {}).unwrap();
+        (robot, run)
+    }
+
+    #[test]
+    fn one_formatting_pass_gives_the_cells_of_row() {
+        let (_, mut run) = short_run();
+        assert_eq!(run.rows.len(), 6);
+        for r in &run.rows {
+            let (line, finite) = line_checked(r);
+            assert!(finite);
+            assert_eq!(line, row(r).join(",") + "\n");
+            assert_eq!(row(r).len(), header().len());
+        }
+        check_finite(&run).unwrap();
+        run.rows[3].balance = f64::NAN;
+        assert!(!line_checked(&run.rows[3]).1);
+        let e = check_finite(&run).unwrap_err().to_string();
+        assert!(
+            e.contains("sample 3") && e.contains("energy_balance"),
+            "{e}"
+        );
+    }
+
+    #[cfg(feature = "cli")]
+    #[test]
+    fn a_non_finite_row_leaves_no_timeseries_file() {
+        let (robot, mut run) = short_run();
+        run.rows[5].tau_residual = f64::INFINITY;
+        let dir = tempfile::tempdir().unwrap();
+        let out = OutDir::open(&dir.path().join("out")).unwrap();
+        let e = write(&out, &robot, &run).unwrap_err();
+        assert_eq!(e.exit_code(), crate::error::EXIT_INFEASIBLE, "{e}");
+        assert!(e.to_string().contains("tau_residual"), "{e}");
+        assert!(!out.join("timeseries.csv").exists());
+        assert!(!out.temp_path("timeseries.csv").exists());
+        assert!(!out.join("summary.json").exists());
+    }
 }
