@@ -67,6 +67,17 @@ fn the_cli_writes_a_full_precision_pose_file_that_simulate_and_check_accept() {
             < 200.0
     );
     assert!(!js["optimiser"]["record"].as_array().unwrap().is_empty());
+    // The filter-bias bound (docs/model.md §13): reached within its default limit, for the
+    // default identify filter.
+    let fb = &js["margins"]["filter_bias"];
+    assert_eq!(fb["limit"].as_f64(), Some(0.001));
+    let rho = fb["rms_force"].as_f64().unwrap();
+    assert!(rho > 0.0 && rho <= 0.001, "{rho}");
+    assert_eq!(
+        (fb["window_s"].as_f64(), fb["order"].as_u64()),
+        (Some(0.16), Some(5))
+    );
+    assert!(stdout.contains("filter bias: "), "{stdout}");
     // The pose file drives simulate and check.
     let text = rps3::model::config::to_toml(&preset("zhang2018-regular").unwrap());
     let cut = text.find("[trajectory]").unwrap();
@@ -108,6 +119,23 @@ fn bad_excite_options_and_configs_name_the_cause() {
     ]);
     assert_eq!(code, 3, "{err}");
     assert!(err.contains("--rate"), "{err}");
+    for (opt, bad) in [
+        ("--max-filter-bias", "0"),
+        ("--window", "-1"),
+        ("--order", "1"),
+    ] {
+        let arg = format!("{opt}={bad}");
+        let (code, _, err) = rps3(&[
+            "excite",
+            "--config",
+            "zhang2018-regular",
+            "--out",
+            out.to_str().unwrap(),
+            &arg,
+        ]);
+        assert_eq!(code, 3, "{opt} {bad}: {err}");
+        assert!(err.contains(&format!("key `{opt}`")), "{err}");
+    }
     // No [trajectory]: no centre.
     let text = rps3::model::config::to_toml(&preset("zhang2018-regular").unwrap());
     let cut = text.find("[trajectory]").unwrap();

@@ -337,6 +337,27 @@ fn identified_toml_loads_and_reproduces_the_fit() {
     }
     assert_eq!(json["residual_rms"].as_array().unwrap().len(), 3);
     assert!(json["cond"].as_f64().unwrap() >= 1.0);
+    // The filter-bias check (docs/interface.md): the shift, its own noise (jackknife) and both
+    // ratios, as computed.
+    let fb = &json["filter_bias"];
+    let b = id.filter_bias.as_ref().unwrap();
+    assert_eq!(fb["jackknife_blocks"], b.jackknife_blocks);
+    assert_eq!(fb["parameters"].as_array().unwrap().len(), b.shifts.len());
+    for (j, s) in fb["parameters"].as_array().unwrap().iter().zip(&b.shifts) {
+        assert_eq!(j["name"], s.name);
+        for (key, v) in [
+            ("shift", s.shift),
+            ("shift_std", s.shift_std),
+            ("shift_noise_std", s.shift_noise_std),
+            ("shift_z", s.shift_z),
+        ] {
+            match j[key].as_f64() {
+                Some(x) => assert!((x - v).abs() <= 1e-15 * v.abs(), "{key}: {x} vs {v}"),
+                None => assert!(!v.is_finite(), "{key}: null for {v}"),
+            }
+        }
+        assert_eq!(j["biased"], s.biased);
+    }
     let svg = std::fs::read_to_string(dir.path().join("identification.svg")).unwrap();
     assert!(svg.contains("<svg") && svg.contains("residual"));
 }

@@ -197,14 +197,11 @@ pub fn filter_bias(
         .filter
         .as_ref()
         .map_or(settings.window_s, |f| 2.0 * f.half_width as f64 * f.dt);
-    let blocks = jackknife_blocks(
-        prep.t.len(),
-        prep.filter.as_ref().map_or(1, |f| 2 * f.half_width + 1),
-    );
+    let window_samples = prep.filter.as_ref().map_or(1, |f| 2 * f.half_width + 1);
     let mut out = FilterBias {
         short_window_s: short.window_s,
         threshold_std: BIAS_THRESHOLD,
-        jackknife_blocks: blocks,
+        jackknife_blocks: 0,
         shifts: Vec::new(),
         skipped: None,
         warning: None,
@@ -219,7 +216,8 @@ pub fn filter_bias(
         let s = OnePass::new(nominal, &short_prep, &params)?;
         let l = OnePass::new(nominal, &long_prep, &params)?;
         let all: Vec<usize> = (0..l.samples()).collect();
-        let (shift, noise) = shift_and_noise(&l, &s, blocks)?;
+        out.jackknife_blocks = jackknife_blocks(l.samples(), window_samples);
+        let (shift, noise) = shift_and_noise(&l, &s, out.jackknife_blocks)?;
         Ok((l.solve(&all)?, shift, noise))
     });
     let (long, shift, noise) = match values {
@@ -262,12 +260,13 @@ pub fn filter_bias(
         out.warning = Some(format!(
             "filter bias: with the Savitzky–Golay window shortened from {window:.4} s to {:.4} s \
              (order {}) the one-pass estimates move by more than {BIAS_THRESHOLD} times the \
-             shift's own noise (jackknife over {blocks} blocks) and by more than \
+             shift's own noise (jackknife over {} blocks) and by more than \
              {BIAS_THRESHOLD} std_correlated: {}; the derivative filter biases these estimates beyond their \
              reported std (motion too fast or too large for the window): rerun with a shorter \
              --window (e.g. --window {:.4}) and check that the noise warnings stay quiet",
             out.short_window_s,
             settings.order,
+            out.jackknife_blocks,
             biased.join(", "),
             out.short_window_s
         ));

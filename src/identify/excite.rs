@@ -268,6 +268,12 @@ fn check_settings(s: &Settings) -> Result<()> {
             s.max_jq_cond
         ));
     }
+    if s.order < 2 {
+        return bad(format!(
+            "--order {}: give a polynomial order ≥ 2 (as identify's --order)",
+            s.order
+        ));
+    }
     if !(s.max_filter_bias > 0.0) {
         return bad(format!(
             "--max-filter-bias {}: give a force > 0 N (inf: no filter-bias constraint)",

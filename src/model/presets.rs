@@ -8,6 +8,9 @@
 //! | `zhang2018-regular-load-b` | the regular variant with the other load reading |
 //! | `zhang2018-near-singular` | S1 dropped only 0.05 m, θ = 65°: near a constraint singularity |
 //! | `tsai-3rps` | the textbook 3-RPS (Lee & Shah; Tsai): revolute axes tangent to the base circle |
+//!
+//! Every `zhang2018*` preset has the stroke [`ZHANG_STROKE`] = [−0.3, 0.3] m (the paper gives
+//! none; why there), `tsai-3rps` [−0.12, 0.15] m.
 
 use super::*;
 use std::f64::consts::FRAC_PI_2;
