@@ -108,18 +108,8 @@ fn the_cli_writes_a_full_precision_pose_file_that_simulate_and_check_accept() {
 fn bad_excite_options_and_configs_name_the_cause() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("o");
-    let (code, _, err) = rps3(&[
-        "excite",
-        "--config",
-        "zhang2018-regular",
-        "--out",
-        out.to_str().unwrap(),
-        "--rate",
-        "100",
-    ]);
-    assert_eq!(code, 3, "{err}");
-    assert!(err.contains("--rate"), "{err}");
     for (opt, bad) in [
+        ("--rate", "100"),
         ("--max-filter-bias", "0"),
         ("--window", "-1"),
         ("--order", "1"),
