@@ -162,12 +162,13 @@ impl Search {
             self.done = true;
             return;
         }
+        // With D = (d − 1)(d (q'² − q q'') − q'²) = q² (d − 1)(d H − G²), the step is
+        // d q / (q' + sign(q') √D): a Newton step f/df' with df' = (q' + sign(q') √D)/d, formed
+        // without the divisions by q (one square root on the latency chain, not three divisions).
         let deg = (c.len() - 1) as f64;
-        let g = df / f;
-        let disc = (deg - 1.0) * (deg * (g * g - ddf / f) - g * g);
-        // The Laguerre step written as a Newton step f/df' with df' = f·denom/d.
+        let disc = (deg - 1.0) * (deg * (df * df - f * ddf) - df * df);
         let df = if disc >= 0.0 {
-            f * (g + disc.sqrt().copysign(g)) / deg
+            (df + disc.sqrt().copysign(df)) / deg
         } else {
             df
         };
