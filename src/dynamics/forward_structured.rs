@@ -32,7 +32,7 @@
 //! which diagnoses): a leg near its revolute axis (|w_n·b_n|/ρ_n below [`MIN_LEVER`]), a platform
 //! matrix K with κ₁ above [`K_COND_MAX`], a singular A or anything non-finite.
 
-use super::forward_affine::{LoadVector, NF};
+use super::load_vector::{LoadVector, NF};
 use crate::dynamics::newton_euler::{LegReactions, Reactions};
 use crate::friction::coupled::NormalComponents;
 use crate::friction::FrictionLoads;

@@ -12,6 +12,7 @@ pub mod forward_run;
 pub mod forward_structured;
 pub mod lagrange;
 pub mod lagrange_general;
+pub mod load_vector;
 pub mod newton_euler;
 pub mod solve;
 

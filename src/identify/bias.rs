@@ -35,6 +35,7 @@
 //! why; with fewer than [`MIN_BLOCKS`] blocks the noise is unknown (∞) and nothing is flagged.
 //! The payload parameters are not checked (the one-pass fit holds them at nominal).
 
+pub use super::bias_result::{FilterBias, Shift};
 use super::data::Measurements;
 use super::estimate::{Identification, OnePass};
 use super::prepare::{prepare, Prepare, Prepared};
@@ -52,45 +53,6 @@ pub const JACKKNIFE_BLOCKS: usize = 10;
 pub const JACKKNIFE_BLOCK_WINDOWS: usize = 4;
 /// Fewest jackknife blocks for a noise estimate.
 pub const MIN_BLOCKS: usize = 4;
-
-/// The shift of one friction parameter between the two windows.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Shift {
-    /// The parameter's name (as in `parameters`).
-    pub name: String,
-    /// One-pass estimate with the `--window` filter (over the checked parameters), SI.
-    pub one_pass: f64,
-    /// One-pass estimate with the shorter window, SI.
-    pub one_pass_short: f64,
-    /// one_pass_short − one_pass, SI.
-    pub shift: f64,
-    /// shift / std_correlated of the reported estimate (∞ when that std is 0).
-    pub shift_std: f64,
-    /// The standard deviation of the shift's own noise (delete-a-block jackknife, module doc),
-    /// SI; ∞ when there are too few blocks.
-    pub shift_noise_std: f64,
-    /// shift / shift_noise_std (∞ when that is 0).
-    pub shift_z: f64,
-    /// |shift_z| > [`BIAS_THRESHOLD`] and |shift_std| > [`BIAS_THRESHOLD`] (module doc).
-    pub biased: bool,
-}
-
-/// The result of the check.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FilterBias {
-    /// The shorter window actually used, s (2m'Δt).
-    pub short_window_s: f64,
-    /// The threshold in standard deviations of the shift's noise ([`BIAS_THRESHOLD`]).
-    pub threshold_std: f64,
-    /// Jackknife blocks used for the shift's noise (0 when skipped).
-    pub jackknife_blocks: usize,
-    /// One entry per identifiable friction parameter (empty when skipped).
-    pub shifts: Vec<Shift>,
-    /// Why the check was not run (`None`: it was).
-    pub skipped: Option<String>,
-    /// The warning (`None`: no identifiable parameter shifted beyond the threshold).
-    pub warning: Option<String>,
-}
 
 /// `(prepared samples, times to keep) => the former restricted to those times`: applied both
 /// ways, both fits see the same samples, so only the filter differs (the one-pass model's own

@@ -99,7 +99,7 @@ pub struct Identification {
     pub tau_model: Vec<Vector3<f64>>,
     /// The filter-bias check ([`super::bias`]); `None` from [`estimate`] alone (filled in by
     /// [`super::identify`], which has the measurements).
-    pub filter_bias: Option<super::bias::FilterBias>,
+    pub filter_bias: Option<super::bias_result::FilterBias>,
 }
 
 /// `(robot, states) => stacked τ (3n)` by the real-time solver (the robot's coupling), in

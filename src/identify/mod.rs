@@ -9,6 +9,7 @@
 //! [`bias`] checks the estimates against a shorter filter window (the filter's own bias).
 
 pub mod bias;
+pub mod bias_result;
 pub mod data;
 pub mod estimate;
 pub mod excite;
