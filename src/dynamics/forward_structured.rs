@@ -394,21 +394,13 @@ pub fn reactions(robot: &Robot, kin: &Kinematics, fl: &FrictionLoads) -> Option<
             let fpv = f_s + w.fr[n] - fl.prismatic[n] * l.u;
             let tau = l.t.dot(&fpv);
             let f_r = f_s + w.fr[n] + w.fb[n];
-            let mpm = w.mr[n] + fl.spherical[n] + (lk.s - lk.rod.pos).cross(&f_s);
-            let rn = robot.geometry.base_joints[n];
-            let mut mrv = w.mb[n] - fl.revolute[n] * a - (rn - lk.base.pos).cross(&f_r)
-                + mpm
-                + (lk.rod.pos - lk.base.pos).cross(&fpv);
-            mrv -= mrv.dot(&a) * a;
-            LegReactions {
-                revolute_axis: a,
-                revolute_force: f_r,
-                revolute_moment: mrv,
-                prismatic_force: fpv - tau * l.u,
-                drive: tau,
-                prismatic_moment: mpm,
-                ball_force: f_s,
-            }
+            LegReactions::from_forces(
+                a,
+                [robot.geometry.base_joints[n], lk.base.pos, lk.rod.pos, lk.s],
+                [f_s, fpv, fpv - tau * l.u, f_r],
+                tau,
+                [w.mr[n] + fl.spherical[n], w.mb[n] - fl.revolute[n] * a],
+            )
         }),
     };
     r.components().iter().all(|v| v.is_finite()).then_some(r)

@@ -63,6 +63,36 @@ pub struct LegReactions {
     pub revolute_axis: Vector3<f64>,
 }
 
+impl LegReactions {
+    /// One leg's reactions from its forces, closing its two moment balances (docs/model.md §6,
+    /// the structured eliminations of forward dynamics and the real-time path):
+    /// `(a_n, [R_n, base COM, rod COM, S_n] (m), [F_S, F_P with drive and friction along u_n,
+    /// F_P ⟂ u_n, F_R] (N), τ_n (N), [rod moment terms + T_S, base moment terms − T_R a_n] (N·m))
+    /// => reactions`, with M_P = M_rod + (S_n − c_rod) × F_S and
+    /// M_R = M_base − (R_n − c_base) × F_R + M_P + (c_rod − c_base) × F_P taken ⟂ a_n.
+    #[inline]
+    pub fn from_forces(
+        a: Vector3<f64>,
+        [rn, base, rod, s]: [Vector3<f64>; 4],
+        [fs, fp, lateral, fr]: [Vector3<f64>; 4],
+        tau: f64,
+        [m_rod, m_base]: [Vector3<f64>; 2],
+    ) -> LegReactions {
+        let mpm = m_rod + (s - rod).cross(&fs);
+        let mut mrv = m_base - (rn - base).cross(&fr) + mpm + (rod - base).cross(&fp);
+        mrv -= mrv.dot(&a) * a;
+        LegReactions {
+            revolute_axis: a,
+            revolute_force: fr,
+            revolute_moment: mrv,
+            prismatic_force: lateral,
+            drive: tau,
+            prismatic_moment: mpm,
+            ball_force: fs,
+        }
+    }
+}
+
 /// All joint reactions at one sample.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Reactions {

@@ -325,22 +325,16 @@ impl<'k> Legs<'k> {
                 let a = self.axis[n];
                 let (tau, lat, fr) = self.leg_out(n, &fs[n], fl.prismatic[n]);
                 let fpv = lat + tau * self.u[n];
-                let mr = self.mr[n] + fl.spherical[n];
-                let mb = self.mb[n] - fl.revolute[n] * a;
-                let mpm = mr + (lk.s - lk.rod.pos).cross(&fs[n]);
-                let mut mrv = mb - (self.rn[n] - lk.base.pos).cross(&fr)
-                    + mpm
-                    + (lk.rod.pos - lk.base.pos).cross(&fpv);
-                mrv -= mrv.dot(&a) * a;
-                LegReactions {
-                    revolute_axis: a,
-                    revolute_force: fr,
-                    revolute_moment: mrv,
-                    prismatic_force: lat,
-                    drive: tau,
-                    prismatic_moment: mpm,
-                    ball_force: fs[n],
-                }
+                LegReactions::from_forces(
+                    a,
+                    [self.rn[n], lk.base.pos, lk.rod.pos, lk.s],
+                    [fs[n], fpv, lat, fr],
+                    tau,
+                    [
+                        self.mr[n] + fl.spherical[n],
+                        self.mb[n] - fl.revolute[n] * a,
+                    ],
+                )
             }),
         }
     }
