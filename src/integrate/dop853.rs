@@ -12,7 +12,9 @@
 // The coefficients as published (30 digits; the compiler rounds them to f64).
 #![allow(clippy::excessive_precision)]
 
-use super::dopri5::{combine, initial_step, next_step, Step, Tolerances};
+use super::dopri5::{
+    combine, error_scale, finite_or_reject, initial_step, next_step, Step, Tolerances,
+};
 use nalgebra::SVector;
 
 /// The DOP853 stepper with its statistics.
@@ -215,7 +217,7 @@ impl Dop853 {
         }
         let (mut s5, mut s3) = (0.0, 0.0);
         for i in 0..N {
-            let sc = self.tol.atol + self.tol.rtol * y[i].abs().max(y_new[i].abs());
+            let sc = error_scale(&self.tol, y, &y_new, i);
             s5 += (e5[i] / sc).powi(2);
             s3 += (e3[i] / sc).powi(2);
         }
@@ -227,11 +229,7 @@ impl Dop853 {
         Ok(Step {
             y: y_new,
             dy,
-            err: if norm.is_finite() {
-                norm
-            } else {
-                f64::INFINITY
-            },
+            err: finite_or_reject(norm),
         })
     }
 

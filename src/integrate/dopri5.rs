@@ -114,18 +114,13 @@ impl Dopri5 {
         }
         let mut sum = 0.0;
         for i in 0..N {
-            let sc = self.tol.atol + self.tol.rtol * y[i].abs().max(y_new[i].abs());
-            sum += (err[i] / sc).powi(2);
+            sum += (err[i] / error_scale(&self.tol, y, &y_new, i)).powi(2);
         }
         let norm = (sum / N as f64).sqrt();
         Ok(Step {
             y: y_new,
             dy: ks[6],
-            err: if norm.is_finite() {
-                norm
-            } else {
-                f64::INFINITY
-            },
+            err: finite_or_reject(norm),
         })
     }
 
@@ -143,6 +138,28 @@ impl Dopri5 {
         h_max: f64,
     ) -> f64 {
         initial_step(&self.tol, y, dy, h_max)
+    }
+}
+
+/// `(tolerances, y, y_new, component i) => atol + rtol·max(|y_i|, |y_new,i|)`: the scale of
+/// component i in the error norms of both steppers.
+#[inline]
+pub fn error_scale<const N: usize>(
+    tol: &Tolerances,
+    y: &SVector<f64, N>,
+    y_new: &SVector<f64, N>,
+    i: usize,
+) -> f64 {
+    tol.atol + tol.rtol * y[i].abs().max(y_new[i].abs())
+}
+
+/// An error norm as a step reports it: a non-finite norm becomes ∞, so the step is rejected.
+#[inline]
+pub fn finite_or_reject(norm: f64) -> f64 {
+    if norm.is_finite() {
+        norm
+    } else {
+        f64::INFINITY
     }
 }
 
