@@ -5,7 +5,7 @@
 //!
 //! Data flow: `(geometry, task coordinates, X, Ẋ, Ẍ, guess) => (p, ṗ, p̈, ∂p/∂X)`.
 
-use super::pose::{angular_motion_with, euler_rate_matrix, FullState, TaskCoordinates};
+use super::pose::{angular_motion_with, euler_rate_matrix, AngleTrig, FullState, TaskCoordinates};
 use super::State;
 use crate::dynamics::lagrange::JQ_COND_MAX;
 use crate::model::Geometry;
@@ -262,6 +262,118 @@ where
     Ok((c, jac, iterations))
 }
 
+/// Smallest admissible |h_x × h_y|² / (|h_x|² |h_y|²) (the squared sine of the angle between
+/// the two columns of H, rows (a_n,x, a_n,y)) for [`XyYaw`]: below it x and y are not both
+/// fixed by the leg planes and the closed form is not used.
+pub const XY_YAW_MIN_SIN2: f64 = 1e-6;
+
+/// The parasitic coordinates (x, y, yaw) in closed form, for any robot driven in (z, roll,
+/// pitch) whose revolute axes fix x and y (docs/model.md §10; the tangent layout is one).
+///
+/// With R = R_z(ψ)·M, M = R_y(pitch)·R_x(roll) known from the task coordinates and
+/// w_n = M s_n, each leg-plane constraint c_n = (O2 + R s_n − R_n)·a_n = 0 reads
+/// x a_n,x + y a_n,y + cos ψ A_n + sin ψ B_n + K_n = 0 with A_n = w_n,x a_n,x + w_n,y a_n,y,
+/// B_n = w_n,x a_n,y − w_n,y a_n,x, K_n = (z + w_n,z) a_n,z − R_n·a_n: linear in
+/// (x, y, cos ψ, sin ψ). λ = h_x × h_y (h_x, h_y the columns (a_n,x), (a_n,y)) annihilates the
+/// x, y terms: P cos ψ + Q sin ψ = ρ with P = λ·A, Q = λ·B, ρ = −λ·K, a line met by the unit
+/// circle at (cos ψ, sin ψ) = (ρ P ∓ Q √d, ρ Q ± P √d)/(P² + Q²), d = P² + Q² − ρ². The root
+/// nearer the guess is taken (the one Newton continues to from a nearby start); then
+/// (x, y) = −H⁺ (cos ψ A + sin ψ B + K) with H⁺ = (HᵀH)⁻¹Hᵀ (exact: the system is consistent).
+/// Data flow: `(geometry constants, p with z, roll, pitch and the guess) => p with x, y, yaw`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct XyYaw {
+    /// λ = h_x × h_y, the left null vector of H.
+    lambda: Vector3<f64>,
+    /// H⁺ = (HᵀH)⁻¹Hᵀ, rows x, y (1).
+    pinv: [[f64; 3]; 2],
+    /// R_n·a_n, m.
+    ra: [f64; 3],
+}
+
+impl XyYaw {
+    /// `(geometry, parasitic indices) => constants`, `None` unless the parasitic coordinates
+    /// are (x, y, yaw) and the axes fix x and y (|h_x × h_y|² ≥ [`XY_YAW_MIN_SIN2`]·|h_x|²|h_y|²).
+    pub fn new(g: &Geometry, par: &[usize; 3]) -> Option<Self> {
+        if *par != [0, 1, 5] {
+            return None;
+        }
+        let a = &g.revolute_axes;
+        let hx = Vector3::new(a[0].x, a[1].x, a[2].x);
+        let hy = Vector3::new(a[0].y, a[1].y, a[2].y);
+        let lambda = hx.cross(&hy);
+        let (xx, yy, xy) = (hx.norm_squared(), hy.norm_squared(), hx.dot(&hy));
+        let det = xx * yy - xy * xy;
+        if !(lambda.norm_squared() >= XY_YAW_MIN_SIN2 * xx * yy) || !(det > 0.0) {
+            return None;
+        }
+        // (HᵀH)⁻¹ = [[yy, −xy], [−xy, xx]]/det.
+        let pinv = std::array::from_fn(|i| {
+            std::array::from_fn(|n| {
+                if i == 0 {
+                    (yy * hx[n] - xy * hy[n]) / det
+                } else {
+                    (xx * hy[n] - xy * hx[n]) / det
+                }
+            })
+        });
+        Some(XyYaw {
+            lambda,
+            pinv,
+            ra: std::array::from_fn(|n| g.base_joints[n].dot(&a[n])),
+        })
+    }
+
+    /// `(geometry, p, trig of p) => p, trig` with x, y, yaw (entries 0, 1, 5) solved and the
+    /// yaw's sine and cosine set in `trig` (roll and pitch as given there); yaw continues the
+    /// guess (ψ = ψ_guess + atan2 of the rotation between them, no 2π jump). `false` (p, trig
+    /// untouched) when the leg planes admit no real yaw (d < 0) or the result is not finite.
+    #[inline]
+    pub fn solve(&self, g: &Geometry, p: &mut [f64; 6], trig: &mut AngleTrig) -> bool {
+        let (s, c) = (trig.sin, trig.cos);
+        // M = R_y(pitch) R_x(roll): R at yaw 0.
+        let m = super::pose::rotation_from_sin_cos([s[0], s[1], 0.0], [c[0], c[1], 1.0]);
+        let (mut av, mut bv, mut kv) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+        for n in 0..3 {
+            let a = &g.revolute_axes[n];
+            let w = m * g.platform_joints[n];
+            av[n] = w.x * a.x + w.y * a.y;
+            bv[n] = w.x * a.y - w.y * a.x;
+            kv[n] = (p[2] + w.z) * a.z - self.ra[n];
+        }
+        let l = &self.lambda;
+        let dot = |v: &[f64; 3]| l.x * v[0] + l.y * v[1] + l.z * v[2];
+        let (pp, qq, rr) = (dot(&av), dot(&bv), -dot(&kv));
+        let h = pp * pp + qq * qq;
+        let d = h - rr * rr;
+        if !(d >= 0.0 && h > 0.0) {
+            return false;
+        }
+        let sd = d.sqrt();
+        let (c0, s0) = (rr * pp / h, rr * qq / h);
+        let (dc, ds) = (-qq * sd / h, pp * sd / h);
+        let (cg, sg) = (c[2], s[2]);
+        // The root nearer the guess: larger cos(ψ − ψ_guess) = cos ψ cos ψ_g + sin ψ sin ψ_g.
+        let sign = if dc * cg + ds * sg >= 0.0 { 1.0 } else { -1.0 };
+        let (cy, sy) = (c0 + sign * dc, s0 + sign * ds);
+        let yaw = p[5] + (sy * cg - cy * sg).atan2(cy * cg + sy * sg);
+        let xy: [f64; 2] = std::array::from_fn(|i| {
+            -(0..3)
+                .map(|n| self.pinv[i][n] * (cy * av[n] + sy * bv[n] + kv[n]))
+                .sum::<f64>()
+        });
+        if !(xy[0].is_finite() && xy[1].is_finite() && yaw.is_finite()) {
+            return false;
+        }
+        p[0] = xy[0];
+        p[1] = xy[1];
+        p[5] = yaw;
+        trig.angle[2] = yaw;
+        trig.sin[2] = sy;
+        trig.cos[2] = cy;
+        true
+    }
+}
+
 /// 2-norm condition number of a 3×3 matrix (∞ when singular or not finite).
 fn cond3(m: &Matrix3<f64>) -> f64 {
     if !m.iter().all(|v| v.is_finite()) {
@@ -360,4 +472,80 @@ pub fn solve(
         cond,
         iterations,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::pose::Coordinate;
+    use crate::model::presets::preset;
+
+    /// A deterministic pseudo-random number in [−1, 1).
+    fn rnd(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    #[test]
+    fn xy_yaw_closed_form_equals_newton() {
+        // The tangent preset and robots with its joints but random axes, driven in
+        // (z, roll, pitch): the closed form from a guess near the solution gives Newton's
+        // solution to round-off, with a leg-plane residual at round-off.
+        let task =
+            TaskCoordinates::new([Coordinate::Z, Coordinate::Roll, Coordinate::Pitch]).unwrap();
+        let par = task.parasitic_indices();
+        let base = preset("tsai-3rps").unwrap();
+        let mut seed = 7u64;
+        let mut checked = 0;
+        for r in 0..40 {
+            let mut g = base.geometry.clone();
+            if r > 0 {
+                for a in g.revolute_axes.iter_mut() {
+                    *a = (*a + 0.5 * Vector3::from_fn(|_, _| rnd(&mut seed))).normalize();
+                }
+            }
+            let cf = XyYaw::new(&g, &par).expect("axes fix x and y");
+            for _ in 0..10 {
+                let st = State {
+                    pos: Vector3::new(
+                        0.45 + 0.03 * rnd(&mut seed),
+                        0.1 * rnd(&mut seed),
+                        0.1 * rnd(&mut seed),
+                    ),
+                    vel: Vector3::zeros(),
+                    acc: Vector3::zeros(),
+                };
+                let Ok(newton) = solve(&g, task, &st, [0.0; 3]) else {
+                    continue;
+                };
+                let pn = newton.full.pos;
+                let guess = par.map(|k| pn[k] + 0.01 * rnd(&mut seed));
+                let (mut p, _, _) = task_state(task, &st, guess).unwrap();
+                let mut trig = AngleTrig::new(&p);
+                assert!(cf.solve(&g, &mut p, &mut trig));
+                for k in 0..6 {
+                    assert!(
+                        (p[k] - pn[k]).abs() < 1e-12,
+                        "robot {r}, p[{k}]: {} vs {}",
+                        p[k],
+                        pn[k]
+                    );
+                }
+                assert_eq!(trig.angle[2], p[5]);
+                assert!((trig.sin[2] - p[5].sin()).abs() < 1e-14);
+                assert!((trig.cos[2] - p[5].cos()).abs() < 1e-14);
+                let (c, _) = constraints(&g, &p);
+                assert!(c.amax() < 1e-14, "residual {:e}", c.amax());
+                checked += 1;
+            }
+        }
+        assert!(checked > 300, "{checked}");
+        // Not applicable: other parasitic sets, or axes that leave x, y unfixed (all along ŷ).
+        assert!(XyYaw::new(&base.geometry, &[0, 2, 5]).is_none());
+        let mut g = base.geometry.clone();
+        g.revolute_axes = [Vector3::y(); 3];
+        assert!(XyYaw::new(&g, &par).is_none());
+    }
 }

@@ -3,7 +3,11 @@
 //! heap allocation, equal to the dense reference path ([`crate::dynamics::solve::solve_sample_general`])
 //! to round-off.
 //!
-//! 1. **Parasitic solve** (docs/model.md §10): Newton on c_n = (O2 + R s_n − R_n)·a_n = 0 over
+//! 1. **Parasitic solve** (docs/model.md §10): for task coordinates (z, roll, pitch) with axes
+//!    that fix x and y (the tangent layout among them) x, y, yaw in closed form
+//!    ([`crate::kinematics::parasitic::XyYaw`], the root nearer the guess), which Newton then
+//!    only confirms (0 steps at a round-off residual) or polishes; otherwise Newton on
+//!    c_n = (O2 + R s_n − R_n)·a_n = 0 over
 //!    the three parasitic coordinates from the given guess, with the 3 × 3 block inverted by
 //!    cofactors; its non-dimensional (angle columns / L_c) 1-norm condition above
 //!    [`PARAMETRISATION_COND_MAX`] is a singular parametrisation. Rates ṗ = (∂p/∂X) Ẋ and
@@ -31,7 +35,7 @@ use crate::friction::coupled::LinearResponse;
 use crate::friction::model::FrictionLaw;
 use crate::kinematics::parasitic::{
     acceleration_rhs_from, constraints_from, newton, platform_joints, task_state_with,
-    ParasiticError,
+    ParasiticError, XyYaw,
 };
 use crate::kinematics::pose::{angular_motion_with, AngleTrig};
 use crate::kinematics::{check_leg, leg_plane_basis, State};
@@ -65,6 +69,9 @@ pub(super) struct General {
     min_rho: f64,
     /// In-plane basis (e1, e2) of each leg plane (normal a_n), for the revolute normal.
     basis: [(V3, V3); 3],
+    /// The closed form of the parasitic (x, y, yaw) when the task coordinates are (z, roll,
+    /// pitch) and the axes fix x and y (docs/model.md §10); `None`: Newton from the guess.
+    closed: Option<XyYaw>,
 }
 
 impl General {
@@ -81,6 +88,7 @@ impl General {
             inv_lc: 1.0 / lc,
             min_rho,
             basis: robot.geometry.revolute_axes.map(|a| leg_plane_basis(&a)),
+            closed: XyYaw::new(&robot.geometry, &par),
         }
     }
 
@@ -138,6 +146,11 @@ impl General {
             task_state_with(&self.map, par, state, guess).map_err(|_| RtError::NonFinite)?;
         let singular = |cond: f64| RtError::Parametrisation(ParasiticError::Singular { cond });
         let mut trig = AngleTrig::new(&p);
+        // The closed form where it applies (a failure leaves the guess to Newton); Newton then
+        // only confirms its residual (0 steps) or polishes it.
+        if let Some(cf) = &self.closed {
+            cf.solve(g, &mut p, &mut trig);
+        }
         let (mut rot, mut e, mut r) = (M3::zeros(), M3::zeros(), [V3::zeros(); 3]);
         let (_, jac, _) = newton(
             &mut p,
