@@ -14,8 +14,8 @@ use super::common::{
 use super::kin::{Body, Lean};
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
 use crate::friction::coupled::{
-    group, norms, spectral_radius, LinearResponse, NormalComponents, NormalVector, Response,
-    FP_TOL, NEWTON_MAX_ITER,
+    norms, spectral_radius, LinearResponse, NormalComponents, NormalVector, Response, FP_TOL,
+    NEWTON_MAX_ITER,
 };
 use crate::friction::model::{FrictionLaw, JointVelocities};
 use crate::friction::FrictionLoads;
@@ -355,7 +355,7 @@ impl<'k> Legs<'k> {
 /// `(frame, friction parameters, options) => out`: τ_ideal, then (options) the friction
 /// problem under the configured coupling — one-pass from the ideal normals, or the coupled
 /// fixed point ([`fixed_point`]) — the loads, τ with friction and the reactions. The prismatic
-/// normals follow from the converged solve when the fast fixed point left them out (prismatic
+/// normals follow from F_S at the fast fixed point (its z(x)) when it left them out (prismatic
 /// friction changes neither F_S nor z: N_P = |lateral force|, τ_n changes by −c_P,n·N_P,n).
 /// Writes `out` only on success.
 pub(super) fn finish<F: Structured>(
@@ -379,30 +379,42 @@ pub(super) fn finish<F: Structured>(
         return Ok(());
     }
     let law = FrictionLaw::from_velocities(friction, fr.joint_velocities());
-    let (normals, iterations, status, bound, prismatic_after) = match friction.coupling {
+    let (normals, iterations, status, bound, z_active) = match friction.coupling {
         Coupling::OnePass => {
             let n = norms(&z_ideal);
             let red = fr.reduced(&law);
             let x = ACTIVE.map(|j| n[j]);
             let (mut g, mut m) = ([0.0; 6], [[0.0; 6]; 6]);
             red.eval(&x, &mut g, &mut m);
-            (n, 0, Status::OnePass, gain_bound(&m, &x), false)
+            (n, 0, Status::OnePass, gain_bound(&m, &x), None)
         }
         Coupling::Coupled => fixed_point(fr, &law)?,
     };
     let mut nrm = Normals::from_array(&normals.into());
     let mut loads = law.loads(&nrm);
-    let (mut tau, z, fs) = fr.solve_loads(&loads);
-    if prismatic_after {
-        for n in 0..3 {
-            let (o, len) = group(3 + n);
-            let np = z.rows(o, len).norm();
-            nrm.prismatic[n] = np;
-            let df = law.per_normal.prismatic[n] * np;
-            loads.prismatic[n] += df;
-            tau[n] -= df;
+    let (tau, fs) = match z_active {
+        // The fast fixed point's z(x) = z0a + Ya·x holds F_S at the returned normals (rows
+        // 5l+2..5l+5): τ and the lateral prismatic force follow per leg without a block solve.
+        Some(za) => {
+            let fs: [V3; 3] =
+                std::array::from_fn(|l| V3::new(za[5 * l + 2], za[5 * l + 3], za[5 * l + 4]));
+            let mut tau = V3::zeros();
+            let lg = fr.legs();
+            for n in 0..3 {
+                let (t, lat, _) = lg.leg_out(n, &fs[n], loads.prismatic[n]);
+                let np = lat.norm();
+                nrm.prismatic[n] = np;
+                let df = law.per_normal.prismatic[n] * np;
+                loads.prismatic[n] += df;
+                tau[n] = t - df;
+            }
+            (tau, fs)
         }
-    }
+        None => {
+            let (tau, _, fs) = fr.solve_loads(&loads);
+            (tau, fs)
+        }
+    };
     if !fin(&tau) {
         return Err(RtError::NonFinite);
     }
@@ -420,14 +432,16 @@ pub(super) fn finish<F: Structured>(
     Ok(())
 }
 
-/// `(frame, law) => (N, iterations, status, loop-gain bound, N_P still to fill)`: the chord
-/// iteration (then full Newton) on the six active normals, accepted by the induced-norm
-/// bound, else by the spectral radius; else the reference [`LinearResponse::solve`] decides
-/// on the full z0, Y (continuation, fold detection).
+/// `(frame, law) => (N, iterations, status, loop-gain bound, z(x) on the 15 active rows when
+/// N_P is still to fill)`: the chord iteration (then full Newton) on the six active normals,
+/// accepted by the induced-norm bound, else by the spectral radius; else the reference
+/// [`LinearResponse::solve`] decides on the full z0, Y (continuation, fold detection; its
+/// normals are complete, `None`).
+#[allow(clippy::type_complexity)]
 pub(super) fn fixed_point<F: Structured>(
     fr: &F,
     law: &FrictionLaw,
-) -> Result<(NormalVector, usize, Status, f64, bool), RtError> {
+) -> Result<(NormalVector, usize, Status, f64, Option<[f64; 15]>), RtError> {
     let red = fr.reduced(law);
     let active = |x: &[f64; 6]| {
         let mut n = NormalVector::zeros();
@@ -439,7 +453,7 @@ pub(super) fn fixed_point<F: Structured>(
     if let Some((x, k, m)) = chord(&red).or_else(|| newton(&red)) {
         let b = gain_bound(&m, &x);
         if b < 1.0 {
-            return Ok((active(&x), k, Status::Newton, b, true));
+            return Ok((active(&x), k, Status::Newton, b, Some(red.z(&x))));
         }
         // The full 9 × 9 ∂g/∂N has the reduced block and zero prismatic columns: the same
         // non-zero spectrum.
@@ -451,7 +465,7 @@ pub(super) fn fixed_point<F: Structured>(
         }
         let rho = spectral_radius(&m9);
         if rho < 1.0 {
-            return Ok((active(&x), k, Status::NewtonSpectral, rho, true));
+            return Ok((active(&x), k, Status::NewtonSpectral, rho, Some(red.z(&x))));
         }
     }
     match fr.response(law).solve() {
@@ -460,7 +474,7 @@ pub(super) fn fixed_point<F: Structured>(
             fp.iterations,
             Status::Reference(fp.method),
             fp.loop_gain,
-            false,
+            None,
         )),
         Err(e) => Err(RtError::Friction(e)),
     }
