@@ -379,8 +379,36 @@ impl Structured for GeneralFrame<'_> {
         }
         let m = m * self.inv_lc;
         let [p, q, r, t] = &self.kinv;
-        let alpha = p * f + q * m;
-        let gamma = r * f + t * m;
+        self.assemble(&(p * f + q * m), &beta, &(r * f + t * m))
+    }
+
+    /// The basis of [`Structured::unit_moments`] from K̃⁻¹ directly: V_k (unit M_p,k) has β = 0
+    /// and (α, γ) = column k of [Q; T] divided by L_c (no product); U_j (unit c_j) has
+    /// β_j = −1/(w_j·b_j) and (α, γ) = K̃⁻¹ [−β_j b_j; −β_j (r_j × b_j)/L_c] (one product).
+    #[inline]
+    fn unit_moments(&self) -> ([[V3; 3]; 3], [[V3; 3]; 3]) {
+        let lg = self.legs;
+        let il = self.inv_lc;
+        let [p, q, r, t] = &self.kinv;
+        let v = std::array::from_fn(|k| {
+            self.assemble(&(q.column(k) * il), &[0.0; 3], &(t.column(k) * il))
+        });
+        let u = std::array::from_fn(|j| {
+            let mut beta = [0.0; 3];
+            beta[j] = -lg.inv_wb[j];
+            let f = -beta[j] * lg.b[j];
+            let m = (-beta[j] * il) * lg.rb[j];
+            self.assemble(&(p * f + q * m), &beta, &(r * f + t * m))
+        });
+        (u, v)
+    }
+}
+
+impl GeneralFrame<'_> {
+    /// `(α, β, γ) => F_S,n = α_n u_n + β_n b_n + γ_n a_n`, N.
+    #[inline(always)]
+    fn assemble(&self, alpha: &V3, beta: &[f64; 3], gamma: &V3) -> [V3; 3] {
+        let lg = self.legs;
         std::array::from_fn(|n| alpha[n] * lg.u[n] + beta[n] * lg.b[n] + gamma[n] * lg.axis[n])
     }
 }
@@ -388,6 +416,61 @@ impl Structured for GeneralFrame<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::friction::FrictionLoads;
+    use crate::model::presets::preset;
+    use crate::realtime::structured::Reduced;
+
+    #[test]
+    fn reduced_block_from_the_unit_moments_equals_the_full_response() {
+        // The reduced map built by linearity over U_j, V_k (taken from K̃⁻¹ directly) equals the
+        // active block of the full map built by one block solve per joint, on the tangent
+        // preset and on a variant with tilted axes and a full platform inertia.
+        let mut tilted = preset("tsai-3rps").unwrap();
+        for (n, a) in tilted.geometry.revolute_axes.iter_mut().enumerate() {
+            *a = (*a + V3::new(0.03, -0.02, 0.04 + 0.02 * n as f64)).normalize();
+        }
+        tilted.platform.inertia[(0, 1)] = 0.004;
+        tilted.platform.inertia[(1, 0)] = 0.004;
+        tilted.platform.com = V3::new(0.01, -0.02, 0.015);
+        for robot in [preset("tsai-3rps").unwrap(), tilted] {
+            let lc = robot.geometry.characteristic_length();
+            let gen = General::new(&robot, lc, 1e-3 * lc);
+            for i in 0..8 {
+                let t = 0.23 * i as f64;
+                let st = State {
+                    pos: V3::new(0.45 + 0.02 * t.sin(), 0.08 * t.cos(), 0.1 * (2.0 * t).sin()),
+                    vel: V3::new(0.1 * t.cos(), -0.3 * t.sin(), 0.5),
+                    acc: V3::new(-0.4, 0.7 * t.cos(), -1.1),
+                };
+                let mut pm = PlatformMotion::default();
+                gen.parasitic(&robot, &st, robot.parasitic_guess(), &mut pm)
+                    .unwrap();
+                let mut kin = Lean::default();
+                lean_general_motion(&robot, &pm, &mut kin);
+                let axes = robot.geometry.revolute_axes;
+                let legs = Legs::build(&robot, &kin, &robot.load, &axes, &gen.basis);
+                let fr = GeneralFrame::new(&gen, &legs).unwrap();
+                let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
+                let full = Reduced::from_response(&fr.response(&law));
+                let (_, z_ideal, _) = fr.solve_loads(&FrictionLoads::zero());
+                let red = fr.reduced(&law, &z_ideal);
+                let zs = full.z0a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+                let ys = full
+                    .yc
+                    .iter()
+                    .flatten()
+                    .fold(0.0_f64, |m, v| m.max(v.abs()));
+                assert!(ys > 0.0);
+                for r in 0..15 {
+                    assert!((red.z0a[r] - full.z0a[r]).abs() <= 1e-13 * zs, "z0 row {r}");
+                    for c in 0..6 {
+                        let d = (red.yc[c][r] - full.yc[c][r]).abs();
+                        assert!(d <= 1e-13 * ys, "Y ({r}, {c}): {d:e}");
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn schur_and_lu_inverses_agree() {

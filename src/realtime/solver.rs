@@ -375,6 +375,7 @@ impl Solver {
 mod tests {
     use super::*;
     use crate::dynamics::solve::{friction_response, solve_sample};
+    use crate::friction::FrictionLoads;
     use crate::kinematics::inverse_kinematics;
     use crate::model::presets::preset;
     use crate::model::Coupling;
@@ -437,9 +438,12 @@ mod tests {
             let fr = Frame::new(&sv, &kin).unwrap();
             let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
             let full = fr.response(&law);
-            let a = fr.reduced(&law);
+            let (_, z_ideal, _) = fr.solve_loads(&FrictionLoads::zero());
+            let a = fr.reduced(&law, &z_ideal);
             let b = Reduced::from_response(&full);
-            assert_eq!(a.z0a, b.z0a);
+            for r in 0..15 {
+                assert!((a.z0a[r] - b.z0a[r]).abs() <= 1e-14 * full.z0.amax());
+            }
             for r in 0..15 {
                 for c in 0..6 {
                     assert!((a.yc[c][r] - b.yc[c][r]).abs() <= 1e-15 * full.y.amax());

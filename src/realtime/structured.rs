@@ -89,29 +89,62 @@ pub(super) trait Structured {
         Some(self.ball_forces(&c, &V3::zeros(), &mp))
     }
 
-    /// `law => the active block of z(N) = z0 + Y·N` (rows F_R in the leg plane and F_S per leg,
-    /// columns R1..R3, S1..S3), built directly: z0 from the viscous loads, each column from one
-    /// homogeneous block solve (ΔF_R = ΔF_S).
-    fn reduced(&self, law: &FrictionLaw) -> Reduced {
+    /// The responses of the ball forces to a unit axis moment on each leg (c = e_j, N·m) and to
+    /// a unit platform moment along each axis (M_p = e_k, N·m), `(U_j, V_k)` in N per N·m: the
+    /// basis every friction load's effect is a combination of (docs/model.md §7: friction
+    /// changes only c and M_p). By default six homogeneous block solves; a frame may form
+    /// them from its block inverse directly.
+    #[inline]
+    fn unit_moments(&self) -> ([[V3; 3]; 3], [[V3; 3]; 3]) {
+        let z = V3::zeros();
+        let u = std::array::from_fn(|j| {
+            let mut c = [0.0; 3];
+            c[j] = 1.0;
+            self.ball_forces(&c, &z, &z)
+        });
+        let v = std::array::from_fn(|k| self.ball_forces(&[0.0; 3], &z, &V3::ith(k, 1.0)));
+        (u, v)
+    }
+
+    /// `(law, z at zero friction) => the active block of z(N) = z0 + Y·N` (rows F_R in the leg
+    /// plane and F_S per leg, columns R1..R3, S1..S3; ΔF_R = ΔF_S), by linearity in the changes
+    /// (Δc, ΔM_p) of the right-hand sides ([`Legs::moment_changes`]) over the basis
+    /// [`Structured::unit_moments`] projected on the active rows: column R_j = −t_R,j U_j,
+    /// column S_j = (t_S,j·a_j) U_j − Σ_k t_S,j,k V_k (t the loads per unit normal), and
+    /// z0 = z_ideal + Σ Δc_j U_j + Σ ΔM_p,k V_k for the viscous loads.
+    fn reduced(&self, law: &FrictionLaw, z_ideal: &NormalComponents) -> Reduced {
         let lg = self.legs();
-        let (_, z0, _) = self.solve_loads(&law.viscous);
+        let (u, v) = self.unit_moments();
+        // The basis on the active rows: b[0..3] = U_j, b[3..6] = V_k.
+        let mut bz = [[0.0; 15]; 6];
+        for l in 0..3 {
+            let (e1, e2) = &lg.basis[l];
+            let o = 5 * l;
+            for (i, row) in bz.iter_mut().enumerate() {
+                let d = if i < 3 { &u[i][l] } else { &v[i - 3][l] };
+                row[o] = d.dot(e1);
+                row[o + 1] = d.dot(e2);
+                row[o + 2] = d.x;
+                row[o + 3] = d.y;
+                row[o + 4] = d.z;
+            }
+        }
         let mut z0a = [0.0; 15];
         for (k, &row) in ACTIVE_ROWS.iter().enumerate() {
-            z0a[k] = z0[row];
+            z0a[k] = z_ideal[row];
         }
+        let (dc, dm) = lg.moment_changes(&law.viscous);
+        let w0 = [dc[0], dc[1], dc[2], dm.x, dm.y, dm.z];
+        let pn = &law.per_normal;
         let mut yc = [[0.0; 15]; 6];
-        for (col, &j) in yc.iter_mut().zip(&ACTIVE) {
-            let Some(dfs) = self.unit_response(law, j) else {
-                continue;
-            };
-            for (l, d) in dfs.iter().enumerate() {
-                let (e1, e2) = &lg.basis[l];
-                let b = 5 * l;
-                col[b] = d.dot(e1);
-                col[b + 1] = d.dot(e2);
-                col[b + 2] = d.x;
-                col[b + 3] = d.y;
-                col[b + 4] = d.z;
+        for j in 0..3 {
+            let ts = pn.spherical[j];
+            let (wr, ws) = (-pn.revolute[j], ts.dot(&lg.axis[j]));
+            for r in 0..15 {
+                let uj = bz[j][r];
+                z0a[r] += w0[j] * uj + w0[3 + j] * bz[3 + j][r];
+                yc[j][r] = wr * uj;
+                yc[3 + j][r] = ws * uj - (ts.x * bz[3][r] + ts.y * bz[4][r] + ts.z * bz[5][r]);
             }
         }
         Reduced { z0a, yc }
@@ -293,6 +326,19 @@ impl<'k> Legs<'k> {
         std::array::from_fn(|n| -c[n] * self.inv_wb[n])
     }
 
+    /// `friction loads => (Δc, ΔM_p)`: the changes of the axis moments and the platform moment
+    /// they cause (N·m): Δc_n = −T_R,n + a_n·T_S,n, ΔM_p = −Σ T_S,n (prismatic forces change
+    /// neither).
+    #[inline]
+    pub(super) fn moment_changes(&self, fl: &FrictionLoads) -> ([f64; 3], V3) {
+        let mut dm = V3::zeros();
+        let dc = std::array::from_fn(|n| {
+            dm -= fl.spherical[n];
+            fl.spherical[n].dot(&self.axis[n]) - fl.revolute[n]
+        });
+        (dc, dm)
+    }
+
     /// `friction loads => (c, M_p)`: the axis moments and platform moment with friction (the
     /// platform force does not change).
     #[inline]
@@ -382,13 +428,13 @@ pub(super) fn finish<F: Structured>(
     let (normals, iterations, status, bound, z_active) = match friction.coupling {
         Coupling::OnePass => {
             let n = norms(&z_ideal);
-            let red = fr.reduced(&law);
+            let red = fr.reduced(&law, &z_ideal);
             let x = ACTIVE.map(|j| n[j]);
             let (mut g, mut m) = ([0.0; 6], [[0.0; 6]; 6]);
             red.eval(&x, &mut g, &mut m);
             (n, 0, Status::OnePass, gain_bound(&m, &x), None)
         }
-        Coupling::Coupled => fixed_point(fr, &law)?,
+        Coupling::Coupled => fixed_point(fr, &law, &z_ideal)?,
     };
     let mut nrm = Normals::from_array(&normals.into());
     let mut loads = law.loads(&nrm);
@@ -441,8 +487,9 @@ pub(super) fn finish<F: Structured>(
 pub(super) fn fixed_point<F: Structured>(
     fr: &F,
     law: &FrictionLaw,
+    z_ideal: &NormalComponents,
 ) -> Result<(NormalVector, usize, Status, f64, Option<[f64; 15]>), RtError> {
-    let red = fr.reduced(law);
+    let red = fr.reduced(law, z_ideal);
     let active = |x: &[f64; 6]| {
         let mut n = NormalVector::zeros();
         for (c, &jc) in ACTIVE.iter().enumerate() {
