@@ -626,12 +626,7 @@ impl Reduced {
     /// `x => g(z(x))` on the active joints (norms only).
     #[inline]
     fn norms(&self, x: &[f64; 6], g: &mut [f64; 6]) {
-        let z = self.z(x);
-        for l in 0..3 {
-            let b = 5 * l;
-            g[l] = (z[b] * z[b] + z[b + 1] * z[b + 1]).sqrt();
-            g[3 + l] = (z[b + 2] * z[b + 2] + z[b + 3] * z[b + 3] + z[b + 4] * z[b + 4]).sqrt();
-        }
+        group_norms(&self.z(x), g);
     }
 
     /// `x => (g(z(x)), ∂g/∂x)` on the active joints: the norms of their groups and G·Ya
@@ -640,28 +635,32 @@ impl Reduced {
     #[inline]
     pub(super) fn eval(&self, x: &[f64; 6], g: &mut [f64; 6], m: &mut M6) {
         let z = self.z(x);
+        group_norms(&z, g);
         for l in 0..3 {
-            for (i, lo, len) in [(l, 5 * l, 2), (3 + l, 5 * l + 2, 3)] {
-                let mut s = 0.0;
-                for k in 0..len {
-                    s += z[lo + k] * z[lo + k];
-                }
-                let nrm = s.sqrt();
-                g[i] = nrm;
-                let mi = &mut m[i];
-                *mi = [0.0; 6];
-                if nrm > 0.0 {
-                    let inv = 1.0 / nrm;
-                    for (mic, col) in mi.iter_mut().zip(&self.yc) {
-                        let mut v = 0.0;
-                        for k in 0..len {
-                            v += z[lo + k] * col[lo + k];
-                        }
-                        *mic = v * inv;
-                    }
-                }
+            let b = 5 * l;
+            let (nr, ns) = (g[l], g[3 + l]);
+            let ir = if nr > 0.0 { 1.0 / nr } else { 0.0 };
+            let is = if ns > 0.0 { 1.0 / ns } else { 0.0 };
+            let (zr, zs) = (
+                [z[b] * ir, z[b + 1] * ir],
+                [z[b + 2] * is, z[b + 3] * is, z[b + 4] * is],
+            );
+            for (c, col) in self.yc.iter().enumerate() {
+                m[l][c] = zr[0] * col[b] + zr[1] * col[b + 1];
+                m[3 + l][c] = zs[0] * col[b + 2] + zs[1] * col[b + 3] + zs[2] * col[b + 4];
             }
         }
+    }
+}
+
+/// `z on the 15 active rows => g`: per leg the norm of the revolute pair (rows 5l, 5l+1) and of
+/// the ball force (rows 5l+2..5l+5), active order (R1, R2, R3, S1, S2, S3), N.
+#[inline(always)]
+fn group_norms(z: &[f64; 15], g: &mut [f64; 6]) {
+    for l in 0..3 {
+        let b = 5 * l;
+        g[l] = (z[b] * z[b] + z[b + 1] * z[b + 1]).sqrt();
+        g[3 + l] = (z[b + 2] * z[b + 2] + z[b + 3] * z[b + 3] + z[b + 4] * z[b + 4]).sqrt();
     }
 }
 
