@@ -11,6 +11,9 @@ use rps3::kinematics::TaskCoordinates;
 use rps3::model::presets::preset;
 use rps3::{Robot, State};
 
+#[path = "common/random_robot.rs"]
+mod random_robot;
+
 fn settings() -> Settings {
     Settings {
         stiction: Stiction::Exact,
@@ -92,17 +95,7 @@ fn regular_preset_frictionless_and_with_coupled_friction() {
 /// Joints at 0°, 120°, 240° (joint 1 on +x) on circles of radius 0.3 m (base) and 0.12 m
 /// (platform), axes tangent to the base circle; the preset's bodies, friction and load.
 fn tangent_robot() -> Robot {
-    let mut r = preset("zhang2018-regular").unwrap();
-    let ang = |n: usize| (120.0 * n as f64).to_radians();
-    let (rb, h) = (0.3, 0.12);
-    let g = &mut r.geometry;
-    g.base_joints =
-        std::array::from_fn(|n| Vector3::new(rb * ang(n).cos(), rb * ang(n).sin(), 0.0));
-    g.platform_joints =
-        std::array::from_fn(|n| Vector3::new(h * ang(n).cos(), h * ang(n).sin(), 0.0));
-    g.revolute_axes = std::array::from_fn(|n| Vector3::new(-ang(n).sin(), ang(n).cos(), 0.0));
-    g.zero_lengths = [0.4; 3];
-    r.trajectory = None;
+    let mut r = random_robot::tangent_robot(0.3, 0.12);
     r.load.force = Vector3::new(20.0, -10.0, 30.0);
     r.load.moment = Vector3::new(2.0, 3.0, -1.0);
     r

@@ -20,10 +20,8 @@ use rps3::dynamics::forward_structured::{coefficients_into, reactions};
 use rps3::dynamics::newton_euler::Reactions;
 use rps3::dynamics::solve::SampleError;
 use rps3::friction::FrictionLoads;
-use rps3::kinematics::parasitic::solve;
 use rps3::kinematics::State;
 use rps3::model::presets::preset;
-use rps3::model::{Harmonic, TrajectorySource};
 use rps3::Robot;
 
 #[path = "common/random_robot.rs"]
@@ -140,43 +138,6 @@ fn compare(robot: &Robot, pos: Vector3<f64>, vel: Vector3<f64>, guess: [f64; 3])
     }
 }
 
-/// A random general robot assembled at the pose p0 (axes normal to each leg there, otherwise in
-/// the directions `dirs`), driven in task coordinates number `which`, with a full platform
-/// inertia, an off-centre COM and a load. `None` when the draw is degenerate. Returns (robot,
-/// X at p0, the parasitic guess at p0).
-fn general_robot(
-    base: [(f64, f64); 3],
-    plat: [(f64, f64, f64); 3],
-    p0: [f64; 6],
-    dirs: [(f64, f64, f64); 3],
-    which: usize,
-    com: (f64, f64, f64),
-) -> Option<(Robot, Vector3<f64>, [f64; 3])> {
-    let (mut robot, pose0) = random_robot::assembled_at(base, plat, p0, dirs)?;
-    random_robot::with_full_dynamics(&mut robot, com);
-    let task = random_robot::task_number(which);
-    let spec = robot.trajectory.as_mut().unwrap();
-    spec.task = task;
-    let x0 = Vector3::from_fn(|i, _| pose0.get(task.0[i]));
-    spec.source = TrajectorySource::Harmonic {
-        coords: [0, 1, 2].map(|i| Harmonic::constant(x0[i])),
-    };
-    let p0a = pose0.to_array();
-    let guess = task.parasitic_indices().map(|k| p0a[k]);
-    spec.guess = guess;
-    let sol = solve(
-        &robot.geometry,
-        task,
-        &State::at_rest(rps3::Pose::from_vector(&x0)),
-        guess,
-    )
-    .ok()?;
-    if sol.cond > 1e3 || sol.dp_dx.amax() > 10.0 {
-        return None;
-    }
-    Some((robot, x0, guess))
-}
-
 proptest! {
     #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0xf0_5eed), ..ProptestConfig::default() })]
 
@@ -242,7 +203,7 @@ proptest! {
         r in prop::array::uniform15(-1.0f64..1.0),
     ) {
         let p0 = [p0.0, p0.1, p0.2, p0.3, p0.4, p0.5];
-        let made = general_robot(base, plat, p0, dirs, which, com);
+        let made = random_robot::held_at(base, plat, p0, dirs, which, com);
         prop_assume!(made.is_some());
         let (robot, x0, guess) = made.unwrap();
         prop_assume!(!robot.is_paper_family());

@@ -120,22 +120,6 @@ fn paper_layout_is_a_singular_parametrisation() {
     }
 }
 
-/// Joints at 0°, 120°, 240° (joint 1 on +x) on circles of radius `rb` (base) and `h`
-/// (platform), axes tangent to the base circle.
-fn tangent_robot(rb: f64, h: f64) -> Robot {
-    let mut r = preset("zhang2018-regular").unwrap();
-    let ang = |n: usize| (120.0 * n as f64).to_radians();
-    let g = &mut r.geometry;
-    g.base_joints =
-        std::array::from_fn(|n| Vector3::new(rb * ang(n).cos(), rb * ang(n).sin(), 0.0));
-    g.platform_joints =
-        std::array::from_fn(|n| Vector3::new(h * ang(n).cos(), h * ang(n).sin(), 0.0));
-    g.revolute_axes = std::array::from_fn(|n| Vector3::new(-ang(n).sin(), ang(n).cos(), 0.0));
-    g.zero_lengths = [0.4; 3];
-    r.trajectory = None;
-    r
-}
-
 proptest! {
     #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0x7e57_0001), ..ProptestConfig::default() })]
 
@@ -145,7 +129,7 @@ proptest! {
         rb in 0.2f64..0.4, h in 0.08f64..0.18,
     ) {
         prop_assume!(roll.abs() + pitch.abs() > 1e-3);
-        let robot = tangent_robot(rb, h);
+        let robot = random_robot::tangent_robot(rb, h);
         let st = State { pos: Vector3::new(z, roll, pitch), vel: Vector3::zeros(), acc: Vector3::zeros() };
         let sol = solve(&robot.geometry, TaskCoordinates::HEAVE_ROLL_PITCH, &st, [0.0; 3]).unwrap();
         let (c, _) = constraints(&robot.geometry, &sol.full.pos);
@@ -395,7 +379,7 @@ fn general_robot(
 /// parallel layout has rank 2 (docs/model.md §4b).
 #[test]
 fn tangent_layout_constraint_wrenches_have_rank_three() {
-    let robot = tangent_robot(0.3, 0.12);
+    let robot = random_robot::tangent_robot(0.3, 0.12);
     let lc = robot.geometry.characteristic_length();
     let mut checked = 0;
     for (z, roll, pitch) in [(0.45, 0.0, 0.0), (0.4, 0.1, -0.05), (0.5, -0.2, 0.15)] {

@@ -10,10 +10,9 @@ use nalgebra::Vector3;
 use proptest::prelude::*;
 use rps3::dynamics::solve::{friction_response, solve_sample_general};
 use rps3::friction::model::FrictionLaw;
-use rps3::kinematics::parasitic::solve;
 use rps3::kinematics::{Coordinate, TaskCoordinates};
 use rps3::model::presets::preset;
-use rps3::model::{Coupling, Harmonic, TrajectorySource};
+use rps3::model::Coupling;
 use rps3::realtime::{Options, Output, RtError, Solver};
 use rps3::{Robot, State};
 
@@ -43,28 +42,8 @@ fn general_robot(
     which: usize,
     com: (f64, f64, f64),
 ) -> Option<(Robot, Vector3<f64>, Vector3<f64>, [f64; 3])> {
-    let (mut robot, pose0) = random_robot::assembled_at(base, plat, p0, dirs)?;
-    random_robot::with_full_dynamics(&mut robot, com);
-    let task = random_robot::task_number(which);
-    let spec = robot.trajectory.as_mut().unwrap();
-    spec.task = task;
-    let x0 = Vector3::from_fn(|i, _| pose0.get(task.0[i]));
-    spec.source = TrajectorySource::Harmonic {
-        coords: [0, 1, 2].map(|i| Harmonic::constant(x0[i])),
-    };
-    let p0a = pose0.to_array();
-    let guess = task.parasitic_indices().map(|k| p0a[k]);
-    spec.guess = guess;
-    let sol = solve(
-        &robot.geometry,
-        task,
-        &State::at_rest(rps3::Pose::from_vector(&x0)),
-        guess,
-    )
-    .ok()?;
-    if sol.cond > 1e3 || sol.dp_dx.amax() > 10.0 {
-        return None;
-    }
+    let (robot, x0, guess) = random_robot::held_at(base, plat, p0, dirs, which, com)?;
+    let task = robot.trajectory.as_ref().unwrap().task;
     let amp = Vector3::from_fn(|i, _| if task.0[i].is_angle() { 0.01 } else { 0.003 });
     Some((robot, x0, amp, guess))
 }
