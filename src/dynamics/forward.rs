@@ -245,62 +245,18 @@ pub fn solve_weighted_into(
             }
         }
     }
-    let ait = af.a_inv * af.t; // 3 × 15
     let acc0 = af.a_inv * (tau - af.tau_b);
-    // λ = λ0 + L N on the stuck components.
-    let (lambda0, l) = if any_stuck {
-        let sel = |v: &LoadVector| LoadVector::from_fn(|i, _| if mask[i] { v[i] } else { 0.0 });
-        let wait = af.w * ait; // 15 × 15: joint accelerations per unit load
-        let g = SMatrix::<f64, NF, NF>::from_fn(|i, k| {
-            if mask[i] && mask[k] {
-                wait[(i, k)]
-            } else {
-                0.0
-            }
-        });
-        let r0 = sel(&(af.w * (acc0 - ait * fv) + af.w_b));
-        let hc = SMatrix::<f64, NF, 9>::from_fn(|i, j| {
-            if mask[i] {
-                (wait.row(i) * c.column(j))[0]
-            } else {
-                0.0
-            }
-        });
-        // The (weighted) pseudo-inverse D (D G D)⁺ D, D = I without weights.
-        let pinv = match weights {
-            None => symmetric_pinv(&g),
-            Some(w) => {
-                let d = LoadVector::from_fn(|i, _| {
-                    if mask[i] && w[i] > 0.0 && w[i].is_finite() {
-                        w[i]
-                    } else {
-                        1.0
-                    }
-                });
-                let dm = SMatrix::<f64, NF, NF>::from_diagonal(&d);
-                dm * symmetric_pinv(&(dm * g * dm)) * dm
-            }
-        };
-        let mut lambda0 = pinv * r0;
-        let mut l = -(pinv * hc);
-        if weights.is_some() {
-            // One step of iterative refinement (the scaled matrix is worse conditioned).
-            lambda0 += pinv * (r0 - g * lambda0);
-            l -= pinv * (hc + g * l);
-        }
-        let resid = (g * lambda0 - r0).amax() / r0.amax().max(1.0);
-        if !(resid <= 1e-8) {
-            return Err(ForwardError::StuckInconsistent { residual: resid });
-        }
-        (sel(&lambda0), l)
-    } else {
-        (LoadVector::zeros(), SMatrix::<f64, NF, 9>::zeros())
-    };
-    let k = af.z_f - af.z_a * ait; // 24 × 15
-    let f0 = fv + lambda0;
-    let fnorm = c + l;
     let response = &mut out.response;
-    response.z0 = af.z_b + af.z_a * acc0 + k * f0;
+    // λ = λ0 + L N on the stuck components; without stuck joints λ = 0 and the response is
+    // built from the sliding joints' columns alone.
+    let (lambda0, fnorm) = if any_stuck {
+        let (lambda0, l) = stuck_response_into(af, &acc0, &c, &fv, &mask, weights, response)?;
+        (lambda0, c + l)
+    } else {
+        sliding_response_into(af, &acc0, &c, &fv, response);
+        (LoadVector::zeros(), c)
+    };
+    let f0 = fv + lambda0;
     // No Coulomb term anywhere (μ = 0, or every joint free): z does not depend on N, so
     // N = |z0| per joint is the exact fixed point (Newton's start already satisfies it; loop
     // gain 0) and no iteration is needed.
@@ -314,8 +270,9 @@ pub fn solve_weighted_into(
             method: Method::Newton,
         }
     } else {
-        super::forward_inverse::mul_sparse_into(&k, &fnorm, &mut response.y);
-        match warm.and_then(|n0| response.newton(n0, 1.0)) {
+        // The chord from the warm start (one factorisation), else Newton from it, else the
+        // cold solve (docs/model.md §11.1).
+        match warm.and_then(|n0| response.chord(n0).or_else(|| response.newton(n0, 1.0))) {
             Some((n, it)) => FixedPoint {
                 normals: n,
                 iterations: it,
@@ -327,10 +284,118 @@ pub fn solve_weighted_into(
     };
     let n = fixed_point.normals;
     out.loads = f0 + fnorm * n;
-    out.acc = acc0 - ait * out.loads;
+    out.acc = acc0 - af.a_inv * (af.t * out.loads);
     out.normals = n;
     out.fixed_point = fixed_point;
     Ok(())
+}
+
+/// Sliding joints only (no stuck joint; module doc): `(affine data, Ẍ₀ = A⁻¹(τ − τ_b) (m/s²,
+/// rad/s²), C (Coulomb load per newton of normal force, 15 × 9), viscous loads f_v (N, N·m))
+/// => z(N) = z0 + Y N written into resp` with
+/// z0 = z_b + Z_a (Ẍ₀ − A⁻¹ T f_v) + Z_f f_v and column j of Y = Z_f c_j − Z_a A⁻¹ (T c_j),
+/// c_j joint j's ≤ 3 non-zero rows of C: the nine columns' own entries of T and Z_f, never
+/// K = Z_f − Z_a A⁻¹ T (15 columns) of [`stuck_response_into`] (equal to round-off:
+/// `sliding_response_equals_the_stuck_path_without_stuck_joints`).
+fn sliding_response_into(
+    af: &Affine,
+    acc0: &Vector3<f64>,
+    c: &SMatrix<f64, NF, 9>,
+    fv: &LoadVector,
+    resp: &mut LinearResponse,
+) {
+    let acc_v = acc0 - af.a_inv * (af.t * fv);
+    resp.z0 = af.z_b + af.z_a * acc_v + af.z_f * fv;
+    let zf = af.z_f.as_slice();
+    let za = af.z_a.as_slice();
+    let ys = resp.y.as_mut_slice();
+    for j in 0..9 {
+        let (o, len) = components(j);
+        let col = &mut ys[24 * j..24 * j + 24];
+        col.fill(0.0);
+        let mut tc = Vector3::zeros();
+        for i in o..o + len {
+            let p = c[(i, j)];
+            if p != 0.0 {
+                tc += af.t.column(i) * p;
+                for (y, z) in col.iter_mut().zip(&zf[24 * i..24 * i + 24]) {
+                    *y += z * p;
+                }
+            }
+        }
+        let u = af.a_inv * tc;
+        for (k, &uk) in u.iter().enumerate() {
+            if uk != 0.0 {
+                for (y, z) in col.iter_mut().zip(&za[24 * k..24 * k + 24]) {
+                    *y -= z * uk;
+                }
+            }
+        }
+    }
+}
+
+/// With stuck joints (module doc): `(affine data, Ẍ₀ (m/s², rad/s²), C, f_v (zero on the stuck
+/// components), stuck mask, weights) => (λ0, L)` of the stuck friction λ = λ0 + L N (N, N·m),
+/// and z(N) = z0 + Y N written into resp through K = Z_f − Z_a A⁻¹ T. Errors: inconsistent
+/// stuck constraints.
+fn stuck_response_into(
+    af: &Affine,
+    acc0: &Vector3<f64>,
+    c: &SMatrix<f64, NF, 9>,
+    fv: &LoadVector,
+    mask: &[bool; NF],
+    weights: Option<&LoadVector>,
+    resp: &mut LinearResponse,
+) -> Result<(LoadVector, SMatrix<f64, NF, 9>), ForwardError> {
+    let ait = af.a_inv * af.t; // 3 × 15
+    let sel = |v: &LoadVector| LoadVector::from_fn(|i, _| if mask[i] { v[i] } else { 0.0 });
+    let wait = af.w * ait; // 15 × 15: joint accelerations per unit load
+    let g = SMatrix::<f64, NF, NF>::from_fn(|i, k| {
+        if mask[i] && mask[k] {
+            wait[(i, k)]
+        } else {
+            0.0
+        }
+    });
+    let r0 = sel(&(af.w * (acc0 - ait * fv) + af.w_b));
+    let hc = SMatrix::<f64, NF, 9>::from_fn(|i, j| {
+        if mask[i] {
+            (wait.row(i) * c.column(j))[0]
+        } else {
+            0.0
+        }
+    });
+    // The (weighted) pseudo-inverse D (D G D)⁺ D, D = I without weights.
+    let pinv = match weights {
+        None => symmetric_pinv(&g),
+        Some(w) => {
+            let d = LoadVector::from_fn(|i, _| {
+                if mask[i] && w[i] > 0.0 && w[i].is_finite() {
+                    w[i]
+                } else {
+                    1.0
+                }
+            });
+            let dm = SMatrix::<f64, NF, NF>::from_diagonal(&d);
+            dm * symmetric_pinv(&(dm * g * dm)) * dm
+        }
+    };
+    let mut lambda0 = pinv * r0;
+    let mut l = -(pinv * hc);
+    if weights.is_some() {
+        // One step of iterative refinement (the scaled matrix is worse conditioned).
+        lambda0 += pinv * (r0 - g * lambda0);
+        l -= pinv * (hc + g * l);
+    }
+    let resid = (g * lambda0 - r0).amax() / r0.amax().max(1.0);
+    if !(resid <= 1e-8) {
+        return Err(ForwardError::StuckInconsistent { residual: resid });
+    }
+    let lambda0 = sel(&lambda0);
+    let k = af.z_f - af.z_a * ait; // 24 × 15
+    resp.z0 = af.z_b + af.z_a * acc0 + k * (fv + lambda0);
+    super::forward_inverse::mul_sparse_into(&k, &(c + l), &mut resp.y);
+    Ok((lambda0, l))
 }
 
 #[cfg(test)]
@@ -393,5 +458,76 @@ mod tests {
         for n in 0..3 {
             assert!((fw.loads[3 + n] + (tau - af.tau_b)[n]).abs() < 1e-9);
         }
+    }
+
+    /// Random regular states of the preset: `(i) => (X, Ẋ, τ)` from the trajectory at a
+    /// pseudo-random time, Ẋ scaled and τ offset pseudo-randomly (a small LCG: reproducible).
+    fn random_states(n: usize) -> Vec<(Affine, Vector3<f64>)> {
+        let robot = preset("zhang2018-regular").unwrap();
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut rnd = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut out = Vec::new();
+        while out.len() < n {
+            let st = crate::trajectory::state_at(&robot, rnd()).unwrap();
+            let vel = st.vel * (0.2 + 1.6 * rnd());
+            let Ok(af) = Affine::new(&robot, TaskCoordinates::PAPER, &st.pos, &vel, [0.0; 3])
+            else {
+                continue;
+            };
+            let tau = af.tau(&st.acc, &LoadVector::zeros())
+                + Vector3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 20.0;
+            out.push((af, tau));
+        }
+        out
+    }
+
+    fn law_inputs(af: &Affine) -> (Modes, LoadVector, SMatrix<f64, NF, 9>) {
+        let robot = preset("zhang2018-regular").unwrap();
+        let law = FrictionLaw::new(&robot.friction, &af.kin);
+        let modes = modes_from_per_normal(&law.per_normal);
+        let c = super::super::forward_inverse::coulomb_matrix(&law);
+        (modes, load_vector(&law.viscous), c)
+    }
+
+    #[test]
+    fn sliding_response_equals_the_stuck_path_without_stuck_joints() {
+        for (af, tau) in random_states(40) {
+            let (_, fv, c) = law_inputs(&af);
+            let acc0 = af.a_inv * (tau - af.tau_b);
+            let mut fast = Forward::zeroed().response;
+            sliding_response_into(&af, &acc0, &c, &fv, &mut fast);
+            let mut dense = fast;
+            dense.z0.fill(f64::NAN);
+            dense.y.fill(f64::NAN);
+            let (l0, l) =
+                stuck_response_into(&af, &acc0, &c, &fv, &[false; NF], None, &mut dense).unwrap();
+            assert!(l0.amax() == 0.0 && l.amax() == 0.0);
+            let dz = (fast.z0 - dense.z0).amax() / dense.z0.amax();
+            let dy = (fast.y - dense.y).amax() / dense.y.amax();
+            assert!(dz <= 1e-12 && dy <= 1e-12, "z0 {dz:.1e}, Y {dy:.1e}");
+        }
+    }
+
+    #[test]
+    fn warm_chord_equals_the_cold_solve() {
+        let mut chords = 0;
+        for (af, tau) in random_states(40) {
+            let (modes, fv, _) = law_inputs(&af);
+            let cold = solve(&af, &tau, &modes, &fv, None).unwrap();
+            // A warm start 1 % off (the previous stage's normals along a motion).
+            let warm = cold.normals.map(|v| v * 1.01 + 0.1);
+            let hot = solve(&af, &tau, &modes, &fv, Some(&warm)).unwrap();
+            chords += usize::from(hot.response.chord(&warm).is_some());
+            let rel = |a: &NormalVector, b: &NormalVector| (a - b).amax() / b.amax().max(1.0);
+            assert!(rel(&hot.normals, &cold.normals) <= 1e-10);
+            assert!((hot.acc - cold.acc).amax() <= 1e-10 * cold.acc.amax().max(1.0));
+            assert!((hot.loads - cold.loads).amax() <= 1e-10 * cold.loads.amax().max(1.0));
+        }
+        assert!(chords >= 36, "the chord decided only {chords} of 40");
     }
 }

@@ -28,6 +28,8 @@ pub type NormalVector = SVector<f64, 9>;
 pub const FP_TOL: f64 = 1e-12;
 /// Iteration cap of Newton's method (per call).
 pub const NEWTON_MAX_ITER: usize = 50;
+/// Iteration cap of the chord iteration ([`LinearResponse::chord`]).
+pub const CHORD_MAX_ITER: usize = 12;
 /// Iteration cap of plain substitution.
 pub const SUBSTITUTION_MAX_ITER: usize = 2000;
 /// Smallest continuation step in s before a fold is declared.
@@ -174,16 +176,27 @@ impl LinearResponse {
     /// `N => ∂g/∂N = s·G·Y` (9 × 9), with G's ≤ 3 non-zeros per row (joint j's own
     /// components) used alone: row j = s·Σ_k (z_k/|z_j|) Y_k over the group of joint j.
     pub fn map_jacobian(&self, n: &NormalVector, s: f64) -> SMatrix<f64, 9, 9> {
-        let z = self.z(n, s);
+        self.map_jacobian_at(&self.z(n, s), s)
+    }
+
+    /// [`LinearResponse::map_jacobian`] from z = z(N; s) already computed (the chord's start:
+    /// one z for the residual and the Jacobian). The same operations: bit-identical.
+    fn map_jacobian_at(&self, z: &NormalComponents, s: f64) -> SMatrix<f64, 9, 9> {
+        let ys = self.y.as_slice();
         let mut m = SMatrix::<f64, 9, 9>::zeros();
         for j in 0..9 {
             let (o, len) = group(j);
             let nrm = z.rows(o, len).norm();
             if nrm > 0.0 {
+                let mut q = [0.0; 3];
+                for (qi, zi) in q.iter_mut().zip(&z.as_slice()[o..o + len]) {
+                    *qi = zi / nrm;
+                }
                 for c in 0..9 {
+                    let col = &ys[24 * c + o..24 * c + o + len];
                     let mut acc = 0.0;
-                    for i in 0..len {
-                        acc += z[o + i] / nrm * self.y[(o + i, c)];
+                    for (qi, yi) in q.iter().zip(col) {
+                        acc += qi * yi;
                     }
                     m[(j, c)] = acc * s;
                 }
@@ -290,6 +303,40 @@ impl LinearResponse {
             }
         }
         (max_abs(&f) <= FP_TOL * max_abs(&n).max(1.0)).then_some((n, NEWTON_MAX_ITER))
+    }
+
+    /// The chord iteration on F(N) = N − g(z(N)) = 0 from `n0` (s = 1): the Jacobian
+    /// I − ∂g/∂N factorised once, at `n0` ([`Lu9`]), and reused for every step,
+    /// N ← N − J(n0)⁻¹ F(N). Near a fixed point that `n0` approximates (the previous
+    /// evaluation's normals along a motion: docs/model.md §11.1) it converges linearly at the
+    /// rate ‖J(n0)⁻¹ (J(N) − J(n0))‖, far below 1, at one substitution per step instead of
+    /// Newton's factorisation. The same stopping test as [`LinearResponse::newton`]
+    /// (‖F‖∞ ≤ [`FP_TOL`]·max(1, ‖N‖∞)); `None` (Newton decides) for a singular Jacobian, a
+    /// step that does not halve ‖F‖₂, a non-finite iterate or after [`CHORD_MAX_ITER`] steps.
+    /// Returns the point and the number of steps. Pure: the result depends on (z0, Y, n0)
+    /// alone.
+    pub fn chord(&self, n0: &NormalVector) -> Option<(NormalVector, usize)> {
+        let mut n = *n0;
+        let z = self.z(&n, 1.0);
+        let mut f = n - norms(&z);
+        if max_abs(&f) <= FP_TOL * max_abs(&n).max(1.0) {
+            return Some((n, 0));
+        }
+        let lu = Lu9::new(&(SMatrix::<f64, 9, 9>::identity() - self.map_jacobian_at(&z, 1.0)))?;
+        let mut f_norm = f.norm();
+        for k in 1..=CHORD_MAX_ITER {
+            n -= lu.solve(&f);
+            f = self.residual(&n, 1.0);
+            if max_abs(&f) <= FP_TOL * max_abs(&n).max(1.0) {
+                return Some((n, k));
+            }
+            let next = f.norm();
+            if !(next <= 0.5 * f_norm) {
+                return None;
+            }
+            f_norm = next;
+        }
+        None
     }
 
     /// Natural-parameter continuation in s ∈ [0, 1] from the frictionless solution, with a
@@ -400,56 +447,95 @@ impl LinearResponse {
 
 /// `(A, b) => A⁻¹ b` for a 9 × 9 system by Gaussian elimination with partial pivoting on
 /// plain arrays (Newton's step; nalgebra's generic LU costs ≈ 3× more here). `None` for an
-/// exactly zero pivot (a singular matrix), as `A.lu().solve(b)`.
+/// exactly zero pivot (a singular matrix), as `A.lu().solve(b)`. The factorisation and the
+/// substitution of [`Lu9`] (the same operations in the same order: bit-identical).
 pub fn solve9(a: &SMatrix<f64, 9, 9>, b: &NormalVector) -> Option<NormalVector> {
-    // Row-major copy with the right-hand side as a tenth column (from the column-major
-    // storage, without per-entry index checks).
-    let mut m = [[0.0_f64; 10]; 9];
-    for (j, col) in a.as_slice().chunks_exact(9).enumerate() {
-        for (row, &v) in m.iter_mut().zip(col) {
-            row[j] = v;
-        }
-    }
-    for (row, &v) in m.iter_mut().zip(b.as_slice()) {
-        row[9] = v;
-    }
-    for k in 0..9 {
-        let mut p = k;
-        let mut best = m[k][k].abs();
-        for i in k + 1..9 {
-            let v = m[i][k].abs();
-            if v > best {
-                best = v;
-                p = i;
+    Some(Lu9::new(a)?.solve(b))
+}
+
+/// The LU factors of a 9 × 9 matrix with partial pivoting, kept for several right-hand sides
+/// (the chord iteration of [`LinearResponse::chord`]): `A => (P, L, U)` with P A = L U; the
+/// multipliers of L below the diagonal, U on and above it, row-major.
+#[derive(Debug, Clone, Copy)]
+pub struct Lu9 {
+    m: [[f64; 9]; 9],
+    /// The row exchanged with row k at elimination step k.
+    swaps: [usize; 9],
+}
+
+impl Lu9 {
+    /// `A => factors`, `None` for an exactly zero pivot (a singular matrix).
+    pub fn new(a: &SMatrix<f64, 9, 9>) -> Option<Self> {
+        // Row-major copy (from the column-major storage, without per-entry index checks).
+        let mut m = [[0.0_f64; 9]; 9];
+        for (j, col) in a.as_slice().chunks_exact(9).enumerate() {
+            for (row, &v) in m.iter_mut().zip(col) {
+                row[j] = v;
             }
         }
-        if best == 0.0 {
-            return None;
-        }
-        m.swap(k, p);
-        // The rows below the pivot, updated over slices (the same operations in the same
-        // order as an indexed loop, without its bounds checks).
-        let (top, below) = m.split_at_mut(k + 1);
-        let pivot_row = &top[k];
-        let inv = 1.0 / pivot_row[k];
-        for row in below.iter_mut() {
-            let l = row[k] * inv;
-            if l != 0.0 {
-                for (r, pv) in row[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
-                    *r -= l * pv;
+        let mut swaps = [0usize; 9];
+        for k in 0..9 {
+            let mut p = k;
+            let mut best = m[k][k].abs();
+            for (i, row) in m.iter().enumerate().skip(k + 1) {
+                let v = row[k].abs();
+                if v > best {
+                    best = v;
+                    p = i;
+                }
+            }
+            if best == 0.0 {
+                return None;
+            }
+            m.swap(k, p);
+            swaps[k] = p;
+            // The rows below the pivot, updated over slices (no bounds checks); the
+            // multiplier is kept in the eliminated entry.
+            let (top, below) = m.split_at_mut(k + 1);
+            let pivot_row = &top[k];
+            let inv = 1.0 / pivot_row[k];
+            for row in below.iter_mut() {
+                let l = row[k] * inv;
+                row[k] = l;
+                if l != 0.0 {
+                    for (r, pv) in row[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
+                        *r -= l * pv;
+                    }
                 }
             }
         }
+        Some(Lu9 { m, swaps })
     }
-    let mut x = NormalVector::zeros();
-    for i in (0..9).rev() {
-        let mut acc = m[i][9];
-        for j in i + 1..9 {
-            acc -= m[i][j] * x[j];
+
+    /// `b => A⁻¹ b` (the row exchanges in elimination order, forward substitution column by
+    /// column, back substitution).
+    pub fn solve(&self, b: &NormalVector) -> NormalVector {
+        let m = &self.m;
+        let mut y = [0.0_f64; 9];
+        y.copy_from_slice(b.as_slice());
+        // The multipliers moved with their rows at later exchanges: all exchanges first.
+        for k in 0..9 {
+            y.swap(k, self.swaps[k]);
         }
-        x[i] = acc / m[i][i];
+        for k in 0..9 {
+            let yk = y[k];
+            for i in k + 1..9 {
+                let l = m[i][k];
+                if l != 0.0 {
+                    y[i] -= l * yk;
+                }
+            }
+        }
+        let mut x = NormalVector::zeros();
+        for i in (0..9).rev() {
+            let mut acc = y[i];
+            for j in i + 1..9 {
+                acc -= m[i][j] * x[j];
+            }
+            x[i] = acc / m[i][i];
+        }
+        x
     }
-    Some(x)
 }
 
 /// Spectral radius of a 9 × 9 real matrix (largest |eigenvalue|, complex ones included).
@@ -579,6 +665,39 @@ mod tests {
             let dense = norm_jacobian(&r.z(&n, s)) * r.y * s;
             let sparse = r.map_jacobian(&n, s);
             assert!((dense - sparse).amax() <= 1e-15 * dense.amax());
+        }
+    }
+
+    #[test]
+    fn chord_equals_newton_from_a_near_start_and_refuses_a_far_one() {
+        let r = synthetic(0.7);
+        let fp = r.solve().unwrap();
+        let near = fp.normals * 1.01;
+        let (a, ka) = r.chord(&near).unwrap();
+        let (b, _) = r.newton(&near, 1.0).unwrap();
+        assert!((a - b).amax() <= 1e-12 * b.amax(), "{a} vs {b}");
+        assert!(r.relative_residual(&a, 1.0) <= FP_TOL && ka >= 1);
+        // At the fixed point itself: no step.
+        assert_eq!(r.chord(&a).map(|(_, k)| k), Some(0));
+        // The fold problem: a start far from any fixed point does not contract.
+        let mut z0 = NormalComponents::zeros();
+        z0[0] = 10.0;
+        let mut y = Response::zeros();
+        y[(0, 0)] = 2.0;
+        let fold = LinearResponse { z0, y };
+        assert!(fold.chord(&NormalVector::from_element(1.0)).is_none());
+    }
+
+    #[test]
+    fn lu9_solves_like_solve9_for_several_right_hand_sides() {
+        let r = synthetic(0.7);
+        let m = SMatrix::<f64, 9, 9>::identity() - r.map_jacobian(&r.start(), 1.0);
+        let lu = Lu9::new(&m).unwrap();
+        for k in 0..3 {
+            let b = NormalVector::from_fn(|i, _| (i * (k + 2)) as f64 - 3.0);
+            let x = lu.solve(&b);
+            assert!((m * x - b).amax() <= 1e-12 * b.amax());
+            assert_eq!(x, solve9(&m, &b).unwrap());
         }
     }
 }
