@@ -728,7 +728,9 @@ impl Simulator {
     }
 
     /// True when every crossing of the step of length `h` (which lands on a break) lies within
-    /// [`BREAK_SNAP`] of its end.
+    /// [`BREAK_SNAP`] of its end: the switching functions at t + h − snap from the step's end
+    /// ([`Simulator::sliding_g_before_end`]) when every crossing joint slides, else from the
+    /// step of length h − snap re-taken.
     fn snap_to_break(
         &mut self,
         drive: &Drive,
@@ -740,8 +742,37 @@ impl Simulator {
         if h <= snap {
             return Ok(true);
         }
-        let (_, g, _) = self.trial(drive, h - snap)?;
+        let g = match self.sliding_g_before_end(h, crossing, snap) {
+            Some(g) => g,
+            None => self.trial(drive, h - snap)?.1,
+        };
         Ok(crossing.iter().all(|&j| g0[j] > 0.0 && g[j] > 0.0))
+    }
+
+    /// `(step length h (s), crossing joints, snap (s)) =>` the switching functions at
+    /// t + h − snap of the crossing joints (the others as at t + h) by a first-order Taylor step
+    /// back from the step's end evaluation (docs/model.md §11.1, exact stiction):
+    /// g(t + h − snap) = g(t + h) − snap·ġ(t + h) with g = v·d and ġ = a·d, a = W Ẍ + w_b the
+    /// joint accelerations (rad/s² or m/s²; d is fixed over a step). The remainder ½ snap² g̈
+    /// (≈ 5e-15 s²·g̈) is far below the re-taken step's own error (rtol·|v|), at no
+    /// evaluation instead of a step's eleven. `None` when a crossing joint is stuck (its
+    /// switching function, the cone margin, has no such derivative) or the end evaluation of
+    /// this step is not at hand.
+    fn sliding_g_before_end(&self, h: f64, crossing: &[usize], snap: f64) -> Option<[f64; 9]> {
+        let (t, _) = self.last_at?;
+        if t.to_bits() != (self.t + h).to_bits() {
+            return None;
+        }
+        let e = self.last.as_ref()?;
+        let acc = e.af.joint_accelerations(&e.fw.acc);
+        let mut g = e.g;
+        for &j in crossing {
+            let JointState::Slip { dir } = self.states[j] else {
+                return None;
+            };
+            g[j] -= snap * crate::friction::stiction::part(&acc, j).dot(&dir);
+        }
+        Some(g)
     }
 
     /// Replace the drive's value from now on (a zero-order hold switching to a new τ): the
@@ -977,10 +1008,9 @@ mod tests {
     use super::*;
     use crate::model::presets::preset;
 
-    /// A repeated trial returns what a new one computes, bit for bit, and a trial after any
-    /// change of its inputs (the state after a step, the segment) is computed anew.
-    #[test]
-    fn a_repeated_trial_equals_a_new_one() {
+    /// The regular preset from its trajectory's state at t = 0.1 s (every joint sliding) under
+    /// the constant τ the real-time solver gives there: `=> (simulator, drive)`.
+    fn sliding_sim() -> (Simulator, Drive) {
         let robot = preset("zhang2018-regular").unwrap();
         let task = robot.task_coordinates();
         let st = crate::trajectory::state_at(&robot, 0.1).unwrap();
@@ -989,10 +1019,18 @@ mod tests {
         sol.solve(&st, &mut out).unwrap();
         let drive = Drive::Constant(out.tau);
         let settings = Settings::default();
-        let mut sim = Simulator::new(
+        let sim = Simulator::new(
             &robot, task, settings, 0.0, &st.pos, &st.vel, &drive, [0.0; 3],
         )
         .unwrap();
+        (sim, drive)
+    }
+
+    /// A repeated trial returns what a new one computes, bit for bit, and a trial after any
+    /// change of its inputs (the state after a step, the segment) is computed anew.
+    #[test]
+    fn a_repeated_trial_equals_a_new_one() {
+        let (mut sim, drive) = sliding_sim();
         let a = sim.trial(&drive, 1e-3).unwrap();
         let n = sim.evaluations();
         let b = sim.trial(&drive, 1e-3).unwrap();
@@ -1011,5 +1049,40 @@ mod tests {
         let e = sim.trial(&drive, 1e-3).unwrap();
         assert_eq!((d.0, d.1, d.2), (e.0, e.1, e.2));
         assert_ne!(d.0.y, a.0.y);
+    }
+
+    /// The switching functions just before a step's end by the Taylor step back
+    /// (`sliding_g_before_end`, what `snap_to_break` decides with) equal those of the step
+    /// re-taken to its length minus the snap, to a small part of their change over the snap.
+    #[test]
+    fn taylor_switching_before_the_end_equals_the_retaken_step() {
+        let (mut sim, drive) = sliding_sim();
+        let sliding: Vec<usize> = (0..9)
+            .filter(|&j| matches!(sim.states[j], JointState::Slip { .. }))
+            .collect();
+        assert_eq!(sliding.len(), 9);
+        for (h, snap) in [(1e-3, 1e-7), (2e-3, 1e-7), (1e-4, 1e-6)] {
+            sim.last_trial = None;
+            let (_, g_end, _) = sim.trial(&drive, h).unwrap();
+            let taylor = sim.sliding_g_before_end(h, &sliding, snap).unwrap();
+            let (_, g_back, _) = sim.trial(&drive, h - snap).unwrap();
+            for &j in &sliding {
+                let change = (g_end[j] - g_back[j]).abs();
+                let d = (taylor[j] - g_back[j]).abs();
+                assert!(
+                    d <= 1e-3 * change + 1e-15,
+                    "h {h}, snap {snap}, joint {j}: Taylor {} vs re-taken {} (change {change:e})",
+                    taylor[j],
+                    g_back[j]
+                );
+            }
+            // Not at hand after another trial.
+            assert!(sim.sliding_g_before_end(h, &sliding, snap).is_none());
+        }
+        // A stuck crossing joint: the trial decides.
+        sim.last_trial = None;
+        sim.trial(&drive, 1e-3).unwrap();
+        sim.states[3] = JointState::Stick;
+        assert!(sim.sliding_g_before_end(1e-3, &[3], 1e-7).is_none());
     }
 }

@@ -448,7 +448,7 @@ impl LinearResponse {
 /// `(A, b) => A⁻¹ b` for a 9 × 9 system by Gaussian elimination with partial pivoting on
 /// plain arrays (Newton's step; nalgebra's generic LU costs ≈ 3× more here). `None` for an
 /// exactly zero pivot (a singular matrix), as `A.lu().solve(b)`. The factorisation and the
-/// substitution of [`Lu9`] (the same operations in the same order: bit-identical).
+/// substitution of [`Lu9`] (the operations of row-wise elimination in the same order).
 pub fn solve9(a: &SMatrix<f64, 9, 9>, b: &NormalVector) -> Option<NormalVector> {
     Some(Lu9::new(a)?.solve(b))
 }
@@ -464,44 +464,53 @@ pub struct Lu9 {
 }
 
 impl Lu9 {
-    /// `A => factors`, `None` for an exactly zero pivot (a singular matrix).
+    /// `A => factors`, `None` for an exactly zero pivot (a singular matrix). Right-looking
+    /// elimination on the columns (contiguous in the row index): each entry receives its
+    /// updates in the order of the pivots, as in row-wise Gaussian elimination.
     pub fn new(a: &SMatrix<f64, 9, 9>) -> Option<Self> {
-        // Row-major copy (from the column-major storage, without per-entry index checks).
-        let mut m = [[0.0_f64; 9]; 9];
-        for (j, col) in a.as_slice().chunks_exact(9).enumerate() {
-            for (row, &v) in m.iter_mut().zip(col) {
-                row[j] = v;
-            }
+        // c[j][i] = A[i][j] (the column-major storage as it is).
+        let mut c = [[0.0_f64; 9]; 9];
+        for (col, src) in c.iter_mut().zip(a.as_slice().chunks_exact(9)) {
+            col.copy_from_slice(src);
         }
         let mut swaps = [0usize; 9];
         for k in 0..9 {
             let mut p = k;
-            let mut best = m[k][k].abs();
-            for (i, row) in m.iter().enumerate().skip(k + 1) {
-                let v = row[k].abs();
-                if v > best {
-                    best = v;
+            let mut best = c[k][k].abs();
+            for (i, v) in c[k].iter().enumerate().skip(k + 1) {
+                if v.abs() > best {
+                    best = v.abs();
                     p = i;
                 }
             }
             if best == 0.0 {
                 return None;
             }
-            m.swap(k, p);
-            swaps[k] = p;
-            // The rows below the pivot, updated over slices (no bounds checks); the
-            // multiplier is kept in the eliminated entry.
-            let (top, below) = m.split_at_mut(k + 1);
-            let pivot_row = &top[k];
-            let inv = 1.0 / pivot_row[k];
-            for row in below.iter_mut() {
-                let l = row[k] * inv;
-                row[k] = l;
-                if l != 0.0 {
-                    for (r, pv) in row[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
-                        *r -= l * pv;
-                    }
+            if p != k {
+                for col in c.iter_mut() {
+                    col.swap(k, p);
                 }
+            }
+            swaps[k] = p;
+            // The multipliers, kept in the eliminated entries of column k.
+            let inv = 1.0 / c[k][k];
+            for v in c[k][k + 1..].iter_mut() {
+                *v *= inv;
+            }
+            let (done, rest) = c.split_at_mut(k + 1);
+            let l = &done[k];
+            for col in rest.iter_mut() {
+                let ukj = col[k];
+                for (v, li) in col[k + 1..].iter_mut().zip(&l[k + 1..]) {
+                    *v -= li * ukj;
+                }
+            }
+        }
+        // Row-major for the substitutions.
+        let mut m = [[0.0_f64; 9]; 9];
+        for (j, col) in c.iter().enumerate() {
+            for (row, &v) in m.iter_mut().zip(col) {
+                row[j] = v;
             }
         }
         Some(Lu9 { m, swaps })
