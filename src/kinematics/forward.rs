@@ -24,6 +24,7 @@
 //! kinematics (max |ρ_n(X) − ρ_n| ≤ [`VERIFY_TOL`]), deduplicated and sorted by θ.
 
 pub mod general;
+pub mod laguerre;
 pub mod roots;
 pub mod track;
 

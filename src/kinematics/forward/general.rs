@@ -27,11 +27,15 @@
 //! 3. With ψ = φ_2 − φ₀, t = tan(ψ/2) and φ₀ + π the sample where |f| is largest,
 //!    p(t) = (1 + t²)⁸ f = Σ_k d_k (1 + it)^{8+k} (1 − it)^{8−k} (d_k = c_k e^{ikφ₀}) is a real
 //!    polynomial of degree exactly 16 with leading coefficient f(φ₀ + π) ≠ 0: no root at
-//!    infinity. All 16 roots are the eigenvalues of its balanced companion matrix (Francis
-//!    double-shift QR on the Hessenberg companion, [`HQR_ITER`] iterations per root at most).
+//!    infinity. Its roots ([`isolated_roots`]): every root by Laguerre's method with deflation,
+//!    certified complete by inclusion discs ([`super::laguerre`]); where the certificate fails
+//!    (close or multiple roots) the real ones by Rolle isolation ([`super::roots`]); should that
+//!    not run, the eigenvalues of the balanced companion matrix (Francis double-shift QR on the
+//!    Hessenberg companion, [`HQR_ITER`] iterations per root at most; [`companion_roots`]).
 //! 4. A root t is a candidate when the angle ψ = 2 atan t is real to [`NEAR_REAL`]
 //!    (|ln |(1 + it)/(1 − it)|| ≤ [`NEAR_REAL`]; double roots of singular poses split into complex
-//!    pairs of imaginary part ~√ε, far inside this). For each candidate φ_2, F_12 and F_23 are
+//!    pairs of imaginary part ~√ε, far inside this; Rolle isolation reports them as critical
+//!    points with the same test). For each candidate φ_2, F_12 and F_23 are
 //!    A cos φ + B sin φ + C = 0 in φ_1 and φ_3, solved in closed form (two angles each, no
 //!    tan-half infinity); the ≤ 4 combinations that nearly satisfy F_13 are polished by Newton
 //!    on the three original equations in (φ_1, φ_2, φ_3).
@@ -40,9 +44,10 @@
 //!    ([`residual`]: leg lengths, leg planes, platform distances) is ≤ [`ACCEPT_TOL`], once
 //!    (two solutions are the same when their ball centres agree to [`DEDUP_TOL`]·L).
 //!
-//! A root that the eigenvalue solve returns is found whatever its position on the circle; the
-//! only way to lose a real solution is a real root displaced by round-off by more than
-//! [`NEAR_REAL`] in imaginary angle, which would need a conditioning of ~1e20 for this degree.
+//! A certified root set holds every root of p (each disc exactly one); Rolle isolation and the
+//! eigenvalue solve lose a real solution only by a real root displaced by round-off by more
+//! than [`NEAR_REAL`] in imaginary angle, which would need a conditioning of ~1e20 for this
+//! degree.
 //! The random-restart tests in `tests/fk_general.rs` count against an independent method.
 //!
 //! If f vanishes identically (to [`DEGENERATE_TOL`] of its Hadamard bound) the elimination says
@@ -934,9 +939,9 @@ fn imaginary_angle(x: f64, y: f64) -> f64 {
     (num / den).ln().abs()
 }
 
-/// Candidate roots t of p by Rolle isolation ([`super::roots::real_roots`]): the real roots,
-/// and the critical points where a pair of complex roots lies within [`NEAR_REAL`] of the
-/// circle in angle (module notes, step 4). p => the number of t values written to `out`; None
+/// Candidate roots t of p ([`super::roots::real_roots`]: certified Laguerre roots, else Rolle
+/// isolation): the real roots, and the (real parts of, or critical points between) pairs of
+/// complex roots within [`NEAR_REAL`] of the circle in angle (module notes, steps 3–4). p => the number of t values written to `out`; None
 /// when the isolation cannot run (then [`companion_roots`] is used).
 fn isolated_roots(p: &[f64; 17], out: &mut [f64; 16]) -> Option<usize> {
     super::roots::real_roots(p, |x, y| imaginary_angle(x, y) <= NEAR_REAL, out)
@@ -969,8 +974,9 @@ fn companion_roots(p: &[f64; 17], out: &mut [f64; 16]) -> std::result::Result<us
 }
 
 /// The candidate angles φ_h of the hidden leg h (module notes, steps 2–4): the polynomial
-/// ([`hidden_polynomial`]), its candidate roots t by Rolle isolation ([`isolated_roots`]) or,
-/// should that not run, the companion eigenvalues ([`companion_roots`]), and φ_h = φ₀ + ψ,
+/// ([`hidden_polynomial`]), its candidate roots t ([`isolated_roots`]: certified Laguerre
+/// roots or Rolle isolation) or, should that not run, the companion eigenvalues
+/// ([`companion_roots`]), and φ_h = φ₀ + ψ,
 /// ψ = 2 atan t, appended to `out` as (cos φ_h, sin φ_h) with
 /// (cos ψ, sin ψ) = (1 − t², 2t)/(1 + t²). Errors: those of the two.
 fn hidden_angles(
@@ -1477,9 +1483,10 @@ mod tests {
         }
     }
 
-    /// Rolle isolation against the companion eigenvalues on the hidden-leg polynomials of
-    /// random general robots (every hidden leg) and of the tangent layout along a path through
-    /// 12 and 16 real modes: every clearly real eigenvalue (|Im ψ| ≤ 1e-9) is among the
+    /// The root finding ([`isolated_roots`]: certified Laguerre roots, else Rolle isolation)
+    /// and Rolle isolation alone against the companion eigenvalues on the hidden-leg
+    /// polynomials of random general robots (every hidden leg) and of the tangent layout along
+    /// a path through 12 and 16 real modes (at least 95 % of them certified): every clearly real eigenvalue (|Im ψ| ≤ 1e-9) is among the
     /// isolated roots to 1e-7 rad, every near-real one (|Im ψ| ≤ [`NEAR_REAL`]) has an isolated
     /// candidate within 1e-7 rad + 2 |Im ψ|, and every isolated candidate is near an
     /// eigenvalue the same way: nothing missed, nothing invented.
@@ -1528,7 +1535,7 @@ mod tests {
         }
         let psi = |t: f64| 2.0 * t.atan();
         let gap = |a: f64, b: f64| (a - b).sin().atan2((a - b).cos()).abs();
-        let mut compared = 0;
+        let (mut compared, mut certified) = (0, 0);
         for (legs, rho) in &cases {
             let Ok(c) = legs.circles(rho) else { continue };
             for h in 0..3 {
@@ -1536,9 +1543,6 @@ mod tests {
                 let Ok((p, _)) = hidden_polynomial(&Eliminator::new(&c, h), &mut diag) else {
                     continue;
                 };
-                let mut buf = [0.0; 16];
-                let k = isolated_roots(&p, &mut buf).unwrap();
-                let iso = &buf[..k];
                 let mut comp = [[0.0f64; 16]; 16];
                 for j in 0..16 {
                     comp[0][j] = -p[15 - j] / p[16];
@@ -1548,29 +1552,45 @@ mod tests {
                 }
                 balance(&mut comp);
                 let eig = hqr(&mut comp).unwrap();
-                for &(x, y) in &eig {
-                    let im = imaginary_angle(x, y);
-                    if im > NEAR_REAL {
-                        continue;
+                certified += super::super::laguerre::certified_roots(&p).is_some() as usize;
+                // The dispatch (certified Laguerre roots, else Rolle) and Rolle alone.
+                let near = |x, y| imaginary_angle(x, y) <= NEAR_REAL;
+                let mut both = [[0.0; 16]; 2];
+                let k = [
+                    isolated_roots(&p, &mut both[0]).unwrap(),
+                    super::super::roots::rolle_roots(&p, near, &mut both[1]).unwrap(),
+                ];
+                for (buf, k) in both.iter().zip(k) {
+                    let iso = &buf[..k];
+                    for &(x, y) in &eig {
+                        let im = imaginary_angle(x, y);
+                        if im > NEAR_REAL {
+                            continue;
+                        }
+                        let d = iso.iter().map(|&t| gap(psi(t), psi(x))).fold(9.0, f64::min);
+                        let tol = if im <= 1e-9 { 1e-7 } else { 1e-7 + 2.0 * im };
+                        assert!(
+                            d <= tol,
+                            "eigenvalue {x} + {y}i (Im ψ {im:e}): {d:e} from {iso:?}"
+                        );
                     }
-                    let d = iso.iter().map(|&t| gap(psi(t), psi(x))).fold(9.0, f64::min);
-                    let tol = if im <= 1e-9 { 1e-7 } else { 1e-7 + 2.0 * im };
-                    assert!(
-                        d <= tol,
-                        "eigenvalue {x} + {y}i (Im ψ {im:e}): {d:e} from {iso:?}"
-                    );
-                }
-                for &t in iso {
-                    let d = eig
-                        .iter()
-                        .map(|&(x, y)| gap(psi(t), psi(x)) - 2.0 * imaginary_angle(x, y))
-                        .fold(9.0, f64::min);
-                    assert!(d <= 1e-7, "isolated {t}: {d:e} from {eig:?}");
+                    for &t in iso {
+                        let d = eig
+                            .iter()
+                            .map(|&(x, y)| gap(psi(t), psi(x)) - 2.0 * imaginary_angle(x, y))
+                            .fold(9.0, f64::min);
+                        assert!(d <= 1e-7, "isolated {t}: {d:e} from {eig:?}");
+                    }
                 }
                 compared += 1;
             }
         }
         assert!(compared > 500, "{compared}");
+        // The fast path is the one taken: the certificate holds on nearly every polynomial.
+        assert!(
+            certified * 20 >= compared * 19,
+            "{certified} of {compared} certified"
+        );
     }
 
     #[test]

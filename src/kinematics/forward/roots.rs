@@ -1,7 +1,10 @@
-//! Real roots of a real polynomial by Rolle isolation, for the forward kinematics'
-//! hidden-leg polynomial (docs/model.md §10; [`super::general`], module notes step 3).
+//! Real roots of a real polynomial for the forward kinematics' hidden-leg polynomial
+//! (docs/model.md §10; [`super::general`], module notes step 3): [`real_roots`] takes the
+//! certified Laguerre roots of [`super::laguerre`] (every root by Laguerre's method with
+//! deflation, proven complete by Braess–Hadeler inclusion discs) and, where that certificate
+//! fails (close or multiple roots), the Rolle isolation below ([`rolle_roots`]).
 //!
-//! # Method
+//! # Method of the fallback
 //! Between two consecutive real roots of p' the polynomial p is monotone, so it has at most one
 //! root there, and has one exactly when its values at the two ends differ in sign. The real
 //! roots of p' come the same way from those of p'', and so on down to p^(n−1), which is linear.
@@ -24,12 +27,12 @@
 //! eigenvalues split a double root into such a pair: the caller keeps the same criterion).
 //!
 //! Data flow: coefficients a_0 … a_n (increasing powers, a_n ≠ 0, n ≤ [`MAX_DEGREE`]) =>
-//! the derivative ladder q_1 … q_n => the sorted real roots of p, then the near-real
-//! candidates. Real arithmetic only; at n = 16 on the forward kinematics' polynomials (14 real
-//! roots on average, so nearly every level has all its roots real: ≈ 130 brackets) ≈ 145 000
-//! instructions against ≈ 260 000 for the balanced companion matrix's Francis QR (callgrind,
-//! `tsai-3rps` bench trajectory); Laguerre instead of Newton steps took the whole forward
-//! kinematics call from ≈ 266 000 to ≈ 241 000.
+//! the certified roots, or the derivative ladder q_1 … q_n => the sorted real roots of p, then
+//! the near-real candidates. Real arithmetic only here. Cost at n = 16 on the forward
+//! kinematics' polynomials of the `tsai-3rps` bench trajectory (14 real roots of 16 on average;
+//! callgrind, per call): ≈ 28 000 instructions with the certified Laguerre roots (the few
+//! polynomials whose certificate fails fall back), against ≈ 142 000 for Rolle isolation alone (≈ 130 brackets) and
+//! ≈ 260 000 for the balanced companion matrix's Francis QR.
 
 /// Largest degree handled (the forward kinematics' 16).
 pub const MAX_DEGREE: usize = 16;
@@ -232,7 +235,31 @@ fn outer_search(c: &[f64], knot: f64, end: f64, fk: f64, fe: f64, step: f64) -> 
     }
 }
 
-/// Real roots and near-real candidates of p (module notes).
+/// Real roots and near-real candidates of p: first the certified Laguerre roots
+/// ([`super::laguerre::certified_roots`]: the real roots, then the real parts x of the non-real
+/// pairs x ± iy, y > 0, that `near(x, y)` accepts, as for the companion eigenvalues), and
+/// where that certificate fails (close or multiple roots) Rolle isolation ([`rolle_roots`]).
+/// Arguments and result as [`rolle_roots`].
+pub fn real_roots(
+    a: &[f64],
+    near: impl Fn(f64, f64) -> bool,
+    out: &mut [f64; MAX_DEGREE],
+) -> Option<usize> {
+    if let Some(r) = super::laguerre::certified_roots(a) {
+        out[..r.n_real].copy_from_slice(&r.real[..r.n_real]);
+        let mut k = r.n_real;
+        for z in &r.pairs[..r.n_pairs] {
+            if near(z.re, z.im) {
+                out[k] = z.re;
+                k += 1;
+            }
+        }
+        return Some(k);
+    }
+    rolle_roots(a, near, out)
+}
+
+/// Real roots and near-real candidates of p by Rolle isolation (module notes).
 ///
 /// a: coefficients a_0 … a_n in increasing powers, 1 ≤ n ≤ [`MAX_DEGREE`], a_n ≠ 0, all finite.
 /// near(c, y): whether a critical point c of p, where p keeps its sign, with the quadratic
@@ -240,7 +267,7 @@ fn outer_search(c: &[f64], knot: f64, end: f64, fk: f64, fe: f64, step: f64) -> 
 /// out: first the real roots of p in increasing order (a root at a critical point, exactly
 /// zero there, once), then the accepted critical points. None when the data are out of range
 /// or p overflows at the bound (the caller falls back to another method).
-pub fn real_roots(
+pub fn rolle_roots(
     a: &[f64],
     near: impl Fn(f64, f64) -> bool,
     out: &mut [f64; MAX_DEGREE],
@@ -415,7 +442,8 @@ mod tests {
     /// Random polynomials of degree 16 with known roots: 0 to 16 real ones over four decades of
     /// magnitude (at least 1e-3 apart relative), complex pairs near (Im ≥ 0.05) and far from
     /// the axis. Every real root is found once, each a root to round-off
-    /// (backward error) and within 1e-6 of the true one, and nothing else.
+    /// (backward error) and within 1e-6 of the true one, and nothing else: by [`real_roots`]
+    /// (mostly the certified Laguerre roots) and by [`rolle_roots`] alone.
     #[test]
     fn random_known_roots() {
         let mut rnd = test_rng(0x9e37_79b9_7f4a_7c15);
@@ -443,18 +471,24 @@ mod tests {
                 p = next;
             }
             assert_eq!(p.len(), 17);
-            let mut out = [0.0; MAX_DEGREE];
-            let k = real_roots(&p, |_, _| false, &mut out).unwrap();
-            assert_eq!(k, real.len(), "case {case}: {:?} vs {real:?}", &out[..k]);
-            for (got, want) in out[..k].iter().zip(&real) {
-                // The coefficients' own rounding moves these roots by up to ~1e-9 relative.
-                assert!(
-                    (got - want).abs() <= 1e-6 * want.abs().max(1.0),
-                    "case {case}: {got} vs {want}"
-                );
-                // Backward error: a root of p to round-off.
-                let size = p.iter().rev().fold(0.0, |acc, c| acc * got.abs() + c.abs());
-                assert!(value(&p, *got).abs() <= 1e-13 * size, "case {case}: {got}");
+            for rolle in [false, true] {
+                let mut out = [0.0; MAX_DEGREE];
+                let k = if rolle {
+                    rolle_roots(&p, |_, _| false, &mut out).unwrap()
+                } else {
+                    real_roots(&p, |_, _| false, &mut out).unwrap()
+                };
+                assert_eq!(k, real.len(), "case {case}: {:?} vs {real:?}", &out[..k]);
+                for (got, want) in out[..k].iter().zip(&real) {
+                    // The coefficients' own rounding moves these roots by up to ~1e-9 relative.
+                    assert!(
+                        (got - want).abs() <= 1e-6 * want.abs().max(1.0),
+                        "case {case}: {got} vs {want}"
+                    );
+                    // Backward error: a root of p to round-off.
+                    let size = p.iter().rev().fold(0.0, |acc, c| acc * got.abs() + c.abs());
+                    assert!(value(&p, *got).abs() <= 1e-13 * size, "case {case}: {got}");
+                }
             }
         }
     }
