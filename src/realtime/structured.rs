@@ -412,17 +412,24 @@ pub(super) fn finish<F: Structured>(
 ) -> Result<(), RtError> {
     let fin = |v: &V3| v.iter().all(|a| a.is_finite());
     let zero = FrictionLoads::zero();
-    let (tau_ideal, z_ideal, fs_ideal) = fr.solve_loads(&zero);
-    if !fin(&tau_ideal) {
-        return Err(RtError::NonFinite);
-    }
     if !options.friction {
+        // τ_ideal and F_S only: the normal components are not needed.
+        let lg = fr.legs();
+        let fs = fr.ball_forces(&lg.c0, &lg.fp, &lg.mp);
+        let tau_ideal = V3::from_fn(|n, _| lg.leg_out(n, &fs[n], 0.0).0);
+        if !fin(&tau_ideal) {
+            return Err(RtError::NonFinite);
+        }
         out.set_frictionless(tau_ideal);
         if options.reactions {
-            out.reactions_ideal = fr.reactions(&fs_ideal, &zero);
+            out.reactions_ideal = fr.reactions(&fs, &zero);
             out.reactions = out.reactions_ideal;
         }
         return Ok(());
+    }
+    let (tau_ideal, z_ideal, fs_ideal) = fr.solve_loads(&zero);
+    if !fin(&tau_ideal) {
+        return Err(RtError::NonFinite);
     }
     let law = FrictionLaw::from_velocities(friction, fr.joint_velocities());
     let (normals, iterations, status, bound, z_active) = match friction.coupling {
