@@ -355,7 +355,7 @@ impl XyYaw {
         // The root nearer the guess: larger cos(ψ − ψ_guess) = cos ψ cos ψ_g + sin ψ sin ψ_g.
         let sign = if dc * cg + ds * sg >= 0.0 { 1.0 } else { -1.0 };
         let (cy, sy) = (c0 + sign * dc, s0 + sign * ds);
-        let yaw = p[5] + (sy * cg - cy * sg).atan2(cy * cg + sy * sg);
+        let yaw = p[5] + angle_of(sy * cg - cy * sg, cy * cg + sy * sg);
         let xy: [f64; 2] = std::array::from_fn(|i| {
             -(0..3)
                 .map(|n| self.pinv[i][n] * (cy * av[n] + sy * bv[n] + kv[n]))
@@ -371,6 +371,19 @@ impl XyYaw {
         trig.sin[2] = sy;
         trig.cos[2] = cy;
         true
+    }
+}
+
+/// `(sin δ, cos δ) of a unit vector => δ = atan2(sin δ, cos δ)`, rad; a Newton-sized δ
+/// (|sin δ| ≤ [`super::pose::ANGLE_STEP_SERIES_MAX`], cos δ > 0) by the series
+/// asin s = s + s³/6 + 3s⁵/40 + 5s⁷/112 (remainder below 1e-28 there), else atan2.
+#[inline]
+fn angle_of(sd: f64, cd: f64) -> f64 {
+    if sd.abs() <= super::pose::ANGLE_STEP_SERIES_MAX && cd > 0.0 {
+        let s2 = sd * sd;
+        sd * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0))))
+    } else {
+        sd.atan2(cd)
     }
 }
 
@@ -489,6 +502,22 @@ mod tests {
     }
 
     #[test]
+    fn small_angle_equals_atan2() {
+        for i in -200..=200 {
+            let d = i as f64 * 5e-6 + 1e-7;
+            let (s, c) = d.sin_cos();
+            assert!((angle_of(s, c) - d).abs() <= 4e-16 * d.abs(), "{d:e}");
+            assert!(
+                (angle_of(s, c) - s.atan2(c)).abs() <= 4e-16 * d.abs(),
+                "{d:e}"
+            );
+        }
+        // Outside the series range: atan2.
+        assert_eq!(angle_of(0.5, 0.8), 0.5f64.atan2(0.8));
+        assert_eq!(angle_of(1e-4, -1.0), 1e-4f64.atan2(-1.0));
+    }
+
+    #[test]
     fn xy_yaw_closed_form_equals_newton() {
         // The tangent preset and robots with its joints but random axes, driven in
         // (z, roll, pitch): the closed form from a guess near the solution gives Newton's
@@ -521,7 +550,9 @@ mod tests {
                     continue;
                 };
                 let pn = newton.full.pos;
-                let guess = par.map(|k| pn[k] + 0.01 * rnd(&mut seed));
+                // Far starts (atan2) and Newton-sized ones (the asin series).
+                let off = if checked % 2 == 0 { 0.01 } else { 5e-4 };
+                let guess = par.map(|k| pn[k] + off * rnd(&mut seed));
                 let (mut p, _, _) = task_state(task, &st, guess).unwrap();
                 let mut trig = AngleTrig::new(&p);
                 assert!(cf.solve(&g, &mut p, &mut trig));
