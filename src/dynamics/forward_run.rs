@@ -256,7 +256,8 @@ impl Simulator {
         }
         let tau = sim.tau_at(drive, t0)?;
         sim.set_current(tau)?;
-        sim.h = sim.rk.initial_h(&sim.y, &sim.current.dy, settings.max_step);
+        let h0 = sim.rk.initial_h(&sim.y, &sim.current.dy, settings.max_step);
+        sim.h = sim.refined_initial_h(drive, h0);
         Ok(sim)
     }
 
@@ -293,6 +294,34 @@ impl Simulator {
     /// The robot simulated.
     pub fn robot(&self) -> &Robot {
         &self.robot
+    }
+
+    /// `(drive, h₀ from the first derivatives) => the first step` by Hairer's estimate with one
+    /// evaluation at (t + h₀, y + h₀ ẏ) ([`crate::integrate::dopri5::refined_initial_step`],
+    /// order 8: DOP853), s; h₀ when that evaluation fails. The evaluation is counted in
+    /// [`Simulator::evaluations`].
+    fn refined_initial_h(&mut self, drive: &Drive, h0: f64) -> f64 {
+        let t1 = self.t + h0;
+        let y1 = self.y + self.current.dy * h0;
+        let Ok(tau) = self.tau_at(drive, t1) else {
+            return h0;
+        };
+        let mut e = Self::take_spare(&mut self.scratch, &self.current);
+        let h = match self.eval_into(&mut e, t1, &y1, tau) {
+            Ok(()) => crate::integrate::dopri5::refined_initial_step(
+                &self.rk.tol,
+                &self.y,
+                &self.current.dy,
+                h0,
+                &e.dy,
+                8,
+                self.settings.max_step,
+            ),
+            Err(_) => h0,
+        };
+        self.rk.evaluations += 1;
+        self.scratch = Some(e);
+        h
     }
 
     fn tau_at(&self, drive: &Drive, t: f64) -> Result<Vector3<f64>, SimError> {

@@ -183,6 +183,42 @@ pub fn initial_step<const N: usize>(
     h.min(h_max)
 }
 
+/// `(tolerances, y₀, f₀ = f(t₀, y₀), h₀ of` [`initial_step`]`, f₁ = f(t₀ + h₀, y₀ + h₀ f₀),
+/// order q, h_max) => initial step`: the second half of Hairer's estimate (`hinit` of his
+/// `dopri5`/`dop853`, *Solving ODEs I* §II.4), in the scaled norm of [`initial_step`]:
+/// d₂ = ‖f₁ − f₀‖/h₀ (a second-derivative estimate), h₁ = (0.01/max(‖f₀‖, d₂))^(1/q) (or
+/// max(1e-6 s, 1e-3·h₀) when both are ≤ 1e-15), h = min(100·h₀, h₁, h_max). One evaluation
+/// more than [`initial_step`] for a first step that fits the order (s).
+pub fn refined_initial_step<const N: usize>(
+    tol: &Tolerances,
+    y: &SVector<f64, N>,
+    dy0: &SVector<f64, N>,
+    h0: f64,
+    dy1: &SVector<f64, N>,
+    order: i32,
+    h_max: f64,
+) -> f64 {
+    let sc = |i: usize| tol.atol + tol.rtol * y[i].abs();
+    let d1 = (0..N).map(|i| (dy0[i] / sc(i)).powi(2)).sum::<f64>().sqrt();
+    let d2 = (0..N)
+        .map(|i| ((dy1[i] - dy0[i]) / sc(i)).powi(2))
+        .sum::<f64>()
+        .sqrt()
+        / h0;
+    let d = d1.max(d2);
+    let h1 = if d <= 1e-15 {
+        (1e-3 * h0).max(1e-6)
+    } else {
+        (0.01 / d).powf(1.0 / order as f64)
+    };
+    let h = (100.0 * h0).min(h1).min(h_max);
+    if h.is_finite() && h > 0.0 {
+        h
+    } else {
+        h0
+    }
+}
+
 /// `(y, stage derivatives k_j, weights a_j, h) => y + h Σ_j a_j k_j` (zero weights skipped): a
 /// stage's input or the new solution.
 pub fn combine<const N: usize>(
@@ -262,5 +298,29 @@ mod tests {
         let e2 = e(0.05, &mut rk);
         let ratio = e1 / e2;
         assert!(ratio > 50.0 && ratio < 80.0, "{ratio}");
+    }
+
+    /// The refined initial step on y' = −y from y = 1 (f₀ = −1, f₁ = −(1 − h₀)): h₁ =
+    /// (0.01/max(‖f₀‖, d₂))^(1/q) in the scaled norm, capped at 100·h₀ and h_max.
+    #[test]
+    fn refined_initial_step_follows_hairer() {
+        let tol = Tolerances {
+            rtol: 1e-6,
+            atol: 1e-9,
+        };
+        let y = nalgebra::Vector1::new(1.0);
+        let f0 = -y;
+        let h0 = initial_step(&tol, &y, &f0, 1.0);
+        let f1 = -(y + f0 * h0);
+        let sc = tol.atol + tol.rtol;
+        let d = (1.0 / sc).max(h0 / sc / h0);
+        let want = (0.01 / d).powf(1.0 / 8.0).min(100.0 * h0);
+        let got = refined_initial_step(&tol, &y, &f0, h0, &f1, 8, 1.0);
+        assert!((got - want).abs() <= 1e-12 * want, "{got} vs {want}");
+        assert!(got > h0);
+        assert_eq!(refined_initial_step(&tol, &y, &f0, h0, &f1, 8, 1e-9), 1e-9);
+        // A constant solution: max(1e-6, 1e-3·h₀).
+        let z = nalgebra::Vector1::new(0.0);
+        assert_eq!(refined_initial_step(&tol, &y, &z, 1e-2, &z, 8, 1.0), 1e-5);
     }
 }
