@@ -227,6 +227,11 @@ pub(crate) struct Circles {
     pub(crate) normal: Vector3<f64>,
     /// M_ij for the pairs (0,1), (1,2), (0,2): F_k = u_iᵀ M_k u_j.
     pub(crate) m: [Matrix3<f64>; 3],
+    /// Σ |entries| of each M_k ([`Circles::m_size`]).
+    pub(crate) sizes: [f64; 3],
+    /// The platform triangle's triad and centroid (platform frame, m; [`triad`]), for the
+    /// poses of the modes.
+    pub(crate) platform: Option<(Matrix3<f64>, Vector3<f64>)>,
 }
 
 /// The three pairs (i, j) of the distance equations, in the order of [`Circles::m`].
@@ -352,6 +357,8 @@ impl LegData {
             rho,
             normal,
             m,
+            sizes: m.map(|mk| mk.iter().map(|v| v.abs()).sum::<f64>()),
+            platform: triad(&self.platform),
         })
     }
 }
@@ -425,9 +432,9 @@ impl Circles {
         (f, j)
     }
 
-    /// Size of the entries of M_k (for relative tests).
+    /// Size of the entries of M_k (for relative tests): Σ |M_k entries|, stored.
     fn m_size(&self, k: usize) -> f64 {
-        self.m[k].iter().map(|v| v.abs()).sum::<f64>()
+        self.sizes[k]
     }
 
     /// Damped Newton on F(φ) = 0 from φ₀ ([`Circles::polish_dirs`]). φ₀ => (φ in (−π, π],
@@ -441,7 +448,7 @@ impl Circles {
     /// a rational rotation ([`turn`]), at most [`POLISH_ITER`] iterations; stops at
     /// |F|∞ ≤ 1e-15·size or when |F| stops decreasing. => ((cos φ, sin φ), |F|∞, ∂F/∂φ there).
     fn polish_dirs(&self, cs0: Dirs) -> (Dirs, f64, Matrix3<f64>) {
-        let size = (0..3).map(|k| self.m_size(k)).fold(0.0, f64::max);
+        let size = self.sizes.iter().fold(0.0, |a: f64, &b| a.max(b));
         let mut phi = cs0;
         let (mut f, mut j) = self.equations_of(&phi);
         let mut best = f.amax();
@@ -449,7 +456,7 @@ impl Circles {
             if !(best > 1e-15 * size) {
                 break;
             }
-            let Some(mut d) = j.lu().solve(&(-f)) else {
+            let Some(mut d) = solve3(&j, &(-f)) else {
                 break;
             };
             let big = d.amax();
@@ -475,6 +482,37 @@ impl Circles {
     }
 }
 
+/// The 3 × 3 system J d = b by Gaussian elimination with partial pivoting (the algorithm of
+/// an LU solve, written out for this size) => d, or None for a zero pivot or a non-finite d.
+fn solve3(j: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let mut a: [[f64; 4]; 3] = std::array::from_fn(|r| [j[(r, 0)], j[(r, 1)], j[(r, 2)], b[r]]);
+    for c in 0..3 {
+        let mut p = c;
+        for r in c + 1..3 {
+            if a[r][c].abs() > a[p][c].abs() {
+                p = r;
+            }
+        }
+        if a[p][c] == 0.0 {
+            return None;
+        }
+        a.swap(p, c);
+        let pr = a[c];
+        let inv = 1.0 / pr[c];
+        for row in a.iter_mut().skip(c + 1) {
+            let f = row[c] * inv;
+            for k in c + 1..4 {
+                row[k] -= f * pr[k];
+            }
+        }
+    }
+    let x2 = a[2][3] / a[2][2];
+    let x1 = (a[1][3] - a[1][2] * x2) / a[1][1];
+    let x0 = (a[0][3] - a[0][1] * x1 - a[0][2] * x2) / a[0][0];
+    let d = Vector3::new(x0, x1, x2);
+    d.iter().all(|v| v.is_finite()).then_some(d)
+}
+
 /// (cos φ_n, sin φ_n) => φ_n = atan2(sin, cos) (rad, [−π, π]).
 fn angles_of(cs: &Dirs) -> [f64; 3] {
     cs.map(|(c, s)| s.atan2(c))
@@ -492,13 +530,9 @@ fn mul22(a: &[f64; 3], b: &[f64; 3]) -> [f64; 5] {
     ]
 }
 
-/// Determinant of a 6 × 6 matrix by Gaussian elimination with partial pivoting, and the product
-/// of its row norms (the Hadamard bound). m => (det, bound).
-fn det6(mut m: [[f64; 6]; 6]) -> (f64, f64) {
-    let bound: f64 = m
-        .iter()
-        .map(|r| r.iter().map(|v| v * v).sum::<f64>().sqrt())
-        .product();
+/// Determinant of a 6 × 6 matrix by Gaussian elimination with partial pivoting (one
+/// reciprocal per pivot; structural zeros skipped). m => det.
+fn det6(mut m: [[f64; 6]; 6]) -> f64 {
     let mut det = 1.0;
     for c in 0..6 {
         let mut p = c;
@@ -508,7 +542,7 @@ fn det6(mut m: [[f64; 6]; 6]) -> (f64, f64) {
             }
         }
         if m[p][c] == 0.0 {
-            return (0.0, bound);
+            return 0.0;
         }
         if p != c {
             m.swap(p, c);
@@ -516,16 +550,19 @@ fn det6(mut m: [[f64; 6]; 6]) -> (f64, f64) {
         }
         let piv = m[c][c];
         det *= piv;
-        for r in c + 1..6 {
-            let f = m[r][c] / piv;
+        let inv = 1.0 / piv;
+        let (top, rest) = m.split_at_mut(c + 1);
+        let pivot_row = &top[c];
+        for row in rest.iter_mut() {
+            let f = row[c] * inv;
             if f != 0.0 {
                 for k in c + 1..6 {
-                    m[r][k] -= f * m[c][k];
+                    row[k] -= f * pivot_row[k];
                 }
             }
         }
     }
-    (det, bound)
+    det
 }
 
 /// The elimination for one hidden leg: the three legs renamed so that the hidden one is "2".
@@ -601,7 +638,11 @@ impl Eliminator {
                 s[2 + row][row + k] = be[2 - k];
             }
         }
-        det6(s)
+        // The Hadamard bound (product of the row norms): two rows of r's coefficients, four
+        // of β's.
+        let r2: f64 = r.iter().map(|v| v * v).sum();
+        let b2: f64 = be.iter().map(|v| v * v).sum();
+        (det6(s), r2 * b2 * b2)
     }
 }
 
@@ -896,10 +937,16 @@ fn hidden_polynomial(
     let mut c = [(0.0f64, 0.0f64); SAMPLES / 2 + 1];
     for (m, cm) in c.iter_mut().enumerate().take(half + 1) {
         let (mut re, mut im) = (0.0, 0.0);
-        for (k, &fk) in fs.iter().enumerate() {
-            let (co, si) = tw[(m * k) % n];
+        // The twiddle index m·k mod N, advanced by m each sample.
+        let mut idx = 0;
+        for &fk in fs.iter() {
+            let (co, si) = tw[idx];
             re += fk * co;
             im -= fk * si;
+            idx += m;
+            if idx >= n {
+                idx -= n;
+            }
         }
         *cm = (re / n as f64, im / n as f64);
     }
@@ -1023,25 +1070,35 @@ fn trig_roots(v: &Vector3<f64>, out: &mut [(f64, f64); 2]) -> usize {
     2
 }
 
+/// The orthonormal triad F = [e_x, e_y, e_z] of a triangle (e_x along p_2 − p_1, e_z along
+/// (p_2 − p_1) × (p_3 − p_1)) and its centroid: p => (F, p̄), or None without area.
+pub(crate) fn triad(p: &[Vector3<f64>; 3]) -> Option<(Matrix3<f64>, Vector3<f64>)> {
+    let ex = (p[1] - p[0]).try_normalize(0.0)?;
+    let ez = (p[1] - p[0]).cross(&(p[2] - p[0])).try_normalize(0.0)?;
+    let ey = ez.cross(&ex);
+    Some((
+        Matrix3::from_columns(&[ex, ey, ez]),
+        (p[0] + p[1] + p[2]) / 3.0,
+    ))
+}
+
 /// The unique proper rigid motion (O2, R) with O2 + R s_n ≈ S_n: R = F(S) F(s)ᵀ from the
-/// orthonormal triads F = [e_x, e_y, e_z] of the two triangles (e_x along p_2 − p_1, e_z along
-/// (p_2 − p_1) × (p_3 − p_1)), O2 = S̄ − R s̄ (centroids). Exact when the two triangles are
-/// congruent. (s, S) => (O2, R), or None for a triangle without area.
+/// orthonormal triads of the two triangles ([`triad`]), O2 = S̄ − R s̄ (centroids). Exact when
+/// the two triangles are congruent. (s, S) => (O2, R), or None for a triangle without area.
 pub fn pose_from_points(
     s: &[Vector3<f64>; 3],
     big: &[Vector3<f64>; 3],
 ) -> Option<(Vector3<f64>, Matrix3<f64>)> {
-    let triad = |p: &[Vector3<f64>; 3]| -> Option<Matrix3<f64>> {
-        let ex = (p[1] - p[0]).try_normalize(0.0)?;
-        let ez = (p[1] - p[0]).cross(&(p[2] - p[0])).try_normalize(0.0)?;
-        let ey = ez.cross(&ex);
-        Some(Matrix3::from_columns(&[ex, ey, ez]))
-    };
-    let fs = triad(s)?;
-    let fb = triad(big)?;
+    pose_from_triad(&triad(s)?, big)
+}
+
+/// [`pose_from_points`] with the platform's triad and centroid (F(s), s̄) given.
+fn pose_from_triad(
+    (fs, cs): &(Matrix3<f64>, Vector3<f64>),
+    big: &[Vector3<f64>; 3],
+) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+    let (fb, cb) = triad(big)?;
     let r = fb * fs.transpose();
-    let cs = (s[0] + s[1] + s[2]) / 3.0;
-    let cb = (big[0] + big[1] + big[2]) / 3.0;
     let o = cb - r * cs;
     if !o.iter().chain(r.iter()).all(|v| v.is_finite()) {
         return None;
@@ -1095,7 +1152,7 @@ impl Circles {
     ) -> Option<AssemblyMode> {
         let l = self.scale;
         let pts = self.points_of(cs).map(|p| p * l);
-        let (o, r) = pose_from_points(&legs.platform, &pts)?;
+        let (o, r) = pose_from_triad(self.platform.as_ref()?, &pts)?;
         let res = residual(legs, rho, &o, &r);
         let rpy = rpy_from_rotation(&r);
         let det = j.determinant();
@@ -1174,7 +1231,7 @@ pub fn solve(
     // F_(first, third) is PAIRS[k13]; its size sets the combination test's scale.
     let k13 = PAIRS.iter().position(|&p| p == (first, third)).unwrap_or(2);
     let size13 = c.m_size(k13);
-    let mut modes: Vec<AssemblyMode> = Vec::new();
+    let mut modes: Vec<AssemblyMode> = Vec::with_capacity(16);
     let tol = DEDUP_TOL * c.scale;
     let mut tries: Vec<(Dirs, f64)> = Vec::with_capacity(4);
     for &dh in &cand {
@@ -1219,17 +1276,59 @@ pub fn solve(
             }
         }
     }
-    // Sorted by (z, x, y) of O2 through an index permutation (each mode moved once).
-    let mut order: Vec<usize> = (0..modes.len()).collect();
-    order.sort_by(|&i, &k| {
-        let (a, b) = (&modes[i].pose.position, &modes[k].pose.position);
-        a.z.total_cmp(&b.z)
-            .then(a.x.total_cmp(&b.x))
-            .then(a.y.total_cmp(&b.y))
-    });
-    let mut slots: Vec<Option<AssemblyMode>> = modes.into_iter().map(Some).collect();
-    let modes = order.iter().filter_map(|&i| slots[i].take()).collect();
+    sort_modes(&mut modes);
     Ok((modes, diag))
+}
+
+/// Modes => sorted by (z, x, y) of O2 (a stable insertion sort on a key copy, each mode moved
+/// once by a cycle-following permutation; at most 16 modes, no allocation).
+fn sort_modes(modes: &mut [AssemblyMode]) {
+    let n = modes.len();
+    if n > 16 {
+        modes.sort_by(|a, b| key_cmp(&key_of(a), &key_of(b)));
+        return;
+    }
+    // Keys (z, x, y, original index), insertion-sorted.
+    let mut keys = [(0.0, 0.0, 0.0, 0usize); 16];
+    for (i, m) in modes.iter().enumerate() {
+        let (z, x, y) = key_of(m);
+        keys[i] = (z, x, y, i);
+        let mut j = i;
+        while j > 0 && key_cmp(&(keys[j - 1].0, keys[j - 1].1, keys[j - 1].2), &(z, x, y)).is_gt() {
+            keys.swap(j - 1, j);
+            j -= 1;
+        }
+    }
+    // Position k takes the mode from keys[k].3: follow each cycle of that permutation.
+    let mut done = [false; 16];
+    for start in 0..n {
+        if done[start] {
+            continue;
+        }
+        let mut k = start;
+        loop {
+            done[k] = true;
+            let from = keys[k].3;
+            if from == start {
+                break;
+            }
+            modes.swap(k, from);
+            k = from;
+        }
+    }
+}
+
+/// A mode => its sort key (z, x, y) of O2, m.
+fn key_of(m: &AssemblyMode) -> (f64, f64, f64) {
+    let p = &m.pose.position;
+    (p.z, p.x, p.y)
+}
+
+/// Lexicographic total order of two keys.
+fn key_cmp(a: &(f64, f64, f64), b: &(f64, f64, f64)) -> std::cmp::Ordering {
+    a.0.total_cmp(&b.0)
+        .then(a.1.total_cmp(&b.1))
+        .then(a.2.total_cmp(&b.2))
 }
 
 /// The hidden leg h => the other two legs (first, third), in increasing order.
@@ -1426,9 +1525,8 @@ mod tests {
             }
         }
         let d = nalgebra::Matrix6::from_fn(|i, j| m[i][j]).determinant();
-        let (mine, bound) = det6(m);
+        let mine = det6(m);
         assert!((mine - d).abs() < 1e-12 * d.abs().max(1.0), "{mine} {d}");
-        assert!(bound >= d.abs());
         // Companion of (t − 1)(t − 2)…(t − 16) (coefficients up to ~1e13): balancing keeps the
         // roots.
         let mut poly = vec![1.0f64];
@@ -1453,6 +1551,28 @@ mod tests {
         for (k, e) in ev.iter().enumerate() {
             assert!((e - (k + 1) as f64).abs() < 1e-2, "{ev:?}");
         }
+    }
+
+    /// solve3 against nalgebra's LU on random and badly scaled 3 × 3 systems; None when
+    /// singular.
+    #[test]
+    fn solve3_matches_nalgebra_lu() {
+        let mut uniform = super::super::roots::test_rng(0x0bad_5eed_1234_5678);
+        let mut rnd = || uniform() - 0.5;
+        for case in 0..200 {
+            let scale = 10f64.powi(case % 7 - 3);
+            let j = Matrix3::from_fn(|r, c| rnd() * if r == c { scale } else { 1.0 });
+            let b = Vector3::new(rnd(), rnd(), rnd());
+            let want = j.lu().solve(&b).unwrap();
+            let got = solve3(&j, &b).unwrap();
+            assert!(
+                (got - want).amax() <= 1e-9 * want.amax().max(1.0),
+                "{got} {want}"
+            );
+            assert!((j * got - b).amax() <= 1e-12 * (j.amax() * got.amax() + b.amax()));
+        }
+        let s = Matrix3::new(1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 0.0, 0.0);
+        assert!(solve3(&s, &Vector3::x()).is_none());
     }
 
     /// hqr against nalgebra's Schur form on random upper Hessenberg matrices (complex pairs

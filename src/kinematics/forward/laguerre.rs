@@ -368,53 +368,73 @@ fn approximate_roots(a: &[f64]) -> Option<Roots> {
     Some(out)
 }
 
-/// The certificate of the module notes on the approximations `r` of the roots of a.
+/// The certificate of the module notes on the approximations `r` of the roots of a, in real
+/// arithmetic: |Π_{j≠i}(z_i − z_j)| as a product of real distances (a pair w, w̄ contributes
+/// |z_i − w|²|z_i − w̄|²), each pair's radius computed once (its conjugate's is the same).
 fn certify(a: &[f64], r: &Roots) -> bool {
     let n = a.len() - 1;
-    // All n approximations as complex numbers.
-    let mut z = [C::new(0.0, 0.0); MAX_DEGREE];
-    let mut k = 0;
-    for &x in &r.real[..r.n_real] {
-        z[k] = C::new(x, 0.0);
-        k += 1;
-    }
-    for &p in &r.pairs[..r.n_pairs] {
-        z[k] = p;
-        z[k + 1] = p.conj();
-        k += 2;
-    }
-    if k != n {
+    let (reals, pairs) = (&r.real[..r.n_real], &r.pairs[..r.n_pairs]);
+    if reals.len() + 2 * pairs.len() != n {
         return false;
     }
-    let z = &z[..n];
     let gamma = 8.0 * n as f64 * f64::EPSILON;
-    let lead = a[n].abs();
-    let mut radius = [0.0f64; MAX_DEGREE];
-    for i in 0..n {
-        let (pv, size) = if z[i].im == 0.0 {
-            let (p, _, s) = eval_real(a, z[i].re);
-            (p.abs(), s)
-        } else {
-            let (p, _, s) = eval_complex(a, z[i]);
-            (abs2(p).sqrt(), s)
-        };
-        let mut q = C::new(1.0, 0.0);
-        for (j, &zj) in z.iter().enumerate() {
+    let scale = n as f64 / a[n].abs() * (1.0 + 1e-6);
+    let mut rad_real = [0.0f64; MAX_DEGREE];
+    for (i, &x) in reals.iter().enumerate() {
+        let (p, _, size) = eval_real(a, x);
+        let mut q = 1.0f64;
+        for (j, &y) in reals.iter().enumerate() {
             if j != i {
-                q *= z[i] - zj;
+                q *= x - y;
             }
         }
-        let rad = n as f64 * (pv + gamma * size) / (lead * abs2(q).sqrt()) * (1.0 + 1e-6);
-        let accurate = z[i].im != 0.0 || rad <= CERT_RTOL * (1.0 + z[i].re.abs());
-        if !(rad.is_finite() && accurate) {
+        for w in pairs {
+            let d = x - w.re;
+            q *= d * d + w.im * w.im;
+        }
+        let rad = scale * (p.abs() + gamma * size) / q.abs();
+        if !(rad <= CERT_RTOL * (1.0 + x.abs())) {
             return false;
         }
-        radius[i] = rad;
+        rad_real[i] = rad;
     }
-    for i in 0..n {
-        for j in i + 1..n {
-            let s = radius[i] + radius[j];
-            if !(abs2(z[i] - z[j]) > s * s) {
+    let mut rad_pair = [0.0f64; MAX_DEGREE / 2];
+    for (i, &z) in pairs.iter().enumerate() {
+        let (p, _, size) = eval_complex(a, z);
+        // |q|² with q = Π over the reals, the other pairs (both members) and z̄.
+        let mut q2 = 4.0 * z.im * z.im;
+        for &y in reals {
+            q2 *= abs2(z - y);
+        }
+        for (j, &w) in pairs.iter().enumerate() {
+            if j != i {
+                q2 *= abs2(z - w) * abs2(z - w.conj());
+            }
+        }
+        let rad = scale * (abs2(p).sqrt() + gamma * size) / q2.sqrt();
+        // Disjoint from its conjugate's disc.
+        if !(rad.is_finite() && rad < z.im) {
+            return false;
+        }
+        rad_pair[i] = rad;
+    }
+    // Pairwise disjoint: adjacent reals (for intervals on a line that suffices), each pair
+    // against every real and every other pair (and their conjugates, by symmetry the same).
+    for i in 1..reals.len() {
+        if !(reals[i] - reals[i - 1] > rad_real[i] + rad_real[i - 1]) {
+            return false;
+        }
+    }
+    for (i, &z) in pairs.iter().enumerate() {
+        for (&y, &ry) in reals.iter().zip(&rad_real) {
+            let s = rad_pair[i] + ry;
+            if !(abs2(z - y) > s * s) {
+                return false;
+            }
+        }
+        for (j, &w) in pairs.iter().enumerate().skip(i + 1) {
+            let s = rad_pair[i] + rad_pair[j];
+            if !(abs2(z - w) > s * s && abs2(z - w.conj()) > s * s) {
                 return false;
             }
         }

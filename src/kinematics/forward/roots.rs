@@ -30,8 +30,8 @@
 //! the certified roots, or the derivative ladder q_1 … q_n => the sorted real roots of p, then
 //! the near-real candidates. Real arithmetic only here. Cost at n = 16 on the forward
 //! kinematics' polynomials of the `tsai-3rps` bench trajectory (14 real roots of 16 on average;
-//! callgrind, per call): ≈ 28 000 instructions with the certified Laguerre roots (the few
-//! polynomials whose certificate fails fall back), against ≈ 142 000 for Rolle isolation alone (≈ 130 brackets) and
+//! callgrind, per call): ≈ 23 000 instructions with the certified Laguerre roots (≈ 20 500;
+//! the ≈ 2 % of polynomials whose certificate fails fall back), against ≈ 142 000 for Rolle isolation alone (≈ 130 brackets) and
 //! ≈ 260 000 for the balanced companion matrix's Francis QR.
 
 /// Largest degree handled (the forward kinematics' 16).
