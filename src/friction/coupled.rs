@@ -30,6 +30,9 @@ pub const FP_TOL: f64 = 1e-12;
 pub const NEWTON_MAX_ITER: usize = 50;
 /// Iteration cap of the chord iteration ([`LinearResponse::chord`]).
 pub const CHORD_MAX_ITER: usize = 12;
+/// Largest ‖∂g/∂N‖∞ at the chord's start for which the chord inverts I − ∂g/∂N by its
+/// Neumann series I + M + M² instead of LU factors ([`LinearResponse::chord`]).
+pub const CHORD_NEUMANN_MAX: f64 = 0.5;
 /// Iteration cap of plain substitution.
 pub const SUBSTITUTION_MAX_ITER: usize = 2000;
 /// Smallest continuation step in s before a fold is declared.
@@ -306,11 +309,13 @@ impl LinearResponse {
     }
 
     /// The chord iteration on F(N) = N − g(z(N)) = 0 from `n0` (s = 1): the Jacobian
-    /// I − ∂g/∂N factorised once, at `n0` ([`Lu9`]), and reused for every step,
-    /// N ← N − J(n0)⁻¹ F(N). Near a fixed point that `n0` approximates (the previous
-    /// evaluation's normals along a motion: docs/model.md §11.1) it converges linearly at the
-    /// rate ‖J(n0)⁻¹ (J(N) − J(n0))‖, far below 1, at one substitution per step instead of
-    /// Newton's factorisation. The same stopping test as [`LinearResponse::newton`]
+    /// J₀ = I − M₀, M₀ = ∂g/∂N at `n0`, inverted once and reused for every step,
+    /// N ← N − J₀⁻¹ F(N) — by its Neumann series I + M₀ + M₀² when ‖M₀‖∞ ≤
+    /// [`CHORD_NEUMANN_MAX`] (two 9 × 9 products per step, no factorisation; the step then
+    /// contracts the error by ‖M₀³‖ ≤ 1/8 more than the exact chord), else by the LU factors
+    /// ([`Lu9`]). Near a fixed point that `n0` approximates (the previous evaluation's normals
+    /// along a motion: docs/model.md §11.1) it converges linearly at a rate far below 1 (on the
+    /// regular preset ‖M₀‖∞ ≈ 0.2). The same stopping test as [`LinearResponse::newton`]
     /// (‖F‖∞ ≤ [`FP_TOL`]·max(1, ‖N‖∞)); `None` (Newton decides) for a singular Jacobian, a
     /// step that does not halve ‖F‖₂, a non-finite iterate or after [`CHORD_MAX_ITER`] steps.
     /// Returns the point and the number of steps. Pure: the result depends on (z0, Y, n0)
@@ -322,10 +327,21 @@ impl LinearResponse {
         if max_abs(&f) <= FP_TOL * max_abs(&n).max(1.0) {
             return Some((n, 0));
         }
-        let lu = Lu9::new(&(SMatrix::<f64, 9, 9>::identity() - self.map_jacobian_at(&z, 1.0)))?;
+        let m = self.map_jacobian_at(&z, 1.0);
+        let m_inf = (0..9)
+            .map(|i| (0..9).map(|j| m[(i, j)].abs()).sum::<f64>())
+            .fold(0.0_f64, f64::max);
+        let lu = if m_inf <= CHORD_NEUMANN_MAX {
+            None
+        } else {
+            Some(Lu9::new(&(SMatrix::<f64, 9, 9>::identity() - m))?)
+        };
         let mut f_norm = f.norm();
         for k in 1..=CHORD_MAX_ITER {
-            n -= lu.solve(&f);
+            n -= match &lu {
+                Some(lu) => lu.solve(&f),
+                None => f + m * (f + m * f),
+            };
             f = self.residual(&n, 1.0);
             if max_abs(&f) <= FP_TOL * max_abs(&n).max(1.0) {
                 return Some((n, k));
@@ -707,6 +723,25 @@ mod tests {
             let x = lu.solve(&b);
             assert!((m * x - b).amax() <= 1e-12 * b.amax());
             assert_eq!(x, solve9(&m, &b).unwrap());
+        }
+    }
+
+    #[test]
+    fn chord_by_neumann_series_and_by_lu_reach_the_same_point() {
+        // Weak coupling: ‖M‖∞ ≤ 1/2, the Neumann branch; strong: the LU branch.
+        for gain in [0.1, 1.5] {
+            let r = synthetic(gain);
+            let fp = r.solve().unwrap();
+            let m = r.map_jacobian(&fp.normals, 1.0);
+            let m_inf = (0..9)
+                .map(|i| (0..9).map(|j| m[(i, j)].abs()).sum::<f64>())
+                .fold(0.0_f64, f64::max);
+            assert_eq!(m_inf <= CHORD_NEUMANN_MAX, gain < 1.0, "{gain}: {m_inf}");
+            let near = fp.normals * 1.02;
+            let (a, k) = r.chord(&near).unwrap();
+            let (b, _) = r.newton(&near, 1.0).unwrap();
+            assert!((a - b).amax() <= 1e-12 * b.amax(), "{gain}: {a} vs {b}");
+            assert!(r.relative_residual(&a, 1.0) <= FP_TOL && k >= 1);
         }
     }
 }
