@@ -29,25 +29,6 @@ fn motion(x0: Vector3<f64>, amp: Vector3<f64>, t: f64) -> State {
     }
 }
 
-/// A random general robot assembled at the pose p0 (axes normal to each leg there, otherwise
-/// in the directions `dirs`), driven in task coordinates number `which`; with a full platform
-/// inertia, an off-centre COM, a load and per-class friction. `None` when the draw is
-/// degenerate. Returns (robot, x0, amplitudes, parasitic guess at x0).
-#[allow(clippy::type_complexity)]
-fn general_robot(
-    base: [(f64, f64); 3],
-    plat: [(f64, f64, f64); 3],
-    p0: [f64; 6],
-    dirs: [(f64, f64, f64); 3],
-    which: usize,
-    com: (f64, f64, f64),
-) -> Option<(Robot, Vector3<f64>, Vector3<f64>, [f64; 3])> {
-    let (robot, x0, guess) = random_robot::held_at(base, plat, p0, dirs, which, com)?;
-    let task = robot.trajectory.as_ref().unwrap().task;
-    let amp = Vector3::from_fn(|i, _| if task.0[i].is_angle() { 0.01 } else { 0.003 });
-    Some((robot, x0, amp, guess))
-}
-
 fn rel(a: f64, b: f64, scale: f64) -> f64 {
     (a - b).abs() / scale
 }
@@ -111,9 +92,12 @@ proptest! {
         t in 0.0f64..3.0,
     ) {
         let p0 = [p0.0, p0.1, p0.2, p0.3, p0.4, p0.5];
-        let made = general_robot(base, plat, p0, dirs, which, com);
+        // The robot of random_robot::held_at, moved about p0 by `motion` with these amplitudes.
+        let made = random_robot::held_at(base, plat, p0, dirs, which, com);
         prop_assume!(made.is_some());
-        let (mut robot, x0, amp, guess) = made.unwrap();
+        let (mut robot, x0, guess) = made.unwrap();
+        let task = robot.trajectory.as_ref().unwrap().task;
+        let amp = Vector3::from_fn(|i, _| if task.0[i].is_angle() { 0.01 } else { 0.003 });
         if one_pass {
             robot.friction.coupling = Coupling::OnePass;
         }

@@ -443,11 +443,12 @@ fn certify(a: &[f64], r: &Roots) -> bool {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    /// Coefficients of lead · Π (t − r_k) · Π (t² − 2x t + x² + y²) in increasing powers.
-    fn from_roots(lead: f64, real: &[f64], pairs: &[(f64, f64)]) -> Vec<f64> {
+    /// Coefficients of lead · Π (t − r_k) · Π (t² − 2x t + x² + y²) in increasing powers (also
+    /// the test polynomials of `roots.rs`).
+    pub(crate) fn from_roots(lead: f64, real: &[f64], pairs: &[(f64, f64)]) -> Vec<f64> {
         let mut p = vec![lead];
         for &r in real {
             let mut next = vec![0.0; p.len() + 1];

@@ -394,16 +394,7 @@ mod tests {
 
     /// Coefficients of lead · Π (t − r_k) in increasing powers.
     fn from_roots(lead: f64, r: &[f64]) -> Vec<f64> {
-        let mut p = vec![lead];
-        for &rk in r {
-            let mut next = vec![0.0; p.len() + 1];
-            for (k, &a) in p.iter().enumerate() {
-                next[k + 1] += a;
-                next[k] -= rk * a;
-            }
-            p = next;
-        }
-        p
+        super::super::laguerre::tests::from_roots(lead, r, &[])
     }
 
     #[test]
