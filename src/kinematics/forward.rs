@@ -26,6 +26,8 @@
 pub mod general;
 pub mod laguerre;
 pub mod roots;
+#[cfg(test)]
+mod test_polys;
 pub mod track;
 
 use super::{check_stroke, inverse_kinematics, leg_lengths, platform_rotation, Pose, State};

@@ -1557,7 +1557,7 @@ mod tests {
     /// singular.
     #[test]
     fn solve3_matches_nalgebra_lu() {
-        let mut uniform = super::super::roots::test_rng(0x0bad_5eed_1234_5678);
+        let mut uniform = super::super::test_polys::test_rng(0x0bad_5eed_1234_5678);
         let mut rnd = || uniform() - 0.5;
         for case in 0..200 {
             let scale = 10f64.powi(case % 7 - 3);
@@ -1579,7 +1579,7 @@ mod tests {
     /// included): the same eigenvalues.
     #[test]
     fn hqr_matches_nalgebra() {
-        let mut uniform = super::super::roots::test_rng(0x1234_5678_9abc_def1);
+        let mut uniform = super::super::test_polys::test_rng(0x1234_5678_9abc_def1);
         let mut rnd = || uniform() - 0.5;
         for _ in 0..50 {
             let mut a = [[0.0f64; 8]; 8];
@@ -1612,7 +1612,7 @@ mod tests {
     /// eigenvalue the same way: nothing missed, nothing invented.
     #[test]
     fn isolated_roots_match_companion_eigenvalues() {
-        let mut uniform = super::super::roots::test_rng(0x2545_f491_4f6c_dd1d);
+        let mut uniform = super::super::test_polys::test_rng(0x2545_f491_4f6c_dd1d);
         let mut rnd = || uniform() - 0.5;
         let mut cases = Vec::new();
         let ang = |k: usize| 2.0 * PI * k as f64 / 3.0;

@@ -443,32 +443,9 @@ fn certify(a: &[f64], r: &Roots) -> bool {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
+    use super::super::test_polys::{from_roots, separated_real_roots, test_rng};
     use super::*;
-
-    /// Coefficients of lead · Π (t − r_k) · Π (t² − 2x t + x² + y²) in increasing powers (also
-    /// the test polynomials of `roots.rs`).
-    pub(crate) fn from_roots(lead: f64, real: &[f64], pairs: &[(f64, f64)]) -> Vec<f64> {
-        let mut p = vec![lead];
-        for &r in real {
-            let mut next = vec![0.0; p.len() + 1];
-            for (k, &a) in p.iter().enumerate() {
-                next[k + 1] += a;
-                next[k] -= r * a;
-            }
-            p = next;
-        }
-        for &(x, y) in pairs {
-            let mut next = vec![0.0; p.len() + 2];
-            for (k, &a) in p.iter().enumerate() {
-                next[k] += a * (x * x + y * y);
-                next[k + 1] -= 2.0 * x * a;
-                next[k + 2] += a;
-            }
-            p = next;
-        }
-        p
-    }
 
     #[test]
     fn helpers() {
@@ -507,19 +484,12 @@ pub(crate) mod tests {
     /// and its pairs the true pairs; well-separated cases must be certified.
     #[test]
     fn certified_roots_are_the_true_roots() {
-        let mut rnd = super::super::roots::test_rng(0x5851_f42d_4c95_7f2d);
+        let mut rnd = test_rng(0x5851_f42d_4c95_7f2d);
         let (mut certified, mut separated, mut refused) = (0, 0, 0);
         for case in 0..3000 {
             let kind = case % 3;
             let n_real = 2 * (case % 9);
-            let mut real: Vec<f64> = (0..n_real)
-                .map(|_| (rnd() - 0.5) * 10f64.powf(3.0 * rnd() - 1.0))
-                .collect();
-            real.sort_by(f64::total_cmp);
-            real.dedup_by(|a, b| (*a - *b).abs() < 1e-3 * a.abs().max(b.abs()).max(1e-2));
-            if real.len() % 2 == 1 {
-                real.pop();
-            }
+            let mut real = separated_real_roots(&mut rnd, n_real);
             let mut pairs: Vec<(f64, f64)> = (0..(16 - real.len()) / 2)
                 .map(|_| ((rnd() - 0.5) * 20.0, 0.05 + 5.0 * rnd()))
                 .collect();

@@ -376,25 +376,14 @@ pub fn rolle_roots(
     Some(1)
 }
 
-/// A small deterministic generator for the tests (xorshift64): seed => uniform values in
-/// [0, 1).
-#[cfg(test)]
-pub(crate) fn test_rng(mut seed: u64) -> impl FnMut() -> f64 {
-    move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 #[cfg(test)]
 mod tests {
+    use super::super::test_polys::{self, test_rng};
     use super::*;
 
     /// Coefficients of lead · Π (t − r_k) in increasing powers.
     fn from_roots(lead: f64, r: &[f64]) -> Vec<f64> {
-        super::super::laguerre::tests::from_roots(lead, r, &[])
+        test_polys::from_roots(lead, r, &[])
     }
 
     #[test]
@@ -440,27 +429,14 @@ mod tests {
         let mut rnd = test_rng(0x9e37_79b9_7f4a_7c15);
         for case in 0..2000 {
             let n_real = 2 * (case % 9);
-            let mut real: Vec<f64> = (0..n_real)
-                .map(|_| (rnd() - 0.5) * 10f64.powf(3.0 * rnd() - 1.0))
+            // Well separated real roots only (the well-conditioned case).
+            let real = test_polys::separated_real_roots(&mut rnd, n_real);
+            let lead = 1.0 + rnd();
+            // Complex pairs x ± iy near and far from the axis.
+            let pairs: Vec<(f64, f64)> = (0..(16 - real.len()) / 2)
+                .map(|_| ((rnd() - 0.5) * 20.0, 0.05 + 5.0 * rnd()))
                 .collect();
-            real.sort_by(f64::total_cmp);
-            // Well separated real roots only (the well-conditioned case): drop close ones.
-            real.dedup_by(|a, b| (*a - *b).abs() < 1e-3 * a.abs().max(b.abs()).max(1e-2));
-            if real.len() % 2 == 1 {
-                real.pop();
-            }
-            let mut p = from_roots(1.0 + rnd(), &real);
-            for _ in 0..(16 - real.len()) / 2 {
-                let (x, y) = ((rnd() - 0.5) * 20.0, 0.05 + 5.0 * rnd());
-                // × (t² − 2xt + x² + y²): the pair x ± iy.
-                let mut next = vec![0.0; p.len() + 2];
-                for (k, &a) in p.iter().enumerate() {
-                    next[k] += a * (x * x + y * y);
-                    next[k + 1] -= 2.0 * x * a;
-                    next[k + 2] += a;
-                }
-                p = next;
-            }
+            let p = test_polys::from_roots(lead, &real, &pairs);
             assert_eq!(p.len(), 17);
             for rolle in [false, true] {
                 let mut out = [0.0; MAX_DEGREE];
