@@ -163,6 +163,15 @@ pub fn finite_or_reject(norm: f64) -> f64 {
     }
 }
 
+/// `(tolerances, y, v) => ‖v‖ = √Σ (v_i/sc_i)²` with sc_i = atol + rtol·|y_i|: the norm of
+/// Hairer's initial-step estimates ([`initial_step`], [`refined_initial_step`]).
+fn scaled_norm<const N: usize>(tol: &Tolerances, y: &SVector<f64, N>, v: &SVector<f64, N>) -> f64 {
+    (0..N)
+        .map(|i| (v[i] / (tol.atol + tol.rtol * y[i].abs())).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
 /// `(tolerances, y, f(t, y), h_max) => initial step`: Hairer's estimate from the first
 /// derivatives (h = 0.01·‖y‖/‖f‖ in the scaled norm, 1e-6 s when either is tiny, at most
 /// `h_max`).
@@ -172,9 +181,8 @@ pub fn initial_step<const N: usize>(
     dy: &SVector<f64, N>,
     h_max: f64,
 ) -> f64 {
-    let sc = |i: usize| tol.atol + tol.rtol * y[i].abs();
-    let d0 = (0..N).map(|i| (y[i] / sc(i)).powi(2)).sum::<f64>().sqrt();
-    let d1 = (0..N).map(|i| (dy[i] / sc(i)).powi(2)).sum::<f64>().sqrt();
+    let d0 = scaled_norm(tol, y, y);
+    let d1 = scaled_norm(tol, y, dy);
     let h = if d0 < 1e-5 || d1 < 1e-5 {
         1e-6
     } else {
@@ -198,13 +206,8 @@ pub fn refined_initial_step<const N: usize>(
     order: i32,
     h_max: f64,
 ) -> f64 {
-    let sc = |i: usize| tol.atol + tol.rtol * y[i].abs();
-    let d1 = (0..N).map(|i| (dy0[i] / sc(i)).powi(2)).sum::<f64>().sqrt();
-    let d2 = (0..N)
-        .map(|i| ((dy1[i] - dy0[i]) / sc(i)).powi(2))
-        .sum::<f64>()
-        .sqrt()
-        / h0;
+    let d1 = scaled_norm(tol, y, dy0);
+    let d2 = scaled_norm(tol, y, &(dy1 - dy0)) / h0;
     let d = d1.max(d2);
     let h1 = if d <= 1e-15 {
         (1e-3 * h0).max(1e-6)
