@@ -382,25 +382,24 @@ impl Structured for GeneralFrame<'_> {
         self.assemble(&(p * f + q * m), &beta, &(r * f + t * m))
     }
 
-    /// The basis of [`Structured::unit_moments`] from K̃⁻¹ directly: V_k (unit M_p,k) has β = 0
+    /// The basis of [`Structured::unit_coords`] from K̃⁻¹ directly: V_k (unit M_p,k) has β = 0
     /// and (α, γ) = column k of [Q; T] divided by L_c (no product); U_j (unit c_j) has
     /// β_j = −1/(w_j·b_j) and (α, γ) = K̃⁻¹ [−β_j b_j; −β_j (r_j × b_j)/L_c] (one product).
     #[inline]
-    fn unit_moments(&self) -> ([[V3; 3]; 3], [[V3; 3]; 3]) {
+    fn unit_coords(&self) -> [([f64; 3], [f64; 3]); 6] {
         let lg = self.legs;
         let il = self.inv_lc;
         let [p, q, r, t] = &self.kinv;
-        let v = std::array::from_fn(|k| {
-            self.assemble(&(q.column(k) * il), &[0.0; 3], &(t.column(k) * il))
-        });
-        let u = std::array::from_fn(|j| {
-            let mut beta = [0.0; 3];
-            beta[j] = -lg.inv_wb[j];
-            let f = -beta[j] * lg.b[j];
-            let m = (-beta[j] * il) * lg.rb[j];
-            self.assemble(&(p * f + q * m), &beta, &(r * f + t * m))
-        });
-        (u, v)
+        std::array::from_fn(|i| {
+            let (al, ga) = if i < 3 {
+                let f = lg.inv_wb[i] * lg.b[i];
+                let m = (lg.inv_wb[i] * il) * lg.rb[i];
+                (p * f + q * m, r * f + t * m)
+            } else {
+                (q.column(i - 3) * il, t.column(i - 3) * il)
+            };
+            (al.into(), ga.into())
+        })
     }
 }
 
@@ -418,7 +417,7 @@ mod tests {
     use super::*;
     use crate::friction::FrictionLoads;
     use crate::model::presets::preset;
-    use crate::realtime::structured::Reduced;
+    use crate::realtime::structured::Active;
 
     #[test]
     fn reduced_block_from_the_unit_moments_equals_the_full_response() {
@@ -451,9 +450,9 @@ mod tests {
                 let legs = Legs::build(&robot, &kin, &robot.load, &axes, &gen.basis);
                 let fr = GeneralFrame::new(&gen, &legs).unwrap();
                 let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
-                let full = Reduced::from_response(&fr.response(&law));
-                let (_, z_ideal, _) = fr.solve_loads(&FrictionLoads::zero());
-                let red = fr.reduced(&law, &z_ideal);
+                let full = Active::from_response(&fr.response(&law));
+                let (_, _, fs_ideal) = fr.solve_loads(&FrictionLoads::zero());
+                let red = fr.reduced(&law, &fs_ideal).active(&legs);
                 let zs = full.z0a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
                 let ys = full
                     .yc

@@ -379,7 +379,7 @@ mod tests {
     use crate::kinematics::inverse_kinematics;
     use crate::model::presets::preset;
     use crate::model::Coupling;
-    use crate::realtime::structured::Reduced;
+    use crate::realtime::structured::Active;
 
     fn traj_state(robot: &Robot, t: f64) -> State {
         crate::trajectory::state_at(robot, t).expect("harmonic trajectory")
@@ -438,9 +438,9 @@ mod tests {
             let fr = Frame::new(&sv, &kin).unwrap();
             let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
             let full = fr.response(&law);
-            let (_, z_ideal, _) = fr.solve_loads(&FrictionLoads::zero());
-            let a = fr.reduced(&law, &z_ideal);
-            let b = Reduced::from_response(&full);
+            let (_, _, fs_ideal) = fr.solve_loads(&FrictionLoads::zero());
+            let a = fr.reduced(&law, &fs_ideal).active(fr.legs());
+            let b = Active::from_response(&full);
             for r in 0..15 {
                 assert!((a.z0a[r] - b.z0a[r]).abs() <= 1e-14 * full.z0.amax());
             }

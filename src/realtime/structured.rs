@@ -9,7 +9,7 @@
 
 use super::common::MIN_AXIS_LEVER;
 use super::common::{
-    amax6, gain_bound, norm6, Lu, Options, Output, RtError, Status, CHORD_MAX_ITER, M6,
+    amax6, gain_bound, inverse3, norm6, Lu, Options, Output, RtError, Status, CHORD_MAX_ITER, M6,
 };
 use super::kin::{Body, Lean};
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
@@ -45,22 +45,7 @@ pub(super) trait Structured {
         let lg = self.legs();
         let (c, mp) = lg.rhs_with(fl);
         let fs = self.ball_forces(&c, &lg.fp, &mp);
-        let mut z = NormalComponents::zeros();
-        let mut tau = V3::zeros();
-        for n in 0..3 {
-            let (t, lat, fr) = lg.leg_out(n, &fs[n], fl.prismatic[n]);
-            tau[n] = t;
-            let (e1, e2) = &lg.basis[n];
-            let o = 8 * n;
-            z[o] = fr.dot(e1);
-            z[o + 1] = fr.dot(e2);
-            z[o + 2] = lat.x;
-            z[o + 3] = lat.y;
-            z[o + 4] = lat.z;
-            z[o + 5] = fs[n].x;
-            z[o + 6] = fs[n].y;
-            z[o + 7] = fs[n].z;
-        }
+        let (tau, z) = lg.outputs(&fs, fl);
         (tau, z, fs)
     }
 
@@ -89,65 +74,83 @@ pub(super) trait Structured {
         Some(self.ball_forces(&c, &V3::zeros(), &mp))
     }
 
-    /// The responses of the ball forces to a unit axis moment on each leg (c = e_j, N·m) and to
-    /// a unit platform moment along each axis (M_p = e_k, N·m), `(U_j, V_k)` in N per N·m: the
-    /// basis every friction load's effect is a combination of (docs/model.md §7: friction
-    /// changes only c and M_p). By default six homogeneous block solves; a frame may form
-    /// them from its block inverse directly.
+    /// The coordinates (α, γ) of the ball forces' responses to a unit axis moment on each leg
+    /// (c = e_j, N·m; then β_j = −1/(w_j·b_j), the other β zero) and to a unit platform moment
+    /// along each axis (M_p = e_k, N·m; β = 0), in N per N·m, `[(α_1..3, γ_1..3); 6]` in the
+    /// order c_1..3, M_p,x..z: the basis every friction load's effect is a combination of
+    /// (docs/model.md §7: friction changes only c and M_p). By default six homogeneous block
+    /// solves read in the dual basis ([`Legs::coords`]); a frame may form them from its block
+    /// inverse directly.
     #[inline]
-    fn unit_moments(&self) -> ([[V3; 3]; 3], [[V3; 3]; 3]) {
+    fn unit_coords(&self) -> [([f64; 3], [f64; 3]); 6] {
+        let lg = self.legs();
         let z = V3::zeros();
-        let u = std::array::from_fn(|j| {
-            let mut c = [0.0; 3];
-            c[j] = 1.0;
-            self.ball_forces(&c, &z, &z)
-        });
-        let v = std::array::from_fn(|k| self.ball_forces(&[0.0; 3], &z, &V3::ith(k, 1.0)));
-        (u, v)
+        std::array::from_fn(|i| {
+            let fs = if i < 3 {
+                let mut c = [0.0; 3];
+                c[i] = 1.0;
+                self.ball_forces(&c, &z, &z)
+            } else {
+                self.ball_forces(&[0.0; 3], &z, &V3::ith(i - 3, 1.0))
+            };
+            let s = lg.coords(&fs);
+            (s.al, s.ga)
+        })
     }
 
-    /// `(law, z at zero friction) => the active block of z(N) = z0 + Y·N` (rows F_R in the leg
-    /// plane and F_S per leg, columns R1..R3, S1..S3; ΔF_R = ΔF_S), by linearity in the changes
-    /// (Δc, ΔM_p) of the right-hand sides ([`Legs::moment_changes`]) over the basis
-    /// [`Structured::unit_moments`] projected on the active rows: column R_j = −t_R,j U_j,
-    /// column S_j = (t_S,j·a_j) U_j − Σ_k t_S,j,k V_k (t the loads per unit normal), and
-    /// z0 = z_ideal + Σ Δc_j U_j + Σ ΔM_p,k V_k for the viscous loads.
-    fn reduced(&self, law: &FrictionLaw, z_ideal: &NormalComponents) -> Reduced {
+    /// `(law, ideal F_S) => the reduced map s(x) = s0 + Y·x` of the ball-force coordinates on
+    /// the six active normals x (columns R1..R3, S1..S3), by linearity in the changes (Δc, ΔM_p)
+    /// of the right-hand sides ([`Legs::moment_changes`]) over the basis
+    /// [`Structured::unit_coords`]: column R_j = −t_R,j U_j, column S_j = (t_S,j·a_j) U_j −
+    /// Σ_k t_S,j,k V_k (t the loads per unit normal; U_j, V_k the unit responses), and
+    /// s0 = s_ideal + Σ Δc_j U_j + Σ ΔM_p,k V_k for the viscous loads. β_n depends on c_n only,
+    /// so its row has two entries (columns R_n, S_n).
+    fn reduced(&self, law: &FrictionLaw, fs_ideal: &[V3; 3]) -> Reduced {
         let lg = self.legs();
-        let (u, v) = self.unit_moments();
-        // The basis on the active rows: b[0..3] = U_j, b[3..6] = V_k.
-        let mut bz = [[0.0; 15]; 6];
-        for l in 0..3 {
-            let (e1, e2) = &lg.basis[l];
-            let o = 5 * l;
-            for (i, row) in bz.iter_mut().enumerate() {
-                let d = if i < 3 { &u[i][l] } else { &v[i - 3][l] };
-                row[o] = d.dot(e1);
-                row[o + 1] = d.dot(e2);
-                row[o + 2] = d.x;
-                row[o + 3] = d.y;
-                row[o + 4] = d.z;
-            }
-        }
-        let mut z0a = [0.0; 15];
-        for (k, &row) in ACTIVE_ROWS.iter().enumerate() {
-            z0a[k] = z_ideal[row];
-        }
-        let (dc, dm) = lg.moment_changes(&law.viscous);
-        let w0 = [dc[0], dc[1], dc[2], dm.x, dm.y, dm.z];
+        let uc = self.unit_coords();
         let pn = &law.per_normal;
-        let mut yc = [[0.0; 15]; 6];
+        let db: [f64; 3] = std::array::from_fn(|n| -lg.inv_wb[n]);
+        let kr: [f64; 3] = std::array::from_fn(|j| -pn.revolute[j]);
+        let ws: [f64; 3] = std::array::from_fn(|j| pn.spherical[j].dot(&lg.axis[j]));
+        let (dc, dm) = lg.moment_changes(&law.viscous);
+        let mut s0 = lg.coords(fs_ideal);
+        // The basis as 6-vectors (α_1..3, γ_1..3): u[i] for unit w_i (c_1..3, M_p,x..z).
+        let u: [[f64; 6]; 6] = uc.map(|(a, g)| [a[0], a[1], a[2], g[0], g[1], g[2]]);
+        let mut yc = [[0.0; 6]; 6];
+        let mut v0 = [s0.al[0], s0.al[1], s0.al[2], s0.ga[0], s0.ga[1], s0.ga[2]];
         for j in 0..3 {
-            let ts = pn.spherical[j];
-            let (wr, ws) = (-pn.revolute[j], ts.dot(&lg.axis[j]));
-            for r in 0..15 {
-                let uj = bz[j][r];
-                z0a[r] += w0[j] * uj + w0[3 + j] * bz[3 + j][r];
-                yc[j][r] = wr * uj;
-                yc[3 + j][r] = ws * uj - (ts.x * bz[3][r] + ts.y * bz[4][r] + ts.z * bz[5][r]);
+            let ts = &pn.spherical[j];
+            for i in 0..6 {
+                v0[i] += dc[j] * u[j][i] + dm[j] * u[3 + j][i];
+                yc[j][i] = kr[j] * u[j][i];
+                yc[3 + j][i] = ws[j] * u[j][i] - (ts.x * u[3][i] + ts.y * u[4][i] + ts.z * u[5][i]);
             }
         }
-        Reduced { z0a, yc }
+        s0.al = [v0[0], v0[1], v0[2]];
+        s0.ga = [v0[3], v0[4], v0[5]];
+        let mut yb = [[0.0; 2]; 3];
+        for n in 0..3 {
+            s0.be[n] += dc[n] * db[n];
+            yb[n] = [kr[n] * db[n], ws[n] * db[n]];
+        }
+        let mut red = Reduced {
+            s0,
+            yc,
+            yb,
+            hu: [0.0; 3],
+            hb: [0.0; 3],
+            bb: [0.0; 3],
+            c: [0.0; 3],
+        };
+        for n in 0..3 {
+            let (c, bb) = lg.metric(n);
+            let h = lg.fr[n] + lg.fb[n];
+            red.hu[n] = lg.t[n].dot(&h);
+            red.hb[n] = lg.b[n].dot(&h) / bb;
+            red.bb[n] = bb;
+            red.c[n] = c;
+        }
+        red
     }
 
     /// `law => the full z(N) = z0 + Y·N` (for the reference continuation; the same affine map
@@ -351,6 +354,60 @@ impl<'k> Legs<'k> {
         (c, mp)
     }
 
+    /// `(F_S, friction loads) => (τ, z)`: the drive forces (N) and the 24 normal components in
+    /// the layout of [`crate::dynamics::solve::normal_components`] (per leg F_R in the leg
+    /// plane, the lateral prismatic force, F_S).
+    #[inline]
+    pub(super) fn outputs(&self, fs: &[V3; 3], fl: &FrictionLoads) -> (V3, NormalComponents) {
+        let mut z = NormalComponents::zeros();
+        let mut tau = V3::zeros();
+        for n in 0..3 {
+            let (t, lat, fr) = self.leg_out(n, &fs[n], fl.prismatic[n]);
+            tau[n] = t;
+            let (e1, e2) = &self.basis[n];
+            let o = 8 * n;
+            z[o] = fr.dot(e1);
+            z[o + 1] = fr.dot(e2);
+            z[o + 2] = lat.x;
+            z[o + 3] = lat.y;
+            z[o + 4] = lat.z;
+            z[o + 5] = fs[n].x;
+            z[o + 6] = fs[n].y;
+            z[o + 7] = fs[n].z;
+        }
+        (tau, z)
+    }
+
+    /// `leg n => (c, 1 − c²)` with c = u_n·a_n: the metric of the leg basis (u_n, b_n, a_n)
+    /// (b_n ⟂ u_n, a_n and |b_n|² = 1 − c²; c vanishes for a leg in its plane ⟂ a_n).
+    #[inline(always)]
+    pub(super) fn metric(&self, n: usize) -> (f64, f64) {
+        let c = self.u[n].dot(&self.axis[n]);
+        (c, 1.0 - c * c)
+    }
+
+    /// `F_S => (α, β, γ)` per leg with F_S,n = α_n u_n + β_n b_n + γ_n a_n (N), by the dual
+    /// basis: α = t_n·F, β = b_n·F/(1 − c²), γ = (a_n − c u_n)·F/(1 − c²) ([`Legs::metric`]).
+    #[inline]
+    pub(super) fn coords(&self, fs: &[V3; 3]) -> Coords {
+        let mut s = Coords::default();
+        for n in 0..3 {
+            let (c, bb) = self.metric(n);
+            let f = &fs[n];
+            let fa = f.dot(&self.axis[n]);
+            s.al[n] = self.t[n].dot(f);
+            s.be[n] = self.b[n].dot(f) / bb;
+            s.ga[n] = (fa - c * self.u[n].dot(f)) / bb;
+        }
+        s
+    }
+
+    /// `(α, β, γ) => F_S,n = α_n u_n + β_n b_n + γ_n a_n`, N.
+    #[inline]
+    pub(super) fn assemble(&self, s: &Coords) -> [V3; 3] {
+        std::array::from_fn(|n| s.al[n] * self.u[n] + s.be[n] * self.b[n] + s.ga[n] * self.axis[n])
+    }
+
     /// `(leg n, F_S, f_P) => (τ_n, lateral prismatic force, F_R)`:
     /// F_P = F_S + f_r − f_P u, τ = t·F_P, lateral = F_P − τ u, F_R = F_S + f_r + f_b.
     #[inline]
@@ -401,7 +458,7 @@ impl<'k> Legs<'k> {
 /// `(frame, friction parameters, options) => out`: τ_ideal, then (options) the friction
 /// problem under the configured coupling — one-pass from the ideal normals, or the coupled
 /// fixed point ([`fixed_point`]) — the loads, τ with friction and the reactions. The prismatic
-/// normals follow from F_S at the fast fixed point (its z(x)) when it left them out (prismatic
+/// normals follow from F_S at the fast fixed point (its s(x)) when it left them out (prismatic
 /// friction changes neither F_S nor z: N_P = |lateral force|, τ_n changes by −c_P,n·N_P,n).
 /// Writes `out` only on success.
 pub(super) fn finish<F: Structured>(
@@ -412,47 +469,42 @@ pub(super) fn finish<F: Structured>(
 ) -> Result<(), RtError> {
     let fin = |v: &V3| v.iter().all(|a| a.is_finite());
     let zero = FrictionLoads::zero();
+    let lg = fr.legs();
+    // τ_ideal and F_S: the normal components are needed by the one-pass coupling only.
+    let fs_ideal = fr.ball_forces(&lg.c0, &lg.fp, &lg.mp);
+    let tau_ideal = V3::from_fn(|n, _| lg.leg_out(n, &fs_ideal[n], 0.0).0);
+    if !fin(&tau_ideal) {
+        return Err(RtError::NonFinite);
+    }
     if !options.friction {
-        // τ_ideal and F_S only: the normal components are not needed.
-        let lg = fr.legs();
-        let fs = fr.ball_forces(&lg.c0, &lg.fp, &lg.mp);
-        let tau_ideal = V3::from_fn(|n, _| lg.leg_out(n, &fs[n], 0.0).0);
-        if !fin(&tau_ideal) {
-            return Err(RtError::NonFinite);
-        }
         out.set_frictionless(tau_ideal);
         if options.reactions {
-            out.reactions_ideal = fr.reactions(&fs, &zero);
+            out.reactions_ideal = fr.reactions(&fs_ideal, &zero);
             out.reactions = out.reactions_ideal;
         }
         return Ok(());
     }
-    let (tau_ideal, z_ideal, fs_ideal) = fr.solve_loads(&zero);
-    if !fin(&tau_ideal) {
-        return Err(RtError::NonFinite);
-    }
     let law = FrictionLaw::from_velocities(friction, fr.joint_velocities());
-    let (normals, iterations, status, bound, z_active) = match friction.coupling {
+    let (normals, iterations, status, bound, s_active) = match friction.coupling {
         Coupling::OnePass => {
+            let (_, z_ideal) = lg.outputs(&fs_ideal, &zero);
             let n = norms(&z_ideal);
-            let red = fr.reduced(&law, &z_ideal);
+            let red = fr.reduced(&law, &fs_ideal);
             let x = ACTIVE.map(|j| n[j]);
-            let (mut g, mut m) = ([0.0; 6], [[0.0; 6]; 6]);
-            red.eval(&x, &mut g, &mut m);
+            let s = red.s(&x);
+            let m = red.jacobian(&s, &red.norms(&s));
             (n, 0, Status::OnePass, gain_bound(&m, &x), None)
         }
-        Coupling::Coupled => fixed_point(fr, &law, &z_ideal)?,
+        Coupling::Coupled => fixed_point(fr, &law, &fs_ideal)?,
     };
     let mut nrm = Normals::from_array(&normals.into());
     let mut loads = law.loads(&nrm);
-    let (tau, fs) = match z_active {
-        // The fast fixed point's z(x) = z0a + Ya·x holds F_S at the returned normals (rows
-        // 5l+2..5l+5): τ and the lateral prismatic force follow per leg without a block solve.
-        Some(za) => {
-            let fs: [V3; 3] =
-                std::array::from_fn(|l| V3::new(za[5 * l + 2], za[5 * l + 3], za[5 * l + 4]));
+    let (tau, fs) = match s_active {
+        // The fast fixed point's s(x) = s0 + Y·x holds F_S at the returned normals: τ and the
+        // lateral prismatic force follow per leg without a block solve.
+        Some(s) => {
+            let fs = lg.assemble(&s);
             let mut tau = V3::zeros();
-            let lg = fr.legs();
             for n in 0..3 {
                 let (t, lat, _) = lg.leg_out(n, &fs[n], loads.prismatic[n]);
                 let np = lat.norm();
@@ -485,8 +537,8 @@ pub(super) fn finish<F: Structured>(
     Ok(())
 }
 
-/// `(frame, law) => (N, iterations, status, loop-gain bound, z(x) on the 15 active rows when
-/// N_P is still to fill)`: the chord iteration (then full Newton) on the six active normals,
+/// `(frame, law, ideal F_S) => (N, iterations, status, loop-gain bound, s(x) when N_P is
+/// still to fill)`: the chord iteration (then full Newton) on the six active normals,
 /// accepted by the induced-norm bound, else by the spectral radius; else the reference
 /// [`LinearResponse::solve`] decides on the full z0, Y (continuation, fold detection; its
 /// normals are complete, `None`).
@@ -494,9 +546,9 @@ pub(super) fn finish<F: Structured>(
 pub(super) fn fixed_point<F: Structured>(
     fr: &F,
     law: &FrictionLaw,
-    z_ideal: &NormalComponents,
-) -> Result<(NormalVector, usize, Status, f64, Option<[f64; 15]>), RtError> {
-    let red = fr.reduced(law, z_ideal);
+    fs_ideal: &[V3; 3],
+) -> Result<(NormalVector, usize, Status, f64, Option<Coords>), RtError> {
+    let red = fr.reduced(law, fs_ideal);
     let active = |x: &[f64; 6]| {
         let mut n = NormalVector::zeros();
         for (c, &jc) in ACTIVE.iter().enumerate() {
@@ -504,10 +556,10 @@ pub(super) fn fixed_point<F: Structured>(
         }
         n
     };
-    if let Some((x, k, m)) = chord(&red).or_else(|| newton(&red)) {
+    if let Some((x, k, m, s)) = chord(&red).or_else(|| newton(&red)) {
         let b = gain_bound(&m, &x);
         if b < 1.0 {
-            return Ok((active(&x), k, Status::Newton, b, Some(red.z(&x))));
+            return Ok((active(&x), k, Status::Newton, b, Some(s)));
         }
         // The full 9 × 9 ∂g/∂N has the reduced block and zero prismatic columns: the same
         // non-zero spectrum.
@@ -519,7 +571,7 @@ pub(super) fn fixed_point<F: Structured>(
         }
         let rho = spectral_radius(&m9);
         if rho < 1.0 {
-            return Ok((active(&x), k, Status::NewtonSpectral, rho, Some(red.z(&x))));
+            return Ok((active(&x), k, Status::NewtonSpectral, rho, Some(s)));
         }
     }
     match fr.response(law).solve() {
@@ -583,95 +635,106 @@ fn leg_wrenches(robot: &Robot, lk: &super::kin::Leg, g: &V3) -> ((V3, V3), (V3, 
 /// the prismatic columns of Y are exactly zero (see the module comment).
 pub(super) const ACTIVE: [usize; 6] = [0, 1, 2, 6, 7, 8];
 
-/// The affine normal map restricted to the active joints: z = z0 + Ya·x with x = N_active.
-pub(super) struct Reduced {
-    /// The 15 active rows of z0 (per leg: F_R in the leg plane (x, z for a_n = ŷ), F_S,x,
-    /// F_S,y, F_S,z), contiguous.
-    pub(super) z0a: [f64; 15],
-    /// The 6 active columns × 15 active rows of Y, column-major (each column contiguous, so
-    /// that z0a + Ya·x is six 15-long axpys).
-    pub(super) yc: [[f64; 15]; 6],
+/// Per-leg coordinates (α_n, β_n, γ_n) of the ball forces F_S,n = α_n u_n + β_n b_n + γ_n a_n
+/// in the leg basis (u_n, b_n = a_n × u_n, a_n), N.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(super) struct Coords {
+    pub(super) al: [f64; 3],
+    pub(super) be: [f64; 3],
+    pub(super) ga: [f64; 3],
 }
 
-/// The z rows of the active groups: per leg the revolute pair then the ball force.
-pub(super) const ACTIVE_ROWS: [usize; 15] = [0, 1, 5, 6, 7, 8, 9, 13, 14, 15, 16, 17, 21, 22, 23];
+/// The affine normal map restricted to the active joints, in the ball-force coordinates:
+/// s(x) = s0 + Y·x with x = N_active (R1..R3, S1..S3), and the norms read from s with the leg
+/// metric (c = u·a, 1 − c²): N_S,n = |F_S,n| = √(α² + (1 − c²) β² + γ² + 2c αγ) and
+/// N_R,n = |F_R,n ⟂ a_n| = √((1 − c²)((α + h_u)² + (β + h_b)²)), F_R = F_S + h_u u + h_b b + h_a a
+/// (h = f_r + f_b, docs/model.md §7: the radial revolute force).
+pub(super) struct Reduced {
+    /// s at x = 0 (viscous loads only).
+    s0: Coords,
+    /// Column c of ∂(α_1..3, γ_1..3)/∂x (each column contiguous, so that s(x) is six 6-long
+    /// axpys); ∂β_n/∂(x_n, x_{3+n}) (β_n depends on c_n only).
+    yc: [[f64; 6]; 6],
+    yb: [[f64; 2]; 3],
+    /// Per leg: h in the leg basis (h_u, h_b), 1 − c², c.
+    hu: [f64; 3],
+    hb: [f64; 3],
+    bb: [f64; 3],
+    c: [f64; 3],
+}
 
 impl Reduced {
-    /// `(z0, Y) => the active block`, copied into contiguous arrays (tests).
-    #[cfg(test)]
-    pub(super) fn from_response(r: &LinearResponse) -> Self {
-        let mut z0a = [0.0; 15];
-        let mut yc = [[0.0; 15]; 6];
-        for (k, &row) in ACTIVE_ROWS.iter().enumerate() {
-            z0a[k] = r.z0[row];
-            for (c, &jc) in ACTIVE.iter().enumerate() {
-                yc[c][k] = r.y[(row, jc)];
+    /// `x => s(x) = s0 + Y·x`.
+    #[inline(always)]
+    pub(super) fn s(&self, x: &[f64; 6]) -> Coords {
+        let s0 = &self.s0;
+        let mut v = [s0.al[0], s0.al[1], s0.al[2], s0.ga[0], s0.ga[1], s0.ga[2]];
+        for (col, &xc) in self.yc.iter().zip(x) {
+            for (vi, yi) in v.iter_mut().zip(col) {
+                *vi += yi * xc;
             }
         }
-        Reduced { z0a, yc }
+        Coords {
+            al: [v[0], v[1], v[2]],
+            be: std::array::from_fn(|n| s0.be[n] + self.yb[n][0] * x[n] + self.yb[n][1] * x[3 + n]),
+            ga: [v[3], v[4], v[5]],
+        }
     }
 
-    /// The frictionless start g(z0) on the active joints.
-    fn start(&self) -> [f64; 6] {
+    /// `s => g(s)` on the active joints (N_R,1..3, N_S,1..3), N.
+    #[inline(always)]
+    pub(super) fn norms(&self, s: &Coords) -> [f64; 6] {
         let mut g = [0.0; 6];
-        self.norms(&[0.0; 6], &mut g);
+        for n in 0..3 {
+            let (a, b, c) = (s.al[n], s.be[n], s.ga[n]);
+            let (ru, rb) = (a + self.hu[n], b + self.hb[n]);
+            g[n] = (self.bb[n] * (ru * ru + rb * rb)).sqrt();
+            g[3 + n] = (a * a + self.bb[n] * b * b + c * c + 2.0 * self.c[n] * a * c).sqrt();
+        }
         g
     }
 
-    /// `x => z = z0a + Ya·x`: the 15 active normal components.
+    /// `(s(x), g) => ∂g/∂x` (6 × 6): the gradient of each norm in (α, β, γ) (0 for a zero norm,
+    /// as in the reference) times the rows of Y. Active order (R1, R2, R3, S1, S2, S3).
     #[inline]
-    fn z(&self, x: &[f64; 6]) -> [f64; 15] {
-        let mut z = self.z0a;
-        for (col, &xc) in self.yc.iter().zip(x) {
-            for (zr, yr) in z.iter_mut().zip(col) {
-                *zr += yr * xc;
+    pub(super) fn jacobian(&self, s: &Coords, g: &[f64; 6]) -> M6 {
+        let mut m = [[0.0; 6]; 6];
+        for n in 0..3 {
+            let (a, b, c) = (s.al[n], s.be[n], s.ga[n]);
+            let yb = &self.yb[n];
+            if g[n] > 0.0 {
+                let k = self.bb[n] / g[n];
+                let (pa, pb) = (k * (a + self.hu[n]), k * (b + self.hb[n]));
+                let row = &mut m[n];
+                for col in 0..6 {
+                    row[col] = pa * self.yc[col][n];
+                }
+                row[n] += pb * yb[0];
+                row[3 + n] += pb * yb[1];
+            }
+            if g[3 + n] > 0.0 {
+                let k = 1.0 / g[3 + n];
+                let cn = self.c[n];
+                let (qa, qb, qg) = (k * (a + cn * c), k * self.bb[n] * b, k * (c + cn * a));
+                let row = &mut m[3 + n];
+                for col in 0..6 {
+                    row[col] = qa * self.yc[col][n] + qg * self.yc[col][3 + n];
+                }
+                row[n] += qb * yb[0];
+                row[3 + n] += qb * yb[1];
             }
         }
-        z
-    }
-
-    /// `x => g(z(x))` on the active joints (norms only).
-    #[inline]
-    fn norms(&self, x: &[f64; 6], g: &mut [f64; 6]) {
-        group_norms(&self.z(x), g);
-    }
-
-    /// `x => (g(z(x)), ∂g/∂x)` on the active joints: the norms of their groups and G·Ya
-    /// (G sparse: ≤ 3 non-zeros per row; the derivative of a zero norm is 0, as in the reference).
-    /// Active order (R1, R2, R3, S1, S2, S3); leg l's rows are 5l, 5l+1 (R) and 5l+2..5l+5 (S).
-    #[inline]
-    pub(super) fn eval(&self, x: &[f64; 6], g: &mut [f64; 6], m: &mut M6) {
-        let z = self.z(x);
-        group_norms(&z, g);
-        for l in 0..3 {
-            let b = 5 * l;
-            let (nr, ns) = (g[l], g[3 + l]);
-            let ir = if nr > 0.0 { 1.0 / nr } else { 0.0 };
-            let is = if ns > 0.0 { 1.0 / ns } else { 0.0 };
-            let (zr, zs) = (
-                [z[b] * ir, z[b + 1] * ir],
-                [z[b + 2] * is, z[b + 3] * is, z[b + 4] * is],
-            );
-            for (c, col) in self.yc.iter().enumerate() {
-                m[l][c] = zr[0] * col[b] + zr[1] * col[b + 1];
-                m[3 + l][c] = zs[0] * col[b + 2] + zs[1] * col[b + 3] + zs[2] * col[b + 4];
-            }
-        }
+        m
     }
 }
 
-/// `z on the 15 active rows => g`: per leg the norm of the revolute pair (rows 5l, 5l+1) and of
-/// the ball force (rows 5l+2..5l+5), active order (R1, R2, R3, S1, S2, S3), N.
+/// `(x, g) => x − g`.
 #[inline(always)]
-fn group_norms(z: &[f64; 15], g: &mut [f64; 6]) {
-    for l in 0..3 {
-        let b = 5 * l;
-        g[l] = (z[b] * z[b] + z[b + 1] * z[b + 1]).sqrt();
-        g[3 + l] = (z[b + 2] * z[b + 2] + z[b + 3] * z[b + 3] + z[b + 4] * z[b + 4]).sqrt();
-    }
+fn residual(x: &[f64; 6], g: &[f64; 6]) -> [f64; 6] {
+    std::array::from_fn(|i| x[i] - g[i])
 }
 
-/// `∂g/∂x => I − ∂g/∂x`, the Jacobian of F(x) = x − g(z0 + Ya x).
+/// `∂g/∂x => I − ∂g/∂x`, the Jacobian of F(x) = x − g(s0 + Y x).
 #[inline]
 fn identity_minus(m: &M6) -> M6 {
     let mut j = [[0.0; 6]; 6];
@@ -684,25 +747,74 @@ fn identity_minus(m: &M6) -> M6 {
     j
 }
 
-/// Chord (simplified Newton) iteration on F(x) = x − g(z0 + Ya x): the Jacobian I − ∂g/∂x is
-/// factored once at the frictionless normals and reused, x ← x − J0⁻¹ F(x). It converges
-/// linearly with the rate ‖J0⁻¹(∂g/∂x(x) − ∂g/∂x(x0))‖, tiny when the normals move little.
-/// Stops at ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞) (the reference's test); gives up (None) when ‖F‖ fails
-/// to halve in a step or after [`CHORD_MAX_ITER`] steps. `response => Some((x, steps, ∂g/∂x at x))`.
-fn chord(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
-    let mut x = red.start();
-    let mut g = [0.0; 6];
-    let mut m = [[0.0; 6]; 6];
-    red.eval(&x, &mut g, &mut m);
-    let mut f: [f64; 6] = std::array::from_fn(|i| x[i] - g[i]);
-    let lu = Lu::new(identity_minus(&m))?;
+/// Largest κ₁ of the revolute block A = I − ∂g_R/∂x_R and of its Schur complement for which the
+/// chord factors J0 by 3 × 3 blocks ([`ChordFactor`]); above either, the 6 × 6 LU with partial
+/// pivoting.
+pub const CHORD_SCHUR_COND_MAX: f64 = 1e4;
+
+/// J0 = I − ∂g/∂x at x0 factored for the chord steps: by 3 × 3 blocks [[A, B], [C, D]]
+/// (revolute rows and columns first) with the Schur complement S = D − C A⁻¹ B (cofactor
+/// inverses, straight-line code), or by the 6 × 6 LU with partial pivoting when A or S is
+/// ill-conditioned (κ₁ above [`CHORD_SCHUR_COND_MAX`]). J0⁻¹ only sets the chord's rate; the
+/// residual test decides convergence.
+enum ChordFactor {
+    Schur { ai: M3, c: M3, x: M3, si: M3 },
+    Lu(Lu<6>),
+}
+
+impl ChordFactor {
+    /// `∂g/∂x => factors of I − ∂g/∂x`; `None` when the LU meets a zero pivot.
+    #[inline]
+    fn new(m: &M6) -> Option<Self> {
+        let j = identity_minus(m);
+        let blk = |r: usize, c: usize| M3::from_fn(|i, k| j[r + i][c + k]);
+        let (a, b, c, d) = (blk(0, 0), blk(0, 3), blk(3, 0), blk(3, 3));
+        if let Some((ai, ca)) = inverse3(&a) {
+            if ca <= CHORD_SCHUR_COND_MAX {
+                let x = ai * b;
+                if let Some((si, cs)) = inverse3(&(d - c * x)) {
+                    if cs <= CHORD_SCHUR_COND_MAX {
+                        return Some(ChordFactor::Schur { ai, c, x, si });
+                    }
+                }
+            }
+        }
+        Lu::new(j).map(ChordFactor::Lu)
+    }
+
+    /// `f => J0⁻¹ f`: y₁ = A⁻¹ f₁, x₂ = S⁻¹ (f₂ − C y₁), x₁ = y₁ − A⁻¹B x₂.
+    #[inline]
+    fn solve(&self, f: &[f64; 6]) -> [f64; 6] {
+        match self {
+            ChordFactor::Schur { ai, c, x, si } => {
+                let y1 = ai * V3::new(f[0], f[1], f[2]);
+                let x2 = si * (V3::new(f[3], f[4], f[5]) - c * y1);
+                let x1 = y1 - x * x2;
+                [x1.x, x1.y, x1.z, x2.x, x2.y, x2.z]
+            }
+            ChordFactor::Lu(lu) => lu.solve(f),
+        }
+    }
+}
+
+/// Chord (simplified Newton) iteration on F(x) = x − g(s0 + Y x): the Jacobian I − ∂g/∂x is
+/// factored once at the frictionless normals x0 = g(s0) and reused, x ← x − J0⁻¹ F(x). It
+/// converges linearly with the rate ‖J0⁻¹(∂g/∂x(x) − ∂g/∂x(x0))‖, tiny when the normals move
+/// little. Stops at ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞) (the reference's test); gives up (None) when ‖F‖
+/// fails to halve in a step or after [`CHORD_MAX_ITER`] steps.
+/// `map => Some((x, steps, ∂g/∂x at x, s(x)))`.
+fn chord(red: &Reduced) -> Option<([f64; 6], usize, M6, Coords)> {
+    let mut x = red.norms(&red.s0);
+    let mut s = red.s(&x);
+    let mut g = red.norms(&s);
+    let m0 = red.jacobian(&s, &g);
+    let lu = ChordFactor::new(&m0)?;
+    let mut f = residual(&x, &g);
     let mut fn_prev = f64::INFINITY;
     for k in 0..=CHORD_MAX_ITER {
         if amax6(&f) <= FP_TOL * amax6(&x).max(1.0) {
-            if k > 0 {
-                red.eval(&x, &mut g, &mut m);
-            }
-            return Some((x, k, m));
+            let m = if k > 0 { red.jacobian(&s, &g) } else { m0 };
+            return Some((x, k, m, s));
         }
         let fnorm = norm6(&f);
         if !(fnorm < 0.5 * fn_prev) || k == CHORD_MAX_ITER {
@@ -713,26 +825,26 @@ fn chord(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
         for i in 0..6 {
             x[i] -= step[i];
         }
-        red.norms(&x, &mut g);
-        f = std::array::from_fn(|i| x[i] - g[i]);
+        s = red.s(&x);
+        g = red.norms(&s);
+        f = residual(&x, &g);
     }
     None
 }
 
-/// Newton on F(x) = x − g(z0 + Ya x) over the six active normals from the frictionless
-/// normals g(z0), with the reference's backtracking (sufficient decrease 1e-4, halving to
+/// Newton on F(x) = x − g(s0 + Y x) over the six active normals from the frictionless
+/// normals g(s0), with the reference's backtracking (sufficient decrease 1e-4, halving to
 /// 1e-6) and convergence test ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞), at most NEWTON_MAX_ITER steps.
-/// `response => Some((x, steps, ∂g/∂x at x))`, `None` when not converged.
-fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
-    let mut x = red.start();
-    let mut g = [0.0; 6];
-    let mut m = [[0.0; 6]; 6];
-    red.eval(&x, &mut g, &mut m);
-    let mut f: [f64; 6] = std::array::from_fn(|i| x[i] - g[i]);
-    let mut mc = [[0.0; 6]; 6];
+/// `map => Some((x, steps, ∂g/∂x at x, s(x)))`, `None` when not converged.
+fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6, Coords)> {
+    let mut x = red.norms(&red.s0);
+    let mut s = red.s(&x);
+    let mut g = red.norms(&s);
+    let mut m = red.jacobian(&s, &g);
+    let mut f = residual(&x, &g);
     for k in 0..NEWTON_MAX_ITER {
         if amax6(&f) <= FP_TOL * amax6(&x).max(1.0) {
-            return Some((x, k, m));
+            return Some((x, k, m, s));
         }
         let step = Lu::new(identity_minus(&m))?.solve(&f);
         if !step.iter().all(|v| v.is_finite()) {
@@ -742,14 +854,17 @@ fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
         let f0 = norm6(&f);
         loop {
             let cand: [f64; 6] = std::array::from_fn(|i| x[i] - step[i] * lambda);
-            red.eval(&cand, &mut g, &mut mc);
-            let fc: [f64; 6] = std::array::from_fn(|i| cand[i] - g[i]);
+            let sc = red.s(&cand);
+            let gc = red.norms(&sc);
+            let fc = residual(&cand, &gc);
             if norm6(&fc) < (1.0 - 1e-4 * lambda) * f0
                 || amax6(&fc) <= FP_TOL * amax6(&cand).max(1.0)
             {
                 x = cand;
                 f = fc;
-                std::mem::swap(&mut m, &mut mc);
+                s = sc;
+                g = gc;
+                m = red.jacobian(&s, &g);
                 break;
             }
             lambda *= 0.5;
@@ -758,5 +873,198 @@ fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6)> {
             }
         }
     }
-    (amax6(&f) <= FP_TOL * amax6(&x).max(1.0)).then_some((x, NEWTON_MAX_ITER, m))
+    (amax6(&f) <= FP_TOL * amax6(&x).max(1.0)).then_some((x, NEWTON_MAX_ITER, m, s))
+}
+
+/// The z rows of the active groups: per leg the revolute pair then the ball force.
+#[cfg(test)]
+pub(super) const ACTIVE_ROWS: [usize; 15] = [0, 1, 5, 6, 7, 8, 9, 13, 14, 15, 16, 17, 21, 22, 23];
+
+/// The active block of z(N) = z0 + Y·N in the reference's components (tests): the 15 active
+/// rows (per leg F_R in the leg plane, F_S) of z0 and of the six active columns of Y.
+#[cfg(test)]
+pub(super) struct Active {
+    pub(super) z0a: [f64; 15],
+    pub(super) yc: [[f64; 15]; 6],
+}
+
+#[cfg(test)]
+impl Active {
+    /// `(z0, Y) => the active block`.
+    pub(super) fn from_response(r: &LinearResponse) -> Self {
+        let mut z0a = [0.0; 15];
+        let mut yc = [[0.0; 15]; 6];
+        for (k, &row) in ACTIVE_ROWS.iter().enumerate() {
+            z0a[k] = r.z0[row];
+            for (c, &jc) in ACTIVE.iter().enumerate() {
+                yc[c][k] = r.y[(row, jc)];
+            }
+        }
+        Active { z0a, yc }
+    }
+}
+
+#[cfg(test)]
+impl Reduced {
+    /// `legs => the active block` of this map in the reference's components: F_S assembled
+    /// from s0 and from each column of Y, F_R = F_S + f_r + f_b (ΔF_R = ΔF_S) in the leg plane.
+    pub(super) fn active(&self, lg: &Legs<'_>) -> Active {
+        let rows = |s: &Coords, h: bool, out: &mut [f64; 15]| {
+            let fs = lg.assemble(s);
+            for n in 0..3 {
+                let fr = if h {
+                    fs[n] + lg.fr[n] + lg.fb[n]
+                } else {
+                    fs[n]
+                };
+                let (e1, e2) = &lg.basis[n];
+                out[5 * n] = fr.dot(e1);
+                out[5 * n + 1] = fr.dot(e2);
+                for i in 0..3 {
+                    out[5 * n + 2 + i] = fs[n][i];
+                }
+            }
+        };
+        let mut a = Active {
+            z0a: [0.0; 15],
+            yc: [[0.0; 15]; 6],
+        };
+        rows(&self.s0, true, &mut a.z0a);
+        for c in 0..6 {
+            let mut s = Coords::default();
+            for n in 0..3 {
+                s.al[n] = self.yc[c][n];
+                s.ga[n] = self.yc[c][3 + n];
+                s.be[n] = match c {
+                    _ if c == n => self.yb[n][0],
+                    _ if c == 3 + n => self.yb[n][1],
+                    _ => 0.0,
+                };
+            }
+            rows(&s, false, &mut a.yc[c]);
+        }
+        a
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic spread of values in [−1, 1] (the sine of a Weyl sequence).
+    fn rnd(k: &mut u64) -> f64 {
+        *k += 1;
+        (*k as f64 * 7.390_120_3).sin()
+    }
+
+    /// A map with a leg basis that is not orthogonal (u·a = c ≠ 0) and random Y, s0, h, with the
+    /// Cartesian vectors (u, b, a) and h of each leg.
+    fn random_map(k: &mut u64) -> (Reduced, [[V3; 3]; 3], [V3; 3]) {
+        let v = |k: &mut u64| V3::new(rnd(k), rnd(k), rnd(k));
+        let mut basis = [[V3::zeros(); 3]; 3];
+        let mut h = [V3::zeros(); 3];
+        let mut red = Reduced {
+            s0: Coords::default(),
+            yc: [[0.0; 6]; 6],
+            yb: [[0.0; 2]; 3],
+            hu: [0.0; 3],
+            hb: [0.0; 3],
+            bb: [0.0; 3],
+            c: [0.0; 3],
+        };
+        for n in 0..3 {
+            let a = v(k).normalize();
+            let u = (v(k).normalize() + 0.3 * a).normalize();
+            let b = a.cross(&u);
+            let c = u.dot(&a);
+            basis[n] = [u, b, a];
+            let (hu, hb, ha) = (100.0 * rnd(k), 100.0 * rnd(k), 100.0 * rnd(k));
+            h[n] = hu * u + hb * b + ha * a;
+            red.hu[n] = hu;
+            red.hb[n] = hb;
+            red.bb[n] = 1.0 - c * c;
+            red.c[n] = c;
+            red.s0.al[n] = 300.0 * rnd(k);
+            red.s0.be[n] = 300.0 * rnd(k);
+            red.s0.ga[n] = 300.0 * rnd(k);
+            for col in 0..6 {
+                red.yc[col][n] = 0.1 * rnd(k);
+                red.yc[col][3 + n] = 0.1 * rnd(k);
+            }
+            red.yb[n] = [0.1 * rnd(k), 0.1 * rnd(k)];
+        }
+        (red, basis, h)
+    }
+
+    /// [`random_map`] and a point x of positive normals (N).
+    fn random_point(k: &mut u64) -> (Reduced, [[V3; 3]; 3], [V3; 3], [f64; 6]) {
+        let (red, basis, h) = random_map(k);
+        let x = std::array::from_fn(|_| 500.0 * (1.0 + rnd(k)));
+        (red, basis, h, x)
+    }
+
+    #[test]
+    fn norms_in_the_leg_basis_equal_the_cartesian_norms() {
+        // N_S = |α u + β b + γ a| and N_R = |F_R ⟂ a| with F_R = F_S + h, for a leg basis with
+        // u·a ≠ 0, against the vectors themselves.
+        let mut k = 7;
+        for _ in 0..20 {
+            let (red, basis, h, x) = random_point(&mut k);
+            let s = red.s(&x);
+            let g = red.norms(&s);
+            for n in 0..3 {
+                let [u, b, a] = basis[n];
+                let fs = s.al[n] * u + s.be[n] * b + s.ga[n] * a;
+                let fr = fs + h[n];
+                let radial = fr - fr.dot(&a) * a;
+                assert!((g[3 + n] - fs.norm()).abs() <= 1e-12 * fs.norm(), "S{n}");
+                assert!((g[n] - radial.norm()).abs() <= 1e-12 * fr.norm(), "R{n}");
+            }
+        }
+    }
+
+    #[test]
+    fn jacobian_equals_finite_differences() {
+        // ∂g/∂x by central differences of g(s(x)) (the map is smooth away from zero norms).
+        let mut k = 11;
+        for _ in 0..20 {
+            let (red, _, _, x) = random_point(&mut k);
+            let s = red.s(&x);
+            let m = red.jacobian(&s, &red.norms(&s));
+            let d = 1e-3;
+            for c in 0..6 {
+                let (mut xp, mut xm) = (x, x);
+                xp[c] += d;
+                xm[c] -= d;
+                let (gp, gm) = (red.norms(&red.s(&xp)), red.norms(&red.s(&xm)));
+                for i in 0..6 {
+                    let fd = (gp[i] - gm[i]) / (2.0 * d);
+                    assert!(
+                        (m[i][c] - fd).abs() <= 1e-7,
+                        "({i}, {c}): {} vs {fd}",
+                        m[i][c]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn chord_reaches_the_fixed_point_of_the_map() {
+        // The chord's x is a fixed point of g(s(x)) to the reference tolerance, its s is s(x),
+        // and its Jacobian is the one at x.
+        let mut k = 3;
+        for _ in 0..20 {
+            let (red, _, _) = random_map(&mut k);
+            let (x, steps, m, s) = chord(&red).expect("small gain: the chord converges");
+            assert!(steps > 0);
+            assert_eq!(s, red.s(&x));
+            let g = red.norms(&s);
+            let f = residual(&x, &g);
+            assert!(amax6(&f) <= FP_TOL * amax6(&x).max(1.0));
+            assert_eq!(m, red.jacobian(&s, &g));
+            let (xn, _, _, _) = newton(&red).expect("Newton converges too");
+            assert!((0..6).all(|i| (x[i] - xn[i]).abs() <= 1e-11 * amax6(&x)));
+        }
+    }
 }
