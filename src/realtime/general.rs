@@ -30,7 +30,7 @@
 
 use super::common::{inverse3, Lu, Output, RtError, BLOCK_COND_MAX, M6};
 use super::kin::{lean_general_motion, Lean, PlatformMotion};
-use super::structured::{finish, Legs, Structured};
+use super::structured::{finish, Coords, Legs, Structured};
 use crate::friction::coupled::LinearResponse;
 use crate::friction::model::FrictionLaw;
 use crate::kinematics::parasitic::{
@@ -365,10 +365,10 @@ impl Structured for GeneralFrame<'_> {
         self.legs
     }
 
-    /// `(c, F_p, M_p) => F_S,1..3`: β_n = −c_n/(w_n·b_n), then (α, γ) = K̃⁻¹ [F_p − Σ β b;
-    /// (M_p − Σ β r × b)/L_c]; F_S,n = α_n u_n + β_n b_n + γ_n a_n. Linear in (c, F_p, M_p).
+    /// `(c, F_p, M_p) => (α, β, γ)`: β_n = −c_n/(w_n·b_n), then (α, γ) = K̃⁻¹ [F_p − Σ β b;
+    /// (M_p − Σ β r × b)/L_c] (F_S,n = α_n u_n + β_n b_n + γ_n a_n). Linear in (c, F_p, M_p).
     #[inline]
-    fn ball_forces(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> [V3; 3] {
+    fn coords(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> Coords {
         let lg = self.legs;
         let beta = lg.beta(c);
         let mut f = *fp;
@@ -379,7 +379,11 @@ impl Structured for GeneralFrame<'_> {
         }
         let m = m * self.inv_lc;
         let [p, q, r, t] = &self.kinv;
-        self.assemble(&(p * f + q * m), &beta, &(r * f + t * m))
+        Coords {
+            al: (p * f + q * m).into(),
+            be: beta,
+            ga: (r * f + t * m).into(),
+        }
     }
 
     /// The basis of [`Structured::unit_coords`] from K̃⁻¹ directly: V_k (unit M_p,k) has β = 0
@@ -400,15 +404,6 @@ impl Structured for GeneralFrame<'_> {
             };
             (al.into(), ga.into())
         })
-    }
-}
-
-impl GeneralFrame<'_> {
-    /// `(α, β, γ) => F_S,n = α_n u_n + β_n b_n + γ_n a_n`, N.
-    #[inline(always)]
-    fn assemble(&self, alpha: &V3, beta: &[f64; 3], gamma: &V3) -> [V3; 3] {
-        let lg = self.legs;
-        std::array::from_fn(|n| alpha[n] * lg.u[n] + beta[n] * lg.b[n] + gamma[n] * lg.axis[n])
     }
 }
 
@@ -451,8 +446,8 @@ mod tests {
                 let fr = GeneralFrame::new(&gen, &legs).unwrap();
                 let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
                 let full = Active::from_response(&fr.response(&law));
-                let (_, _, fs_ideal) = fr.solve_loads(&FrictionLoads::zero());
-                let red = fr.reduced(&law, &fs_ideal).active(&legs);
+                let s_ideal = fr.coords(&legs.c0, &legs.fp, &legs.mp);
+                let red = fr.reduced(&law, &s_ideal).active(&legs);
                 let zs = full.z0a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
                 let ys = full
                     .yc

@@ -41,7 +41,7 @@ pub use super::common::{
 use super::general::General;
 use super::kin::{lean_kinematics, lean_kinematics_into, Lean};
 use super::planar::Planar;
-use super::structured::{finish, Legs, Structured};
+use super::structured::{finish, Coords, Legs, Structured};
 use crate::friction::coupled::LinearResponse;
 use crate::friction::model::FrictionLaw;
 use crate::kinematics::{check_leg, State};
@@ -145,11 +145,11 @@ impl Structured for Frame<'_> {
         &self.legs
     }
 
-    /// `(c, F_p, M_p) => F_S,1..3`: the block solve. β_n = −c_n/(w_n·b_n);
-    /// P̃ α = [F_x, F_z, M_y/L_c] − Σ β (b, r×b); Q̃ γ = [F_y, M_x/L_c, M_z/L_c] − Σ β(…) − Σ α(…);
-    /// F_S,n = α_n u_n + β_n b_n + γ_n ŷ. Linear in (c, F_p, M_p).
+    /// `(c, F_p, M_p) => (α, β, γ)`: the block solve. β_n = −c_n/(w_n·b_n);
+    /// P̃ α = [F_x, F_z, M_y/L_c] − Σ β (b, r×b); Q̃ γ = [F_y, M_x/L_c, M_z/L_c] − Σ β(…) − Σ α(…)
+    /// (F_S,n = α_n u_n + β_n b_n + γ_n ŷ). Linear in (c, F_p, M_p).
     #[inline]
-    fn ball_forces(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> [V3; 3] {
+    fn coords(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> Coords {
         let lg = &self.legs;
         let il = self.inv_lc;
         let beta = lg.beta(c);
@@ -166,11 +166,11 @@ impl Structured for Frame<'_> {
             rout -= alpha[n] * V3::new(u.y, ru.x * il, ru.z * il);
         }
         let gamma = self.qinv * rout;
-        std::array::from_fn(|n| {
-            let mut v = alpha[n] * lg.u[n] + beta[n] * lg.b[n];
-            v.y += gamma[n];
-            v
-        })
+        Coords {
+            al: alpha.into(),
+            be: beta,
+            ga: gamma.into(),
+        }
     }
 }
 
@@ -438,8 +438,8 @@ mod tests {
             let fr = Frame::new(&sv, &kin).unwrap();
             let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
             let full = fr.response(&law);
-            let (_, _, fs_ideal) = fr.solve_loads(&FrictionLoads::zero());
-            let a = fr.reduced(&law, &fs_ideal).active(fr.legs());
+            let lg = fr.legs();
+            let a = fr.reduced(&law, &fr.coords(&lg.c0, &lg.fp, &lg.mp)).active(lg);
             let b = Active::from_response(&full);
             for r in 0..15 {
                 assert!((a.z0a[r] - b.z0a[r]).abs() <= 1e-14 * full.z0.amax());

@@ -9,7 +9,7 @@
 
 use super::common::MIN_AXIS_LEVER;
 use super::common::{
-    amax6, gain_bound, inverse3, norm6, Lu, Options, Output, RtError, Status, CHORD_MAX_ITER, M6,
+    gain_bound, inverse3, norm6, Lu, Options, Output, RtError, Status, CHORD_MAX_ITER, M6,
 };
 use super::kin::{Body, Lean};
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
@@ -33,10 +33,16 @@ pub(super) trait Structured {
     /// The per-leg terms of the sample.
     fn legs(&self) -> &Legs<'_>;
 
-    /// `(c, F_p, M_p) => F_S,1..3`: the platform block solve, linear in the axis moments c
+    /// `(c, F_p, M_p) => (α, β, γ)`: the platform block solve, linear in the axis moments c
     /// (N·m), the platform force F_p (N) and moment M_p (N·m): β_n = −c_n/(w_n·b_n), then the
     /// six platform equations in (α, γ) of F_S,n = α_n u_n + β_n b_n + γ_n a_n.
-    fn ball_forces(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> [V3; 3];
+    fn coords(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> Coords;
+
+    /// `(c, F_p, M_p) => F_S,1..3` (N): [`Structured::coords`] assembled in the leg bases.
+    #[inline]
+    fn ball_forces(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> [V3; 3] {
+        self.legs().assemble(&self.coords(c, fp, mp))
+    }
 
     /// `friction loads => (τ, z, F_S)`: one full solve (τ in N; z the 24 normal components in
     /// the layout of [`crate::dynamics::solve::normal_components`]).
@@ -79,33 +85,30 @@ pub(super) trait Structured {
     /// along each axis (M_p = e_k, N·m; β = 0), in N per N·m, `[(α_1..3, γ_1..3); 6]` in the
     /// order c_1..3, M_p,x..z: the basis every friction load's effect is a combination of
     /// (docs/model.md §7: friction changes only c and M_p). By default six homogeneous block
-    /// solves read in the dual basis ([`Legs::coords`]); a frame may form them from its block
-    /// inverse directly.
+    /// solves; a frame may form them from its block inverse directly.
     #[inline]
     fn unit_coords(&self) -> [([f64; 3], [f64; 3]); 6] {
-        let lg = self.legs();
         let z = V3::zeros();
         std::array::from_fn(|i| {
-            let fs = if i < 3 {
+            let s = if i < 3 {
                 let mut c = [0.0; 3];
                 c[i] = 1.0;
-                self.ball_forces(&c, &z, &z)
+                self.coords(&c, &z, &z)
             } else {
-                self.ball_forces(&[0.0; 3], &z, &V3::ith(i - 3, 1.0))
+                self.coords(&[0.0; 3], &z, &V3::ith(i - 3, 1.0))
             };
-            let s = lg.coords(&fs);
             (s.al, s.ga)
         })
     }
 
-    /// `(law, ideal F_S) => the reduced map s(x) = s0 + Y·x` of the ball-force coordinates on
+    /// `(law, ideal (α, β, γ)) => the reduced map s(x) = s0 + Y·x` of the ball-force coordinates on
     /// the six active normals x (columns R1..R3, S1..S3), by linearity in the changes (Δc, ΔM_p)
     /// of the right-hand sides ([`Legs::moment_changes`]) over the basis
     /// [`Structured::unit_coords`]: column R_j = −t_R,j U_j, column S_j = (t_S,j·a_j) U_j −
     /// Σ_k t_S,j,k V_k (t the loads per unit normal; U_j, V_k the unit responses), and
     /// s0 = s_ideal + Σ Δc_j U_j + Σ ΔM_p,k V_k for the viscous loads. β_n depends on c_n only,
     /// so its row has two entries (columns R_n, S_n).
-    fn reduced(&self, law: &FrictionLaw, fs_ideal: &[V3; 3]) -> Reduced {
+    fn reduced(&self, law: &FrictionLaw, s_ideal: &Coords) -> Reduced {
         let lg = self.legs();
         let uc = self.unit_coords();
         let pn = &law.per_normal;
@@ -113,7 +116,7 @@ pub(super) trait Structured {
         let kr: [f64; 3] = std::array::from_fn(|j| -pn.revolute[j]);
         let ws: [f64; 3] = std::array::from_fn(|j| pn.spherical[j].dot(&lg.axis[j]));
         let (dc, dm) = lg.moment_changes(&law.viscous);
-        let mut s0 = lg.coords(fs_ideal);
+        let mut s0 = *s_ideal;
         // The basis as 6-vectors (α_1..3, γ_1..3): u[i] for unit w_i (c_1..3, M_p,x..z).
         let u: [[f64; 6]; 6] = uc.map(|(a, g)| [a[0], a[1], a[2], g[0], g[1], g[2]]);
         let mut yc = [[0.0; 6]; 6];
@@ -144,9 +147,9 @@ pub(super) trait Structured {
         };
         for n in 0..3 {
             let (c, bb) = lg.metric(n);
-            let h = lg.fr[n] + lg.fb[n];
-            red.hu[n] = lg.t[n].dot(&h);
-            red.hb[n] = lg.b[n].dot(&h) / bb;
+            let h = lg.leg_coords(n, &(lg.fr[n] + lg.fb[n]));
+            red.hu[n] = h[0];
+            red.hb[n] = h[1];
             red.bb[n] = bb;
             red.c[n] = c;
         }
@@ -386,20 +389,24 @@ impl<'k> Legs<'k> {
         (c, 1.0 - c * c)
     }
 
-    /// `F_S => (α, β, γ)` per leg with F_S,n = α_n u_n + β_n b_n + γ_n a_n (N), by the dual
-    /// basis: α = t_n·F, β = b_n·F/(1 − c²), γ = (a_n − c u_n)·F/(1 − c²) ([`Legs::metric`]).
+    /// `(leg n, v) => (v_u, v_b, v_a)` with v = v_u u_n + v_b b_n + v_a a_n, by the dual basis:
+    /// v_u = t_n·v, v_b = b_n·v/(1 − c²), v_a = (a_n − c u_n)·v/(1 − c²) ([`Legs::metric`]).
     #[inline]
-    pub(super) fn coords(&self, fs: &[V3; 3]) -> Coords {
-        let mut s = Coords::default();
-        for n in 0..3 {
-            let (c, bb) = self.metric(n);
-            let f = &fs[n];
-            let fa = f.dot(&self.axis[n]);
-            s.al[n] = self.t[n].dot(f);
-            s.be[n] = self.b[n].dot(f) / bb;
-            s.ga[n] = (fa - c * self.u[n].dot(f)) / bb;
-        }
-        s
+    pub(super) fn leg_coords(&self, n: usize, v: &V3) -> [f64; 3] {
+        let (c, bb) = self.metric(n);
+        let va = v.dot(&self.axis[n]);
+        [
+            self.t[n].dot(v),
+            self.b[n].dot(v) / bb,
+            (va - c * self.u[n].dot(v)) / bb,
+        ]
+    }
+
+    /// `(leg n, α_n, f_P) => τ_n = t_n·F_P = α_n + t_n·f_r − f_P` (N; F_P = F_S + f_r − f_P u,
+    /// t_n·u_n = 1, t_n·b_n = t_n·a_n = 0), as [`Legs::leg_out`] without assembling F_S.
+    #[inline]
+    pub(super) fn drive(&self, n: usize, alpha: f64, fpris: f64) -> f64 {
+        alpha + self.t[n].dot(&self.fr[n]) - fpris
     }
 
     /// `(α, β, γ) => F_S,n = α_n u_n + β_n b_n + γ_n a_n`, N.
@@ -470,16 +477,16 @@ pub(super) fn finish<F: Structured>(
     let fin = |v: &V3| v.iter().all(|a| a.is_finite());
     let zero = FrictionLoads::zero();
     let lg = fr.legs();
-    // τ_ideal and F_S: the normal components are needed by the one-pass coupling only.
-    let fs_ideal = fr.ball_forces(&lg.c0, &lg.fp, &lg.mp);
-    let tau_ideal = V3::from_fn(|n, _| lg.leg_out(n, &fs_ideal[n], 0.0).0);
+    // τ_ideal from α (F_S assembled only for the reactions and the one-pass normals).
+    let s_ideal = fr.coords(&lg.c0, &lg.fp, &lg.mp);
+    let tau_ideal = V3::from_fn(|n, _| lg.drive(n, s_ideal.al[n], 0.0));
     if !fin(&tau_ideal) {
         return Err(RtError::NonFinite);
     }
     if !options.friction {
         out.set_frictionless(tau_ideal);
         if options.reactions {
-            out.reactions_ideal = fr.reactions(&fs_ideal, &zero);
+            out.reactions_ideal = fr.reactions(&lg.assemble(&s_ideal), &zero);
             out.reactions = out.reactions_ideal;
         }
         return Ok(());
@@ -487,37 +494,39 @@ pub(super) fn finish<F: Structured>(
     let law = FrictionLaw::from_velocities(friction, fr.joint_velocities());
     let (normals, iterations, status, bound, s_active) = match friction.coupling {
         Coupling::OnePass => {
-            let (_, z_ideal) = lg.outputs(&fs_ideal, &zero);
+            let (_, z_ideal) = lg.outputs(&lg.assemble(&s_ideal), &zero);
             let n = norms(&z_ideal);
-            let red = fr.reduced(&law, &fs_ideal);
+            let red = fr.reduced(&law, &s_ideal);
             let x = ACTIVE.map(|j| n[j]);
             let s = red.s(&x);
             let m = red.jacobian(&s, &red.norms(&s));
             (n, 0, Status::OnePass, gain_bound(&m, &x), None)
         }
-        Coupling::Coupled => fixed_point(fr, &law, &fs_ideal)?,
+        Coupling::Coupled => fixed_point(fr, &law, &s_ideal)?,
     };
     let mut nrm = Normals::from_array(&normals.into());
     let mut loads = law.loads(&nrm);
-    let (tau, fs) = match s_active {
-        // The fast fixed point's s(x) = s0 + Y·x holds F_S at the returned normals: τ and the
-        // lateral prismatic force follow per leg without a block solve.
+    // τ with friction, and F_S either as s(x) (fast fixed point) or assembled (reference).
+    let (tau, s_final, fs_reference) = match s_active {
+        // The fast fixed point's s(x) = s0 + Y·x holds F_S at the returned normals: per leg
+        // F_P = F_S + f_r − f_P u has the lateral part (β + f_r,b) b + (γ + f_r,a) a, so
+        // N_P = √((1 − c²)(β + f_r,b)² + (γ + f_r,a)²), and τ = α + t·f_r − f_P.
         Some(s) => {
-            let fs = lg.assemble(&s);
             let mut tau = V3::zeros();
             for n in 0..3 {
-                let (t, lat, _) = lg.leg_out(n, &fs[n], loads.prismatic[n]);
-                let np = lat.norm();
+                let (_, bb) = lg.metric(n);
+                let f = lg.leg_coords(n, &lg.fr[n]);
+                let (lb, la) = (s.be[n] + f[1], s.ga[n] + f[2]);
+                let np = (bb * lb * lb + la * la).sqrt();
                 nrm.prismatic[n] = np;
-                let df = law.per_normal.prismatic[n] * np;
-                loads.prismatic[n] += df;
-                tau[n] = t - df;
+                loads.prismatic[n] += law.per_normal.prismatic[n] * np;
+                tau[n] = s.al[n] + f[0] - loads.prismatic[n];
             }
-            (tau, fs)
+            (tau, Some(s), None)
         }
         None => {
             let (tau, _, fs) = fr.solve_loads(&loads);
-            (tau, fs)
+            (tau, None, Some(fs))
         }
     };
     if !fin(&tau) {
@@ -531,13 +540,17 @@ pub(super) fn finish<F: Structured>(
     out.status = status;
     out.loop_gain_bound = bound;
     if options.reactions {
-        out.reactions_ideal = fr.reactions(&fs_ideal, &zero);
+        let fs = match (s_final, fs_reference) {
+            (Some(s), _) => lg.assemble(&s),
+            (None, fs) => fs.unwrap_or_default(),
+        };
+        out.reactions_ideal = fr.reactions(&lg.assemble(&s_ideal), &zero);
         out.reactions = fr.reactions(&fs, &loads);
     }
     Ok(())
 }
 
-/// `(frame, law, ideal F_S) => (N, iterations, status, loop-gain bound, s(x) when N_P is
+/// `(frame, law, ideal (α, β, γ)) => (N, iterations, status, loop-gain bound, s(x) when N_P is
 /// still to fill)`: the chord iteration (then full Newton) on the six active normals,
 /// accepted by the induced-norm bound, else by the spectral radius; else the reference
 /// [`LinearResponse::solve`] decides on the full z0, Y (continuation, fold detection; its
@@ -546,9 +559,9 @@ pub(super) fn finish<F: Structured>(
 pub(super) fn fixed_point<F: Structured>(
     fr: &F,
     law: &FrictionLaw,
-    fs_ideal: &[V3; 3],
+    s_ideal: &Coords,
 ) -> Result<(NormalVector, usize, Status, f64, Option<Coords>), RtError> {
-    let red = fr.reduced(law, fs_ideal);
+    let red = fr.reduced(law, s_ideal);
     let active = |x: &[f64; 6]| {
         let mut n = NormalVector::zeros();
         for (c, &jc) in ACTIVE.iter().enumerate() {
@@ -728,6 +741,14 @@ impl Reduced {
     }
 }
 
+/// `(F, x) => ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞)`, the reference's test; false when F has a NaN (a NaN
+/// in x or g makes F NaN), as `amax6` (NaN-propagating) would decide.
+#[inline(always)]
+fn converged(f: &[f64; 6], x: &[f64; 6]) -> bool {
+    let tol = FP_TOL * x.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
+    f.iter().all(|v| v.abs() <= tol)
+}
+
 /// `(x, g) => x − g`.
 #[inline(always)]
 fn residual(x: &[f64; 6], g: &[f64; 6]) -> [f64; 6] {
@@ -766,9 +787,10 @@ impl ChordFactor {
     /// `∂g/∂x => factors of I − ∂g/∂x`; `None` when the LU meets a zero pivot.
     #[inline]
     fn new(m: &M6) -> Option<Self> {
-        let j = identity_minus(m);
-        let blk = |r: usize, c: usize| M3::from_fn(|i, k| j[r + i][c + k]);
+        // The blocks of I − m.
+        let blk = |r: usize, c: usize| -M3::from_fn(|i, k| m[r + i][c + k]);
         let (a, b, c, d) = (blk(0, 0), blk(0, 3), blk(3, 0), blk(3, 3));
+        let (a, d) = (a + M3::identity(), d + M3::identity());
         if let Some((ai, ca)) = inverse3(&a) {
             if ca <= CHORD_SCHUR_COND_MAX {
                 let x = ai * b;
@@ -779,7 +801,7 @@ impl ChordFactor {
                 }
             }
         }
-        Lu::new(j).map(ChordFactor::Lu)
+        Lu::new(identity_minus(m)).map(ChordFactor::Lu)
     }
 
     /// `f => J0⁻¹ f`: y₁ = A⁻¹ f₁, x₂ = S⁻¹ (f₂ − C y₁), x₁ = y₁ − A⁻¹B x₂.
@@ -812,7 +834,7 @@ fn chord(red: &Reduced) -> Option<([f64; 6], usize, M6, Coords)> {
     let mut f = residual(&x, &g);
     let mut fn_prev = f64::INFINITY;
     for k in 0..=CHORD_MAX_ITER {
-        if amax6(&f) <= FP_TOL * amax6(&x).max(1.0) {
+        if converged(&f, &x) {
             let m = if k > 0 { red.jacobian(&s, &g) } else { m0 };
             return Some((x, k, m, s));
         }
@@ -843,7 +865,7 @@ fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6, Coords)> {
     let mut m = red.jacobian(&s, &g);
     let mut f = residual(&x, &g);
     for k in 0..NEWTON_MAX_ITER {
-        if amax6(&f) <= FP_TOL * amax6(&x).max(1.0) {
+        if converged(&f, &x) {
             return Some((x, k, m, s));
         }
         let step = Lu::new(identity_minus(&m))?.solve(&f);
@@ -857,8 +879,7 @@ fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6, Coords)> {
             let sc = red.s(&cand);
             let gc = red.norms(&sc);
             let fc = residual(&cand, &gc);
-            if norm6(&fc) < (1.0 - 1e-4 * lambda) * f0
-                || amax6(&fc) <= FP_TOL * amax6(&cand).max(1.0)
+            if norm6(&fc) < (1.0 - 1e-4 * lambda) * f0 || converged(&fc, &cand)
             {
                 x = cand;
                 f = fc;
@@ -873,7 +894,7 @@ fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6, Coords)> {
             }
         }
     }
-    (amax6(&f) <= FP_TOL * amax6(&x).max(1.0)).then_some((x, NEWTON_MAX_ITER, m, s))
+    converged(&f, &x).then_some((x, NEWTON_MAX_ITER, m, s))
 }
 
 /// The z rows of the active groups: per leg the revolute pair then the ball force.
@@ -949,7 +970,32 @@ impl Reduced {
 
 #[cfg(test)]
 mod tests {
+    use super::super::common::amax6;
     use super::*;
+
+    #[test]
+    fn convergence_test_is_the_nan_propagating_one() {
+        // converged(F, x) decides as ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞) with NaN-propagating norms.
+        let reference = |f: &[f64; 6], x: &[f64; 6]| amax6(f) <= FP_TOL * amax6(x).max(1.0);
+        let x = [300.0, 0.5, 120.0, 800.0, 0.0, 42.0];
+        let mut k = 5;
+        for scale in [1e-13, 1e-12, 8e-10, 8.1e-10, 1e-9, 1.0] {
+            for _ in 0..20 {
+                let f: [f64; 6] = std::array::from_fn(|_| scale * 800.0 * rnd(&mut k));
+                assert_eq!(converged(&f, &x), reference(&f, &x));
+                let small = x.map(|v| v * 1e-3);
+                assert_eq!(converged(&f, &small), reference(&f, &small));
+            }
+        }
+        let mut f = [0.0; 6];
+        assert!(converged(&f, &x));
+        f[2] = f64::NAN;
+        assert!(!converged(&f, &x) && !reference(&f, &x));
+        let mut xn = x;
+        xn[1] = f64::NAN;
+        let fx = residual(&xn, &[0.0; 6]);
+        assert!(!converged(&fx, &xn) && !reference(&fx, &xn));
+    }
 
     /// A deterministic spread of values in [−1, 1] (the sine of a Weyl sequence).
     fn rnd(k: &mut u64) -> f64 {
