@@ -57,6 +57,8 @@ struct Memo {
     normals: Option<NormalVector>,
     last: Option<(f64, usize, Vector3<f64>)>,
     af: Option<Affine>,
+    /// The real-time solver's output record, reused (no ≈ 1.5 KB record initialised per call).
+    out: crate::realtime::Output,
     /// Values computed by the fast path and by the reference path (statistics).
     served: (usize, usize),
 }
@@ -142,6 +144,7 @@ impl InverseDrive {
                 normals: None,
                 last: None,
                 af: None,
+                out: crate::realtime::Output::default(),
                 served: (0, 0),
             }),
         })
@@ -211,34 +214,46 @@ impl InverseDrive {
     /// the solver refuses the sample. The normals continue the reference path's warm start.
     fn tau_fast(&self, st: &State, seg: usize, memo: &mut Memo) -> Option<Vector3<f64>> {
         let solver = self.fast.as_ref()?;
-        // The joint velocities as the real-time path sees them (its lean kinematics; every
-        // revolute axis of the paper's family is ŷ).
-        let kin = crate::realtime::kin::lean_kinematics(&self.robot, st);
-        let y = crate::kinematics::axis();
-        let mut v = crate::dynamics::forward_affine::LoadVector::zeros();
-        for n in 0..3 {
-            let l = &kin.legs[n];
-            v[n] = l.base.omega.dot(&y);
-            v[3 + n] = l.qd;
-            v.fixed_rows_mut::<3>(6 + 3 * n)
-                .copy_from(&(kin.platform.omega - l.base.omega));
-        }
         let dirs = &self.directions[seg.min(self.directions.len() - 1)];
         let p = &self.robot.friction;
         let band = match p.sign {
             SignModel::Exact { zero_velocity } => zero_velocity.max(BALL_REVERSAL_SPEED),
             SignModel::Tanh { .. } => return None,
         };
-        for n in 0..3 {
-            let slides = |speed: f64, d: f64| speed.abs() > band && speed.signum() == d.signum();
-            let ball = p.spherical_radius * part(&v, 6 + n).norm() > band;
-            if !(slides(p.revolute_radius * v[n], dirs[n]) && slides(v[3 + n], dirs[3 + n]) && ball)
-            {
-                return None;
+        // `(revolute ω·ŷ (rad/s), prismatic q̇ (m/s), ball |ω_rel| (rad/s)) =>` every joint
+        // slides in the segment's direction, above the band at its sliding surface.
+        let slides = |rev: &[f64; 3], pri: &[f64; 3], ball: &[f64; 3]| {
+            let along = |speed: f64, d: f64| speed.abs() > band && speed.signum() == d.signum();
+            (0..3).all(|n| {
+                along(p.revolute_radius * rev[n], dirs[n])
+                    && along(pri[n], dirs[3 + n])
+                    && p.spherical_radius * ball[n] > band
+            })
+        };
+        let out = &mut memo.out;
+        // The planar fast path reads the speeds from its own sample (every revolute axis of the
+        // paper's family is ŷ, so is every relative rotation); where it does not serve, the
+        // real-time path's lean kinematics give them and the solver decides.
+        let gate = |sp: &crate::realtime::planar::SlidingSpeeds| {
+            slides(&sp.revolute, &sp.prismatic, &sp.spherical.map(f64::abs))
+        };
+        match solver.solve_planar_if(st, out, gate) {
+            Some(true) => {}
+            Some(false) => return None,
+            None => {
+                let kin = crate::realtime::kin::lean_kinematics(&self.robot, st);
+                let y = crate::kinematics::axis();
+                let legs = &kin.legs;
+                let rev = std::array::from_fn(|n| legs[n].base.omega.dot(&y));
+                let pri = std::array::from_fn(|n| legs[n].qd);
+                let ball =
+                    std::array::from_fn(|n| (kin.platform.omega - legs[n].base.omega).norm());
+                if !slides(&rev, &pri, &ball) {
+                    return None;
+                }
+                solver.solve(st, out).ok()?;
             }
         }
-        let mut out = crate::realtime::Output::default();
-        solver.solve(st, &mut out).ok()?;
         memo.normals = Some(NormalVector::from(out.normals.to_array()));
         Some(out.tau)
     }

@@ -182,6 +182,20 @@ struct Sample {
     ideal: Abc,
 }
 
+/// The sliding speeds of one planar sample about ŷ and along the legs, as the friction law
+/// sees them (docs/model.md §1: every rotation is about ŷ): the revolute joints' ω_leg,n·ŷ
+/// (rad/s), the prismatic joints' q̇_n (m/s) and the ball joints' relative rotation
+/// (ω_platform − ω_leg,n)·ŷ (rad/s).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SlidingSpeeds {
+    /// ω_leg,n·ŷ, rad/s.
+    pub revolute: [f64; 3],
+    /// q̇_n, m/s.
+    pub prismatic: [f64; 3],
+    /// (ω_platform − ω_leg,n)·ŷ, rad/s.
+    pub spherical: [f64; 3],
+}
+
 /// The nine ball-force coordinates F_S,n = α_n u_n + β_n a_n + γ_n ŷ, N.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 struct Abc {
@@ -668,6 +682,37 @@ impl Planar {
     ) -> Option<()> {
         let mut smp = Sample::default();
         self.sample_with_load(st, load_f, load_m, &mut smp)?;
+        self.finish(&smp, opt, out)
+    }
+
+    /// [`Planar::solve`] gated on the sample's sliding speeds: `(X, Ẋ, Ẍ, options, accept) =>
+    /// Some(true)` with `out` written when `accept` takes the speeds ([`SlidingSpeeds`], from
+    /// the sample's own kinematics: no second kinematics pass), `Some(false)` with `out`
+    /// untouched when it does not, `None` when the planar path does not serve the sample (as
+    /// [`Planar::solve`]).
+    pub(super) fn solve_if(
+        &self,
+        st: &State,
+        opt: &Options,
+        out: &mut Output,
+        accept: impl FnOnce(&SlidingSpeeds) -> bool,
+    ) -> Option<bool> {
+        let mut smp = Sample::default();
+        self.sample_with_load(st, &self.load_f, &self.load_m, &mut smp)?;
+        let speeds = SlidingSpeeds {
+            revolute: smp.w_leg,
+            prismatic: smp.qd,
+            spherical: std::array::from_fn(|n| smp.w_p - smp.w_leg[n]),
+        };
+        if !accept(&speeds) {
+            return Some(false);
+        }
+        self.finish(&smp, opt, out).map(|()| true)
+    }
+
+    /// `(sample, options) => out` (τ_ideal, τ, normals, loads, iterations, status, the
+    /// loop-gain bound, the reactions when asked), or `None` when the general path must decide.
+    fn finish(&self, smp: &Sample, opt: &Options, out: &mut Output) -> Option<()> {
         let ideal = &smp.ideal;
         let tau_ideal = V3::from_fn(|n, _| ideal.al[n] + smp.fr_u[n]);
         if !tau_ideal.iter().all(|v| v.is_finite()) {
@@ -677,13 +722,13 @@ impl Planar {
         if !opt.friction {
             out.set_frictionless(tau_ideal);
             if opt.reactions {
-                out.reactions_ideal = self.reactions(&smp, ideal, &zero);
+                out.reactions_ideal = self.reactions(smp, ideal, &zero);
                 out.reactions = out.reactions_ideal;
             }
             return Some(());
         }
-        let law = Law::new(self, &smp);
-        let lp = Loop::new(self, &smp, &law);
+        let law = Law::new(self, smp);
+        let lp = Loop::new(self, smp, &law);
         // (active normals x, N_P source s, iterations, status, bound, final s).
         let (x, np_from, iterations, status, bound, s) = match self.coupling {
             Coupling::Coupled => {
@@ -730,8 +775,8 @@ impl Planar {
         out.status = status;
         out.loop_gain_bound = bound;
         if opt.reactions {
-            out.reactions_ideal = self.reactions(&smp, ideal, &zero);
-            out.reactions = self.reactions(&smp, &s, &loads);
+            out.reactions_ideal = self.reactions(smp, ideal, &zero);
+            out.reactions = self.reactions(smp, &s, &loads);
         }
         Some(())
     }
@@ -962,5 +1007,53 @@ mod tests {
                 close(law.k_s[n], ks.y);
             }
         }
+    }
+
+    /// The gated solve (`Solver::solve_planar_if`, the inverse drive's path): its speeds are
+    /// the lean kinematics' (revolute ω_base·ŷ, prismatic q̇, ball (ω_p − ω_base)·ŷ) to 1e-12;
+    /// accepted, its τ and normals are `Solver::solve`'s bit for bit; refused, `out` is
+    /// untouched; a non-finite state or a sample the planar path refuses is None.
+    #[test]
+    fn gated_solve_reads_the_lean_kinematics_speeds() {
+        let robot = preset("zhang2018-regular").unwrap();
+        let sv = Solver::new(&robot);
+        let y = crate::kinematics::axis();
+        let (mut a, mut b) = (Output::default(), Output::default());
+        for st in states(50) {
+            let kin = crate::realtime::kin::lean_kinematics(&robot, &st);
+            let mut seen = None;
+            let served = sv.solve_planar_if(&st, &mut a, |sp| {
+                seen = Some(*sp);
+                true
+            });
+            if served.is_none() {
+                continue;
+            }
+            assert_eq!(served, Some(true));
+            let sp = seen.unwrap();
+            for n in 0..3 {
+                let l = &kin.legs[n];
+                let close = |x: f64, w: f64| assert!((x - w).abs() <= 1e-12 * w.abs().max(1.0));
+                close(sp.revolute[n], l.base.omega.dot(&y));
+                close(sp.prismatic[n], l.qd);
+                let rel = kin.platform.omega - l.base.omega;
+                close(sp.spherical[n], rel.dot(&y));
+                assert!((rel - y * rel.dot(&y)).norm() <= 1e-12);
+            }
+            sv.solve(&st, &mut b).unwrap();
+            assert_eq!(a.tau, b.tau);
+            assert_eq!(a.normals, b.normals);
+            let mut c = Output::default();
+            assert_eq!(sv.solve_planar_if(&st, &mut c, |_| false), Some(false));
+            assert_eq!(c.tau, Output::default().tau);
+        }
+        let mut bad = states(1)[0];
+        bad.vel.x = f64::NAN;
+        assert_eq!(sv.solve_planar_if(&bad, &mut a, |_| true), None);
+        let general = Solver::new(&preset("tsai-3rps").unwrap());
+        assert_eq!(
+            general.solve_planar_if(&states(1)[0], &mut a, |_| true),
+            None
+        );
     }
 }

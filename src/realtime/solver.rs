@@ -274,6 +274,28 @@ impl Solver {
         self.dispatch(state, None, Some(load), out)
     }
 
+    /// [`Solver::solve`] by the planar fast path alone, gated on the sample's sliding speeds
+    /// (the planar sample's own kinematics, [`super::planar::SlidingSpeeds`]): `Some(true)`
+    /// with `out` written when `accept` takes them, `Some(false)` with `out` untouched when it
+    /// does not, `None` when the planar path does not serve this robot or sample (then
+    /// [`Solver::solve`] decides). `out.pose` is not written. For the inverse drive of forward
+    /// dynamics, which takes τ from the solver only where every joint slides as its segment
+    /// says.
+    pub fn solve_planar_if(
+        &self,
+        state: &State,
+        out: &mut Output,
+        accept: impl FnOnce(&super::planar::SlidingSpeeds) -> bool,
+    ) -> Option<bool> {
+        let fin = |v: &V3| v.iter().all(|a| a.is_finite());
+        if !(fin(&state.pos) && fin(&state.vel) && fin(&state.acc)) {
+            return None;
+        }
+        self.planar
+            .as_ref()?
+            .solve_if(state, &self.options, out, accept)
+    }
+
     /// `(state, start of the parasitic solve, this sample's wrench or the robot's) => out`:
     /// checks the input; a general robot goes to the general path; the paper's family to the
     /// planar fast path, then the ŷ-axis structured path.
