@@ -410,7 +410,6 @@ impl Structured for GeneralFrame<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::friction::FrictionLoads;
     use crate::model::presets::preset;
     use crate::realtime::structured::Active;
 

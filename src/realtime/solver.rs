@@ -397,7 +397,6 @@ impl Solver {
 mod tests {
     use super::*;
     use crate::dynamics::solve::{friction_response, solve_sample};
-    use crate::friction::FrictionLoads;
     use crate::kinematics::inverse_kinematics;
     use crate::model::presets::preset;
     use crate::model::Coupling;
@@ -461,7 +460,9 @@ mod tests {
             let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
             let full = fr.response(&law);
             let lg = fr.legs();
-            let a = fr.reduced(&law, &fr.coords(&lg.c0, &lg.fp, &lg.mp)).active(lg);
+            let a = fr
+                .reduced(&law, &fr.coords(&lg.c0, &lg.fp, &lg.mp))
+                .active(lg);
             let b = Active::from_response(&full);
             for r in 0..15 {
                 assert!((a.z0a[r] - b.z0a[r]).abs() <= 1e-14 * full.z0.amax());

@@ -879,8 +879,7 @@ fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6, Coords)> {
             let sc = red.s(&cand);
             let gc = red.norms(&sc);
             let fc = residual(&cand, &gc);
-            if norm6(&fc) < (1.0 - 1e-4 * lambda) * f0 || converged(&fc, &cand)
-            {
+            if norm6(&fc) < (1.0 - 1e-4 * lambda) * f0 || converged(&fc, &cand) {
                 x = cand;
                 f = fc;
                 s = sc;
