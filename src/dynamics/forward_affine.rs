@@ -28,6 +28,12 @@ use crate::kinematics::{
 use crate::model::Robot;
 use nalgebra::{DVector, Matrix3, SMatrix, Vector3};
 
+/// `(robot, task) =>` true for the paper's family (every revolute axis ŷ) with task (x, z, θ):
+/// the Part I kinematics serve, with no parasitic coordinates to solve.
+fn paper_family(robot: &Robot, task: TaskCoordinates) -> bool {
+    robot.geometry.axes_are_y() && task.is_paper()
+}
+
 /// `(robot, task, X, Ẋ, Ẍ, guess of the parasitic coordinates) => (kinematics, solved
 /// parasitic coordinates)`: the Part I kinematics for the paper's family with task (x, z, θ),
 /// else the general kinematics with the parasitic solve from `guess` (docs/model.md §10).
@@ -37,7 +43,7 @@ pub fn kinematics_at(
     state: &State,
     guess: [f64; 3],
 ) -> Result<(Kinematics, [f64; 3]), SampleError> {
-    if robot.geometry.axes_are_y() && task.is_paper() {
+    if paper_family(robot, task) {
         return Ok((inverse_kinematics(robot, state), guess));
     }
     let (kin, par) = inverse_kinematics_general(robot, task, state, guess)
@@ -55,7 +61,7 @@ pub fn kinematics_with_jacobian(
     state: &State,
     guess: [f64; 3],
 ) -> Result<(Kinematics, [f64; 3], PlatformJacobian), SampleError> {
-    if robot.geometry.axes_are_y() && task.is_paper() {
+    if paper_family(robot, task) {
         return Ok((
             inverse_kinematics(robot, state),
             guess,
@@ -193,9 +199,18 @@ impl Affine {
         vel: &Vector3<f64>,
         guess: [f64; 3],
     ) -> Result<(), SampleError> {
-        let jac;
-        (self.kin, self.parasitic, jac) =
-            kinematics_with_jacobian(robot, task, &rest_state(pos, vel), guess)?;
+        let st = rest_state(pos, vel);
+        let jac = if paper_family(robot, task) {
+            // The paper's family: written straight into the record (no copy of the ≈ 2.4 KB
+            // kinematics through a returned tuple).
+            self.kin = inverse_kinematics(robot, &st);
+            self.parasitic = guess;
+            PlatformJacobian::paper()
+        } else {
+            let jac;
+            (self.kin, self.parasitic, jac) = kinematics_with_jacobian(robot, task, &st, guess)?;
+            jac
+        };
         self.build(robot, task, pos, vel, &jac)
     }
 

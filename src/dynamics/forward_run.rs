@@ -904,6 +904,7 @@ pub fn evaluate(
 /// written into the record` (module doc; the affine build in place, [`Affine::update`], and the
 /// solve in place: no record is zeroed or copied). On an error the record holds partial data.
 #[allow(clippy::too_many_arguments)]
+#[inline(never)]
 pub fn evaluate_into(
     out: &mut Eval,
     robot: &Robot,

@@ -200,7 +200,7 @@ fn elimination(robot: &Robot, kin: &Kinematics) -> Option<Elimination> {
         });
     }
     let legs: [Leg; 3] = legs.map(|l| l.expect("every leg set above"));
-    let kinv = k.try_inverse()?;
+    let kinv = inverse6(&k)?;
     let norm1 = |m: &SMatrix<f64, 6, 6>| {
         let mut mx = 0.0_f64;
         for j in 0..6 {
@@ -254,6 +254,35 @@ fn elimination(robot: &Robot, kin: &Kinematics) -> Option<Elimination> {
     })
 }
 
+/// `K => K⁻¹` of the 6 × 6 platform matrix, or None when singular. Where the in-plane rows
+/// (F_x, F_z, M_y: 0, 2, 4) have exact zeros in the γ columns 3..6 — every revolute axis ŷ,
+/// the paper's family: a_n has no x, z force and r_n × ŷ no y moment — K is block triangular,
+/// [K₁₁ 0; K₂₁ K₂₂] after the row permutation, and K⁻¹ = [K₁₁⁻¹ 0; −K₂₂⁻¹K₂₁K₁₁⁻¹ K₂₂⁻¹] from
+/// two closed-form 3 × 3 inverses (≈ 10× fewer instructions than the generic LU inverse, which
+/// serves every other K). The condition test of [`elimination`] follows either way.
+fn inverse6(k: &SMatrix<f64, 6, 6>) -> Option<SMatrix<f64, 6, 6>> {
+    const IN: [usize; 3] = [0, 2, 4];
+    const OUT: [usize; 3] = [1, 3, 5];
+    if !IN.iter().all(|&i| (3..6).all(|j| k[(i, j)] == 0.0)) {
+        return k.try_inverse();
+    }
+    let k11 = M3::from_fn(|i, j| k[(IN[i], j)]);
+    let k21 = M3::from_fn(|i, j| k[(OUT[i], j)]);
+    let k22 = M3::from_fn(|i, j| k[(OUT[i], 3 + j)]);
+    let i11 = k11.try_inverse()?;
+    let i22 = k22.try_inverse()?;
+    let i21 = -(i22 * (k21 * i11));
+    let mut out = SMatrix::<f64, 6, 6>::zeros();
+    for j in 0..3 {
+        for i in 0..3 {
+            out[(i, IN[j])] = i11[(i, j)];
+            out[(3 + i, IN[j])] = i21[(i, j)];
+            out[(3 + i, OUT[j])] = i22[(i, j)];
+        }
+    }
+    Some(out)
+}
+
 /// [`coefficients_into`] with `?` for the early exits.
 fn coefficients_opt(
     robot: &Robot,
@@ -297,29 +326,46 @@ fn coefficients_opt(
         );
         out.w.set_column(i, &wcol);
     }
-    // Friction loads: unit revolute torque, prismatic force, ball torque components.
+    // Friction loads: unit revolute torque, prismatic force, ball torque components. With no
+    // body wrench and no prismatic force the outputs are linear in F_S = B g alone, and every g
+    // is a combination of B's columns: O(·) of the six columns c_n (n = 0..3) and M_p,k are
+    // computed once, and (module doc) a revolute torque gives −O(B e_{c_n}), a ball torque
+    // along e_k a_n[k] O(B e_{c_n}) − O(B e_{M_p,k}). A unit prismatic force changes τ_n by
+    // −t_n·u_n = −1 and nothing else (the lateral force F_P − τ_n u_n and F_R keep their values).
     let zero3 = [V3::zeros(); 3];
-    let mut unit = |c: usize, fs: &SVector<f64, 9>, fp: &[f64; 3]| {
-        let (t0, t1) = (3 * c, 3 * c + 3);
-        let (z0, z1) = (24 * c, 24 * c + 24);
+    let column_outputs = |col: usize| {
+        let mut tz = [0.0; 27];
+        let (tau, z) = tz.split_at_mut(3);
         outputs(
             &legs,
-            fs,
+            &bm.column(col).into_owned(),
             &zero3,
             &zero3,
-            fp,
-            &mut out.t.as_mut_slice()[t0..t1],
-            &mut out.z_f.as_mut_slice()[z0..z1],
+            &[0.0; 3],
+            tau,
+            z,
         );
+        tz
+    };
+    let oc = [column_outputs(0), column_outputs(1), column_outputs(2)];
+    let om = [column_outputs(6), column_outputs(7), column_outputs(8)];
+    let ts = out.t.as_mut_slice();
+    let zs = out.z_f.as_mut_slice();
+    // (A `dyn` writer: the fewest instructions of the variants measured, its calls outlined.)
+    let mut put = |c: usize, tz: &dyn Fn(usize) -> f64| {
+        for (i, v) in ts[3 * c..3 * c + 3].iter_mut().enumerate() {
+            *v = tz(i);
+        }
+        for (i, v) in zs[24 * c..24 * c + 24].iter_mut().enumerate() {
+            *v = tz(3 + i);
+        }
     };
     for n in 0..3 {
-        unit(n, &(-bm.column(n)), &[0.0; 3]);
-        let mut fp = [0.0; 3];
-        fp[n] = 1.0;
-        unit(3 + n, &SVector::zeros(), &fp);
+        put(n, &|i| -oc[n][i]);
+        put(3 + n, &|i| if i == n { -1.0 } else { 0.0 });
         for kk in 0..3 {
-            let fs = bm.column(n) * legs[n].axis[kk] - bm.column(6 + kk);
-            unit(6 + 3 * n + kk, &fs, &[0.0; 3]);
+            let ak = legs[n].axis[kk];
+            put(6 + 3 * n + kk, &|i| ak * oc[n][i] - om[kk][i]);
         }
     }
     // Finite iff the sum of every entry is (a NaN or ±∞ anywhere propagates; finite entries
@@ -524,5 +570,57 @@ fn outputs(
         z[o + 5] = f_s.x;
         z[o + 6] = f_s.y;
         z[o + 7] = f_s.z;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse6_matches_the_lu_inverse_and_refuses_singular_matrices() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut rnd = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for trial in 0..200 {
+            let mut k = SMatrix::<f64, 6, 6>::from_fn(|_, _| rnd());
+            if trial % 2 == 0 {
+                // The paper family's block pattern: rows 0, 2, 4 free of columns 3..6.
+                for i in [0, 2, 4] {
+                    for j in 3..6 {
+                        k[(i, j)] = 0.0;
+                    }
+                }
+            }
+            let ours = inverse6(&k).unwrap();
+            let lu = k.try_inverse().unwrap();
+            let err = (ours - lu).amax() / lu.amax();
+            assert!(err < 1e-10, "trial {trial}: {err:.1e}");
+            assert!((k * ours - SMatrix::<f64, 6, 6>::identity()).amax() < 1e-10);
+        }
+        let mut sing = SMatrix::<f64, 6, 6>::from_fn(|i, j| (i + 6 * j) as f64);
+        assert!(
+            inverse6(&sing).is_none() || {
+                // Round-off may leave a tiny pivot: then the inverse is huge, and the condition
+                // test of `elimination` refuses it.
+                let inv = inverse6(&sing).unwrap();
+                inv.amax() > 1e12
+            }
+        );
+        sing.set_column(3, &SMatrix::<f64, 6, 1>::zeros());
+        assert!(inverse6(&sing).is_none());
+        // Non-finite input: refused, or non-finite output (the condition test refuses it).
+        for block in [false, true] {
+            let mut k = SMatrix::<f64, 6, 6>::identity();
+            if !block {
+                k[(0, 5)] = 1.0;
+            }
+            k[(0, 0)] = f64::NAN;
+            assert!(inverse6(&k).is_none_or(|m| m.iter().any(|v| !v.is_finite())));
+        }
     }
 }

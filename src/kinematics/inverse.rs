@@ -152,7 +152,9 @@ pub fn inverse_kinematics(robot: &Robot, state: &State) -> Kinematics {
     let platform = platform_motion(robot, &o2, &rp, [v_o2, a_o2, w_p, al_p]);
     let mut jq = Matrix3::zeros();
     let mut jqd_xd = Vector3::zeros();
-    let legs = std::array::from_fn(|n| {
+    // Three direct calls rather than `array::from_fn`: each leg is written into the array
+    // without the ≈ 650-byte moves through from_fn's wrappers.
+    let mut leg_at = |n: usize| {
         let r = rp * g.platform_joints[n];
         let s = o2 + r;
         let mut js = Matrix3::zeros();
@@ -168,7 +170,8 @@ pub fn inverse_kinematics(robot: &Robot, state: &State) -> Kinematics {
         // J̇_q Ẋ = q̈ − J_q Ẍ: the velocity-product part of u·S̈ plus the transverse term.
         jqd_xd[n] = leg.u.dot(&w_p.cross(&w_p.cross(&r))) + transverse;
         leg
-    });
+    };
+    let legs = [leg_at(0), leg_at(1), leg_at(2)];
     Kinematics {
         state: *state,
         o2,
