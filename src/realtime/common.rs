@@ -220,6 +220,15 @@ impl From<RtError> for crate::Error {
 /// anything is non-finite. B => (B⁻¹, κ₁).
 #[inline]
 pub(super) fn inverse3(b: &M3) -> Option<(M3, f64)> {
+    let inv = inverse3_raw(b)?;
+    let cond = norm1(b) * norm1(&inv);
+    cond.is_finite().then_some((inv, cond))
+}
+
+/// The cofactor inverse of [`inverse3`] without the condition number; `None` if det = 0 or
+/// det is not finite. B => B⁻¹.
+#[inline(always)]
+pub(super) fn inverse3_raw(b: &M3) -> Option<M3> {
     let c00 = b[(1, 1)] * b[(2, 2)] - b[(1, 2)] * b[(2, 1)];
     let c01 = b[(1, 2)] * b[(2, 0)] - b[(1, 0)] * b[(2, 2)];
     let c02 = b[(1, 0)] * b[(2, 1)] - b[(1, 1)] * b[(2, 0)];
@@ -228,7 +237,7 @@ pub(super) fn inverse3(b: &M3) -> Option<(M3, f64)> {
         return None;
     }
     let id = 1.0 / det;
-    let inv = M3::new(
+    Some(M3::new(
         c00 * id,
         (b[(0, 2)] * b[(2, 1)] - b[(0, 1)] * b[(2, 2)]) * id,
         (b[(0, 1)] * b[(1, 2)] - b[(0, 2)] * b[(1, 1)]) * id,
@@ -238,14 +247,42 @@ pub(super) fn inverse3(b: &M3) -> Option<(M3, f64)> {
         c02 * id,
         (b[(0, 1)] * b[(2, 0)] - b[(0, 0)] * b[(2, 1)]) * id,
         (b[(0, 0)] * b[(1, 1)] - b[(0, 1)] * b[(1, 0)]) * id,
-    );
-    let norm1 = |m: &M3| {
-        (0..3)
-            .map(|j| m.column(j).abs().sum())
-            .fold(0.0_f64, f64::max)
-    };
-    let cond = norm1(b) * norm1(&inv);
-    cond.is_finite().then_some((inv, cond))
+    ))
+}
+
+/// ‖M‖₁ of a 3 × 3 matrix (largest column sum of |m_ij|); a NaN or infinite entry gives NaN
+/// or ∞ (the max alone would drop a NaN column).
+#[inline(always)]
+pub(super) fn norm1(m: &M3) -> f64 {
+    let s = |j: usize| m[(0, j)].abs() + m[(1, j)].abs() + m[(2, j)].abs();
+    let (s0, s1, s2) = (s(0), s(1), s(2));
+    s0.max(s1).max(s2) + 0.0 * (s0 + s1 + s2)
+}
+
+/// `(A, B) => A B` for 3 × 3 matrices, written out (the generic product is not always inlined
+/// on the hot path).
+#[inline(always)]
+pub(super) fn mul3(a: &M3, b: &M3) -> M3 {
+    let e =
+        |i: usize, j: usize| a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)];
+    M3::new(
+        e(0, 0),
+        e(0, 1),
+        e(0, 2),
+        e(1, 0),
+        e(1, 1),
+        e(1, 2),
+        e(2, 0),
+        e(2, 1),
+        e(2, 2),
+    )
+}
+
+/// `(A, v) => A v` for a 3 × 3 matrix, written out.
+#[inline(always)]
+pub(super) fn mul3v(a: &M3, v: &V3) -> V3 {
+    let e = |i: usize| a[(i, 0)] * v.x + a[(i, 1)] * v.y + a[(i, 2)] * v.z;
+    V3::new(e(0), e(1), e(2))
 }
 
 /// ‖v‖∞ that propagates NaN, so that a NaN residual never passes a convergence test.

@@ -28,7 +28,9 @@
 //! 5. **Friction**: the shared driver ([`super::structured::finish`]): the same chord / Newton
 //!    fixed point on the six revolute and spherical normals, the same fallbacks.
 
-use super::common::{inverse3, Lu, Output, RtError, BLOCK_COND_MAX, M6};
+use super::common::{
+    inverse3, inverse3_raw, mul3, mul3v, norm1, Lu, Output, RtError, BLOCK_COND_MAX, M6,
+};
 use super::kin::{lean_general_motion, Lean, PlatformMotion};
 use super::structured::{finish, Legs, Structured};
 use crate::friction::coupled::LinearResponse;
@@ -250,13 +252,78 @@ impl General {
 }
 
 /// One sample's block system for any axes (module doc, steps 3–4): the shared per-leg terms
-/// and K̃⁻¹ in 3 × 3 blocks.
+/// and K̃⁻¹ in the form its solves apply ([`BlockInverse`]).
 struct GeneralFrame<'k> {
     legs: &'k Legs<'k>,
-    /// K̃⁻¹ = [[P, Q], [R, T]]: α = P f + Q m̃, γ = R f + T m̃ (f the force rows, m̃ the moment
-    /// rows / L_c).
-    kinv: [M3; 4],
+    kinv: BlockInverse,
     inv_lc: f64,
+}
+
+/// K̃⁻¹ for K̃ = [[A, B], [C, D]] (A = [u_n], B = [a_n], C = [r_n × u_n]/L_c,
+/// D = [r_n × a_n]/L_c), applied as (α, γ) = K̃⁻¹ (f, m̃) (f the force rows, m̃ the moment rows
+/// / L_c).
+#[derive(Debug, Clone, Copy)]
+enum BlockInverse {
+    /// The Schur factors A⁻¹, X = A⁻¹B, Y = C A⁻¹ and T = S⁻¹ of the complement S = D − C X:
+    /// γ = T (m̃ − Y f), α = A⁻¹ f − X γ (no explicit K̃⁻¹: [`BlockInverse::blocks`]).
+    Schur { ai: M3, x: M3, y: M3, t: M3 },
+    /// K̃⁻¹ = [[P, Q], [R, T]] explicitly (the LU fallback): α = P f + Q m̃, γ = R f + T m̃.
+    Full([M3; 4]),
+}
+
+impl BlockInverse {
+    /// `(f, m̃) => (α, γ) = K̃⁻¹ (f, m̃)`.
+    #[inline(always)]
+    fn solve(&self, f: &V3, m: &V3) -> (V3, V3) {
+        match self {
+            BlockInverse::Schur { ai, x, y, t } => {
+                let gamma = mul3v(t, &(m - mul3v(y, f)));
+                (mul3v(ai, f) - mul3v(x, &gamma), gamma)
+            }
+            BlockInverse::Full([p, q, r, t]) => (p * f + q * m, r * f + t * m),
+        }
+    }
+
+    /// `k => column k of [Q; T]` (the response to m̃ = e_k): γ = T e_k, α = −X γ.
+    #[inline(always)]
+    fn moment_column(&self, k: usize) -> (V3, V3) {
+        match self {
+            BlockInverse::Schur { x, t, .. } => {
+                let gamma = t.column(k).into_owned();
+                (-mul3v(x, &gamma), gamma)
+            }
+            BlockInverse::Full([_, q, _, t]) => {
+                (q.column(k).into_owned(), t.column(k).into_owned())
+            }
+        }
+    }
+
+    /// The explicit K̃⁻¹ = [[P, Q], [R, T]]: from the Schur factors Q = −X T, R = −T Y,
+    /// P = A⁻¹ − Q Y.
+    fn blocks(&self) -> [M3; 4] {
+        match self {
+            BlockInverse::Schur { ai, x, y, t } => {
+                let q = -(x * t);
+                [ai - q * y, q, -(t * y), *t]
+            }
+            BlockInverse::Full(b) => *b,
+        }
+    }
+
+    /// An upper bound on ‖K̃⁻¹‖₁ (NaN if anything is NaN): for the Schur factors the sum of
+    /// the bounds of its block columns, ‖[P; R]‖₁ ≤ ‖A⁻¹‖ + ‖X‖‖T‖‖Y‖ + ‖T‖‖Y‖ and
+    /// ‖[Q; T]‖₁ ≤ ‖X‖‖T‖ + ‖T‖ (‖·‖₁ submultiplicative), i.e. ‖A⁻¹‖ + (‖X‖ + 1)‖T‖(‖Y‖ + 1);
+    /// exact for the explicit inverse.
+    #[inline(always)]
+    fn norm1_bound(&self) -> f64 {
+        match self {
+            BlockInverse::Schur { ai, x, y, t } => {
+                let (na, nx, ny, nt) = (norm1(ai), norm1(x), norm1(y), norm1(t));
+                na + (nx + 1.0) * nt * (ny + 1.0)
+            }
+            BlockInverse::Full(b) => norm1_blocks(b),
+        }
+    }
 }
 
 /// Largest κ₁ of the actuation block A = [u_1 u_2 u_3] for which K̃⁻¹ is formed by its Schur
@@ -264,43 +331,59 @@ struct GeneralFrame<'k> {
 pub const SCHUR_COND_MAX: f64 = 1e4;
 
 /// ‖·‖₁ of a 3 × 3 matrix (largest column sum) as the three column sums.
-#[inline]
+#[inline(always)]
 fn col_sums(m: &M3) -> [f64; 3] {
     std::array::from_fn(|j| m[(0, j)].abs() + m[(1, j)].abs() + m[(2, j)].abs())
+}
+
+/// ‖K̃‖₁ of K̃ = [[A, B], [C, D]] (largest column sum of the 6 × 6; NaN if an entry is NaN).
+#[inline(always)]
+fn norm1_blocks(k: &[M3; 4]) -> f64 {
+    let (l0, l1) = (col_sums(&k[0]), col_sums(&k[2]));
+    let (r0, r1) = (col_sums(&k[1]), col_sums(&k[3]));
+    let c: [f64; 6] = std::array::from_fn(|j| {
+        if j < 3 {
+            l0[j] + l1[j]
+        } else {
+            r0[j - 3] + r1[j - 3]
+        }
+    });
+    // + 0·Σ: a NaN column sum survives the max.
+    c[0].max(c[1]).max(c[2]).max(c[3]).max(c[4]).max(c[5])
+        + 0.0 * (c[0] + c[1] + c[2] + c[3] + c[4] + c[5])
 }
 
 /// κ₁ of K̃ = [[A, B], [C, D]] given K̃⁻¹ = [[P, Q], [R, T]].
 #[inline]
 fn cond1_blocks(k: &[M3; 4], inv: &[M3; 4]) -> f64 {
-    let norm = |b: &[M3; 4]| {
-        let (l0, l1) = (col_sums(&b[0]), col_sums(&b[2]));
-        let (r0, r1) = (col_sums(&b[1]), col_sums(&b[3]));
-        (0..3)
-            .map(|j| (l0[j] + l1[j]).max(r0[j] + r1[j]))
-            .fold(0.0, f64::max)
-    };
-    norm(k) * norm(inv)
+    norm1_blocks(k) * norm1_blocks(inv)
 }
 
-/// `[[A, B], [C, D]] => [[P, Q], [R, T]]` = K̃⁻¹ by the Schur complement S = D − C A⁻¹ B:
-/// P = A⁻¹ + A⁻¹B S⁻¹ C A⁻¹, Q = −A⁻¹B S⁻¹, R = −S⁻¹ C A⁻¹, T = S⁻¹ (3 × 3 cofactor inverses
-/// only). `None` when κ₁(A) > [`SCHUR_COND_MAX`] or S is exactly singular.
-#[inline]
-fn schur_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
+/// `[[A, B], [C, D]] =>` the Schur factors of K̃⁻¹ ([`BlockInverse::Schur`]) from the
+/// complement S = D − C A⁻¹ B (3 × 3 cofactor inverses only). `None` when κ₁(A) >
+/// [`SCHUR_COND_MAX`] or S is exactly singular.
+#[inline(always)]
+fn schur_factors(k: &[M3; 4]) -> Option<BlockInverse> {
     let [a, b, c, d] = k;
     let (ai, ca) = inverse3(a)?;
     if !(ca <= SCHUR_COND_MAX) {
         return None;
     }
-    let x = ai * b;
-    let y = c * ai;
-    let (si, _) = inverse3(&(d - c * x))?;
-    let xs = x * si;
-    Some([ai + xs * y, -xs, -(si * y), si])
+    let x = mul3(&ai, b);
+    let y = mul3(c, &ai);
+    let t = inverse3_raw(&(d - mul3(c, &x)))?;
+    Some(BlockInverse::Schur { ai, x, y, t })
+}
+
+/// `[[A, B], [C, D]] => [[P, Q], [R, T]]` = K̃⁻¹ by the Schur complement (the explicit blocks of
+/// [`schur_factors`]; tests).
+#[cfg(test)]
+fn schur_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
+    schur_factors(k).map(|f| f.blocks())
 }
 
 /// `[[A, B], [C, D]] => K̃⁻¹` by LU with partial pivoting of the 6 × 6 (the fallback of
-/// [`schur_inverse`]); `None` for a zero pivot.
+/// [`schur_factors`]); `None` for a zero pivot.
 fn lu_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
     let mut m: M6 = [[0.0; 6]; 6];
     for i in 0..3 {
@@ -326,6 +409,9 @@ fn lu_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
 
 impl<'k> GeneralFrame<'k> {
     /// `(constants, per-leg terms) => frame`: K̃⁻¹ over the legs' right-hand sides and vectors.
+    /// The singularity test κ₁(K̃) ≤ [`BLOCK_COND_MAX`] first takes the upper bound
+    /// ‖K̃‖₁·[`BlockInverse::norm1_bound`]; only when that is above the threshold is the exact
+    /// κ₁ formed from the explicit inverse (the same decision, and the exact κ₁ in the error).
     #[inline(always)]
     fn new(gen: &General, legs: &'k Legs<'k>) -> Result<GeneralFrame<'k>, RtError> {
         let il = gen.inv_lc;
@@ -337,24 +423,35 @@ impl<'k> GeneralFrame<'k> {
             k[2].set_column(n, &(r.cross(&u) * il));
             k[3].set_column(n, &(r.cross(&a) * il));
         }
-        let kinv = schur_inverse(&k).or_else(|| lu_inverse(&k));
-        let cond = kinv
-            .as_ref()
-            .map_or(f64::INFINITY, |inv| cond1_blocks(&k, inv));
-        if !(cond <= BLOCK_COND_MAX) {
-            // Which singularity: the constraint wrenches alone (Gram matrix of the γ columns
-            // [a_n; r_n × a_n/L_c]), else the actuation (type II).
-            let gram = k[1].tr_mul(&k[1]) + k[3].tr_mul(&k[3]);
-            let cc = inverse3(&gram).map_or(f64::INFINITY, |(_, c)| c.sqrt());
-            return Err(if !(cc <= BLOCK_COND_MAX) {
-                RtError::Constraint { cond: cc }
-            } else {
-                RtError::TypeII { cond }
-            });
-        }
+        let kinv = schur_factors(&k).or_else(|| lu_inverse(&k).map(BlockInverse::Full));
+        let cond = match &kinv {
+            None => f64::INFINITY,
+            Some(inv) => {
+                let bound = norm1_blocks(&k) * inv.norm1_bound();
+                if bound <= BLOCK_COND_MAX {
+                    bound
+                } else {
+                    cond1_blocks(&k, &inv.blocks())
+                }
+            }
+        };
+        let kinv = match kinv {
+            Some(inv) if cond <= BLOCK_COND_MAX => inv,
+            _ => {
+                // Which singularity: the constraint wrenches alone (Gram matrix of the γ
+                // columns [a_n; r_n × a_n/L_c]), else the actuation (type II).
+                let gram = k[1].tr_mul(&k[1]) + k[3].tr_mul(&k[3]);
+                let cc = inverse3(&gram).map_or(f64::INFINITY, |(_, c)| c.sqrt());
+                return Err(if !(cc <= BLOCK_COND_MAX) {
+                    RtError::Constraint { cond: cc }
+                } else {
+                    RtError::TypeII { cond }
+                });
+            }
+        };
         Ok(GeneralFrame {
             legs,
-            kinv: kinv.unwrap_or([M3::zeros(); 4]),
+            kinv,
             inv_lc: il,
         })
     }
@@ -377,28 +474,29 @@ impl Structured for GeneralFrame<'_> {
             f -= beta[n] * lg.b[n];
             m -= beta[n] * lg.rb[n];
         }
-        let m = m * self.inv_lc;
-        let [p, q, r, t] = &self.kinv;
-        self.assemble(&(p * f + q * m), &beta, &(r * f + t * m))
+        let (alpha, gamma) = self.kinv.solve(&f, &(m * self.inv_lc));
+        self.assemble(&alpha, &beta, &gamma)
     }
 
     /// The basis of [`Structured::unit_moments`] from K̃⁻¹ directly: V_k (unit M_p,k) has β = 0
-    /// and (α, γ) = column k of [Q; T] divided by L_c (no product); U_j (unit c_j) has
-    /// β_j = −1/(w_j·b_j) and (α, γ) = K̃⁻¹ [−β_j b_j; −β_j (r_j × b_j)/L_c] (one product).
+    /// and (α, γ) = column k of [Q; T] divided by L_c ([`BlockInverse::moment_column`]); U_j
+    /// (unit c_j) has β_j = −1/(w_j·b_j) and (α, γ) = K̃⁻¹ [−β_j b_j; −β_j (r_j × b_j)/L_c]
+    /// (one block solve).
     #[inline]
     fn unit_moments(&self) -> ([[V3; 3]; 3], [[V3; 3]; 3]) {
         let lg = self.legs;
         let il = self.inv_lc;
-        let [p, q, r, t] = &self.kinv;
         let v = std::array::from_fn(|k| {
-            self.assemble(&(q.column(k) * il), &[0.0; 3], &(t.column(k) * il))
+            let (alpha, gamma) = self.kinv.moment_column(k);
+            self.assemble(&(alpha * il), &[0.0; 3], &(gamma * il))
         });
         let u = std::array::from_fn(|j| {
             let mut beta = [0.0; 3];
             beta[j] = -lg.inv_wb[j];
             let f = -beta[j] * lg.b[j];
             let m = (-beta[j] * il) * lg.rb[j];
-            self.assemble(&(p * f + q * m), &beta, &(r * f + t * m))
+            let (alpha, gamma) = self.kinv.solve(&f, &m);
+            self.assemble(&alpha, &beta, &gamma)
         });
         (u, v)
     }
@@ -496,6 +594,25 @@ mod tests {
         let e = (i00 - M3::identity()).amax().max(i01.amax());
         assert!(e < 1e-14 * cond, "{e:e}");
         assert!(cond1_blocks(&k, &s) >= 1.0);
+        // The factored solve equals the explicit inverse's, and the cheap bound on ‖K̃⁻¹‖₁
+        // (the singularity test's first step) is an upper bound, and not a loose one here.
+        let fac = schur_factors(&k).unwrap();
+        let full = BlockInverse::Full(s);
+        let (f, m) = (V3::new(0.3, -1.2, 0.7), V3::new(-0.4, 0.9, 2.1));
+        let ((a1, g1), (a2, g2)) = (fac.solve(&f, &m), full.solve(&f, &m));
+        assert!((a1 - a2).amax().max((g1 - g2).amax()) < 1e-14 * cond * size);
+        for c in 0..3 {
+            let ((a1, g1), (a2, g2)) = (fac.moment_column(c), full.moment_column(c));
+            assert!((a1 - a2).amax().max((g1 - g2).amax()) < 1e-14 * cond * size);
+        }
+        let exact = norm1_blocks(&s);
+        assert_eq!(full.norm1_bound(), exact);
+        assert!(fac.norm1_bound() >= exact && fac.norm1_bound() < 20.0 * exact);
+        // A NaN entry never passes the test.
+        let mut kn = k;
+        kn[3][(1, 2)] = f64::NAN;
+        assert!(norm1_blocks(&kn).is_nan());
+        assert!(schur_factors(&kn).map_or(true, |f| f.norm1_bound().is_nan()));
         // A singular actuation block: no Schur route, LU still inverts K̃.
         let mut k2 = k;
         k2[0].set_column(2, &k2[0].column(0).into_owned());
