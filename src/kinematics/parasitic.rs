@@ -143,6 +143,23 @@ pub fn task_state_with(
     state: &State,
     guess: [f64; 3],
 ) -> Result<([f64; 6], [f64; 6], [f64; 6]), ParasiticError> {
+    let (p, v, a) = task_state_unchecked(map, par, state, guess);
+    if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
+        return Err(ParasiticError::NonFinite);
+    }
+    Ok((p, v, a))
+}
+
+/// [`task_state_with`] without the finiteness test, for a caller that tests its results
+/// (the real-time path tests p, ṗ, p̈ after the solve; a non-finite entry fails there).
+#[allow(clippy::type_complexity)]
+#[inline(always)]
+pub fn task_state_unchecked(
+    map: &[(usize, f64, f64); 3],
+    par: &[usize; 3],
+    state: &State,
+    guess: [f64; 3],
+) -> ([f64; 6], [f64; 6], [f64; 6]) {
     let mut p = [0.0; 6];
     let mut v = [0.0; 6];
     let mut a = [0.0; 6];
@@ -154,10 +171,7 @@ pub fn task_state_with(
     for (j, &k) in par.iter().enumerate() {
         p[k] = guess[j];
     }
-    if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
-        return Err(ParasiticError::NonFinite);
-    }
-    Ok((p, v, a))
+    (p, v, a)
 }
 
 /// `(geometry, task indices, p, ṗ (complete), p̈ (task entries), C) => −(C_t p̈_t + b)`, the
@@ -193,7 +207,9 @@ pub fn acceleration_rhs_with(
 }
 
 /// [`acceleration_rhs`] with r_n = R s_n, the platform's ω and the rate term Ė ȧ (the angular
-/// acceleration at zero angle accelerations, [`angular_motion_with`]) formed.
+/// acceleration at zero angle accelerations, [`angular_motion_with`]) formed. Per leg
+/// b_n = (Ė ȧ)·(r_n × a_n) + (ω·a_n)(ω·r_n) − (a_n·r_n)|ω|² (the triple product and
+/// ω × (ω × r) = ω (ω·r) − r |ω|² written out).
 #[inline]
 pub fn acceleration_rhs_from(
     g: &Geometry,
@@ -204,13 +220,16 @@ pub fn acceleration_rhs_from(
     a: &[f64; 6],
     jac: &SMatrix<f64, 3, 6>,
 ) -> Vector3<f64> {
-    Vector3::from_fn(|n, _| {
-        let an = g.revolute_axes[n];
+    let ww = omega.dot(omega);
+    let [k0, k1, k2] = *task_idx;
+    let row = |n: usize| {
+        let an = &g.revolute_axes[n];
         let rn = &r[n];
-        let b = an.dot(&(edot.cross(rn) + omega.cross(&omega.cross(rn))));
-        let ct: f64 = task_idx.iter().map(|&k| jac[(n, k)] * a[k]).sum();
+        let b = edot.dot(&rn.cross(an)) + omega.dot(an) * omega.dot(rn) - an.dot(rn) * ww;
+        let ct = jac[(n, k0)] * a[k0] + jac[(n, k1)] * a[k1] + jac[(n, k2)] * a[k2];
         -(b + ct)
-    })
+    };
+    Vector3::new(row(0), row(1), row(2))
 }
 
 /// `(p holding the guess, parasitic indices, L_c, constraint evaluation p => (c, C), Newton
@@ -329,13 +348,26 @@ impl XyYaw {
     /// untouched) when the leg planes admit no real yaw (d < 0) or the result is not finite.
     #[inline]
     pub fn solve(&self, g: &Geometry, p: &mut [f64; 6], trig: &mut AngleTrig) -> bool {
+        self.solve_joints(g, p, trig).is_some()
+    }
+
+    /// [`XyYaw::solve`], returning on success the joints at yaw 0, w_n = M s_n (m, fixed
+    /// frame; R s_n = R_z(ψ) w_n).
+    #[inline(always)]
+    pub fn solve_joints(
+        &self,
+        g: &Geometry,
+        p: &mut [f64; 6],
+        trig: &mut AngleTrig,
+    ) -> Option<[Vector3<f64>; 3]> {
         let (s, c) = (trig.sin, trig.cos);
         // M = R_y(pitch) R_x(roll): R at yaw 0.
         let m = super::pose::rotation_from_sin_cos([s[0], s[1], 0.0], [c[0], c[1], 1.0]);
         let (mut av, mut bv, mut kv) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+        let w = g.platform_joints.map(|s| m * s);
         for n in 0..3 {
             let a = &g.revolute_axes[n];
-            let w = m * g.platform_joints[n];
+            let w = w[n];
             av[n] = w.x * a.x + w.y * a.y;
             bv[n] = w.x * a.y - w.y * a.x;
             kv[n] = (p[2] + w.z) * a.z - self.ra[n];
@@ -346,7 +378,7 @@ impl XyYaw {
         let h = pp * pp + qq * qq;
         let d = h - rr * rr;
         if !(d >= 0.0 && h > 0.0) {
-            return false;
+            return None;
         }
         let sd = d.sqrt();
         let (c0, s0) = (rr * pp / h, rr * qq / h);
@@ -362,7 +394,7 @@ impl XyYaw {
                 .sum::<f64>()
         });
         if !(xy[0].is_finite() && xy[1].is_finite() && yaw.is_finite()) {
-            return false;
+            return None;
         }
         p[0] = xy[0];
         p[1] = xy[1];
@@ -370,7 +402,7 @@ impl XyYaw {
         trig.angle[2] = yaw;
         trig.sin[2] = sy;
         trig.cos[2] = cy;
-        true
+        Some(w)
     }
 }
 

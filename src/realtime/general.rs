@@ -36,7 +36,7 @@ use super::structured::{finish, Legs, Structured};
 use crate::friction::coupled::LinearResponse;
 use crate::friction::model::FrictionLaw;
 use crate::kinematics::parasitic::{
-    acceleration_rhs_from, constraints_from, newton, platform_joints, task_state_with,
+    acceleration_rhs_from, constraints_from, newton, platform_joints, task_state_unchecked,
     ParasiticError, XyYaw,
 };
 use crate::kinematics::pose::{angular_motion_with, AngleTrig};
@@ -132,8 +132,10 @@ impl General {
     /// v, a, ω, α at p); errors are [`RtError::Parametrisation`] (or [`RtError::NonFinite`]),
     /// pm then unspecified.
     /// The sines and cosines of the angles are computed once and again only for the parasitic
-    /// angles Newton moves; R s_n of the last Newton evaluation serves the accelerations and
-    /// the leg kinematics.
+    /// angles Newton moves; R s_n of the last evaluation serves the accelerations and the leg
+    /// kinematics. Where the closed form applies its result is certified by the residual alone
+    /// (max |c_n| ≤ 1e-15·max(L_c, 1) m, Newton's own stop, so Newton would take 0 steps), with
+    /// R s_n = R_z(ψ) (M s_n) from the closed form's M s_n; otherwise Newton polishes it.
     #[inline]
     pub(super) fn parasitic(
         &self,
@@ -144,20 +146,74 @@ impl General {
     ) -> Result<[f64; 6], RtError> {
         let g = &robot.geometry;
         let (par, lc) = (&self.par, self.lc);
-        let (mut p, mut v, mut a) =
-            task_state_with(&self.map, par, state, guess).map_err(|_| RtError::NonFinite)?;
+        // Not tested here: p, ṗ, p̈ are tested after the solve (a non-finite guess fails the
+        // residual test and then Newton's).
+        let (mut p, mut v, mut a) = task_state_unchecked(&self.map, par, state, guess);
         let singular = |cond: f64| RtError::Parametrisation(ParasiticError::Singular { cond });
         let mut trig = AngleTrig::new(&p);
-        // The closed form where it applies (a failure leaves the guess to Newton); Newton then
-        // only confirms its residual (0 steps) or polishes it.
-        if let Some(cf) = &self.closed {
-            cf.solve(g, &mut p, &mut trig);
+        let closed = self.closed.as_ref().and_then(|cf| {
+            let w = cf.solve_joints(g, &mut p, &mut trig)?;
+            let (sy, cy) = (trig.sin[2], trig.cos[2]);
+            let r = w.map(|w| V3::new(cy * w.x - sy * w.y, sy * w.x + cy * w.y, w.z));
+            let e = trig.rate_matrix();
+            let (c, jac) = constraints_from(g, &p, &r, &e);
+            let tol = 1e-15 * lc.max(1.0);
+            (c.x.abs() <= tol && c.y.abs() <= tol && c.z.abs() <= tol)
+                .then(|| (trig.rotation(), e, r, jac))
+        });
+        let (rot, e, r, jac) = match closed {
+            Some(x) => x,
+            None => self.newton(g, &mut p, &mut trig)?,
+        };
+        let inv = self.block_inverse(&jac).map_err(singular)?;
+        // ṗ_par = −C_p⁻¹ C_t ṗ_t.
+        let [k0, k1, k2] = self.task_idx;
+        let ct_v =
+            V3::from_fn(|n, _| jac[(n, k0)] * v[k0] + jac[(n, k1)] * v[k1] + jac[(n, k2)] * v[k2]);
+        let vp = -mul3v(&inv, &ct_v);
+        for j in 0..3 {
+            v[par[j]] = vp[j];
         }
+        // C p̈ = −b with b_n = a_n·((Ė ȧ) × r_n + ω × (ω × r_n)).
+        let (omega, edot) = angular_motion_with(&e, &V3::new(v[3], v[4], v[5]), &V3::zeros());
+        let rhs = acceleration_rhs_from(g, &self.task_idx, &r, &omega, &edot, &a, &jac);
+        let ap = mul3v(&inv, &rhs);
+        for j in 0..3 {
+            a[par[j]] = ap[j];
+        }
+        // x·0 is 0 for a finite x, NaN otherwise: one sum tests all 18 entries.
+        let z: f64 = p.iter().chain(&v).chain(&a).map(|x| x * 0.0).sum();
+        if z != 0.0 {
+            return Err(RtError::NonFinite);
+        }
+        // α = E ä + Ė ȧ.
+        *pm = PlatformMotion {
+            o2: V3::new(p[0], p[1], p[2]),
+            rot,
+            joints: r,
+            vel: V3::new(v[0], v[1], v[2]),
+            acc: V3::new(a[0], a[1], a[2]),
+            omega,
+            alpha: mul3v(&e, &V3::new(a[3], a[4], a[5])) + edot,
+        };
+        Ok(p)
+    }
+
+    /// `(geometry, p holding the start, its trig) => (R, E, R s_n, C)` at the solution, p and
+    /// trig updated: Newton on c(p) = 0 over the parasitic coordinates
+    /// ([`crate::kinematics::parasitic::newton`]) with the 3 × 3 block inverted by cofactors.
+    #[allow(clippy::type_complexity)]
+    fn newton(
+        &self,
+        g: &crate::model::Geometry,
+        p: &mut [f64; 6],
+        trig: &mut AngleTrig,
+    ) -> Result<(M3, M3, [V3; 3], nalgebra::SMatrix<f64, 3, 6>), RtError> {
         let (mut rot, mut e, mut r) = (M3::zeros(), M3::zeros(), [V3::zeros(); 3]);
         let (_, jac, _) = newton(
-            &mut p,
-            par,
-            lc,
+            p,
+            &self.par,
+            self.lc,
             |p| {
                 trig.update(p);
                 (rot, e) = (trig.rotation(), trig.rate_matrix());
@@ -175,39 +231,7 @@ impl General {
             ParasiticError::NonFinite => RtError::NonFinite,
             e => RtError::Parametrisation(e),
         })?;
-        let inv = self.block_inverse(&jac).map_err(singular)?;
-        // ṗ_par = −C_p⁻¹ C_t ṗ_t.
-        let mut ct_v = V3::zeros();
-        for n in 0..3 {
-            for &k in &self.task_idx {
-                ct_v[n] += jac[(n, k)] * v[k];
-            }
-        }
-        let vp = -(inv * ct_v);
-        for j in 0..3 {
-            v[par[j]] = vp[j];
-        }
-        // C p̈ = −b with b_n = a_n·((Ė ȧ) × r_n + ω × (ω × r_n)).
-        let (omega, edot) = angular_motion_with(&e, &V3::new(v[3], v[4], v[5]), &V3::zeros());
-        let rhs = acceleration_rhs_from(g, &self.task_idx, &r, &omega, &edot, &a, &jac);
-        let ap = inv * rhs;
-        for j in 0..3 {
-            a[par[j]] = ap[j];
-        }
-        if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
-            return Err(RtError::NonFinite);
-        }
-        // α = E ä + Ė ȧ.
-        *pm = PlatformMotion {
-            o2: V3::new(p[0], p[1], p[2]),
-            rot,
-            joints: r,
-            vel: V3::new(v[0], v[1], v[2]),
-            acc: V3::new(a[0], a[1], a[2]),
-            omega,
-            alpha: e * V3::new(a[3], a[4], a[5]) + edot,
-        };
-        Ok(p)
+        Ok((rot, e, r, jac))
     }
 
     /// `C => C_p⁻¹` (the parasitic columns), or the non-dimensional κ₁ when above
@@ -567,6 +591,48 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn closed_form_path_equals_newton_path() {
+        // The closed form certified by its residual (R s_n = R_z(ψ) M s_n) gives the pose and
+        // platform motion Newton's path gives from a nearby guess.
+        let robot = preset("tsai-3rps").unwrap();
+        let lc = robot.geometry.characteristic_length();
+        let closed = General::new(&robot, lc, 1e-3 * lc);
+        assert!(closed.closed.is_some());
+        let plain = General {
+            closed: None,
+            ..closed.clone()
+        };
+        for i in 0..12 {
+            let t = 0.31 * i as f64;
+            let st = State {
+                pos: V3::new(0.45 + 0.02 * t.sin(), 0.08 * t.cos(), 0.1 * (2.0 * t).sin()),
+                vel: V3::new(0.1 * t.cos(), -0.3 * t.sin(), 0.5),
+                acc: V3::new(-0.4, 0.7 * t.cos(), -1.1),
+            };
+            let (mut a, mut b) = (PlatformMotion::default(), PlatformMotion::default());
+            let pa = closed
+                .parasitic(&robot, &st, robot.parasitic_guess(), &mut a)
+                .unwrap();
+            let pb = plain
+                .parasitic(&robot, &st, robot.parasitic_guess(), &mut b)
+                .unwrap();
+            for k in 0..6 {
+                assert!((pa[k] - pb[k]).abs() < 1e-13, "{i} p[{k}]");
+            }
+            let d = (a.o2 - b.o2).amax()
+                + (a.rot - b.rot).amax()
+                + (0..3)
+                    .map(|n| (a.joints[n] - b.joints[n]).amax())
+                    .sum::<f64>()
+                + (a.vel - b.vel).amax()
+                + (a.acc - b.acc).amax()
+                + (a.omega - b.omega).amax()
+                + (a.alpha - b.alpha).amax();
+            assert!(d < 1e-12, "{i}: {d:e}");
         }
     }
 
