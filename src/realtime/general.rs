@@ -676,7 +676,7 @@ mod tests {
         let mut kn = k;
         kn[3][(1, 2)] = f64::NAN;
         assert!(norm1_blocks(&kn).is_nan());
-        assert!(schur_factors(&kn).map_or(true, |f| f.norm1_bound().is_nan()));
+        assert!(schur_factors(&kn).is_none_or(|f| f.norm1_bound().is_nan()));
         // A singular actuation block: no Schur route, LU still inverts K̃.
         let mut k2 = k;
         k2[0].set_column(2, &k2[0].column(0).into_owned());
