@@ -28,13 +28,15 @@
 //! 5. **Friction**: the shared driver ([`super::structured::finish`]): the same chord / Newton
 //!    fixed point on the six revolute and spherical normals, the same fallbacks.
 
-use super::common::{inverse3, Lu, Output, RtError, BLOCK_COND_MAX, M6};
+use super::common::{
+    inverse3, inverse3_raw, mul3, mul3v, norm1, Lu, Output, RtError, BLOCK_COND_MAX, M6,
+};
 use super::kin::{lean_general_motion, Lean, PlatformMotion};
 use super::structured::{finish, Coords, Legs, Structured};
 use crate::friction::coupled::LinearResponse;
 use crate::friction::model::FrictionLaw;
 use crate::kinematics::parasitic::{
-    acceleration_rhs_from, constraints_from, newton, platform_joints, task_state_with,
+    acceleration_rhs_from, constraints_from, newton, platform_joints, task_state_unchecked,
     ParasiticError, XyYaw,
 };
 use crate::kinematics::pose::{angular_motion_with, AngleTrig};
@@ -130,8 +132,10 @@ impl General {
     /// v, a, ω, α at p); errors are [`RtError::Parametrisation`] (or [`RtError::NonFinite`]),
     /// pm then unspecified.
     /// The sines and cosines of the angles are computed once and again only for the parasitic
-    /// angles Newton moves; R s_n of the last Newton evaluation serves the accelerations and
-    /// the leg kinematics.
+    /// angles Newton moves; R s_n of the last evaluation serves the accelerations and the leg
+    /// kinematics. Where the closed form applies its result is certified by the residual alone
+    /// (max |c_n| ≤ 1e-15·max(L_c, 1) m, Newton's own stop, so Newton would take 0 steps), with
+    /// R s_n = R_z(ψ) (M s_n) from the closed form's M s_n; otherwise Newton polishes it.
     #[inline]
     pub(super) fn parasitic(
         &self,
@@ -142,20 +146,74 @@ impl General {
     ) -> Result<[f64; 6], RtError> {
         let g = &robot.geometry;
         let (par, lc) = (&self.par, self.lc);
-        let (mut p, mut v, mut a) =
-            task_state_with(&self.map, par, state, guess).map_err(|_| RtError::NonFinite)?;
+        // Not tested here: p, ṗ, p̈ are tested after the solve (a non-finite guess fails the
+        // residual test and then Newton's).
+        let (mut p, mut v, mut a) = task_state_unchecked(&self.map, par, state, guess);
         let singular = |cond: f64| RtError::Parametrisation(ParasiticError::Singular { cond });
         let mut trig = AngleTrig::new(&p);
-        // The closed form where it applies (a failure leaves the guess to Newton); Newton then
-        // only confirms its residual (0 steps) or polishes it.
-        if let Some(cf) = &self.closed {
-            cf.solve(g, &mut p, &mut trig);
+        let closed = self.closed.as_ref().and_then(|cf| {
+            let w = cf.solve_joints(g, &mut p, &mut trig)?;
+            let (sy, cy) = (trig.sin[2], trig.cos[2]);
+            let r = w.map(|w| V3::new(cy * w.x - sy * w.y, sy * w.x + cy * w.y, w.z));
+            let e = trig.rate_matrix();
+            let (c, jac) = constraints_from(g, &p, &r, &e);
+            let tol = 1e-15 * lc.max(1.0);
+            (c.x.abs() <= tol && c.y.abs() <= tol && c.z.abs() <= tol)
+                .then(|| (trig.rotation(), e, r, jac))
+        });
+        let (rot, e, r, jac) = match closed {
+            Some(x) => x,
+            None => self.newton(g, &mut p, &mut trig)?,
+        };
+        let inv = self.block_inverse(&jac).map_err(singular)?;
+        // ṗ_par = −C_p⁻¹ C_t ṗ_t.
+        let [k0, k1, k2] = self.task_idx;
+        let ct_v =
+            V3::from_fn(|n, _| jac[(n, k0)] * v[k0] + jac[(n, k1)] * v[k1] + jac[(n, k2)] * v[k2]);
+        let vp = -mul3v(&inv, &ct_v);
+        for j in 0..3 {
+            v[par[j]] = vp[j];
         }
+        // C p̈ = −b with b_n = a_n·((Ė ȧ) × r_n + ω × (ω × r_n)).
+        let (omega, edot) = angular_motion_with(&e, &V3::new(v[3], v[4], v[5]), &V3::zeros());
+        let rhs = acceleration_rhs_from(g, &self.task_idx, &r, &omega, &edot, &a, &jac);
+        let ap = mul3v(&inv, &rhs);
+        for j in 0..3 {
+            a[par[j]] = ap[j];
+        }
+        // x·0 is 0 for a finite x, NaN otherwise: one sum tests all 18 entries.
+        let z: f64 = p.iter().chain(&v).chain(&a).map(|x| x * 0.0).sum();
+        if z != 0.0 {
+            return Err(RtError::NonFinite);
+        }
+        // α = E ä + Ė ȧ.
+        *pm = PlatformMotion {
+            o2: V3::new(p[0], p[1], p[2]),
+            rot,
+            joints: r,
+            vel: V3::new(v[0], v[1], v[2]),
+            acc: V3::new(a[0], a[1], a[2]),
+            omega,
+            alpha: mul3v(&e, &V3::new(a[3], a[4], a[5])) + edot,
+        };
+        Ok(p)
+    }
+
+    /// `(geometry, p holding the start, its trig) => (R, E, R s_n, C)` at the solution, p and
+    /// trig updated: Newton on c(p) = 0 over the parasitic coordinates
+    /// ([`crate::kinematics::parasitic::newton`]) with the 3 × 3 block inverted by cofactors.
+    #[allow(clippy::type_complexity)]
+    fn newton(
+        &self,
+        g: &crate::model::Geometry,
+        p: &mut [f64; 6],
+        trig: &mut AngleTrig,
+    ) -> Result<(M3, M3, [V3; 3], nalgebra::SMatrix<f64, 3, 6>), RtError> {
         let (mut rot, mut e, mut r) = (M3::zeros(), M3::zeros(), [V3::zeros(); 3]);
         let (_, jac, _) = newton(
-            &mut p,
-            par,
-            lc,
+            p,
+            &self.par,
+            self.lc,
             |p| {
                 trig.update(p);
                 (rot, e) = (trig.rotation(), trig.rate_matrix());
@@ -173,39 +231,7 @@ impl General {
             ParasiticError::NonFinite => RtError::NonFinite,
             e => RtError::Parametrisation(e),
         })?;
-        let inv = self.block_inverse(&jac).map_err(singular)?;
-        // ṗ_par = −C_p⁻¹ C_t ṗ_t.
-        let mut ct_v = V3::zeros();
-        for n in 0..3 {
-            for &k in &self.task_idx {
-                ct_v[n] += jac[(n, k)] * v[k];
-            }
-        }
-        let vp = -(inv * ct_v);
-        for j in 0..3 {
-            v[par[j]] = vp[j];
-        }
-        // C p̈ = −b with b_n = a_n·((Ė ȧ) × r_n + ω × (ω × r_n)).
-        let (omega, edot) = angular_motion_with(&e, &V3::new(v[3], v[4], v[5]), &V3::zeros());
-        let rhs = acceleration_rhs_from(g, &self.task_idx, &r, &omega, &edot, &a, &jac);
-        let ap = inv * rhs;
-        for j in 0..3 {
-            a[par[j]] = ap[j];
-        }
-        if !p.iter().chain(&v).chain(&a).all(|x| x.is_finite()) {
-            return Err(RtError::NonFinite);
-        }
-        // α = E ä + Ė ȧ.
-        *pm = PlatformMotion {
-            o2: V3::new(p[0], p[1], p[2]),
-            rot,
-            joints: r,
-            vel: V3::new(v[0], v[1], v[2]),
-            acc: V3::new(a[0], a[1], a[2]),
-            omega,
-            alpha: e * V3::new(a[3], a[4], a[5]) + edot,
-        };
-        Ok(p)
+        Ok((rot, e, r, jac))
     }
 
     /// `C => C_p⁻¹` (the parasitic columns), or the non-dimensional κ₁ when above
@@ -250,13 +276,78 @@ impl General {
 }
 
 /// One sample's block system for any axes (module doc, steps 3–4): the shared per-leg terms
-/// and K̃⁻¹ in 3 × 3 blocks.
+/// and K̃⁻¹ in the form its solves apply ([`BlockInverse`]).
 struct GeneralFrame<'k> {
     legs: &'k Legs<'k>,
-    /// K̃⁻¹ = [[P, Q], [R, T]]: α = P f + Q m̃, γ = R f + T m̃ (f the force rows, m̃ the moment
-    /// rows / L_c).
-    kinv: [M3; 4],
+    kinv: BlockInverse,
     inv_lc: f64,
+}
+
+/// K̃⁻¹ for K̃ = [[A, B], [C, D]] (A = [u_n], B = [a_n], C = [r_n × u_n]/L_c,
+/// D = [r_n × a_n]/L_c), applied as (α, γ) = K̃⁻¹ (f, m̃) (f the force rows, m̃ the moment rows
+/// / L_c).
+#[derive(Debug, Clone, Copy)]
+enum BlockInverse {
+    /// The Schur factors A⁻¹, X = A⁻¹B, Y = C A⁻¹ and T = S⁻¹ of the complement S = D − C X:
+    /// γ = T (m̃ − Y f), α = A⁻¹ f − X γ (no explicit K̃⁻¹: [`BlockInverse::blocks`]).
+    Schur { ai: M3, x: M3, y: M3, t: M3 },
+    /// K̃⁻¹ = [[P, Q], [R, T]] explicitly (the LU fallback): α = P f + Q m̃, γ = R f + T m̃.
+    Full([M3; 4]),
+}
+
+impl BlockInverse {
+    /// `(f, m̃) => (α, γ) = K̃⁻¹ (f, m̃)`.
+    #[inline(always)]
+    fn solve(&self, f: &V3, m: &V3) -> (V3, V3) {
+        match self {
+            BlockInverse::Schur { ai, x, y, t } => {
+                let gamma = mul3v(t, &(m - mul3v(y, f)));
+                (mul3v(ai, f) - mul3v(x, &gamma), gamma)
+            }
+            BlockInverse::Full([p, q, r, t]) => (p * f + q * m, r * f + t * m),
+        }
+    }
+
+    /// `k => column k of [Q; T]` (the response to m̃ = e_k): γ = T e_k, α = −X γ.
+    #[inline(always)]
+    fn moment_column(&self, k: usize) -> (V3, V3) {
+        match self {
+            BlockInverse::Schur { x, t, .. } => {
+                let gamma = t.column(k).into_owned();
+                (-mul3v(x, &gamma), gamma)
+            }
+            BlockInverse::Full([_, q, _, t]) => {
+                (q.column(k).into_owned(), t.column(k).into_owned())
+            }
+        }
+    }
+
+    /// The explicit K̃⁻¹ = [[P, Q], [R, T]]: from the Schur factors Q = −X T, R = −T Y,
+    /// P = A⁻¹ − Q Y.
+    fn blocks(&self) -> [M3; 4] {
+        match self {
+            BlockInverse::Schur { ai, x, y, t } => {
+                let q = -(x * t);
+                [ai - q * y, q, -(t * y), *t]
+            }
+            BlockInverse::Full(b) => *b,
+        }
+    }
+
+    /// An upper bound on ‖K̃⁻¹‖₁ (NaN if anything is NaN): for the Schur factors the sum of
+    /// the bounds of its block columns, ‖[P; R]‖₁ ≤ ‖A⁻¹‖ + ‖X‖‖T‖‖Y‖ + ‖T‖‖Y‖ and
+    /// ‖[Q; T]‖₁ ≤ ‖X‖‖T‖ + ‖T‖ (‖·‖₁ submultiplicative), i.e. ‖A⁻¹‖ + (‖X‖ + 1)‖T‖(‖Y‖ + 1);
+    /// exact for the explicit inverse.
+    #[inline(always)]
+    fn norm1_bound(&self) -> f64 {
+        match self {
+            BlockInverse::Schur { ai, x, y, t } => {
+                let (na, nx, ny, nt) = (norm1(ai), norm1(x), norm1(y), norm1(t));
+                na + (nx + 1.0) * nt * (ny + 1.0)
+            }
+            BlockInverse::Full(b) => norm1_blocks(b),
+        }
+    }
 }
 
 /// Largest κ₁ of the actuation block A = [u_1 u_2 u_3] for which K̃⁻¹ is formed by its Schur
@@ -264,43 +355,59 @@ struct GeneralFrame<'k> {
 pub const SCHUR_COND_MAX: f64 = 1e4;
 
 /// ‖·‖₁ of a 3 × 3 matrix (largest column sum) as the three column sums.
-#[inline]
+#[inline(always)]
 fn col_sums(m: &M3) -> [f64; 3] {
     std::array::from_fn(|j| m[(0, j)].abs() + m[(1, j)].abs() + m[(2, j)].abs())
+}
+
+/// ‖K̃‖₁ of K̃ = [[A, B], [C, D]] (largest column sum of the 6 × 6; NaN if an entry is NaN).
+#[inline(always)]
+fn norm1_blocks(k: &[M3; 4]) -> f64 {
+    let (l0, l1) = (col_sums(&k[0]), col_sums(&k[2]));
+    let (r0, r1) = (col_sums(&k[1]), col_sums(&k[3]));
+    let c: [f64; 6] = std::array::from_fn(|j| {
+        if j < 3 {
+            l0[j] + l1[j]
+        } else {
+            r0[j - 3] + r1[j - 3]
+        }
+    });
+    // + 0·Σ: a NaN column sum survives the max.
+    c[0].max(c[1]).max(c[2]).max(c[3]).max(c[4]).max(c[5])
+        + 0.0 * (c[0] + c[1] + c[2] + c[3] + c[4] + c[5])
 }
 
 /// κ₁ of K̃ = [[A, B], [C, D]] given K̃⁻¹ = [[P, Q], [R, T]].
 #[inline]
 fn cond1_blocks(k: &[M3; 4], inv: &[M3; 4]) -> f64 {
-    let norm = |b: &[M3; 4]| {
-        let (l0, l1) = (col_sums(&b[0]), col_sums(&b[2]));
-        let (r0, r1) = (col_sums(&b[1]), col_sums(&b[3]));
-        (0..3)
-            .map(|j| (l0[j] + l1[j]).max(r0[j] + r1[j]))
-            .fold(0.0, f64::max)
-    };
-    norm(k) * norm(inv)
+    norm1_blocks(k) * norm1_blocks(inv)
 }
 
-/// `[[A, B], [C, D]] => [[P, Q], [R, T]]` = K̃⁻¹ by the Schur complement S = D − C A⁻¹ B:
-/// P = A⁻¹ + A⁻¹B S⁻¹ C A⁻¹, Q = −A⁻¹B S⁻¹, R = −S⁻¹ C A⁻¹, T = S⁻¹ (3 × 3 cofactor inverses
-/// only). `None` when κ₁(A) > [`SCHUR_COND_MAX`] or S is exactly singular.
-#[inline]
-fn schur_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
+/// `[[A, B], [C, D]] =>` the Schur factors of K̃⁻¹ ([`BlockInverse::Schur`]) from the
+/// complement S = D − C A⁻¹ B (3 × 3 cofactor inverses only). `None` when κ₁(A) >
+/// [`SCHUR_COND_MAX`] or S is exactly singular.
+#[inline(always)]
+fn schur_factors(k: &[M3; 4]) -> Option<BlockInverse> {
     let [a, b, c, d] = k;
     let (ai, ca) = inverse3(a)?;
     if !(ca <= SCHUR_COND_MAX) {
         return None;
     }
-    let x = ai * b;
-    let y = c * ai;
-    let (si, _) = inverse3(&(d - c * x))?;
-    let xs = x * si;
-    Some([ai + xs * y, -xs, -(si * y), si])
+    let x = mul3(&ai, b);
+    let y = mul3(c, &ai);
+    let t = inverse3_raw(&(d - mul3(c, &x)))?;
+    Some(BlockInverse::Schur { ai, x, y, t })
+}
+
+/// `[[A, B], [C, D]] => [[P, Q], [R, T]]` = K̃⁻¹ by the Schur complement (the explicit blocks of
+/// [`schur_factors`]; tests).
+#[cfg(test)]
+fn schur_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
+    schur_factors(k).map(|f| f.blocks())
 }
 
 /// `[[A, B], [C, D]] => K̃⁻¹` by LU with partial pivoting of the 6 × 6 (the fallback of
-/// [`schur_inverse`]); `None` for a zero pivot.
+/// [`schur_factors`]); `None` for a zero pivot.
 fn lu_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
     let mut m: M6 = [[0.0; 6]; 6];
     for i in 0..3 {
@@ -326,6 +433,9 @@ fn lu_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
 
 impl<'k> GeneralFrame<'k> {
     /// `(constants, per-leg terms) => frame`: K̃⁻¹ over the legs' right-hand sides and vectors.
+    /// The singularity test κ₁(K̃) ≤ [`BLOCK_COND_MAX`] first takes the upper bound
+    /// ‖K̃‖₁·[`BlockInverse::norm1_bound`]; only when that is above the threshold is the exact
+    /// κ₁ formed from the explicit inverse (the same decision, and the exact κ₁ in the error).
     #[inline(always)]
     fn new(gen: &General, legs: &'k Legs<'k>) -> Result<GeneralFrame<'k>, RtError> {
         let il = gen.inv_lc;
@@ -337,24 +447,35 @@ impl<'k> GeneralFrame<'k> {
             k[2].set_column(n, &(r.cross(&u) * il));
             k[3].set_column(n, &(r.cross(&a) * il));
         }
-        let kinv = schur_inverse(&k).or_else(|| lu_inverse(&k));
-        let cond = kinv
-            .as_ref()
-            .map_or(f64::INFINITY, |inv| cond1_blocks(&k, inv));
-        if !(cond <= BLOCK_COND_MAX) {
-            // Which singularity: the constraint wrenches alone (Gram matrix of the γ columns
-            // [a_n; r_n × a_n/L_c]), else the actuation (type II).
-            let gram = k[1].tr_mul(&k[1]) + k[3].tr_mul(&k[3]);
-            let cc = inverse3(&gram).map_or(f64::INFINITY, |(_, c)| c.sqrt());
-            return Err(if !(cc <= BLOCK_COND_MAX) {
-                RtError::Constraint { cond: cc }
-            } else {
-                RtError::TypeII { cond }
-            });
-        }
+        let kinv = schur_factors(&k).or_else(|| lu_inverse(&k).map(BlockInverse::Full));
+        let cond = match &kinv {
+            None => f64::INFINITY,
+            Some(inv) => {
+                let bound = norm1_blocks(&k) * inv.norm1_bound();
+                if bound <= BLOCK_COND_MAX {
+                    bound
+                } else {
+                    cond1_blocks(&k, &inv.blocks())
+                }
+            }
+        };
+        let kinv = match kinv {
+            Some(inv) if cond <= BLOCK_COND_MAX => inv,
+            _ => {
+                // Which singularity: the constraint wrenches alone (Gram matrix of the γ
+                // columns [a_n; r_n × a_n/L_c]), else the actuation (type II).
+                let gram = k[1].tr_mul(&k[1]) + k[3].tr_mul(&k[3]);
+                let cc = inverse3(&gram).map_or(f64::INFINITY, |(_, c)| c.sqrt());
+                return Err(if !(cc <= BLOCK_COND_MAX) {
+                    RtError::Constraint { cond: cc }
+                } else {
+                    RtError::TypeII { cond }
+                });
+            }
+        };
         Ok(GeneralFrame {
             legs,
-            kinv: kinv.unwrap_or([M3::zeros(); 4]),
+            kinv,
             inv_lc: il,
         })
     }
@@ -377,30 +498,30 @@ impl Structured for GeneralFrame<'_> {
             f -= beta[n] * lg.b[n];
             m -= beta[n] * lg.rb[n];
         }
-        let m = m * self.inv_lc;
-        let [p, q, r, t] = &self.kinv;
+        let (alpha, gamma) = self.kinv.solve(&f, &(m * self.inv_lc));
         Coords {
-            al: (p * f + q * m).into(),
+            al: alpha.into(),
             be: beta,
-            ga: (r * f + t * m).into(),
+            ga: gamma.into(),
         }
     }
 
     /// The basis of [`Structured::unit_coords`] from K̃⁻¹ directly: V_k (unit M_p,k) has β = 0
-    /// and (α, γ) = column k of [Q; T] divided by L_c (no product); U_j (unit c_j) has
-    /// β_j = −1/(w_j·b_j) and (α, γ) = K̃⁻¹ [−β_j b_j; −β_j (r_j × b_j)/L_c] (one product).
+    /// and (α, γ) = column k of [Q; T] divided by L_c ([`BlockInverse::moment_column`]); U_j
+    /// (unit c_j) has β_j = −1/(w_j·b_j) and (α, γ) = K̃⁻¹ [−β_j b_j; −β_j (r_j × b_j)/L_c]
+    /// (one block solve).
     #[inline]
     fn unit_coords(&self) -> [([f64; 3], [f64; 3]); 6] {
         let lg = self.legs;
         let il = self.inv_lc;
-        let [p, q, r, t] = &self.kinv;
         std::array::from_fn(|i| {
             let (al, ga) = if i < 3 {
                 let f = lg.inv_wb[i] * lg.b[i];
                 let m = (lg.inv_wb[i] * il) * lg.rb[i];
-                (p * f + q * m, r * f + t * m)
+                self.kinv.solve(&f, &m)
             } else {
-                (q.column(i - 3) * il, t.column(i - 3) * il)
+                let (al, ga) = self.kinv.moment_column(i - 3);
+                (al * il, ga * il)
             };
             (al.into(), ga.into())
         })
@@ -466,6 +587,48 @@ mod tests {
     }
 
     #[test]
+    fn closed_form_path_equals_newton_path() {
+        // The closed form certified by its residual (R s_n = R_z(ψ) M s_n) gives the pose and
+        // platform motion Newton's path gives from a nearby guess.
+        let robot = preset("tsai-3rps").unwrap();
+        let lc = robot.geometry.characteristic_length();
+        let closed = General::new(&robot, lc, 1e-3 * lc);
+        assert!(closed.closed.is_some());
+        let plain = General {
+            closed: None,
+            ..closed.clone()
+        };
+        for i in 0..12 {
+            let t = 0.31 * i as f64;
+            let st = State {
+                pos: V3::new(0.45 + 0.02 * t.sin(), 0.08 * t.cos(), 0.1 * (2.0 * t).sin()),
+                vel: V3::new(0.1 * t.cos(), -0.3 * t.sin(), 0.5),
+                acc: V3::new(-0.4, 0.7 * t.cos(), -1.1),
+            };
+            let (mut a, mut b) = (PlatformMotion::default(), PlatformMotion::default());
+            let pa = closed
+                .parasitic(&robot, &st, robot.parasitic_guess(), &mut a)
+                .unwrap();
+            let pb = plain
+                .parasitic(&robot, &st, robot.parasitic_guess(), &mut b)
+                .unwrap();
+            for k in 0..6 {
+                assert!((pa[k] - pb[k]).abs() < 1e-13, "{i} p[{k}]");
+            }
+            let d = (a.o2 - b.o2).amax()
+                + (a.rot - b.rot).amax()
+                + (0..3)
+                    .map(|n| (a.joints[n] - b.joints[n]).amax())
+                    .sum::<f64>()
+                + (a.vel - b.vel).amax()
+                + (a.acc - b.acc).amax()
+                + (a.omega - b.omega).amax()
+                + (a.alpha - b.alpha).amax();
+            assert!(d < 1e-12, "{i}: {d:e}");
+        }
+    }
+
+    #[test]
     fn schur_and_lu_inverses_agree() {
         // A random-ish well-conditioned K̃: both routes give K̃⁻¹ to round-off.
         let m = |o: f64| M3::from_fn(|i, j| ((i * 3 + j) as f64 * 0.7 + o).sin());
@@ -489,6 +652,25 @@ mod tests {
         let e = (i00 - M3::identity()).amax().max(i01.amax());
         assert!(e < 1e-14 * cond, "{e:e}");
         assert!(cond1_blocks(&k, &s) >= 1.0);
+        // The factored solve equals the explicit inverse's, and the cheap bound on ‖K̃⁻¹‖₁
+        // (the singularity test's first step) is an upper bound, and not a loose one here.
+        let fac = schur_factors(&k).unwrap();
+        let full = BlockInverse::Full(s);
+        let (f, m) = (V3::new(0.3, -1.2, 0.7), V3::new(-0.4, 0.9, 2.1));
+        let ((a1, g1), (a2, g2)) = (fac.solve(&f, &m), full.solve(&f, &m));
+        assert!((a1 - a2).amax().max((g1 - g2).amax()) < 1e-14 * cond * size);
+        for c in 0..3 {
+            let ((a1, g1), (a2, g2)) = (fac.moment_column(c), full.moment_column(c));
+            assert!((a1 - a2).amax().max((g1 - g2).amax()) < 1e-14 * cond * size);
+        }
+        let exact = norm1_blocks(&s);
+        assert_eq!(full.norm1_bound(), exact);
+        assert!(fac.norm1_bound() >= exact && fac.norm1_bound() < 20.0 * exact);
+        // A NaN entry never passes the test.
+        let mut kn = k;
+        kn[3][(1, 2)] = f64::NAN;
+        assert!(norm1_blocks(&kn).is_nan());
+        assert!(schur_factors(&kn).is_none_or(|f| f.norm1_bound().is_nan()));
         // A singular actuation block: no Schur route, LU still inverts K̃.
         let mut k2 = k;
         k2[0].set_column(2, &k2[0].column(0).into_owned());
