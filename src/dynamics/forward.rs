@@ -271,7 +271,7 @@ pub fn solve_weighted_into(
         }
     } else {
         // The chord from the warm start (one factorisation), else Newton from it, else the
-        // cold solve (docs/model.md §11.1).
+        // cold solve (docs/model.md §11.1; loop gain NaN: [`Forward::loop_gain`] computes it).
         match warm.and_then(|n0| response.chord(n0).or_else(|| response.newton(n0, 1.0))) {
             Some((n, it)) => FixedPoint {
                 normals: n,
@@ -279,7 +279,10 @@ pub fn solve_weighted_into(
                 loop_gain: f64::NAN,
                 method: Method::Newton,
             },
-            None => response.solve().map_err(ForwardError::Friction)?,
+            // Newton from the frictionless normals accepted under an induced-norm bound of the
+            // loop gain (no eigenvalues), else the full solve with its continuation.
+            None => super::forward_inverse::coupled_fixed_point(response)
+                .map_err(ForwardError::Friction)?,
         }
     };
     let n = fixed_point.normals;

@@ -149,6 +149,7 @@ struct Elimination {
 
 /// `(robot, kinematics) => elimination`, or None where the structured solve does not serve the
 /// pose (a leg near its revolute axis, K̃ with κ₁ above [`K_COND_MAX`], a bad L_c).
+#[inline(always)]
 fn elimination(robot: &Robot, kin: &Kinematics) -> Option<Elimination> {
     let lc = robot.geometry.characteristic_length();
     if !(lc > 0.0 && lc.is_finite()) {
@@ -369,14 +370,16 @@ fn coefficients_opt(
         }
     }
     // Finite iff the sum of every entry is (a NaN or ±∞ anywhere propagates; finite entries
-    // large enough to overflow the sum are refused too, and the dense build decides).
+    // large enough to overflow the sum are refused too, and the dense build decides). T and
+    // Z_f through the six column outputs they are formed from (−O, a_n[k] O − O' and
+    // constants, |a_n[k]| ≤ 1: finite with them).
     // (Contiguous slices: nalgebra's strided matrix iterator costs ≈ 7 000 instructions here.)
     let total = slice_sum(out.tau_b.as_slice())
         + slice_sum(out.a.as_slice())
-        + slice_sum(out.t.as_slice())
+        + slice_sum(oc.as_flattened())
+        + slice_sum(om.as_flattened())
         + slice_sum(out.z_b.as_slice())
         + slice_sum(out.z_a.as_slice())
-        + slice_sum(out.z_f.as_slice())
         + slice_sum(out.w.as_slice());
     total.is_finite().then_some(())
 }
