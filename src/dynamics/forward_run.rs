@@ -252,7 +252,7 @@ impl Simulator {
             let (states, zero) = initial_states(&robot.friction, &sim.current.af.v);
             sim.states = states;
             let tau = sim.tau_at(drive, t0)?;
-            sim.redecide(tau, &zero, false)?;
+            sim.redecide(tau, &zero, false, false)?;
         }
         let tau = sim.tau_at(drive, t0)?;
         sim.set_current(tau)?;
@@ -374,25 +374,34 @@ impl Simulator {
     }
 
     /// Decide the modes of the `undecided` joints at the current state under τ, record the
-    /// changes as events, project newly stuck joints' speeds to zero.
+    /// changes as events, project newly stuck joints' speeds to zero. `at_current`: the current
+    /// evaluation is at this (t, y) (its affine data are used, not built again: they depend
+    /// on (X, Ẋ) alone, docs/model.md §11.1). `=> true` when the projection changed Ẋ.
     fn redecide(
         &mut self,
         tau: Vector3<f64>,
         undecided: &[bool; 9],
         record: bool,
-    ) -> Result<(), SimError> {
-        let af = Affine::new(
-            &self.robot,
-            self.task,
-            &self.y.fixed_rows::<3>(0).into_owned(),
-            &self.y.fixed_rows::<3>(3).into_owned(),
-            self.guess,
-        )
-        .map_err(|e| SimError {
-            t: self.t,
-            cause: e.to_string(),
-            jamming: false,
-        })?;
+        at_current: bool,
+    ) -> Result<bool, SimError> {
+        let built;
+        let af: &Affine = if at_current {
+            &self.current.af
+        } else {
+            built = Affine::new(
+                &self.robot,
+                self.task,
+                &self.y.fixed_rows::<3>(0).into_owned(),
+                &self.y.fixed_rows::<3>(3).into_owned(),
+                self.guess,
+            )
+            .map_err(|e| SimError {
+                t: self.t,
+                cause: e.to_string(),
+                jamming: false,
+            })?;
+            &built
+        };
         let law = FrictionLaw::new(&self.robot.friction, &af.kin);
         let viscous = load_vector(&law.viscous);
         // Sliding joints at zero speed together with the event's are decided with it (e.g. a
@@ -400,7 +409,7 @@ impl Simulator {
         let slow = self.slow_sliding(&af.v);
         let undecided: [bool; 9] = std::array::from_fn(|j| undecided[j] || slow[j]);
         let (new, _, weights) = decide(
-            &af,
+            af,
             &tau,
             &self.robot.friction,
             &self.states,
@@ -441,8 +450,9 @@ impl Simulator {
         }
         self.states = new;
         self.weights = weights;
-        self.project_stuck(&af);
-        Ok(())
+        let before = self.y;
+        project_stuck(&mut self.y, &self.states, af);
+        Ok(self.y != before)
     }
 
     /// `joint velocities => the sliding joints slower than` [`GROUP_SPEED`] (m/s at the
@@ -458,39 +468,6 @@ impl Simulator {
             matches!(self.states[j], JointState::Slip { .. })
                 && r * crate::friction::stiction::part(v, j).norm() <= GROUP_SPEED
         })
-    }
-
-    /// Ẋ ← Ẋ − W_S⁺ W_S Ẋ for the stuck joints' rows W_S of W (their sliding speeds become
-    /// exactly zero; the smallest change of Ẋ).
-    fn project_stuck(&mut self, af: &Affine) {
-        let stuck = self.stuck();
-        if !stuck.iter().any(|&s| s) {
-            return;
-        }
-        let mut mask = [false; NF];
-        for j in 0..9 {
-            if stuck[j] {
-                let (o, len) = crate::dynamics::forward_affine::components(j);
-                mask[o..o + len].iter_mut().for_each(|m| *m = true);
-            }
-        }
-        let ws = SMatrix::<f64, NF, 3>::from_fn(|i, k| if mask[i] { af.w[(i, k)] } else { 0.0 });
-        let vel = self.y.fixed_rows::<3>(3).into_owned();
-        // Projector onto the row space of W_S: the eigenvectors of W_Sᵀ W_S with eigenvalues
-        // above STUCK_RANK_TOL·max, the threshold of the stuck constraints in the solve (rows
-        // that are zero by the geometry, e.g. the out-of-plane rotations of a ball joint of the
-        // paper's family, come out of the affine build at round-off, ~1e-8 relative, and must
-        // not count as constraints here either).
-        let eig = nalgebra::SymmetricEigen::new(ws.transpose() * ws);
-        let emax = eig.eigenvalues.amax();
-        let mut dv = Vector3::zeros();
-        for i in 0..3 {
-            if eig.eigenvalues[i] > super::forward::STUCK_RANK_TOL * emax && emax > 0.0 {
-                let v = eig.eigenvectors.column(i);
-                dv += v * v.dot(&vel);
-            }
-        }
-        self.y.fixed_rows_mut::<3>(3).copy_from(&(vel - dv));
     }
 
     /// One trial step of length h from the current point: `h => (step, switching functions at
@@ -689,7 +666,7 @@ impl Simulator {
                 let undecided: [bool; 9] =
                     std::array::from_fn(|j| g_star[j] <= 0.0 || crossing.contains(&j) && snapped);
                 let tau = self.tau_at(drive, self.t)?;
-                self.redecide(tau, &undecided, true)?;
+                self.redecide(tau, &undecided, true, false)?;
                 self.set_current(tau)?;
                 self.h = h_next.max(h_star);
                 continue;
@@ -710,7 +687,7 @@ impl Simulator {
                 // cone the new τ exceeds are decided again.
                 self.seg += 1;
                 let tau = self.tau_at(drive, self.t)?;
-                self.set_current(tau)?;
+                self.resolve_current(tau)?;
                 if self.settings.stiction == Stiction::Exact {
                     // Stuck joints past their cone, the crossings snapped to the break, and
                     // sliding joints at zero speed there (a reversal the break causes: decided
@@ -720,8 +697,7 @@ impl Simulator {
                         self.current.g[j] < 0.0 || (at_break && crossing.contains(&j)) || slow[j]
                     });
                     if undecided.iter().any(|&u| u) {
-                        self.redecide(tau, &undecided, true)?;
-                        self.set_current(tau)?;
+                        self.after_redecide(tau, &undecided)?;
                     }
                 }
             }
@@ -814,26 +790,76 @@ impl Simulator {
         let tau = self.tau_at(drive, self.t)?;
         self.last_at = None;
         self.last_trial = None;
+        self.resolve_current(tau)?;
+        if self.settings.stiction == Stiction::Exact {
+            let undecided: [bool; 9] = std::array::from_fn(|j| self.current.g[j] < 0.0);
+            if undecided.iter().any(|&u| u) {
+                self.after_redecide(tau, &undecided)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// `τ =>` the current evaluation with τ applied at the same (t, y): the coupled solve alone
+    /// on the current affine data (which do not depend on τ or the joint modes: docs/model.md
+    /// §11.1), not a new affine build. A failed solve leaves the current evaluation as it was.
+    fn resolve_current(&mut self, tau: Vector3<f64>) -> Result<(), SimError> {
         let mut spare = Self::take_spare(&mut self.scratch, &self.current);
         let solved = self
             .ctx()
             .solve_at(&mut spare.fw, &self.current.af, self.t, &self.y, &tau);
         if let Ok((g, dy, power)) = solved {
             let cur = &mut *self.current;
-            cur.fw = spare.fw;
+            std::mem::swap(&mut cur.fw, &mut spare.fw);
             (cur.tau, cur.g, cur.dy, cur.power) = (tau, g, dy, power);
         }
         self.scratch = Some(spare);
-        solved?;
-        if self.settings.stiction == Stiction::Exact {
-            let undecided: [bool; 9] = std::array::from_fn(|j| self.current.g[j] < 0.0);
-            if undecided.iter().any(|&u| u) {
-                self.redecide(tau, &undecided, true)?;
-                self.set_current(tau)?;
-            }
-        }
-        Ok(())
+        solved.map(|_| ())
     }
+
+    /// The `undecided` joints decided at the current (t, y) under τ on the current affine data
+    /// ([`Simulator::redecide`]), then the current evaluation under the new modes: the solve
+    /// alone when no stuck joint's speed was projected (Ẋ unchanged), else a new evaluation.
+    fn after_redecide(&mut self, tau: Vector3<f64>, undecided: &[bool; 9]) -> Result<(), SimError> {
+        if self.redecide(tau, undecided, true, true)? {
+            self.set_current(tau)
+        } else {
+            self.resolve_current(tau)
+        }
+    }
+}
+
+/// `(y, joint states, affine data at y) =>` Ẋ ← Ẋ − W_S⁺ W_S Ẋ for the stuck joints' rows W_S
+/// of W (their sliding speeds become exactly zero; the smallest change of Ẋ).
+fn project_stuck(y: &mut Y, states: &[JointState; 9], af: &Affine) {
+    let stuck = states.map(|s| s.is_stuck());
+    if !stuck.iter().any(|&s| s) {
+        return;
+    }
+    let mut mask = [false; NF];
+    for j in 0..9 {
+        if stuck[j] {
+            let (o, len) = crate::dynamics::forward_affine::components(j);
+            mask[o..o + len].iter_mut().for_each(|m| *m = true);
+        }
+    }
+    let ws = SMatrix::<f64, NF, 3>::from_fn(|i, k| if mask[i] { af.w[(i, k)] } else { 0.0 });
+    let vel = y.fixed_rows::<3>(3).into_owned();
+    // Projector onto the row space of W_S: the eigenvectors of W_Sᵀ W_S with eigenvalues
+    // above STUCK_RANK_TOL·max, the threshold of the stuck constraints in the solve (rows
+    // that are zero by the geometry, e.g. the out-of-plane rotations of a ball joint of the
+    // paper's family, come out of the affine build at round-off, ~1e-8 relative, and must
+    // not count as constraints here either).
+    let eig = nalgebra::SymmetricEigen::new(ws.transpose() * ws);
+    let emax = eig.eigenvalues.amax();
+    let mut dv = Vector3::zeros();
+    for i in 0..3 {
+        if eig.eigenvalues[i] > super::forward::STUCK_RANK_TOL * emax && emax > 0.0 {
+            let v = eig.eigenvectors.column(i);
+            dv += v * v.dot(&vel);
+        }
+    }
+    y.fixed_rows_mut::<3>(3).copy_from(&(vel - dv));
 }
 
 /// A frictionless evaluation at the start (before the modes are known), for the joint
@@ -1113,5 +1139,40 @@ mod tests {
         sim.trial(&drive, 1e-3).unwrap();
         sim.states[3] = JointState::Stick;
         assert!(sim.sliding_g_before_end(1e-3, &[3], 1e-7).is_none());
+    }
+
+    /// The solve-only refresh at the same (t, y) (`resolve_current`: a drive break, a hold, the
+    /// modes decided again) equals a new evaluation there (`set_current`: affine build and
+    /// solve) to round-off of the parasitic solve, for a new τ and for new joint modes; the
+    /// solve-only path leaves the affine data as they were.
+    #[test]
+    fn solve_only_refresh_equals_a_new_evaluation() {
+        let (mut sim, drive) = sliding_sim();
+        sim.advance_to(3e-3, &drive).unwrap();
+        let tau = sim.current.tau * 1.01 + Vector3::new(0.5, -0.3, 0.2);
+        let close = |a: &Eval, b: &Eval| {
+            let d = (a.dy - b.dy).amax() / b.dy.amax();
+            assert!(d <= 1e-12, "dy {d:e}");
+            assert!((a.fw.normals - b.fw.normals).amax() <= 1e-12 * b.fw.normals.amax());
+            assert_eq!(a.tau, b.tau);
+            for j in 0..9 {
+                assert!(
+                    (a.g[j] - b.g[j]).abs() <= 1e-12 * b.g[j].abs().max(1e-9),
+                    "g{j}"
+                );
+            }
+        };
+        let af = sim.current.af.clone();
+        sim.resolve_current(tau).unwrap();
+        assert_eq!(sim.current.af.v, af.v);
+        let solve_only = sim.current.clone();
+        sim.set_current(tau).unwrap();
+        close(&solve_only, &sim.current);
+        // New modes on the same affine data: a prismatic joint stuck.
+        sim.states[3] = JointState::Stick;
+        sim.resolve_current(tau).unwrap();
+        let solve_only = sim.current.clone();
+        sim.set_current(tau).unwrap();
+        close(&solve_only, &sim.current);
     }
 }
