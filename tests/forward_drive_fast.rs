@@ -82,3 +82,30 @@ fn other_geometries_take_the_reference_path() {
     }
     assert_eq!(d.served().0, 0);
 }
+
+/// The second one-sided value at a reversal (the next segment's, asked for at the same t) reuses
+/// the affine data built for the first: equal to a fresh drive's value for that segment alone
+/// to 1e-13, and the first value unchanged by the order.
+#[test]
+fn both_one_sided_values_at_a_reversal_equal_fresh_ones() {
+    let d = drive("zhang2018-regular", 1.0);
+    let breaks = d.breaks().to_vec();
+    for (k, &b) in breaks.iter().enumerate() {
+        let left = d.tau_reference(b, k).unwrap();
+        let right = d.tau_reference(b, k + 1).unwrap();
+        let fresh_right = drive("zhang2018-regular", 1.0)
+            .tau_reference(b, k + 1)
+            .unwrap();
+        let fresh_left = drive("zhang2018-regular", 1.0).tau_reference(b, k).unwrap();
+        let rel = |a: nalgebra::Vector3<f64>, w: nalgebra::Vector3<f64>| (a - w).amax() / w.amax();
+        assert!(
+            rel(right, fresh_right) <= 1e-13,
+            "break {k}: {right:?} vs {fresh_right:?}"
+        );
+        assert!(
+            rel(left, fresh_left) <= 1e-13,
+            "break {k}: {left:?} vs {fresh_left:?}"
+        );
+        assert!(rel(left, right) > 1e-9, "break {k}: the two sides differ");
+    }
+}

@@ -57,6 +57,8 @@ struct Memo {
     normals: Option<NormalVector>,
     last: Option<(f64, usize, Vector3<f64>)>,
     af: Option<Affine>,
+    /// The time (bits) the affine record is at (None: not at any, e.g. after a failed build).
+    af_t: Option<u64>,
     /// The real-time solver's output record, reused (no ≈ 1.5 KB record initialised per call).
     out: crate::realtime::Output,
     /// Values computed by the fast path and by the reference path (statistics).
@@ -144,6 +146,7 @@ impl InverseDrive {
                 normals: None,
                 last: None,
                 af: None,
+                af_t: None,
                 out: crate::realtime::Output::default(),
                 served: (0, 0),
             }),
@@ -268,11 +271,16 @@ impl InverseDrive {
         memo: &mut Memo,
     ) -> Result<Vector3<f64>, String> {
         let guess = memo.guess;
+        // Both one-sided values at a break are asked for at the same t: the affine data at the
+        // reference state (which do not depend on the segment) are built once.
+        let at = Some(t.to_bits());
         let built = match memo.af.as_mut() {
+            Some(_) if memo.af_t == at => Ok(()),
             Some(af) => af.update(&self.robot, self.task, &st.pos, &st.vel, guess),
             None => Affine::new(&self.robot, self.task, &st.pos, &st.vel, guess)
                 .map(|af| memo.af = Some(af)),
         };
+        memo.af_t = built.is_ok().then_some(t.to_bits());
         // A failed build leaves partial data; the next call rebuilds every entry.
         built.map_err(|e| match e {
             SampleError::Singular(_) => {
