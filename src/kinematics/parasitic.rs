@@ -209,7 +209,8 @@ pub fn acceleration_rhs_with(
 /// [`acceleration_rhs`] with r_n = R s_n, the platform's ω and the rate term Ė ȧ (the angular
 /// acceleration at zero angle accelerations, [`angular_motion_with`]) formed. Per leg
 /// b_n = (Ė ȧ)·(r_n × a_n) + (ω·a_n)(ω·r_n) − (a_n·r_n)|ω|² (the triple product and
-/// ω × (ω × r) = ω (ω·r) − r |ω|² written out).
+/// ω × (ω × r) = ω (ω·r) − r |ω|² written out); C_t p̈_t = C p̈ while the parasitic entries of
+/// p̈ are still 0 (`task_idx` names the task entries: the others must be 0).
 #[inline]
 pub fn acceleration_rhs_from(
     g: &Geometry,
@@ -220,14 +221,29 @@ pub fn acceleration_rhs_from(
     a: &[f64; 6],
     jac: &SMatrix<f64, 3, 6>,
 ) -> Vector3<f64> {
+    debug_assert!((0..6).all(|k| task_idx.contains(&k) || a[k] == 0.0));
     let ww = omega.dot(omega);
-    let [k0, k1, k2] = *task_idx;
-    let row = |n: usize| {
+    let ct = row_products(jac, a);
+    let mut out = Vector3::zeros();
+    for n in 0..3 {
         let an = &g.revolute_axes[n];
         let rn = &r[n];
         let b = edot.dot(&rn.cross(an)) + omega.dot(an) * omega.dot(rn) - an.dot(rn) * ww;
-        let ct = jac[(n, k0)] * a[k0] + jac[(n, k1)] * a[k1] + jac[(n, k2)] * a[k2];
-        -(b + ct)
+        out[n] = -(b + ct[n]);
+    }
+    out
+}
+
+/// `(C, x) => C x` for the 3 × 6 constraint Jacobian, written out.
+#[inline(always)]
+pub fn row_products(jac: &SMatrix<f64, 3, 6>, x: &[f64; 6]) -> Vector3<f64> {
+    let row = |n: usize| {
+        jac[(n, 0)] * x[0]
+            + jac[(n, 1)] * x[1]
+            + jac[(n, 2)] * x[2]
+            + jac[(n, 3)] * x[3]
+            + jac[(n, 4)] * x[4]
+            + jac[(n, 5)] * x[5]
     };
     Vector3::new(row(0), row(1), row(2))
 }

@@ -36,8 +36,8 @@ use super::structured::{finish, Legs, Structured};
 use crate::friction::coupled::LinearResponse;
 use crate::friction::model::FrictionLaw;
 use crate::kinematics::parasitic::{
-    acceleration_rhs_from, constraints_from, newton, platform_joints, task_state_unchecked,
-    ParasiticError, XyYaw,
+    acceleration_rhs_from, constraints_from, newton, platform_joints, row_products,
+    task_state_unchecked, ParasiticError, XyYaw,
 };
 use crate::kinematics::pose::{angular_motion_with, AngleTrig};
 use crate::kinematics::{check_leg, leg_plane_basis, State};
@@ -166,11 +166,8 @@ impl General {
             None => self.newton(g, &mut p, &mut trig)?,
         };
         let inv = self.block_inverse(&jac).map_err(singular)?;
-        // ṗ_par = −C_p⁻¹ C_t ṗ_t.
-        let [k0, k1, k2] = self.task_idx;
-        let ct_v =
-            V3::from_fn(|n, _| jac[(n, k0)] * v[k0] + jac[(n, k1)] * v[k1] + jac[(n, k2)] * v[k2]);
-        let vp = -mul3v(&inv, &ct_v);
+        // ṗ_par = −C_p⁻¹ C_t ṗ_t (C_t ṗ_t = C ṗ: the parasitic rates are still 0).
+        let vp = -mul3v(&inv, &row_products(&jac, &v));
         for j in 0..3 {
             v[par[j]] = vp[j];
         }
@@ -439,14 +436,15 @@ impl<'k> GeneralFrame<'k> {
     #[inline(always)]
     fn new(gen: &General, legs: &'k Legs<'k>) -> Result<GeneralFrame<'k>, RtError> {
         let il = gen.inv_lc;
-        let mut k = [M3::zeros(); 4];
-        for n in 0..3 {
-            let (u, a, r) = (legs.u[n], legs.axis[n], legs.r[n]);
-            k[0].set_column(n, &u);
-            k[1].set_column(n, &a);
-            k[2].set_column(n, &(r.cross(&u) * il));
-            k[3].set_column(n, &(r.cross(&a) * il));
-        }
+        let (u, a, r) = (&legs.u, &legs.axis, &legs.r);
+        let ru: [V3; 3] = std::array::from_fn(|n| r[n].cross(&u[n]) * il);
+        let ra: [V3; 3] = std::array::from_fn(|n| r[n].cross(&a[n]) * il);
+        let k = [
+            M3::from_columns(u),
+            M3::from_columns(*a),
+            M3::from_columns(&ru),
+            M3::from_columns(&ra),
+        ];
         let kinv = schur_factors(&k).or_else(|| lu_inverse(&k).map(BlockInverse::Full));
         let cond = match &kinv {
             None => f64::INFINITY,

@@ -218,20 +218,30 @@ fn fill<F: Fn(&V3) -> Matrix3<f64>>(
         let u = d / rho;
         let qd = u.dot(&s_vel);
         let qdd = u.dot(&s_acc) + (s_vel.norm_squared() - qd * qd) / rho;
+        // (rotation, ω_leg, α_leg, base COM acceleration, rod COM: rigid part + Coriolis
+        // 2 q̇ ω_leg × u, axis rates).
         let (rot, w_l, al_l, ba, ra0, axis_rate) = match &frame {
             LegFrame::Vector(leg_rot) => {
                 let w_l = u.cross(&s_vel) / rho;
                 let al_l = (u.cross(&s_acc) - 2.0 * qd * w_l) / rho;
                 let (_, ba) = rigid(&w_l, &al_l, &(p * u));
                 let (_, ra0) = rigid(&w_l, &al_l, &((rho - m) * u));
-                (leg_rot(&d), w_l, al_l, ba, ra0, None)
+                (
+                    leg_rot(&d),
+                    w_l,
+                    al_l,
+                    ba,
+                    ra0 + 2.0 * qd * w_l.cross(&u),
+                    None,
+                )
             }
             LegFrame::Axes(axes) => {
                 let a = axes[n];
                 let b = a.cross(&u);
                 let w = b.dot(&s_vel) / rho;
                 let al = (b.dot(&s_acc) - 2.0 * qd * w) / rho;
-                // A point r u on the leg: α × r u + ω × (ω × r u) = r (α_n b − ω_n² u).
+                // A point r u on the leg: α × r u + ω × (ω × r u) = r (α_n b − ω_n² u);
+                // ω_leg × u = ω_n a × u = ω_n b.
                 let unit = al * b - (w * w) * u;
                 let rot = Matrix3::from_columns(&[b, a, u]);
                 (
@@ -239,7 +249,7 @@ fn fill<F: Fn(&V3) -> Matrix3<f64>>(
                     w * a,
                     al * a,
                     p * unit,
-                    (rho - m) * unit,
+                    (rho - m) * unit + (2.0 * qd * w) * b,
                     Some([w, al]),
                 )
             }
@@ -257,7 +267,7 @@ fn fill<F: Fn(&V3) -> Matrix3<f64>>(
         leg.base.omega = w_l;
         leg.base.alpha = al_l;
         leg.rod.pos = s - m * u;
-        leg.rod.acc = ra0 + qdd * u + 2.0 * qd * w_l.cross(&u);
+        leg.rod.acc = ra0 + qdd * u;
         leg.rod.rot = rot;
         leg.rod.omega = w_l;
         leg.rod.alpha = al_l;
