@@ -5,8 +5,9 @@
 //!
 //! 1. **Parasitic solve** (docs/model.md §10): for task coordinates (z, roll, pitch) with axes
 //!    that fix x and y (the tangent layout among them) x, y, yaw in closed form
-//!    ([`crate::kinematics::parasitic::XyYaw`], the root nearer the guess), which Newton then
-//!    only confirms (0 steps at a round-off residual) or polishes; otherwise Newton on
+//!    ([`crate::kinematics::parasitic::XyYaw`], the root nearer the guess), accepted when its
+//!    leg-plane residual max |c_n| ≤ 1e-15·max(L_c, 1) m (Newton's own stop), else polished by
+//!    Newton; otherwise Newton on
 //!    c_n = (O2 + R s_n − R_n)·a_n = 0 over
 //!    the three parasitic coordinates from the given guess, with the 3 × 3 block inverted by
 //!    cofactors; its non-dimensional (angle columns / L_c) 1-norm condition above
@@ -22,9 +23,13 @@
 //! 4. **Platform**: the six equations Σ F_S = F_p, Σ r_n × F_S = M_p in (α_1..3, γ_1..3) are one
 //!    6 × 6 system K (columns [u_n; r_n × u_n/L_c] and [a_n; r_n × a_n/L_c]: the actuation and
 //!    constraint wrenches of the legs). No block triangularity survives general axes; K⁻¹ is
-//!    formed once per sample (LU with partial pivoting) and applied to every right-hand side.
-//!    κ₁(K) above [`BLOCK_COND_MAX`] is a singularity: a constraint singularity when the three
-//!    constraint wrenches alone are rank deficient, else type II.
+//!    kept once per sample as the Schur factors of the actuation block A = (u_1 u_2 u_3)
+//!    (`BlockInverse`: A⁻¹, X = A⁻¹B, Y = CA⁻¹, T = S⁻¹, applied as γ = T(m̃ − Yf),
+//!    α = A⁻¹f − Xγ), or explicitly by LU when κ₁(A) > [`SCHUR_COND_MAX`], and applied to every
+//!    right-hand side. κ₁(K) above [`BLOCK_COND_MAX`] is a singularity (an upper bound of κ₁
+//!    from the factors is tried first; the exact κ₁ only when the bound is above the threshold):
+//!    a constraint singularity when the three constraint wrenches alone are rank deficient,
+//!    else type II.
 //! 5. **Friction**: the shared driver ([`super::structured::finish`]): the same chord / Newton
 //!    fixed point on the six revolute and spherical normals, the same fallbacks.
 

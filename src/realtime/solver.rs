@@ -23,8 +23,9 @@
 //! both leg COMs on the leg axis (docs/model.md §5), and τ_n by −f_P). The prismatic columns of Y are
 //! therefore exactly zero: the N_P do not feed back, and Newton runs on the six normals of the
 //! revolute and spherical joints (N_P follows from the converged z). The 24 normal components z (per leg F_R,x, F_R,z, lateral prismatic force, F_S)
-//! are affine in the nine normals, z = z0 + Y·N; the fast path builds only the 15 × 6 active
-//! block (rows F_R,x, F_R,z, F_S; columns R, S) from six homogeneous block solves.
+//! are affine in the nine normals, z = z0 + Y·N; the structured path builds only the active
+//! block (columns R, S) from six unit responses, in the ball-force coordinates (α, β, γ) of each
+//! leg rather than in the 15 Cartesian rows F_R,x, F_R,z, F_S ([`super::structured`]).
 //! The fixed point x = g(z0 + Y x) on the six active normals is solved by the chord
 //! (simplified Newton) iteration — one 6 × 6 LU of I − ∂g/∂N at the frictionless normals per
 //! sample — falling back to full Newton with the reference's backtracking, all to the reference
