@@ -537,6 +537,16 @@ mod tests {
     use crate::model::presets::preset;
     use crate::realtime::structured::Active;
 
+    /// A task state (z, roll, pitch; rates; accelerations) near the tangent preset's home pose,
+    /// moving with the parameter t (the tests' sample path).
+    fn task_state(t: f64) -> State {
+        State {
+            pos: V3::new(0.45 + 0.02 * t.sin(), 0.08 * t.cos(), 0.1 * (2.0 * t).sin()),
+            vel: V3::new(0.1 * t.cos(), -0.3 * t.sin(), 0.5),
+            acc: V3::new(-0.4, 0.7 * t.cos(), -1.1),
+        }
+    }
+
     #[test]
     fn reduced_block_from_the_unit_moments_equals_the_full_response() {
         // The reduced map built by linearity over U_j, V_k (taken from K̃⁻¹ directly) equals the
@@ -554,11 +564,7 @@ mod tests {
             let gen = General::new(&robot, lc, 1e-3 * lc);
             for i in 0..8 {
                 let t = 0.23 * i as f64;
-                let st = State {
-                    pos: V3::new(0.45 + 0.02 * t.sin(), 0.08 * t.cos(), 0.1 * (2.0 * t).sin()),
-                    vel: V3::new(0.1 * t.cos(), -0.3 * t.sin(), 0.5),
-                    acc: V3::new(-0.4, 0.7 * t.cos(), -1.1),
-                };
+                let st = task_state(t);
                 let mut pm = PlatformMotion::default();
                 gen.parasitic(&robot, &st, robot.parasitic_guess(), &mut pm)
                     .unwrap();
@@ -603,11 +609,7 @@ mod tests {
         };
         for i in 0..12 {
             let t = 0.31 * i as f64;
-            let st = State {
-                pos: V3::new(0.45 + 0.02 * t.sin(), 0.08 * t.cos(), 0.1 * (2.0 * t).sin()),
-                vel: V3::new(0.1 * t.cos(), -0.3 * t.sin(), 0.5),
-                acc: V3::new(-0.4, 0.7 * t.cos(), -1.1),
-            };
+            let st = task_state(t);
             let (mut a, mut b) = (PlatformMotion::default(), PlatformMotion::default());
             let pa = closed
                 .parasitic(&robot, &st, robot.parasitic_guess(), &mut a)
