@@ -33,6 +33,11 @@
 //! assert!((out.tau - out.tau_ideal).amax() > 1.0);
 //! ```
 
+// The API docs describe the internals too (each module's data flow names the private steps it
+// runs): they are built with `cargo doc --document-private-items`, where links to private
+// items resolve; `.ci/run` builds them with warnings as errors.
+#![allow(rustdoc::private_intra_doc_links)]
+
 pub mod control;
 pub mod dynamics;
 pub mod error;

@@ -5,7 +5,7 @@
 //!   joints);
 //! - [`rigid`]: a frictionless rigid-body plant (tests, cross-checks);
 //! - [`forward_plant`]: the forward-dynamics plant with coupled friction and stiction;
-//! - [`bench`]: the controller's cost per period and the closed-loop wall time;
+//! - [`mod@bench`]: the controller's cost per period and the closed-loop wall time;
 //! - [`bound`]: the zero-order-hold bound of the tracking error with a perfect model;
 //! - [`gains`]: the joint-space model, default gains and the discrete stability check;
 //! - [`model_eval`]: the model at a state for every geometry (real-time paths for the paper's

@@ -357,7 +357,7 @@ impl Drive {
         }
     }
 
-    /// `(t, segment) => τ(t)`, N. `segment` k means t ∈ [breaks[k−1], breaks[k]] (one-sided
+    /// `(t, segment) => τ(t)`, N. `segment` k means t ∈ \[breaks\[k−1\], breaks\[k\]\] (one-sided
     /// values of that piece at its ends).
     pub fn tau(&self, t: f64, seg: usize) -> Result<Vector3<f64>, String> {
         match self {

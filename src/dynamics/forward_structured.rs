@@ -24,7 +24,7 @@
 //! - Ẍ = e_i: the wrenches of the accelerations' linear part (m a_lin, I_w α_lin; the body
 //!   accelerations are affine in Ẍ, their Ẍ-part the accelerations at Ẋ = 0) => column i of
 //!   A, Z_a, and of W (the joint accelerations at Ẋ = 0: a_joint = W Ẍ + w_b);
-//! - a unit revolute torque T_R,n: c_n −1; a unit ball torque T_S,n along e_k: c_n + a_n[k],
+//! - a unit revolute torque T_R,n: c_n −1; a unit ball torque T_S,n along e_k: c_n + a_n\[k\],
 //!   M_p − e_k; a unit prismatic force f_P,n: f_r −u_n, f_b +u_n (c_n unchanged: both leg COMs
 //!   are on the leg axis, docs/model.md §5) => the columns of T and Z_f.
 //!

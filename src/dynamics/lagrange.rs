@@ -263,7 +263,7 @@ pub fn load_generalized_force(robot: &Robot) -> Vector3<f64> {
     jv.transpose() * robot.load.force + jw.transpose() * robot.load.moment
 }
 
-/// ∂ω_leg,n/∂Ẋ = [u_n]× J_S,n / ρ_n (rad/s per unit Ẋ), from ω_leg = u × ḋ/ρ, ḋ = J_S Ẋ.
+/// ∂ω_leg,n/∂Ẋ = \[u_n\]× J_S,n / ρ_n (rad/s per unit Ẋ), from ω_leg = u × ḋ/ρ, ḋ = J_S Ẋ.
 pub(crate) fn leg_omega_jacobian(kin: &Kinematics, n: usize) -> Matrix3<f64> {
     let leg = &kin.legs[n];
     leg.u.cross_matrix() * leg.js / leg.rho

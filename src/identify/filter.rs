@@ -28,7 +28,7 @@ pub struct SavitzkyGolay {
     pub order: usize,
     /// Sample spacing Δt, s.
     pub dt: f64,
-    /// w[k][j], j = 0 … 2m: f⁽ᵏ⁾(t_i) ≈ Σ_j w[k][j] f_{i − m + j}, k = 0, 1, 2 (units 1, 1/s, 1/s²).
+    /// w\[k\]\[j\], j = 0 … 2m: f⁽ᵏ⁾(t_i) ≈ Σ_j w\[k\]\[j\] f_{i − m + j}, k = 0, 1, 2 (units 1, 1/s, 1/s²).
     pub weights: [Vec<f64>; 3],
 }
 
@@ -97,7 +97,7 @@ impl SavitzkyGolay {
     /// `ω (rad/s) => [g₁, g₂]`: the filter's rate and acceleration of a sinusoid of angular
     /// frequency ω relative to the exact ones (1 for an exact filter). The weights are odd
     /// (k = 1) and even (k = 2) about the centre, so the filter has zero phase and
-    /// g₁ = Σ_j w₁[j] sin(ωτ_j)/ω, g₂ = −Σ_j w₂[j] cos(ωτ_j)/ω², τ_j = (j − m)Δt; the relative
+    /// g₁ = Σ_j w₁\[j\] sin(ωτ_j)/ω, g₂ = −Σ_j w₂\[j\] cos(ωτ_j)/ω², τ_j = (j − m)Δt; the relative
     /// errors g − 1 grow like (ω m Δt)^(order + 1 − k) (module doc).
     pub fn gains(&self, omega: f64) -> [f64; 2] {
         let m = self.half_width as f64;

@@ -1,8 +1,8 @@
 //! Identification of the friction (and optionally the payload) from measured leg displacements
 //! and drive forces (docs/model.md §13), and the design of exciting trajectories.
 //!
-//! Data flow: [`data`] (the measurement CSV, validated) → [`prepare`] (forward kinematics along
-//! the samples, zero-phase [`filter`] for the rates, velocity-reversal handling) → [`estimate`]
+//! Data flow: [`data`] (the measurement CSV, validated) → [`mod@prepare`] (forward kinematics along
+//! the samples, zero-phase [`filter`] for the rates, velocity-reversal handling) → [`mod@estimate`]
 //! (one-pass linear least squares, then Levenberg–Marquardt [`lm`] on the coupled model; std,
 //! identifiability, cond) over the parameters of [`params`]. [`excite`] designs a [`fourier`]
 //! trajectory that makes the estimator's Jacobian well conditioned ([`nelder_mead`]).
@@ -27,7 +27,7 @@ pub use params::{Param, ParamSet};
 pub use prepare::{prepare, Prepare, Prepared};
 
 /// `(nominal robot, measurements, settings, parameter set) => identification`:
-/// [`prepare`] then [`estimate`], then the filter-bias check of [`bias`] (its result in
+/// [`fn@prepare`] then [`fn@estimate`], then the filter-bias check of [`bias`] (its result in
 /// `filter_bias`, its warning, if any, appended to the prepared samples' `warnings`).
 pub fn identify(
     robot: &crate::Robot,

@@ -4,7 +4,7 @@
 //! Pose p = (x, y, z, roll, pitch, yaw): O2 = (x, y, z) in the fixed frame (m) and the
 //! platform rotation R = R_z(yaw)·R_y(pitch)·R_x(roll) (rad). The paper's θ is π/2 − pitch.
 //! Angular velocity ω = E(p)·(roll̇, pitcḣ, yaẇ) with the columns of E the rotation axes
-//! e_roll = R_z R_y x̂, e_pitch = R_z ŷ, e_yaw = ẑ (so ∂R/∂p_k = [e_k]× R).
+//! e_roll = R_z R_y x̂, e_pitch = R_z ŷ, e_yaw = ẑ (so ∂R/∂p_k = \[e_k\]× R).
 
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::FRAC_PI_2;

@@ -67,7 +67,7 @@ pub enum Status {
     /// Fast path as [`Status::Newton`], accepted by the exact spectral radius (bound ≥ 1,
     /// radius < 1).
     NewtonSpectral,
-    /// The reference [`LinearResponse::solve`] decided (continuation from μ = 0).
+    /// The reference [`LinearResponse::solve`](crate::friction::coupled::LinearResponse::solve) decided (continuation from μ = 0).
     Reference(Method),
 }
 

@@ -285,7 +285,7 @@ struct GeneralFrame<'k> {
     inv_lc: f64,
 }
 
-/// K̃⁻¹ for K̃ = [[A, B], [C, D]] (A = [u_n], B = [a_n], C = [r_n × u_n]/L_c,
+/// K̃⁻¹ for K̃ = \[\[A, B\], \[C, D\]\] (A = \[u_n\], B = \[a_n\], C = [r_n × u_n]/L_c,
 /// D = [r_n × a_n]/L_c), applied as (α, γ) = K̃⁻¹ (f, m̃) (f the force rows, m̃ the moment rows
 /// / L_c).
 #[derive(Debug, Clone, Copy)]

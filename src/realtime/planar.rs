@@ -229,7 +229,7 @@ impl Planar {
         self.sample_with_load(st, &self.load_f, &self.load_m, smp)
     }
 
-    /// [`Planar::sample`] with the load wrench (F, M) at O2 given per sample (N, N·m, fixed
+    /// `Planar::sample` with the load wrench (F, M) at O2 given per sample (N, N·m, fixed
     /// frame) instead of the robot's.
     #[inline]
     fn sample_with_load(

@@ -29,7 +29,7 @@
 //! The fixed point x = g(z0 + Y x) on the six active normals is solved by the chord
 //! (simplified Newton) iteration — one 6 × 6 LU of I − ∂g/∂N at the frictionless normals per
 //! sample — falling back to full Newton with the reference's backtracking, all to the reference
-//! tolerance ([`FP_TOL`]). The result is accepted when a cheap induced-norm bound on the loop gain
+//! tolerance ([`FP_TOL`](crate::friction::coupled::FP_TOL)). The result is accepted when a cheap induced-norm bound on the loop gain
 //! (min of ‖M‖∞ and ‖D⁻¹MD‖∞, D = diag(N)) is below 1, else by the exact spectral radius, else
 //! the reference [`LinearResponse::solve`] (continuation with fold detection) decides on the full
 //! z0, Y (built densely by `Frame::response`): the same fixed point, or the same failure.

@@ -1,7 +1,7 @@
 //! The outputs of `rps3 identify` (docs/interface.md): `identification.json`, `identified.toml`,
 //! `identification.svg` (measured vs model drive forces and the residuals) and the stdout table.
 //! `(nominal robot, prepared samples, identification) => files, text`. The JSON, the TOML and
-//! the table are library (the Python binding returns them); the plot and [`write`] need the
+//! the table are library (the Python binding returns them); the plot and [`fn@write`] need the
 //! `cli` feature.
 
 #[cfg(feature = "cli")]

@@ -63,7 +63,7 @@ pub const FULL_STATE_COLUMNS: [&str; 16] = [
     "alpha_y", "alpha_z",
 ];
 
-/// Where the cells of a row go: a vector of strings ([`row`]) or one CSV line ([`line`]).
+/// Where the cells of a row go: a vector of strings ([`row`]) or one CSV line ([`fn@line`]).
 trait Cells {
     fn num(&mut self, v: f64);
     fn text(&mut self, s: &str);
@@ -267,14 +267,14 @@ pub fn check_finite_in(file: &str, header: &[String], i: usize, line: &str) -> c
     Ok(())
 }
 
-/// One record => one CSV line (with its newline), as [`write`] writes it. No field needs
+/// One record => one CSV line (with its newline), as [`fn@write`] writes it. No field needs
 /// quoting (numbers and status tags).
 pub fn line(r: &Record) -> String {
     line_checked(r).0
 }
 
 /// One record => (its CSV line with the newline, whether every number in it is finite):
-/// [`line`] without a second pass over the text for [`check_finite`].
+/// [`fn@line`] without a second pass over the text for [`check_finite`].
 pub fn line_checked(r: &Record) -> (String, bool) {
     let mut l = Line {
         s: String::with_capacity(2048),

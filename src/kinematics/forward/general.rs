@@ -571,7 +571,7 @@ struct Eliminator {
     a: Matrix3<f64>,
     /// M for (hidden, third): F = u_hiddenᵀ B u_third.
     b: Matrix3<f64>,
-    /// Pᵀ M(first, third) P: F (1+t_1²)(1+t_3²) = Σ c[k][l] t_1^k t_3^l.
+    /// Pᵀ M(first, third) P: F (1+t_1²)(1+t_3²) = Σ c\[k\]\[l\] t_1^k t_3^l.
     c13: Matrix3<f64>,
 }
 

@@ -51,7 +51,7 @@ fn fmt_harmonic(h: &Harmonic) -> String {
     )
 }
 
-/// Robot => a commented config file that [`parse_config`] reads back to an equal `Robot`
+/// Robot => a commented config file that [`parse_config`](super::parse_config) reads back to an equal `Robot`
 /// (floats written with round-trip formatting). For a built-in robot the header comment states
 /// its changes from the paper (from [`PRESETS`]); a robot that carries a preset's name but
 /// differs from it is marked as modified.
