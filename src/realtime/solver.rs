@@ -29,10 +29,11 @@
 //! The fixed point x = g(z0 + Y x) on the six active normals is solved by the chord
 //! (simplified Newton) iteration — one 6 × 6 LU of I − ∂g/∂N at the frictionless normals per
 //! sample — falling back to full Newton with the reference's backtracking, all to the reference
-//! tolerance ([`FP_TOL`](crate::friction::coupled::FP_TOL)). The result is accepted when a cheap induced-norm bound on the loop gain
-//! (min of ‖M‖∞ and ‖D⁻¹MD‖∞, D = diag(N)) is below 1, else by the exact spectral radius, else
-//! the reference [`LinearResponse::solve`] (continuation with fold detection) decides on the full
-//! z0, Y (built densely by `Frame::response`): the same fixed point, or the same failure.
+//! tolerance ([`FP_TOL`](crate::friction::coupled::FP_TOL)). The result is accepted when a
+//! cheap induced-norm bound on the loop gain (min of ‖M‖∞ and ‖D⁻¹MD‖∞, D = diag(N)) is below 1,
+//! else by the exact spectral radius, else the reference [`LinearResponse::solve`] (continuation
+//! with fold detection) decides on the full z0, Y (built densely by `Frame::response`): the same
+//! fixed point, or the same failure.
 
 use super::common::inverse3;
 pub use super::common::{
@@ -288,8 +289,7 @@ impl Solver {
         out: &mut Output,
         accept: impl FnOnce(&super::planar::SlidingSpeeds) -> bool,
     ) -> Option<bool> {
-        let fin = |v: &V3| v.iter().all(|a| a.is_finite());
-        if !(fin(&state.pos) && fin(&state.vel) && fin(&state.acc)) {
+        if !finite_state(state) {
             return None;
         }
         self.planar
@@ -308,9 +308,7 @@ impl Solver {
         out: &mut Output,
     ) -> Result<(), RtError> {
         let fin = |v: &V3| v.iter().all(|a| a.is_finite());
-        if !(fin(&state.pos) && fin(&state.vel) && fin(&state.acc))
-            || load.is_some_and(|l| !(fin(&l.force) && fin(&l.moment)))
-        {
+        if !finite_state(state) || load.is_some_and(|l| !(fin(&l.force) && fin(&l.moment))) {
             return Err(RtError::NonFinite);
         }
         if let Some(gen) = &self.general {
@@ -392,6 +390,12 @@ impl Solver {
             fr.joint_velocities(),
         )))
     }
+}
+
+/// `(X, Ẋ, Ẍ) => every entry finite`: the input check every entry point shares.
+fn finite_state(state: &State) -> bool {
+    let fin = |v: &V3| v.iter().all(|a| a.is_finite());
+    fin(&state.pos) && fin(&state.vel) && fin(&state.acc)
 }
 
 #[cfg(test)]
