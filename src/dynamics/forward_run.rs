@@ -9,7 +9,9 @@
 //! ([`super::forward_affine`]) and one coupled solve ([`super::forward::solve`]).
 //!
 //! Integration: DOP853 (Dormand–Prince 8(5,3)) with error control ([`crate::integrate`]); each step is
-//! clipped to land exactly on the next requested time and the next break of the drive.
+//! clipped to land exactly on the next requested time and the next break of the drive, or
+//! stretched to it when it lies at most [`LAND_STRETCH`] times the proposed step away (no sliver
+//! step after it).
 //! `exact` stiction: between events the joint modes are fixed (sliding with a fixed direction,
 //! or stuck), so the right-hand side is smooth; after each accepted step the switching
 //! functions ([`crate::friction::stiction::switching`]) are checked and a sign change is
@@ -51,6 +53,11 @@ pub const GROUP_SPEED: f64 = 1e-9;
 /// proposed (span ≤ SHORT_SPAN·h) is taken by Dormand–Prince 5(4): 6 evaluations instead of 12
 /// where the targets, not the accuracy, limit the step (dense output rows, a controller period).
 pub const SHORT_SPAN: f64 = 0.25;
+/// A target (an output time, a break of the drive) at most this factor beyond the proposed
+/// step is reached by stretching that step instead of taking a sliver after it. The
+/// step-size rule's safety factor 0.9 (error ≈ 0.9⁸ ≈ 0.43 of the tolerance at the proposed
+/// step, order 8) leaves room: 1.05⁸ ≈ 1.48 brings the expected error to ≈ 0.64.
+pub const LAND_STRETCH: f64 = 1.05;
 /// Shortest step before a failing evaluation stops the run, s (relative to max(1, t)).
 pub const MIN_STEP: f64 = 1e-12;
 
@@ -575,7 +582,8 @@ impl Simulator {
             let stop = next_break.unwrap_or(t_end);
             let span = stop - self.t;
             let mut h = self.h.min(self.settings.max_step);
-            let landing = h >= span * (1.0 - 1e-12);
+            let reach = (h * LAND_STRETCH).min(self.settings.max_step);
+            let landing = reach >= span * (1.0 - 1e-12);
             self.short = landing && span <= SHORT_SPAN * h;
             if landing {
                 h = span;
@@ -1105,6 +1113,26 @@ mod tests {
         let e = sim.trial(&drive, 1e-3).unwrap();
         assert_eq!((d.0, d.1, d.2), (e.0, e.1, e.2));
         assert_ne!(d.0.y, a.0.y);
+    }
+
+    /// A target at most [`LAND_STRETCH`] proposed steps away is reached by one stretched step,
+    /// one further away by two; both end on the target exactly and agree with a run of short
+    /// steps to the tolerance.
+    #[test]
+    fn a_near_target_is_reached_by_one_stretched_step() {
+        let (sim, _) = sliding_sim();
+        let h = sim.h;
+        for (f, steps) in [(1.03, 1), (1.2, 2)] {
+            let (mut sim, drive) = sliding_sim();
+            sim.advance_to(f * h, &drive).unwrap();
+            assert_eq!((sim.steps, sim.rejected), (steps, 0), "target {f}·h");
+            assert_eq!(sim.t(), f * h);
+            let (mut fine, drive) = sliding_sim();
+            fine.settings.max_step = 0.25 * h;
+            fine.advance_to(f * h, &drive).unwrap();
+            let d = (sim.y().fixed_rows::<6>(0) - fine.y().fixed_rows::<6>(0)).amax();
+            assert!(d <= 1e-10, "target {f}·h: {d:e}");
+        }
     }
 
     /// The switching functions just before a step's end by the Taylor step back
