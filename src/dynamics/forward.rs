@@ -223,44 +223,44 @@ pub fn solve_weighted_into(
     warm: Option<&NormalVector>,
     weights: Option<&LoadVector>,
 ) -> Result<(), ForwardError> {
-    // C (15 × 9): the Coulomb load per normal of each sliding joint; the stuck mask.
-    let mut c = SMatrix::<f64, NF, 9>::zeros();
-    let mut mask = [false; NF];
-    let mut fv = *viscous;
-    let mut any_stuck = false;
-    for (j, m) in modes.iter().enumerate() {
-        let (o, len) = components(j);
-        match m {
-            Mode::Slide { per_normal } => {
-                for i in 0..len {
-                    c[(o + i, j)] = per_normal[i];
+    let acc0 = af.a_inv * (tau - af.tau_b);
+    let response = &mut out.response;
+    // λ = λ0 + L N on the stuck components, the friction f = f0 + F N with F = C + L (C, 15 × 9:
+    // the Coulomb load per normal of each sliding joint); without stuck joints λ = 0, F = C,
+    // and the response is built from the sliding joints' own entries alone (`fnorm` None).
+    let (f0, fnorm) = if modes.iter().any(Mode::is_stuck) {
+        let mut c = SMatrix::<f64, NF, 9>::zeros();
+        let mut mask = [false; NF];
+        let mut fv = *viscous;
+        for (j, m) in modes.iter().enumerate() {
+            let (o, len) = components(j);
+            match m {
+                Mode::Slide { per_normal } => {
+                    for i in 0..len {
+                        c[(o + i, j)] = per_normal[i];
+                    }
                 }
-            }
-            Mode::Stick => {
-                any_stuck = true;
-                for i in 0..len {
-                    mask[o + i] = true;
-                    fv[o + i] = 0.0;
+                Mode::Stick => {
+                    for i in 0..len {
+                        mask[o + i] = true;
+                        fv[o + i] = 0.0;
+                    }
                 }
             }
         }
-    }
-    let acc0 = af.a_inv * (tau - af.tau_b);
-    let response = &mut out.response;
-    // λ = λ0 + L N on the stuck components; without stuck joints λ = 0 and the response is
-    // built from the sliding joints' columns alone.
-    let (lambda0, fnorm) = if any_stuck {
         let (lambda0, l) = stuck_response_into(af, &acc0, &c, &fv, &mask, weights, response)?;
-        (lambda0, c + l)
+        (fv + lambda0, Some(c + l))
     } else {
-        sliding_response_into(af, &acc0, &c, &fv, response);
-        (LoadVector::zeros(), c)
+        sliding_response_into(af, &acc0, modes, viscous, response);
+        (*viscous, None)
     };
-    let f0 = fv + lambda0;
     // No Coulomb term anywhere (μ = 0, or every joint free): z does not depend on N, so
     // N = |z0| per joint is the exact fixed point (Newton's start already satisfies it; loop
     // gain 0) and no iteration is needed.
-    let uncoupled = fnorm.as_slice().iter().all(|&v| v == 0.0);
+    let uncoupled = match &fnorm {
+        Some(f) => f.as_slice().iter().all(|&v| v == 0.0),
+        None => modes.iter().all(|m| *m == Mode::FREE),
+    };
     let fixed_point = if uncoupled {
         response.y.as_mut_slice().fill(0.0);
         FixedPoint {
@@ -286,54 +286,92 @@ pub fn solve_weighted_into(
         }
     };
     let n = fixed_point.normals;
-    out.loads = f0 + fnorm * n;
+    out.loads = match &fnorm {
+        Some(f) => f0 + f * n,
+        None => sliding_loads(modes, &f0, &n),
+    };
     out.acc = acc0 - af.a_inv * (af.t * out.loads);
     out.normals = n;
     out.fixed_point = fixed_point;
     Ok(())
 }
 
+/// `(modes (all sliding), viscous loads f_v, normals N) => f = f_v + C N` (N, N·m; layout
+/// [`LoadVector`]): each joint's Coulomb load per normal times its own normal.
+fn sliding_loads(modes: &Modes, fv: &LoadVector, n: &NormalVector) -> LoadVector {
+    let mut f = *fv;
+    for (j, m) in modes.iter().enumerate() {
+        if let Mode::Slide { per_normal } = m {
+            let (o, len) = components(j);
+            for i in 0..len {
+                f[o + i] += per_normal[i] * n[j];
+            }
+        }
+    }
+    f
+}
+
 /// Sliding joints only (no stuck joint; module doc): `(affine data, Ẍ₀ = A⁻¹(τ − τ_b) (m/s²,
-/// rad/s²), C (Coulomb load per newton of normal force, 15 × 9), viscous loads f_v (N, N·m))
-/// => z(N) = z0 + Y N written into resp` with
-/// z0 = z_b + Z_a (Ẍ₀ − A⁻¹ T f_v) + Z_f f_v and column j of Y = Z_f c_j − Z_a A⁻¹ (T c_j),
-/// c_j joint j's ≤ 3 non-zero rows of C: the nine columns' own entries of T and Z_f, never
+/// rad/s²), modes (their Coulomb loads per newton of normal force c_j), viscous loads f_v (N,
+/// N·m)) => z(N) = z0 + Y N written into resp` with
+/// z0 = z_b + Z_a (Ẍ₀ − A⁻¹ T f_v) + Z_f f_v and column j of Y = Z_f c_j − Z_a A⁻¹ (T c_j)
+/// from joint j's ≤ 3 components alone: the nine columns' own entries of T and Z_f, never
 /// K = Z_f − Z_a A⁻¹ T (15 columns) of [`stuck_response_into`] (equal to round-off:
-/// `sliding_response_equals_the_stuck_path_without_stuck_joints`).
+/// `sliding_response_equals_the_stuck_path_without_stuck_joints`). Over contiguous column
+/// slices: each column of Y written once from Z_a, then the ≤ 3 columns of Z_f added.
 fn sliding_response_into(
     af: &Affine,
     acc0: &Vector3<f64>,
-    c: &SMatrix<f64, NF, 9>,
+    modes: &Modes,
     fv: &LoadVector,
     resp: &mut LinearResponse,
 ) {
-    let acc_v = acc0 - af.a_inv * (af.t * fv);
-    resp.z0 = af.z_b + af.z_a * acc_v + af.z_f * fv;
-    let zf = af.z_f.as_slice();
-    let za = af.z_a.as_slice();
-    let ys = resp.y.as_mut_slice();
-    for j in 0..9 {
+    // The columns as arrays (nalgebra's column-major storage): Z_f, Z_a 24 long, T 3 long.
+    let zf = &af.z_f.data.0;
+    let za = &af.z_a.data.0;
+    let ts = &af.t.data.0;
+    // T f_v and the Z_f f_v part of z0 over the non-zero viscous components.
+    let mut tfv = Vector3::zeros();
+    let z0 = &mut resp.z0.data.0[0];
+    *z0 = af.z_b.data.0[0];
+    for (i, &v) in fv.iter().enumerate() {
+        if v != 0.0 {
+            tfv += Vector3::from(ts[i]) * v;
+            axpy(z0, &zf[i], v);
+        }
+    }
+    let acc_v = acc0 - af.a_inv * tfv;
+    for (k, zk) in za.iter().enumerate() {
+        axpy(z0, zk, acc_v[k]);
+    }
+    for (j, (m, col)) in modes.iter().zip(resp.y.data.0.iter_mut()).enumerate() {
+        // (A stuck joint, never passed here, would count as free.)
+        let p = match m {
+            Mode::Slide { per_normal } => *per_normal,
+            Mode::Stick => Vector3::zeros(),
+        };
         let (o, len) = components(j);
-        let col = &mut ys[24 * j..24 * j + 24];
-        col.fill(0.0);
         let mut tc = Vector3::zeros();
-        for i in o..o + len {
-            let p = c[(i, j)];
-            if p != 0.0 {
-                tc += af.t.column(i) * p;
-                for (y, z) in col.iter_mut().zip(&zf[24 * i..24 * i + 24]) {
-                    *y += z * p;
-                }
+        for i in 0..len {
+            tc += Vector3::from(ts[o + i]) * p[i];
+        }
+        let u = -(af.a_inv * tc);
+        for (r, y) in col.iter_mut().enumerate() {
+            *y = za[0][r] * u.x + za[1][r] * u.y + za[2][r] * u.z;
+        }
+        for i in 0..len {
+            if p[i] != 0.0 {
+                axpy(col, &zf[o + i], p[i]);
             }
         }
-        let u = af.a_inv * tc;
-        for (k, &uk) in u.iter().enumerate() {
-            if uk != 0.0 {
-                for (y, z) in col.iter_mut().zip(&za[24 * k..24 * k + 24]) {
-                    *y -= z * uk;
-                }
-            }
-        }
+    }
+}
+
+/// `(y, x, a) => y += a x` (24 long: a column of z's maps).
+#[inline(always)]
+fn axpy(y: &mut [f64; 24], x: &[f64; 24], a: f64) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += xi * a;
     }
 }
 
@@ -500,10 +538,10 @@ mod tests {
     #[test]
     fn sliding_response_equals_the_stuck_path_without_stuck_joints() {
         for (af, tau) in random_states(40) {
-            let (_, fv, c) = law_inputs(&af);
+            let (modes, fv, c) = law_inputs(&af);
             let acc0 = af.a_inv * (tau - af.tau_b);
             let mut fast = Forward::zeroed().response;
-            sliding_response_into(&af, &acc0, &c, &fv, &mut fast);
+            sliding_response_into(&af, &acc0, &modes, &fv, &mut fast);
             let mut dense = fast;
             dense.z0.fill(f64::NAN);
             dense.y.fill(f64::NAN);

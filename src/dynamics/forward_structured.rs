@@ -34,7 +34,7 @@
 
 use super::load_vector::{LoadVector, NF};
 use crate::dynamics::newton_euler::{LegReactions, Reactions};
-use crate::friction::coupled::NormalComponents;
+use crate::friction::coupled::{mul_add9, NormalComponents};
 use crate::friction::FrictionLoads;
 use crate::kinematics::{leg_plane_basis, BodyMotion, Kinematics};
 use crate::model::Robot;
@@ -304,7 +304,7 @@ fn coefficients_opt(
     let w = body.full(&g);
     outputs(
         &legs,
-        &(bm * w.gin),
+        &b_times(&bm, &w.gin),
         &w.fr,
         &w.fb,
         &[0.0; 3],
@@ -318,7 +318,7 @@ fn coefficients_opt(
         let (z0, z1) = (24 * i, 24 * i + 24);
         outputs(
             &legs,
-            &(bm * gin),
+            &b_times(&bm, &gin),
             &fr,
             &fb,
             &[0.0; 3],
@@ -352,21 +352,22 @@ fn coefficients_opt(
     let om = [column_outputs(6), column_outputs(7), column_outputs(8)];
     let ts = out.t.as_mut_slice();
     let zs = out.z_f.as_mut_slice();
-    // (A `dyn` writer: the fewest instructions of the variants measured, its calls outlined.)
-    let mut put = |c: usize, tz: &dyn Fn(usize) -> f64| {
-        for (i, v) in ts[3 * c..3 * c + 3].iter_mut().enumerate() {
-            *v = tz(i);
-        }
-        for (i, v) in zs[24 * c..24 * c + 24].iter_mut().enumerate() {
-            *v = tz(3 + i);
-        }
+    // Column c of (T; Z_f) from its 27 entries (τ then z, the layout of `column_outputs`).
+    let mut put = |c: usize, tz: &[f64; 27]| {
+        ts[3 * c..3 * c + 3].copy_from_slice(&tz[..3]);
+        zs[24 * c..24 * c + 24].copy_from_slice(&tz[3..]);
     };
     for n in 0..3 {
-        put(n, &|i| -oc[n][i]);
-        put(3 + n, &|i| if i == n { -1.0 } else { 0.0 });
+        put(n, &oc[n].map(|v| -v));
+        let mut pris = [0.0; 27];
+        pris[n] = -1.0;
+        put(3 + n, &pris);
         for kk in 0..3 {
             let ak = legs[n].axis[kk];
-            put(6 + 3 * n + kk, &|i| ak * oc[n][i] - om[kk][i]);
+            put(
+                6 + 3 * n + kk,
+                &std::array::from_fn(|i| ak * oc[n][i] - om[kk][i]),
+            );
         }
     }
     // Finite iff the sum of every entry is (a NaN or ±∞ anywhere propagates; finite entries
@@ -382,6 +383,12 @@ fn coefficients_opt(
         + slice_sum(out.z_a.as_slice())
         + slice_sum(out.w.as_slice());
     total.is_finite().then_some(())
+}
+
+/// `(B, g) => F_S = B g` (9 × 9 by 9: [`mul_add9`] over B's columns).
+#[inline(always)]
+fn b_times(bm: &SMatrix<f64, 9, 9>, g: &SVector<f64, 9>) -> SVector<f64, 9> {
+    SVector::from(mul_add9(bm, &g.data.0[0], [0.0; 9]))
 }
 
 /// `entries => their sum` in four interleaved partial sums (a NaN or ±∞ anywhere propagates).
@@ -434,7 +441,7 @@ pub fn reactions(robot: &Robot, kin: &Kinematics, fl: &FrictionLoads) -> Option<
             gin[6 + k] -= fl.spherical[n][k];
         }
     }
-    let fs = el.bm * gin;
+    let fs = b_times(&el.bm, &gin);
     let r = Reactions {
         legs: std::array::from_fn(|n| {
             let (l, lk) = (&el.legs[n], &kin.legs[n]);

@@ -73,12 +73,19 @@ pub fn max_abs<const N: usize>(v: &SVector<f64, N>) -> f64 {
     })
 }
 
-/// `z => N`: the nine norms.
+/// `z => N`: the nine norms (per leg the revolute pair, the prismatic and the ball triple:
+/// [`group`]).
 pub fn norms(z: &NormalComponents) -> NormalVector {
-    NormalVector::from_fn(|j, _| {
-        let (o, len) = group(j);
-        z.rows(o, len).norm()
-    })
+    let z = z.as_slice();
+    let mut n = NormalVector::zeros();
+    for leg in 0..3 {
+        let o = 8 * leg;
+        let q = |i: usize| z[o + i] * z[o + i];
+        n[leg] = (q(0) + q(1)).sqrt();
+        n[3 + leg] = (q(2) + q(3) + q(4)).sqrt();
+        n[6 + leg] = (q(5) + q(6) + q(7)).sqrt();
+    }
+    n
 }
 
 /// `z => G = ∂N/∂z` (9 × 24); the derivative of a zero norm is taken as 0.
@@ -161,9 +168,17 @@ pub enum Failure {
 }
 
 impl LinearResponse {
-    /// `N => z0 + s·Y·N`.
+    /// `N => z0 + s·Y·N` (nine axpys over Y's contiguous columns).
     pub fn z(&self, n: &NormalVector, s: f64) -> NormalComponents {
-        self.z0 + self.y * n * s
+        let mut z = self.z0;
+        let zs = &mut z.data.0[0];
+        for (col, &nc) in self.y.data.0.iter().zip(&n.data.0[0]) {
+            let k = nc * s;
+            for (zi, yi) in zs.iter_mut().zip(col) {
+                *zi += yi * k;
+            }
+        }
+        z
     }
 
     /// `N => F(N) = N − g(z(N))`.
@@ -183,26 +198,44 @@ impl LinearResponse {
     }
 
     /// [`LinearResponse::map_jacobian`] from z = z(N; s) already computed (the chord's start:
-    /// one z for the residual and the Jacobian). The same operations: bit-identical.
+    /// one z for the residual and the Jacobian). The same operations: bit-identical. Column c
+    /// of the result from Y's contiguous column c: per leg the revolute pair and the prismatic
+    /// and ball triples ([`group`]), each a dot product with its unit vector z_j/|z_j|.
     fn map_jacobian_at(&self, z: &NormalComponents, s: f64) -> SMatrix<f64, 9, 9> {
-        let ys = self.y.as_slice();
-        let mut m = SMatrix::<f64, 9, 9>::zeros();
-        for j in 0..9 {
-            let (o, len) = group(j);
-            let nrm = z.rows(o, len).norm();
+        let zs = &z.data.0[0];
+        // q[j]: joint j's components over their norm (the third zero for a revolute pair);
+        // `live[j]` false for a zero (or NaN) norm: that row is 0.
+        let mut q = [[0.0; 3]; 9];
+        let mut live = [true; 9];
+        let mut unit = |j: usize, g: &[f64]| {
+            let nrm = g.iter().map(|v| v * v).sum::<f64>().sqrt();
             if nrm > 0.0 {
-                let mut q = [0.0; 3];
-                for (qi, zi) in q.iter_mut().zip(&z.as_slice()[o..o + len]) {
+                for (qi, zi) in q[j].iter_mut().zip(g) {
                     *qi = zi / nrm;
                 }
-                for c in 0..9 {
-                    let col = &ys[24 * c + o..24 * c + o + len];
-                    let mut acc = 0.0;
-                    for (qi, yi) in q.iter().zip(col) {
-                        acc += qi * yi;
-                    }
-                    m[(j, c)] = acc * s;
-                }
+            } else {
+                live[j] = false;
+            }
+        };
+        for leg in 0..3 {
+            let o = 8 * leg;
+            unit(leg, &zs[o..o + 2]);
+            unit(3 + leg, &zs[o + 2..o + 5]);
+            unit(6 + leg, &zs[o + 5..o + 8]);
+        }
+        let mut m = SMatrix::<f64, 9, 9>::zeros();
+        for (mc, yc) in m.data.0.iter_mut().zip(&self.y.data.0) {
+            for leg in 0..3 {
+                let o = 8 * leg;
+                let (r, p, b) = (&q[leg], &q[3 + leg], &q[6 + leg]);
+                mc[leg] = (r[0] * yc[o] + r[1] * yc[o + 1]) * s;
+                mc[3 + leg] = (p[0] * yc[o + 2] + p[1] * yc[o + 3] + p[2] * yc[o + 4]) * s;
+                mc[6 + leg] = (b[0] * yc[o + 5] + b[1] * yc[o + 6] + b[2] * yc[o + 7]) * s;
+            }
+        }
+        for (j, _) in live.iter().enumerate().filter(|(_, &l)| !l) {
+            for c in 0..9 {
+                m[(j, c)] = 0.0;
             }
         }
         m
@@ -310,10 +343,11 @@ impl LinearResponse {
 
     /// The chord iteration on F(N) = N − g(z(N)) = 0 from `n0` (s = 1): the Jacobian
     /// J₀ = I − M₀, M₀ = ∂g/∂N at `n0`, inverted once and reused for every step,
-    /// N ← N − J₀⁻¹ F(N) — by its Neumann series I + M₀ + M₀² when ‖M₀‖∞ ≤
-    /// [`CHORD_NEUMANN_MAX`] (two 9 × 9 products per step, no factorisation; the step then
-    /// contracts the error by ‖M₀³‖ ≤ 1/8 more than the exact chord), else by the LU factors
-    /// ([`Lu9`]). Near a fixed point that `n0` approximates (the previous evaluation's normals
+    /// N ← N − J₀⁻¹ F(N) — by its Neumann series I + M₀ + … + M₀⁴ when ‖M₀‖∞ ≤
+    /// [`CHORD_NEUMANN_MAX`] (four 9 × 9 products per step by Horner's rule, no factorisation;
+    /// the step then contracts the error by ‖M₀⁵‖ ≤ 1/32 more than the exact chord: on the
+    /// regular preset ≈ 3e-4, and the chord takes the exact chord's two steps where I + M₀ + M₀²
+    /// took three), else by the LU factors ([`Lu9`]). Near a fixed point that `n0` approximates (the previous evaluation's normals
     /// along a motion: docs/model.md §11.1) it converges linearly at a rate far below 1 (on the
     /// regular preset ‖M₀‖∞ ≈ 0.2). The same stopping test as [`LinearResponse::newton`]
     /// (‖F‖∞ ≤ [`FP_TOL`]·max(1, ‖N‖∞)); `None` (Newton decides) for a singular Jacobian, a
@@ -328,9 +362,14 @@ impl LinearResponse {
             return Some((n, 0));
         }
         let m = self.map_jacobian_at(&z, 1.0);
-        let m_inf = (0..9)
-            .map(|i| (0..9).map(|j| m[(i, j)].abs()).sum::<f64>())
-            .fold(0.0_f64, f64::max);
+        // ‖M₀‖∞: the row sums of |M₀| accumulated over its contiguous columns.
+        let mut row_sums = [0.0_f64; 9];
+        for col in &m.data.0 {
+            for (r, v) in row_sums.iter_mut().zip(col) {
+                *r += v.abs();
+            }
+        }
+        let m_inf = row_sums.iter().fold(0.0_f64, |a, &b| a.max(b));
         let lu = if m_inf <= CHORD_NEUMANN_MAX {
             None
         } else {
@@ -340,7 +379,7 @@ impl LinearResponse {
         for k in 1..=CHORD_MAX_ITER {
             n -= match &lu {
                 Some(lu) => lu.solve(&f),
-                None => f + m * (f + m * f),
+                None => neumann4(&m, &f),
             };
             f = self.residual(&n, 1.0);
             if max_abs(&f) <= FP_TOL * max_abs(&n).max(1.0) {
@@ -459,6 +498,30 @@ impl LinearResponse {
             method: Method::OnePass,
         }
     }
+}
+
+/// `(M, f) => (I + M + M² + M³ + M⁴) f` by Horner's rule, f + M(f + M(f + M(f + M f))) (the
+/// chord's step, [`LinearResponse::chord`]), over M's contiguous columns.
+fn neumann4(m: &SMatrix<f64, 9, 9>, f: &NormalVector) -> NormalVector {
+    let f = f.data.0[0];
+    let mut v = f;
+    for _ in 0..4 {
+        v = mul_add9(m, &v, f);
+    }
+    NormalVector::from(v)
+}
+
+/// `(M (9 × 9), v, b) => b + M v` over M's contiguous columns (nalgebra's generic product
+/// costs ≈ 2× the instructions here).
+#[inline(always)]
+pub(crate) fn mul_add9(m: &SMatrix<f64, 9, 9>, v: &[f64; 9], b: [f64; 9]) -> [f64; 9] {
+    let mut y = b;
+    for (col, &vc) in m.data.0.iter().zip(v) {
+        for (yi, mi) in y.iter_mut().zip(col) {
+            *yi += mi * vc;
+        }
+    }
+    y
 }
 
 /// `(A, b) => A⁻¹ b` for a 9 × 9 system by Gaussian elimination with partial pivoting on
@@ -691,6 +754,41 @@ mod tests {
             let sparse = r.map_jacobian(&n, s);
             assert!((dense - sparse).amax() <= 1e-15 * dense.amax());
         }
+    }
+
+    #[test]
+    fn neumann_step_and_column_product_equal_nalgebra() {
+        let r = synthetic(0.7);
+        let m = r.map_jacobian(&r.start(), 1.0);
+        let f = NormalVector::from_fn(|i, _| i as f64 - 3.5);
+        let want = f + m * (f + m * (f + m * (f + m * f)));
+        assert!((neumann4(&m, &f) - want).amax() <= 1e-14 * want.amax());
+        let b = [2.0; 9];
+        let got = NormalVector::from(mul_add9(&m, &f.data.0[0], b));
+        let want = NormalVector::from(b) + m * f;
+        assert!((got - want).amax() <= 1e-14 * want.amax());
+    }
+
+    #[test]
+    fn a_zero_norm_gives_a_zero_jacobian_row() {
+        // Joint P2 (z rows 10..13) and S3 (rows 21..24) with zero components: rows 4 and 8 of
+        // ∂g/∂N are zero, the others the dense G·Y's.
+        let mut r = synthetic(0.7);
+        for i in (10..13).chain(21..24) {
+            r.z0[i] = 0.0;
+            for c in 0..9 {
+                r.y[(i, c)] = 0.0;
+            }
+        }
+        let n = NormalVector::from_element(0.0);
+        let m = r.map_jacobian(&n, 1.0);
+        let dense = norm_jacobian(&r.z(&n, 1.0)) * r.y;
+        for c in 0..9 {
+            assert_eq!(m[(4, c)], 0.0);
+            assert_eq!(m[(8, c)], 0.0);
+        }
+        assert!((m - dense).amax() <= 1e-15 * dense.amax());
+        assert!(m.row(0).amax() > 0.0);
     }
 
     #[test]
