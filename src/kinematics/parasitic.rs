@@ -435,6 +435,45 @@ fn angle_of(sd: f64, cd: f64) -> f64 {
     }
 }
 
+/// Largest |angle| (rad) for which [`small_sin_cos`] sums its series instead of calling
+/// `sin_cos` (the real-time path's roll, pitch and parasitic yaw are well inside it on the
+/// tangent preset, docs/model.md §10).
+pub const SMALL_ANGLE_MAX: f64 = 0.2;
+
+/// `x (rad) => (sin x, cos x)`: for |x| ≤ [`SMALL_ANGLE_MAX`] the Taylor series through x¹¹
+/// and x¹⁰ by Horner (truncation below |x|¹³/13! ≤ 7e-19·|x| and x¹²/12! ≤ 9e-18 there, under
+/// half an ulp), else `sin_cos`.
+#[inline(always)]
+pub fn small_sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() <= SMALL_ANGLE_MAX {
+        let x2 = x * x;
+        let s = x
+            * (1.0
+                + x2 * (-1.0 / 6.0
+                    + x2 * (1.0 / 120.0
+                        + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362880.0 - x2 / 39916800.0)))));
+        let c = 1.0
+            + x2 * (-0.5
+                + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40320.0 - x2 / 3628800.0))));
+        (s, c)
+    } else {
+        x.sin_cos()
+    }
+}
+
+/// `p = (x, y, z, roll, pitch, yaw) => the angles' sines and cosines` by [`small_sin_cos`]
+/// (as [`AngleTrig::new`], which calls `sin_cos`).
+#[inline(always)]
+pub fn angle_trig(p: &[f64; 6]) -> AngleTrig {
+    let angle = [p[3], p[4], p[5]];
+    let sc = angle.map(small_sin_cos);
+    AngleTrig {
+        angle,
+        sin: sc.map(|v| v.0),
+        cos: sc.map(|v| v.1),
+    }
+}
+
 /// 2-norm condition number of a 3×3 matrix (∞ when singular or not finite).
 fn cond3(m: &Matrix3<f64>) -> f64 {
     if !m.iter().all(|v| v.is_finite()) {
@@ -547,6 +586,34 @@ mod tests {
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
         ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    #[test]
+    fn small_sin_cos_equals_sin_cos() {
+        // Within an ulp or two of libm over the series range (both ends), libm outside it.
+        for i in -2000..=2000 {
+            let x = i as f64 * (SMALL_ANGLE_MAX / 2000.0) + 1.3e-7;
+            let (s, c) = small_sin_cos(x);
+            let (sr, cr) = x.sin_cos();
+            assert!(
+                (s - sr).abs() <= 2.5e-16 * sr.abs(),
+                "sin {x:e}: {s:e} vs {sr:e}"
+            );
+            assert!((c - cr).abs() <= 2.5e-16, "cos {x:e}: {c:e} vs {cr:e}");
+        }
+        for x in [SMALL_ANGLE_MAX, -SMALL_ANGLE_MAX] {
+            let ((s, c), (sr, cr)) = (small_sin_cos(x), x.sin_cos());
+            assert!((s - sr).abs() <= 2.5e-16 * sr.abs() && (c - cr).abs() <= 2.5e-16);
+        }
+        for x in [0.2000001, -0.3, 1.0, 3.0, -7.5] {
+            assert_eq!(small_sin_cos(x), x.sin_cos());
+        }
+        let p = [0.1, 0.2, 0.3, 0.05, -0.15, 2.0];
+        let (t, r) = (angle_trig(&p), AngleTrig::new(&p));
+        assert_eq!(t.angle, r.angle);
+        for k in 0..3 {
+            assert!((t.sin[k] - r.sin[k]).abs() < 1e-16 && (t.cos[k] - r.cos[k]).abs() < 1e-16);
+        }
     }
 
     #[test]

@@ -13,8 +13,10 @@
 //!    cofactors; its non-dimensional (angle columns / L_c) 1-norm condition above
 //!    [`PARAMETRISATION_COND_MAX`] is a singular parametrisation. Rates ṗ = (∂p/∂X) Ẋ and
 //!    accelerations from C p̈ + b = 0 as in [`crate::kinematics::parasitic::solve`].
-//! 2. **Lean kinematics** of the full state ([`super::kin::lean_general_motion`], each leg
-//!    turning about its axis); type-I checks.
+//! 2. **Legs in one pass** ([`Legs::from_axis_legs`]): per leg its kinematics turning about
+//!    its axis ([`super::kin::axis_leg`]: no leg rotation matrix, no intermediate
+//!    [`super::kin::Lean`]), its body wrenches and the elimination of step 3; then the type-I
+//!    checks (reach, stroke) and the leg-along-axis check.
 //! 3. **Elimination per leg** as in the ŷ path of `solver.rs` with ŷ replaced by a_n: writing
 //!    F_S,n = α_n u_n + β_n b_n + γ_n a_n with b_n = a_n × u_n, the leg's moment balance about
 //!    its axis gives β_n = −c_n/(w_n·b_n), w_n = a_n × d_n,
@@ -36,12 +38,12 @@
 use super::common::{
     inverse3, inverse3_raw, mul3, mul3v, norm1, Lu, Output, RtError, BLOCK_COND_MAX, M6,
 };
-use super::kin::{lean_general_motion, Lean, PlatformMotion};
+use super::kin::PlatformMotion;
 use super::structured::{finish, Coords, Legs, Structured};
 use crate::friction::coupled::LinearResponse;
 use crate::friction::model::FrictionLaw;
 use crate::kinematics::parasitic::{
-    acceleration_rhs_from, constraints_from, newton, platform_joints, row_products,
+    acceleration_rhs_from, angle_trig, constraints_from, newton, platform_joints, row_products,
     task_state_unchecked, ParasiticError, XyYaw,
 };
 use crate::kinematics::pose::{angular_motion_with, AngleTrig};
@@ -112,25 +114,26 @@ impl General {
     ) -> Result<(), RtError> {
         let mut pm = PlatformMotion::default();
         let pose = self.parasitic(robot, state, guess, &mut pm)?;
-        let mut kin = Lean::default();
-        lean_general_motion(robot, &pm, &mut kin);
-        for (n, l) in kin.legs.iter().enumerate() {
-            check_leg(n, l.rho, l.q, self.min_rho, robot.geometry.stroke)
-                .map_err(RtError::Reach)?;
-        }
         // Built in place (no `Result` around the large struct), then checked.
-        let legs = Legs::build(
-            robot,
-            &kin,
-            load,
-            &robot.geometry.revolute_axes,
-            &self.basis,
-        );
-        legs.check()?;
+        let legs = Legs::from_axis_legs(robot, &pm, load, &self.basis);
+        self.check_reach(robot, &legs)?;
         let fr = GeneralFrame::new(self, &legs)?;
         finish(&fr, &robot.friction, options, out)?;
         out.pose = pose;
         Ok(())
+    }
+
+    /// `legs => Ok` or the first failing check, in order: a leg (in order) at zero length or
+    /// outside its stroke ([`RtError::Reach`], type I), then a leg along its axis
+    /// ([`Legs::check`]) (module doc step 2).
+    #[inline(always)]
+    fn check_reach(&self, robot: &Robot, legs: &Legs<'_>) -> Result<(), RtError> {
+        let g = &robot.geometry;
+        for n in 0..3 {
+            let (rho, q) = (legs.rho[n], legs.rho[n] - g.zero_lengths[n]);
+            check_leg(n, rho, q, self.min_rho, g.stroke).map_err(RtError::Reach)?;
+        }
+        legs.check()
     }
 
     /// `(X, Ẋ, Ẍ, guess) => p, and the platform's motion into pm` (module doc, step 1: R, R s_n,
@@ -155,7 +158,7 @@ impl General {
         // residual test and then Newton's).
         let (mut p, mut v, mut a) = task_state_unchecked(&self.map, par, state, guess);
         let singular = |cond: f64| RtError::Parametrisation(ParasiticError::Singular { cond });
-        let mut trig = AngleTrig::new(&p);
+        let mut trig = angle_trig(&p);
         let closed = self.closed.as_ref().and_then(|cf| {
             let w = cf.solve_joints(g, &mut p, &mut trig)?;
             let (sy, cy) = (trig.sin[2], trig.cos[2]);
@@ -261,16 +264,8 @@ impl General {
     ) -> Result<LinearResponse, RtError> {
         let mut pm = PlatformMotion::default();
         self.parasitic(robot, state, guess, &mut pm)?;
-        let mut kin = Lean::default();
-        lean_general_motion(robot, &pm, &mut kin);
-        let legs = Legs::build(
-            robot,
-            &kin,
-            &robot.load,
-            &robot.geometry.revolute_axes,
-            &self.basis,
-        );
-        legs.check()?;
+        let legs = Legs::from_axis_legs(robot, &pm, &robot.load, &self.basis);
+        self.check_reach(robot, &legs)?;
         let fr = GeneralFrame::new(self, &legs)?;
         let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
         Ok(fr.response(&law))
@@ -547,11 +542,9 @@ mod tests {
         }
     }
 
-    #[test]
-    fn reduced_block_from_the_unit_moments_equals_the_full_response() {
-        // The reduced map built by linearity over U_j, V_k (taken from K̃⁻¹ directly) equals the
-        // active block of the full map built by one block solve per joint, on the tangent
-        // preset and on a variant with tilted axes and a full platform inertia.
+    /// The tangent preset with tilted revolute axes, a full platform inertia and an offset
+    /// platform COM (the tests' general robot).
+    fn tilted() -> Robot {
         let mut tilted = preset("tsai-3rps").unwrap();
         for (n, a) in tilted.geometry.revolute_axes.iter_mut().enumerate() {
             *a = (*a + V3::new(0.03, -0.02, 0.04 + 0.02 * n as f64)).normalize();
@@ -559,7 +552,15 @@ mod tests {
         tilted.platform.inertia[(0, 1)] = 0.004;
         tilted.platform.inertia[(1, 0)] = 0.004;
         tilted.platform.com = V3::new(0.01, -0.02, 0.015);
-        for robot in [preset("tsai-3rps").unwrap(), tilted] {
+        tilted
+    }
+
+    #[test]
+    fn reduced_block_from_the_unit_moments_equals_the_full_response() {
+        // The reduced map built by linearity over U_j, V_k (taken from K̃⁻¹ directly) equals the
+        // active block of the full map built by one block solve per joint, on the tangent
+        // preset and on a variant with tilted axes and a full platform inertia.
+        for robot in [preset("tsai-3rps").unwrap(), tilted()] {
             let lc = robot.geometry.characteristic_length();
             let gen = General::new(&robot, lc, 1e-3 * lc);
             for i in 0..8 {
@@ -568,10 +569,8 @@ mod tests {
                 let mut pm = PlatformMotion::default();
                 gen.parasitic(&robot, &st, robot.parasitic_guess(), &mut pm)
                     .unwrap();
-                let mut kin = Lean::default();
-                lean_general_motion(&robot, &pm, &mut kin);
-                let axes = robot.geometry.revolute_axes;
-                let legs = Legs::build(&robot, &kin, &robot.load, &axes, &gen.basis);
+                let legs = Legs::from_axis_legs(&robot, &pm, &robot.load, &gen.basis);
+                gen.check_reach(&robot, &legs).unwrap();
                 let fr = GeneralFrame::new(&gen, &legs).unwrap();
                 let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
                 let full = Active::from_response(&fr.response(&law));
@@ -591,6 +590,76 @@ mod tests {
                         assert!(d <= 1e-13 * ys, "Y ({r}, {c}): {d:e}");
                     }
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn one_pass_legs_equal_the_lean_route() {
+        // Legs::from_axis_legs (kinematics, wrenches and elimination in one pass) equals
+        // Legs::build over the general lean kinematics (leg rotation matrices, vector ω and α),
+        // and its axis moments and levers equal the cross-product forms
+        // c_n = a·[m_b + m_r + (c_b − R_n) × f_b + (c_r − R_n) × f_r], w_n = a × d_n, on the
+        // tilted-axes robot with a full platform inertia and a leg inertia with products.
+        let mut robot = tilted();
+        robot.rod.inertia[(0, 1)] = 0.001;
+        robot.rod.inertia[(1, 0)] = 0.001;
+        robot.base.inertia[(2, 1)] = 0.002;
+        robot.base.inertia[(1, 2)] = 0.002;
+        let lc = robot.geometry.characteristic_length();
+        let gen = General::new(&robot, lc, 1e-3 * lc);
+        let axes = robot.geometry.revolute_axes;
+        for i in 0..8 {
+            let st = task_state(0.37 * i as f64);
+            let mut pm = PlatformMotion::default();
+            gen.parasitic(&robot, &st, robot.parasitic_guess(), &mut pm)
+                .unwrap();
+            let one = Legs::from_axis_legs(&robot, &pm, &robot.load, &gen.basis);
+            gen.check_reach(&robot, &one).unwrap();
+            let mut kin = crate::realtime::kin::Lean::default();
+            crate::realtime::kin::lean_general_motion(&robot, &pm, &mut kin);
+            let lean = Legs::build(&robot, &kin, &robot.load, &axes, &gen.basis);
+            let d = |a: &[V3; 3], b: &[V3; 3]| (0..3).map(|n| (a[n] - b[n]).amax()).sum::<f64>();
+            let ds = |a: &[f64; 3], b: &[f64; 3]| (0..3).map(|n| (a[n] - b[n]).abs()).sum::<f64>();
+            let e = d(&one.u, &lean.u)
+                + d(&one.b, &lean.b)
+                + d(&one.t, &lean.t)
+                + d(&one.r, &lean.r)
+                + d(&one.rb, &lean.rb)
+                + d(&one.s, &lean.s)
+                + d(&one.cb, &lean.cb)
+                + d(&one.cr, &lean.cr)
+                + d(&one.wl, &lean.wl)
+                + ds(&one.qd, &lean.qd)
+                + ds(&one.rho, &lean.rho);
+            assert!(e < 1e-13, "{i}: kinematics {e:e}");
+            let f = d(&one.fb, &lean.fb)
+                + d(&one.mb, &lean.mb)
+                + d(&one.fr, &lean.fr)
+                + d(&one.mr, &lean.mr)
+                + ds(&one.c0, &lean.c0)
+                + ds(&one.inv_wb, &lean.inv_wb)
+                + (one.fp - lean.fp).amax()
+                + (one.mp - lean.mp).amax()
+                + (one.wp - lean.wp).amax();
+            assert!(f < 1e-11, "{i}: wrenches {f:e}");
+            for n in 0..3 {
+                let (a, rn) = (axes[n], robot.geometry.base_joints[n]);
+                let c = (one.mb[n]
+                    + one.mr[n]
+                    + (one.cb[n] - rn).cross(&one.fb[n])
+                    + (one.cr[n] - rn).cross(&one.fr[n]))
+                .dot(&a);
+                assert!(
+                    (one.c0[n] - c).abs() <= 1e-12 * c.abs().max(1.0),
+                    "{i} c0[{n}]"
+                );
+                let w = a.cross(&(one.s[n] - rn));
+                let iwb = 1.0 / w.dot(&one.b[n]);
+                assert!(
+                    (one.inv_wb[n] - iwb).abs() <= 1e-13 * iwb.abs(),
+                    "{i} wb[{n}]"
+                );
             }
         }
     }

@@ -158,16 +158,16 @@ pub(super) fn lean_general_motion(robot: &Robot, platform: &PlatformMotion, k: &
         robot,
         platform,
         k,
-        LegFrame::<fn(&V3) -> Matrix3<f64>>::Axes(&robot.geometry.revolute_axes),
+        LegFrame::<fn(&V3) -> Matrix3<f64>>::Axes,
     );
 }
 
 /// How [`fill`] forms a leg's rotation and angular motion.
-enum LegFrame<'a, F: Fn(&V3) -> Matrix3<f64>> {
+enum LegFrame<F: Fn(&V3) -> Matrix3<f64>> {
     /// ω_leg = u × Ṡ/ρ and α_leg = (u × S̈ − 2 q̇ ω)/ρ as vectors, the rotation from d_n.
     Vector(F),
     /// Rotation about the revolute axes a_n only (docs/model.md §10, [`lean_general_with`]).
-    Axes(&'a [V3; 3]),
+    Axes,
 }
 
 /// The platform's motion: O2 (m), rotation platform → fixed, the joints r_n = R s_n relative to
@@ -183,73 +183,134 @@ pub(super) struct PlatformMotion {
     pub(super) alpha: V3,
 }
 
+/// `(robot, platform motion) => the platform body`: COM O2 + R c (m), its acceleration
+/// a_O2 + α × R c + ω × (ω × R c) (m/s²), R, ω, α.
+#[inline(always)]
+pub(super) fn platform_body(robot: &Robot, pm: &PlatformMotion) -> Body {
+    let rc = pm.rot * robot.platform.com;
+    let (_, pa) = rigid(&pm.omega, &pm.alpha, &rc);
+    Body {
+        pos: pm.o2 + rc,
+        acc: pm.acc + pa,
+        rot: pm.rot,
+        omega: pm.omega,
+        alpha: pm.alpha,
+    }
+}
+
+/// A point S = O2 + r on the platform and its leg from R_n (docs/model.md §3):
+/// `(platform motion, r = R s_n, R_n) => (S, Ṡ, S̈, d = S − R_n, ρ = |d|, u = d/ρ, q̇ = u·Ṡ,
+/// q̈ = u·S̈ + (|Ṡ|² − q̇²)/ρ)` (m, m/s, m/s²), fixed frame; both leg frames start from it.
+#[inline(always)]
+fn leg_point(pm: &PlatformMotion, r: &V3, rn: &V3) -> (V3, V3, V3, V3, f64, V3, f64, f64) {
+    let s = pm.o2 + r;
+    let (rv, ra) = rigid(&pm.omega, &pm.alpha, r);
+    let s_vel = pm.vel + rv;
+    let s_acc = pm.acc + ra;
+    let d = s - rn;
+    let rho = d.norm();
+    let u = d / rho;
+    let qd = u.dot(&s_vel);
+    let qdd = u.dot(&s_acc) + (s_vel.norm_squared() - qd * qd) / rho;
+    (s, s_vel, s_acc, d, rho, u, qd, qdd)
+}
+
+/// One leg turning about its revolute axis a_n only (docs/model.md §10; u_n ⟂ a_n by the
+/// leg-plane constraint), in the leg frame b_n = a_n × u_n, a_n, u_n: what the elimination
+/// needs, without the leg's rotation matrix or angular vectors.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(super) struct AxisLeg {
+    /// Ball centre S_n, m.
+    pub(super) s: V3,
+    /// d_n = S_n − R_n, m; ρ_n = |d_n|, m; u_n = d_n/ρ_n; b_n = a_n × u_n.
+    pub(super) d: V3,
+    pub(super) rho: f64,
+    pub(super) u: V3,
+    pub(super) b: V3,
+    /// q̇_n, m/s.
+    pub(super) qd: f64,
+    /// ω_n = b_n·Ṡ/ρ (rad/s) and α_n = (b_n·S̈ − 2 q̇ ω_n)/ρ (rad/s²): ω_leg = ω_n a_n,
+    /// α_leg = α_n a_n.
+    pub(super) w: f64,
+    pub(super) al: f64,
+    /// COM accelerations of the base (COM R_n + p u_n) and the rod (COM S_n − m u_n), m/s².
+    pub(super) base_acc: V3,
+    pub(super) rod_acc: V3,
+}
+
+/// `(robot, platform motion, leg n) => AxisLeg` ([`lean_general_with`]'s per-leg formulas): a
+/// point r u_n on the leg accelerates by r (α_n b_n − ω_n² u_n); the rod COM at (ρ − m) u_n
+/// adds q̈ u_n and the Coriolis term 2 q̇ ω_leg × u_n = 2 q̇ ω_n b_n.
+#[inline(always)]
+pub(super) fn axis_leg(robot: &Robot, pm: &PlatformMotion, n: usize) -> AxisLeg {
+    let g = &robot.geometry;
+    let (p, m) = (robot.base.com_offset, robot.rod.com_offset);
+    let a = g.revolute_axes[n];
+    let (s, s_vel, s_acc, d, rho, u, qd, qdd) = leg_point(pm, &pm.joints[n], &g.base_joints[n]);
+    let b = a.cross(&u);
+    let w = b.dot(&s_vel) / rho;
+    let al = (b.dot(&s_acc) - 2.0 * qd * w) / rho;
+    let unit = al * b - (w * w) * u;
+    AxisLeg {
+        s,
+        d,
+        rho,
+        u,
+        b,
+        qd,
+        w,
+        al,
+        base_acc: p * unit,
+        rod_acc: (rho - m) * unit + (2.0 * qd * w) * b + qdd * u,
+    }
+}
+
 /// `(robot, platform motion, leg frame) => k`: the platform body (COM O2 + R c) and per leg
 /// S = O2 + R s, Ṡ, S̈, ρ, u, q̇, q̈, ω_leg, α_leg and the base and rod COM motions (the formulas
-/// of [`lean_kinematics`]; about the axes as in [`lean_general_with`]), both lean paths' common
-/// part.
+/// of [`lean_kinematics`]; about the axes as in [`lean_general_with`], by [`axis_leg`]), both
+/// lean paths' common part.
 #[inline(always)]
 fn fill<F: Fn(&V3) -> Matrix3<f64>>(
     robot: &Robot,
     pm: &PlatformMotion,
     k: &mut Lean,
-    frame: LegFrame<'_, F>,
+    frame: LegFrame<F>,
 ) {
     let g = &robot.geometry;
-    let (o2, rp, v_o2, a_o2, w_p, al_p) = (pm.o2, pm.rot, pm.vel, pm.acc, pm.omega, pm.alpha);
-    let rc = rp * robot.platform.com;
-    let (_, pa) = rigid(&w_p, &al_p, &rc);
-    k.o2 = o2;
-    k.platform = Body {
-        pos: o2 + rc,
-        acc: a_o2 + pa,
-        rot: rp,
-        omega: w_p,
-        alpha: al_p,
-    };
+    k.o2 = pm.o2;
+    k.platform = platform_body(robot, pm);
     let (p, m) = (robot.base.com_offset, robot.rod.com_offset);
     for (n, leg) in k.legs.iter_mut().enumerate() {
-        let r = pm.joints[n];
-        let s = o2 + r;
-        let (rv, ra) = rigid(&w_p, &al_p, &r);
-        let s_vel = v_o2 + rv;
-        let s_acc = a_o2 + ra;
-        let d = s - g.base_joints[n];
-        let rho = d.norm();
-        let u = d / rho;
-        let qd = u.dot(&s_vel);
-        let qdd = u.dot(&s_acc) + (s_vel.norm_squared() - qd * qd) / rho;
-        // (rotation, ω_leg, α_leg, base COM acceleration, rod COM: rigid part + Coriolis
-        // 2 q̇ ω_leg × u, axis rates).
-        let (rot, w_l, al_l, ba, ra0, axis_rate) = match &frame {
+        // (S, d, ρ, u, q̇, rotation, ω_leg, α_leg, base COM acceleration, rod COM
+        // acceleration, axis rates).
+        let (s, d, rho, u, qd, rot, w_l, al_l, ba, rod_acc, axis_rate) = match &frame {
             LegFrame::Vector(leg_rot) => {
+                let (s, s_vel, s_acc, d, rho, u, qd, qdd) =
+                    leg_point(pm, &pm.joints[n], &g.base_joints[n]);
                 let w_l = u.cross(&s_vel) / rho;
                 let al_l = (u.cross(&s_acc) - 2.0 * qd * w_l) / rho;
                 let (_, ba) = rigid(&w_l, &al_l, &(p * u));
                 let (_, ra0) = rigid(&w_l, &al_l, &((rho - m) * u));
-                (
-                    leg_rot(&d),
-                    w_l,
-                    al_l,
-                    ba,
-                    ra0 + 2.0 * qd * w_l.cross(&u),
-                    None,
-                )
+                let rod_acc = ra0 + 2.0 * qd * w_l.cross(&u) + qdd * u;
+                (s, d, rho, u, qd, leg_rot(&d), w_l, al_l, ba, rod_acc, None)
             }
-            LegFrame::Axes(axes) => {
-                let a = axes[n];
-                let b = a.cross(&u);
-                let w = b.dot(&s_vel) / rho;
-                let al = (b.dot(&s_acc) - 2.0 * qd * w) / rho;
-                // A point r u on the leg: α × r u + ω × (ω × r u) = r (α_n b − ω_n² u);
-                // ω_leg × u = ω_n a × u = ω_n b.
-                let unit = al * b - (w * w) * u;
-                let rot = Matrix3::from_columns(&[b, a, u]);
+            LegFrame::Axes => {
+                let a = g.revolute_axes[n];
+                let l = axis_leg(robot, pm, n);
+                let rot = Matrix3::from_columns(&[l.b, a, l.u]);
+                let (w, al) = (l.w, l.al);
+                let (s, d, rho, u, qd) = (l.s, l.d, l.rho, l.u, l.qd);
                 (
+                    s,
+                    d,
+                    rho,
+                    u,
+                    qd,
                     rot,
                     w * a,
                     al * a,
-                    p * unit,
-                    (rho - m) * unit + (2.0 * qd * w) * b,
+                    l.base_acc,
+                    l.rod_acc,
                     Some([w, al]),
                 )
             }
@@ -267,7 +328,7 @@ fn fill<F: Fn(&V3) -> Matrix3<f64>>(
         leg.base.omega = w_l;
         leg.base.alpha = al_l;
         leg.rod.pos = s - m * u;
-        leg.rod.acc = ra0 + qdd * u;
+        leg.rod.acc = rod_acc;
         leg.rod.rot = rot;
         leg.rod.omega = w_l;
         leg.rod.alpha = al_l;

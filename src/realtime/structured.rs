@@ -11,7 +11,7 @@ use super::common::MIN_AXIS_LEVER;
 use super::common::{
     gain_bound, inverse3, norm6, Lu, Options, Output, RtError, Status, CHORD_MAX_ITER, M6,
 };
-use super::kin::{Body, Lean};
+use super::kin::{axis_leg, platform_body, Body, Lean, PlatformMotion};
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
 use crate::friction::coupled::{
     norms, spectral_radius, LinearResponse, NormalComponents, NormalVector, Response, FP_TOL,
@@ -215,8 +215,6 @@ pub(super) trait Structured {
 /// changes c_n by −T_R; a spherical torque T_S changes c_n by a_n·T_S and M_p by −T_S; a
 /// prismatic force f_P changes τ_n by −f_P and nothing else (both leg COMs on the leg axis).
 pub(super) struct Legs<'k> {
-    /// The sample's lean kinematics.
-    pub(super) kin: &'k Lean,
     /// R_n, m; revolute axes a_n; in-plane basis (e1, e2) of each leg plane.
     pub(super) rn: &'k [V3; 3],
     pub(super) axis: &'k [V3; 3],
@@ -242,6 +240,48 @@ pub(super) struct Legs<'k> {
     /// Platform force and moment right-hand sides (with the load), N, N·m.
     pub(super) fp: V3,
     pub(super) mp: V3,
+    /// The kinematics the reactions and the friction law read: per leg the ball centre S_n,
+    /// the base and rod COMs (m), the leg's angular velocity ω_leg (rad/s) and q̇_n (m/s); the
+    /// platform's ω (rad/s).
+    pub(super) s: [V3; 3],
+    pub(super) cb: [V3; 3],
+    pub(super) cr: [V3; 3],
+    pub(super) wl: [V3; 3],
+    pub(super) qd: [f64; 3],
+    pub(super) wp: V3,
+    /// ρ_n, m (the type-I checks of the general path).
+    pub(super) rho: [f64; 3],
+}
+
+/// One leg's result of [`Legs::leg`]: its terms, the dual t_n, r_n = S_n − c_p and r_n × b_n
+/// (m), 1/(w_n·b_n) (1/m), the ideal axis moment c_n (N·m) and whether |w·b|/ρ is below
+/// [`MIN_AXIS_LEVER`].
+struct LegOut {
+    t: LegTerms,
+    dual: V3,
+    r: V3,
+    rb: V3,
+    inv_wb: f64,
+    c0: f64,
+    along: bool,
+}
+
+/// One leg's kinematics and body right-hand sides, the input of the per-leg elimination
+/// ([`Legs::assemble_legs`]): S_n, ρ_n (m), u_n, b_n = a_n × u_n, q̇_n (m/s), ω_leg (rad/s),
+/// the base and rod COMs (m, on the leg axis: R_n + p u_n and S_n − m u_n, docs/model.md §5)
+/// and their wrenches ((f_b, m_b), (f_r, m_r)) of [`inertial_wrench`], N and N·m.
+#[derive(Clone, Copy)]
+pub(super) struct LegTerms {
+    pub(super) s: V3,
+    pub(super) rho: f64,
+    pub(super) u: V3,
+    pub(super) b: V3,
+    pub(super) qd: f64,
+    pub(super) wl: V3,
+    pub(super) cb: V3,
+    pub(super) cr: V3,
+    pub(super) base: (V3, V3),
+    pub(super) rod: (V3, V3),
 }
 
 impl<'k> Legs<'k> {
@@ -261,69 +301,143 @@ impl<'k> Legs<'k> {
     #[inline(always)]
     pub(super) fn build(
         robot: &'k Robot,
-        kin: &'k Lean,
+        kin: &Lean,
         load: &Load,
         axis: &'k [V3; 3],
         basis: &'k [(V3, V3); 3],
     ) -> Legs<'k> {
         let g = robot.gravity;
-        let cp = kin.platform.pos;
+        Legs::assemble_legs(robot, &kin.platform, &kin.o2, load, axis, basis, |n| {
+            let lk = &kin.legs[n];
+            let (base, rod) = leg_wrenches(robot, lk, &g);
+            LegTerms {
+                s: lk.s,
+                rho: lk.rho,
+                u: lk.u,
+                b: axis[n].cross(&lk.u),
+                qd: lk.qd,
+                wl: lk.base.omega,
+                cb: lk.base.pos,
+                cr: lk.rod.pos,
+                base,
+                rod,
+            }
+        })
+    }
+
+    /// [`Legs::build`] for legs turning about their revolute axes only (the general path,
+    /// docs/model.md §10), from the platform's motion in one pass: per leg its kinematics
+    /// ([`axis_leg`]), body wrenches (the Euler moments by [`axis_euler`], no leg rotation
+    /// matrices) and elimination. The legs' reach is not checked here ([`Legs::rho`]).
+    #[inline(always)]
+    pub(super) fn from_axis_legs(
+        robot: &'k Robot,
+        pm: &PlatformMotion,
+        load: &Load,
+        basis: &'k [(V3, V3); 3],
+    ) -> Legs<'k> {
+        let g = robot.gravity;
+        let axis = &robot.geometry.revolute_axes;
+        let (p, m) = (robot.base.com_offset, robot.rod.com_offset);
+        let platform = platform_body(robot, pm);
+        Legs::assemble_legs(robot, &platform, &pm.o2, load, axis, basis, |n| {
+            let l = &axis_leg(robot, pm, n);
+            let a = &axis[n];
+            let body = |b: &crate::model::LegBody, acc: &V3| {
+                let e = axis_euler(&b.inertia, l.w, l.al, &l.b, a, &l.u);
+                (b.mass * (acc - g), e)
+            };
+            LegTerms {
+                s: l.s,
+                rho: l.rho,
+                u: l.u,
+                b: l.b,
+                qd: l.qd,
+                wl: l.w * a,
+                cb: robot.geometry.base_joints[n] + p * l.u,
+                cr: l.s - m * l.u,
+                base: body(&robot.base, &l.base_acc),
+                rod: body(&robot.rod, &l.rod_acc),
+            }
+        })
+    }
+
+    /// `(robot, platform body, O2, load, axes, bases, leg n => its terms) => legs`: the
+    /// platform's right-hand sides F_p = m (a − g) − F_load, M_p = Euler moment − M_load −
+    /// (O2 − c_p) × F_load, and per leg the elimination of [`Legs::leg`]. Written as one struct
+    /// literal from the three legs' values (no zero-initialised fields to overwrite).
+    #[inline(always)]
+    fn assemble_legs(
+        robot: &'k Robot,
+        platform: &Body,
+        o2: &V3,
+        load: &Load,
+        axis: &'k [V3; 3],
+        basis: &'k [(V3, V3); 3],
+        terms: impl Fn(usize) -> LegTerms,
+    ) -> Legs<'k> {
+        let cp = platform.pos;
         let (pf, mut pm) = inertial_wrench(
             robot.platform.mass,
             &robot.platform.inertia,
-            &kin.platform,
-            &g,
+            platform,
+            &robot.gravity,
         );
-        pm -= load.moment + (kin.o2 - cp).cross(&load.force);
-        let z3 = [V3::zeros(); 3];
-        let mut f = Legs {
-            kin,
+        pm -= load.moment + (o2 - cp).cross(&load.force);
+        let leg = |n: usize| Legs::leg(robot, &axis[n], &cp, &terms(n));
+        let (l0, l1, l2) = (leg(0), leg(1), leg(2));
+        let along_axis = [l0.along, l1.along, l2.along].iter().position(|&x| x);
+        Legs {
             rn: &robot.geometry.base_joints,
             axis,
             basis,
-            u: z3,
-            b: z3,
-            t: z3,
-            r: z3,
-            rb: z3,
-            inv_wb: [0.0; 3],
-            fb: z3,
-            mb: z3,
-            fr: z3,
-            mr: z3,
-            c0: [0.0; 3],
-            along_axis: None,
+            u: [l0.t.u, l1.t.u, l2.t.u],
+            b: [l0.t.b, l1.t.b, l2.t.b],
+            t: [l0.dual, l1.dual, l2.dual],
+            r: [l0.r, l1.r, l2.r],
+            rb: [l0.rb, l1.rb, l2.rb],
+            inv_wb: [l0.inv_wb, l1.inv_wb, l2.inv_wb],
+            fb: [l0.t.base.0, l1.t.base.0, l2.t.base.0],
+            mb: [l0.t.base.1, l1.t.base.1, l2.t.base.1],
+            fr: [l0.t.rod.0, l1.t.rod.0, l2.t.rod.0],
+            mr: [l0.t.rod.1, l1.t.rod.1, l2.t.rod.1],
+            c0: [l0.c0, l1.c0, l2.c0],
+            along_axis,
             fp: pf - load.force,
             mp: pm,
-        };
-        for n in 0..3 {
-            let lk = &kin.legs[n];
-            let a = axis[n];
-            let u = lk.u;
-            let b = a.cross(&u);
-            let w = a.cross(&lk.d);
-            let wb = w.dot(&b);
-            if !(wb.abs() > MIN_AXIS_LEVER * lk.rho) && f.along_axis.is_none() {
-                f.along_axis = Some(n);
-            }
-            let ua = u.dot(&a);
-            let rn = f.rn[n];
-            let (cb, cr) = (lk.base.pos, lk.rod.pos);
-            let ((fb, mb), (fr, mr)) = leg_wrenches(robot, lk, &g);
-            let r = lk.s - cp;
-            f.c0[n] = (mb + mr + (cb - rn).cross(&fb) + (cr - rn).cross(&fr)).dot(&a);
-            f.u[n] = u;
-            f.b[n] = b;
-            f.t[n] = (u - ua * a) / (1.0 - ua * ua);
-            f.r[n] = r;
-            f.rb[n] = r.cross(&b);
-            f.inv_wb[n] = 1.0 / wb;
-            f.fb[n] = fb;
-            f.mb[n] = mb;
-            f.fr[n] = fr;
-            f.mr[n] = mr;
+            s: [l0.t.s, l1.t.s, l2.t.s],
+            cb: [l0.t.cb, l1.t.cb, l2.t.cb],
+            cr: [l0.t.cr, l1.t.cr, l2.t.cr],
+            wl: [l0.t.wl, l1.t.wl, l2.t.wl],
+            qd: [l0.t.qd, l1.t.qd, l2.t.qd],
+            rho: [l0.t.rho, l1.t.rho, l2.t.rho],
+            wp: platform.omega,
         }
-        f
+    }
+
+    /// `(robot, a_n, platform COM c_p, leg terms) => the leg's elimination` (struct doc): with
+    /// the COMs on the leg axis (c_b − R_n = p u_n, c_r − R_n = (ρ_n − m) u_n) the axis moment
+    /// is c_n = a_n·(m_b + m_r) + b_n·(p f_b + (ρ_n − m) f_r) (triple products), and
+    /// w_n·b_n = (a_n × ρ_n u_n)·b_n = ρ_n (1 − (u_n·a_n)²) (|a_n| = 1); t_n, r_n = S_n − c_p,
+    /// r_n × b_n, 1/(w_n·b_n) and whether the leg is along its axis.
+    #[inline(always)]
+    fn leg(robot: &Robot, a: &V3, cp: &V3, lt: &LegTerms) -> LegOut {
+        let (p, m) = (robot.base.com_offset, robot.rod.com_offset);
+        let (u, b) = (lt.u, lt.b);
+        let ua = u.dot(a);
+        let den = 1.0 - ua * ua;
+        let wb = lt.rho * den;
+        let ((fb, mb), (fr, mr)) = (lt.base, lt.rod);
+        let r = lt.s - cp;
+        LegOut {
+            t: *lt,
+            dual: (u - ua * a) / den,
+            r,
+            rb: r.cross(&b),
+            inv_wb: 1.0 / wb,
+            c0: (mb + mr).dot(a) + b.dot(&(p * fb + (lt.rho - m) * fr)),
+            along: !(wb.abs() > MIN_AXIS_LEVER * lt.rho),
+        }
     }
 
     /// `c => β_n = −c_n/(w_n·b_n)`, N.
@@ -431,13 +545,12 @@ impl<'k> Legs<'k> {
     pub(super) fn reactions(&self, fs: &[V3; 3], fl: &FrictionLoads) -> Reactions {
         Reactions {
             legs: std::array::from_fn(|n| {
-                let lk = &self.kin.legs[n];
                 let a = self.axis[n];
                 let (tau, lat, fr) = self.leg_out(n, &fs[n], fl.prismatic[n]);
                 let fpv = lat + tau * self.u[n];
                 LegReactions::from_forces(
                     a,
-                    [self.rn[n], lk.base.pos, lk.rod.pos, lk.s],
+                    [self.rn[n], self.cb[n], self.cr[n], self.s[n]],
                     [fs[n], fpv, lat, fr],
                     tau,
                     [
@@ -449,15 +562,14 @@ impl<'k> Legs<'k> {
         }
     }
 
-    /// `lean kinematics => joint velocities` (as [`JointVelocities::from_kinematics`]): the
+    /// `kinematics => joint velocities` (as [`JointVelocities::from_kinematics`]): the
     /// revolute rates about a_n, q̇_n, and the platform's angular velocity relative to each leg.
     #[inline]
     pub(super) fn joint_velocities(&self) -> JointVelocities {
-        let k = self.kin;
         JointVelocities {
-            revolute: std::array::from_fn(|n| k.legs[n].base.omega.dot(&self.axis[n])),
-            prismatic: std::array::from_fn(|n| k.legs[n].qd),
-            spherical: std::array::from_fn(|n| k.platform.omega - k.legs[n].base.omega),
+            revolute: std::array::from_fn(|n| self.wl[n].dot(&self.axis[n])),
+            prismatic: self.qd,
+            spherical: std::array::from_fn(|n| self.wp - self.wl[n]),
         }
     }
 }
@@ -612,23 +724,16 @@ pub(super) fn inertial_wrench(m: f64, inertia: &M3, b: &Body, g: &V3) -> (V3, V3
 
 /// `(robot, leg, g) => ((f_b, m_b), (f_r, m_r))`: [`inertial_wrench`] of the base and the rod,
 /// which share the leg's rotation and angular motion (Rᵀω and Rᵀα formed once). A leg rotating
-/// about its axis only ([`super::kin::Leg::axis_rate`]: ω = ω_n a, α = α_n a, R = [b, a, u])
-/// has Rᵀω = ω_n ŷ, so with v = R (I ŷ) = I_xy b + I_yy a + I_zy u the Euler moment is
-/// α_n v + ω_n² a × v = α_n v + ω_n² (I_zy b − I_xy u) (a × b = −u, a × u = b).
+/// about its axis only ([`super::kin::Leg::axis_rate`]: ω = ω_n a, α = α_n a, R = \[b, a, u\])
+/// takes [`axis_euler`].
 #[inline]
 fn leg_wrenches(robot: &Robot, lk: &super::kin::Leg, g: &V3) -> ((V3, V3), (V3, V3)) {
     let rot = &lk.base.rot;
-    let (w, al) = match lk.axis_rate {
-        Some([w, al]) => (V3::new(0.0, w, 0.0), V3::new(0.0, al, 0.0)),
-        None => (rot.tr_mul(&lk.base.omega), rot.tr_mul(&lk.base.alpha)),
-    };
+    let (w, al) = (rot.tr_mul(&lk.base.omega), rot.tr_mul(&lk.base.alpha));
     let euler = |inertia: &M3| match lk.axis_rate {
         Some([w, al]) => {
-            let (ixy, iyy, izy) = (inertia[(0, 1)], inertia[(1, 1)], inertia[(2, 1)]);
-            let ww = w * w;
-            (al * ixy + ww * izy) * rot.column(0)
-                + (al * iyy) * rot.column(1)
-                + (al * izy - ww * ixy) * rot.column(2)
+            let (b, a, u) = (rot.column(0), rot.column(1), rot.column(2));
+            axis_euler(inertia, w, al, &b.into(), &a.into(), &u.into())
         }
         None => {
             let iw = rot * (inertia * w);
@@ -642,6 +747,17 @@ fn leg_wrenches(robot: &Robot, lk: &super::kin::Leg, g: &V3) -> ((V3, V3), (V3, 
         ),
         (robot.rod.mass * (lk.rod.acc - g), euler(&robot.rod.inertia)),
     )
+}
+
+/// `(body inertia I, ω_n, α_n, leg frame b, a, u) => Euler moment` (N·m) of a body turning
+/// about a with ω = ω_n a, α = α_n a and rotation R = \[b, a, u\]: Rᵀω = ω_n ŷ, so with
+/// v = R (I ŷ) = I_xy b + I_yy a + I_zy u the moment is α_n v + ω_n² a × v =
+/// α_n v + ω_n² (I_zy b − I_xy u) (a × b = −u, a × u = b).
+#[inline(always)]
+pub(super) fn axis_euler(inertia: &M3, w: f64, al: f64, b: &V3, a: &V3, u: &V3) -> V3 {
+    let (ixy, iyy, izy) = (inertia[(0, 1)], inertia[(1, 1)], inertia[(2, 1)]);
+    let ww = w * w;
+    (al * ixy + ww * izy) * b + (al * iyy) * a + (al * izy - ww * ixy) * u
 }
 
 /// The joints that feed back (revolute and spherical, R1..R3, S1..S3 in the reference order);
