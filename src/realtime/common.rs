@@ -61,8 +61,9 @@ pub enum Status {
     Frictionless,
     /// The paper's one-pass procedure (normals from the frictionless reactions).
     OnePass,
-    /// Fast path (chord iteration, or full Newton if the chord stalls), accepted by the
-    /// induced-norm bound on the loop gain.
+    /// Fast path (on the general path substitution steps while they contract fast, then the
+    /// chord iteration; full Newton if the chord stalls), accepted by the induced-norm bound on
+    /// the loop gain.
     Newton,
     /// Fast path as [`Status::Newton`], accepted by the exact spectral radius (bound ≥ 1,
     /// radius < 1).
@@ -82,8 +83,8 @@ pub struct Output {
     pub normals: Normals,
     /// The friction loads applied (zero when friction is off).
     pub loads: FrictionLoads,
-    /// Fixed-point steps (chord steps; Newton steps if the chord stalled; the reference's
-    /// iterations when it decided); 0 for one-pass.
+    /// Fixed-point steps (substitution and chord steps; Newton steps if the chord stalled; the
+    /// reference's iterations when it decided); 0 for one-pass.
     pub iterations: usize,
     /// How the friction result was obtained.
     pub status: Status,

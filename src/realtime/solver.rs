@@ -143,6 +143,9 @@ impl<'k> Frame<'k> {
 }
 
 impl Structured for Frame<'_> {
+    /// The planar fast path's iteration, step for step ([`Structured::SUBSTITUTION_FIRST`]).
+    const SUBSTITUTION_FIRST: bool = false;
+
     fn legs(&self) -> &Legs<'_> {
         &self.legs
     }

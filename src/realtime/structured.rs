@@ -30,6 +30,13 @@ type M3 = Matrix3<f64>;
 /// needs (the full solve, the affine normal map, the reactions) is built from those two here.
 /// `F_S` is the ball force rod → platform of each leg (N).
 pub(super) trait Structured {
+    /// Whether the coupled fixed point starts with substitution steps ([`substitution`], then
+    /// the chord from where they stop): true by default (the any-axis frame of
+    /// [`super::general`]); the ŷ frame of [`super::solver`] keeps the planar fast path's
+    /// iteration (the chord from the frictionless normals) step for step, since it serves the
+    /// samples that path hands over and is tested against it.
+    const SUBSTITUTION_FIRST: bool = true;
+
     /// The per-leg terms of the sample.
     fn legs(&self) -> &Legs<'_>;
 
@@ -551,7 +558,8 @@ pub(super) fn finish<F: Structured>(
 }
 
 /// `(frame, law, ideal (α, β, γ)) => (N, iterations, status, loop-gain bound, s(x) when N_P is
-/// still to fill)`: the chord iteration (then full Newton) on the six active normals,
+/// still to fill)`: the chord iteration (after substitution steps for a frame with
+/// [`Structured::SUBSTITUTION_FIRST`]; then full Newton) on the six active normals,
 /// accepted by the induced-norm bound, else by the spectral radius; else the reference
 /// [`LinearResponse::solve`] decides on the full z0, Y (continuation, fold detection; its
 /// normals are complete, `None`).
@@ -569,7 +577,8 @@ pub(super) fn fixed_point<F: Structured>(
         }
         n
     };
-    if let Some((x, k, m, s)) = chord(&red).or_else(|| newton(&red)) {
+    let fast = chord(&red, F::SUBSTITUTION_FIRST).or_else(|| newton(&red));
+    if let Some((x, k, m, s)) = fast {
         let b = gain_bound(&m, &x);
         if b < 1.0 {
             return Ok((active(&x), k, Status::Newton, b, Some(s)));
@@ -819,23 +828,74 @@ impl ChordFactor {
     }
 }
 
-/// Chord (simplified Newton) iteration on F(x) = x − g(s0 + Y x): the Jacobian I − ∂g/∂x is
-/// factored once at the frictionless normals x0 = g(s0) and reused, x ← x − J0⁻¹ F(x). It
-/// converges linearly with the rate ‖J0⁻¹(∂g/∂x(x) − ∂g/∂x(x0))‖, tiny when the normals move
-/// little. Stops at ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞) (the reference's test); gives up (None) when ‖F‖
-/// fails to halve in a step or after [`CHORD_MAX_ITER`] steps.
-/// `map => Some((x, steps, ∂g/∂x at x, s(x)))`.
-fn chord(red: &Reduced) -> Option<([f64; 6], usize, M6, Coords)> {
-    let mut x = red.norms(&red.s0);
-    let mut s = red.s(&x);
-    let mut g = red.norms(&s);
+/// Largest ratio ‖F(x_{k+1})‖₂/‖F(x_k)‖₂ of a substitution step after which [`substitution`]
+/// goes on: a step costs one evaluation of g(s(x)) (≈ 1/10 of the chord's Jacobian and
+/// factorisation), so substitution pays while each step gains at least a decimal.
+pub const SUBSTITUTION_RATE_MAX: f64 = 0.1;
+
+/// Substitution (Picard) steps x ← g(s(x)) on F(x) = x − g(s0 + Y x), no Jacobian: from
+/// (x, s(x), g(s(x)), F(x)) at step k, each step taken while it lowers ‖F‖₂, going on while the
+/// ratio is at most [`SUBSTITUTION_RATE_MAX`] (the loop gain ρ of docs/model.md §7 sets it; a
+/// few per cent on the tangent preset), until the reference's test ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞)
+/// holds or [`CHORD_MAX_ITER`] steps. A step that does not lower ‖F‖₂ (or a NaN) is not taken.
+/// `(map, state, k) => (state, k, converged)` (the state at the last step taken).
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+fn substitution(
+    red: &Reduced,
+    (mut x, mut s, mut g, mut f): ([f64; 6], Coords, [f64; 6], [f64; 6]),
+    mut k: usize,
+) -> (([f64; 6], Coords, [f64; 6], [f64; 6]), usize, bool) {
+    let mut fnorm = norm6(&f);
+    while k < CHORD_MAX_ITER {
+        if converged(&f, &x) {
+            return ((x, s, g, f), k, true);
+        }
+        let sn = red.s(&g);
+        let gn = red.norms(&sn);
+        let fnew = residual(&g, &gn);
+        let nnew = norm6(&fnew);
+        if !(nnew < fnorm) {
+            break;
+        }
+        let fast = nnew <= SUBSTITUTION_RATE_MAX * fnorm;
+        (x, s, g, f, fnorm) = (g, sn, gn, fnew, nnew);
+        k += 1;
+        if !fast {
+            break;
+        }
+    }
+    let done = converged(&f, &x);
+    ((x, s, g, f), k, done)
+}
+
+/// Chord (simplified Newton) iteration on F(x) = x − g(s0 + Y x) from the frictionless normals
+/// x0 = g(s0), after [`substitution`] steps when `substitute` (counted as steps; the chord
+/// starts where they stop, its matrix taken there): the Jacobian I − ∂g/∂x is factored once at
+/// the chord's start x_c and reused, x ← x − J0⁻¹ F(x). It converges linearly with the rate
+/// ‖J0⁻¹(∂g/∂x(x) − ∂g/∂x(x_c))‖, tiny when the normals move little. Stops at
+/// ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞) (the reference's test); gives up (None) when ‖F‖ fails to halve in
+/// a chord step or after [`CHORD_MAX_ITER`] steps in all.
+/// `(map, substitute) => Some((x, steps, ∂g/∂x at x, s(x)))`.
+fn chord(red: &Reduced, substitute: bool) -> Option<([f64; 6], usize, M6, Coords)> {
+    let x = red.norms(&red.s0);
+    let s = red.s(&x);
+    let g = red.norms(&s);
+    let f = residual(&x, &g);
+    let ((mut x, mut s, mut g, mut f), k0) = if substitute {
+        match substitution(red, (x, s, g, f), 0) {
+            ((x, s, g, _), k, true) => return Some((x, k, red.jacobian(&s, &g), s)),
+            (state, k, false) => (state, k),
+        }
+    } else {
+        ((x, s, g, f), 0)
+    };
     let m0 = red.jacobian(&s, &g);
     let lu = ChordFactor::new(&m0)?;
-    let mut f = residual(&x, &g);
     let mut fn_prev = f64::INFINITY;
-    for k in 0..=CHORD_MAX_ITER {
+    for k in k0..=CHORD_MAX_ITER {
         if converged(&f, &x) {
-            let m = if k > 0 { red.jacobian(&s, &g) } else { m0 };
+            let m = if k > k0 { red.jacobian(&s, &g) } else { m0 };
             return Some((x, k, m, s));
         }
         let fnorm = norm6(&f);
@@ -1101,7 +1161,7 @@ mod tests {
         let mut k = 3;
         for _ in 0..20 {
             let (red, _, _) = random_map(&mut k);
-            let (x, steps, m, s) = chord(&red).expect("small gain: the chord converges");
+            let (x, steps, m, s) = chord(&red, false).expect("small gain: the chord converges");
             assert!(steps > 0);
             assert_eq!(s, red.s(&x));
             let g = red.norms(&s);
@@ -1111,5 +1171,57 @@ mod tests {
             let (xn, _, _, _) = newton(&red).expect("Newton converges too");
             assert!((0..6).all(|i| (x[i] - xn[i]).abs() <= 1e-11 * amax6(&x)));
         }
+    }
+
+    #[test]
+    fn substitution_then_chord_reaches_newtons_fixed_point() {
+        // Y scaled from a loop gain of a few per cent to one above 1: substitution converges
+        // alone at small gain, hands a better start to the chord at medium gain, takes no step
+        // when it does not lower ‖F‖; wherever the chord converges after it, the point is
+        // Newton's (and the plain chord's) to 1e-10, with s = s(x), ∂g/∂x at x.
+        let mut k = 5;
+        let (mut alone, mut handed, mut none) = (0, 0, 0);
+        for scale in [0.03, 0.3, 1.0, 3.0, 30.0, 100.0] {
+            for _ in 0..20 {
+                let (mut red, _, _) = random_map(&mut k);
+                for col in red.yc.iter_mut() {
+                    col.iter_mut().for_each(|v| *v *= scale);
+                }
+                red.yb.iter_mut().flatten().for_each(|v| *v *= scale);
+                let x0 = red.norms(&red.s0);
+                let s0 = red.s(&x0);
+                let g0 = red.norms(&s0);
+                let start = (x0, s0, g0, residual(&x0, &g0));
+                let ((xs, ss, gs, fs), ks, done) = substitution(&red, start, 0);
+                assert_eq!(
+                    (ss, gs, fs),
+                    (red.s(&xs), red.norms(&ss), residual(&xs, &gs))
+                );
+                assert!(norm6(&fs) <= norm6(&start.3));
+                match (ks, done) {
+                    (_, true) => alone += 1,
+                    (0, false) => none += 1,
+                    _ => handed += 1,
+                }
+                let Some((x, steps, m, s)) = chord(&red, true) else {
+                    continue;
+                };
+                assert!(steps >= ks);
+                assert_eq!(s, red.s(&x));
+                let g = red.norms(&s);
+                assert_eq!(m, red.jacobian(&s, &g));
+                assert!(amax6(&residual(&x, &g)) <= FP_TOL * amax6(&x).max(1.0));
+                let (xn, _, _, _) = newton(&red).expect("Newton converges where the chord did");
+                let close = |y: &[f64; 6]| (0..6).all(|i| (x[i] - y[i]).abs() <= 1e-10 * amax6(&x));
+                assert!(close(&xn), "scale {scale}: {x:?} vs {xn:?}");
+                if let Some((xc, _, _, _)) = chord(&red, false) {
+                    assert!(close(&xc), "scale {scale}");
+                }
+            }
+        }
+        assert!(
+            alone >= 10 && handed >= 10 && none >= 10,
+            "{alone} {handed} {none}"
+        );
     }
 }
