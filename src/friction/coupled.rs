@@ -355,11 +355,11 @@ impl LinearResponse {
     /// Returns the point and the number of steps. Pure: the result depends on (z0, Y, n0)
     /// alone.
     pub fn chord(&self, n0: &NormalVector) -> Option<(NormalVector, usize)> {
-        let mut n = *n0;
-        let z = self.z(&n, 1.0);
-        let mut f = n - norms(&z);
-        if max_abs(&f) <= FP_TOL * max_abs(&n).max(1.0) {
-            return Some((n, 0));
+        let mut n = n0.data.0[0];
+        let z = self.z(n0, 1.0);
+        let mut f = self.residual_at(&n, &z);
+        if converged(&f, &n) {
+            return Some((*n0, 0));
         }
         let m = self.map_jacobian_at(&z, 1.0);
         // ‖M₀‖∞: the row sums of |M₀| accumulated over its contiguous columns.
@@ -375,23 +375,35 @@ impl LinearResponse {
         } else {
             Some(Lu9::new(&(SMatrix::<f64, 9, 9>::identity() - m))?)
         };
-        let mut f_norm = f.norm();
+        let norm = |v: &[f64; 9]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let mut f_norm = norm(&f);
         for k in 1..=CHORD_MAX_ITER {
-            n -= match &lu {
-                Some(lu) => lu.solve(&f),
+            let step = match &lu {
+                Some(lu) => lu.solve(&NormalVector::from(f)).data.0[0],
                 None => neumann4(&m, &f),
             };
-            f = self.residual(&n, 1.0);
-            if max_abs(&f) <= FP_TOL * max_abs(&n).max(1.0) {
-                return Some((n, k));
+            for (ni, si) in n.iter_mut().zip(&step) {
+                *ni -= si;
             }
-            let next = f.norm();
+            let nv = NormalVector::from(n);
+            f = self.residual_at(&n, &self.z(&nv, 1.0));
+            if converged(&f, &n) {
+                return Some((nv, k));
+            }
+            let next = norm(&f);
             if !(next <= 0.5 * f_norm) {
                 return None;
             }
             f_norm = next;
         }
         None
+    }
+
+    /// `(N, z = z(N)) => F = N − g(z)` as an array (the chord's residual).
+    #[inline(always)]
+    fn residual_at(&self, n: &[f64; 9], z: &NormalComponents) -> [f64; 9] {
+        let g = norms(z).data.0[0];
+        std::array::from_fn(|i| n[i] - g[i])
     }
 
     /// Natural-parameter continuation in s ∈ [0, 1] from the frictionless solution, with a
@@ -502,13 +514,21 @@ impl LinearResponse {
 
 /// `(M, f) => (I + M + M² + M³ + M⁴) f` by Horner's rule, f + M(f + M(f + M(f + M f))) (the
 /// chord's step, [`LinearResponse::chord`]), over M's contiguous columns.
-fn neumann4(m: &SMatrix<f64, 9, 9>, f: &NormalVector) -> NormalVector {
-    let f = f.data.0[0];
-    let mut v = f;
+fn neumann4(m: &SMatrix<f64, 9, 9>, f: &[f64; 9]) -> [f64; 9] {
+    let mut v = *f;
     for _ in 0..4 {
-        v = mul_add9(m, &v, f);
+        v = mul_add9(m, &v, *f);
     }
-    NormalVector::from(v)
+    v
+}
+
+/// `(F, N) => ‖F‖∞ ≤ FP_TOL·max(1, ‖N‖∞)`, the test of [`LinearResponse::newton`] on arrays
+/// (any length: the nine normals here, a reduced set elsewhere); false when F has a NaN (a NaN
+/// in N or g makes F NaN), as the NaN-propagating [`max_abs`] decides.
+#[inline(always)]
+pub(crate) fn converged<const K: usize>(f: &[f64; K], n: &[f64; K]) -> bool {
+    let tol = FP_TOL * n.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
+    f.iter().all(|v| v.abs() <= tol)
 }
 
 /// `(M (9 × 9), v, b) => b + M v` over M's contiguous columns (nalgebra's generic product
@@ -762,11 +782,35 @@ mod tests {
         let m = r.map_jacobian(&r.start(), 1.0);
         let f = NormalVector::from_fn(|i, _| i as f64 - 3.5);
         let want = f + m * (f + m * (f + m * (f + m * f)));
-        assert!((neumann4(&m, &f) - want).amax() <= 1e-14 * want.amax());
+        let got = NormalVector::from(neumann4(&m, &f.data.0[0]));
+        assert!((got - want).amax() <= 1e-14 * want.amax());
         let b = [2.0; 9];
         let got = NormalVector::from(mul_add9(&m, &f.data.0[0], b));
         let want = NormalVector::from(b) + m * f;
         assert!((got - want).amax() <= 1e-14 * want.amax());
+    }
+
+    #[test]
+    fn array_convergence_test_is_the_nan_propagating_one() {
+        let reference = |f: &[f64; 9], n: &[f64; 9]| {
+            max_abs(&NormalVector::from(*f)) <= FP_TOL * max_abs(&NormalVector::from(*n)).max(1.0)
+        };
+        let n = [300.0, 0.5, 120.0, 800.0, 0.0, 42.0, 7.0, 1e3, 2.0];
+        for scale in [1e-13, 1e-12, 9.99e-10, 1.001e-9, 1e-6] {
+            for small in [1.0, 1e-4] {
+                let nn = n.map(|v| v * small);
+                let f: [f64; 9] = std::array::from_fn(|i| scale * 1e3 * (i as f64 - 4.0) / 4.0);
+                assert_eq!(converged(&f, &nn), reference(&f, &nn), "{scale} {small}");
+            }
+        }
+        let mut f = [0.0; 9];
+        assert!(converged(&f, &n));
+        f[3] = f64::NAN;
+        assert!(!converged(&f, &n) && !reference(&f, &n));
+        let mut nn = n;
+        nn[1] = f64::NAN;
+        let fx: [f64; 9] = std::array::from_fn(|i| nn[i] - n[i]);
+        assert!(!converged(&fx, &nn) && !reference(&fx, &nn));
     }
 
     #[test]
