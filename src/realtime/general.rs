@@ -305,17 +305,16 @@ impl BlockInverse {
         }
     }
 
-    /// `k => column k of [Q; T]` (the response to m̃ = e_k): γ = T e_k, α = −X γ.
+    /// `m̃ => (α, γ) = K̃⁻¹ (0, m̃)` (the response to the moment rows alone, [Q; T] m̃):
+    /// γ = T m̃, α = −X γ.
     #[inline(always)]
-    fn moment_column(&self, k: usize) -> (V3, V3) {
+    fn moment_solve(&self, m: &V3) -> (V3, V3) {
         match self {
             BlockInverse::Schur { x, t, .. } => {
-                let gamma = t.column(k).into_owned();
+                let gamma = mul3v(t, m);
                 (-mul3v(x, &gamma), gamma)
             }
-            BlockInverse::Full([_, q, _, t]) => {
-                (q.column(k).into_owned(), t.column(k).into_owned())
-            }
+            BlockInverse::Full([_, q, _, t]) => (q * m, t * m),
         }
     }
 
@@ -504,25 +503,26 @@ impl Structured for GeneralFrame<'_> {
         }
     }
 
-    /// The basis of [`Structured::unit_coords`] from K̃⁻¹ directly: V_k (unit M_p,k) has β = 0
-    /// and (α, γ) = column k of [Q; T] divided by L_c ([`BlockInverse::moment_column`]); U_j
-    /// (unit c_j) has β_j = −1/(w_j·b_j) and (α, γ) = K̃⁻¹ [−β_j b_j; −β_j (r_j × b_j)/L_c]
-    /// (one block solve).
+    /// [`Structured::axis_coords`] from K̃⁻¹ directly: U_j (unit c_j) has β_j = −1/(w_j·b_j)
+    /// and (α, γ) = K̃⁻¹ [−β_j b_j; −β_j (r_j × b_j)/L_c] (one block solve each).
     #[inline]
-    fn unit_coords(&self) -> [([f64; 3], [f64; 3]); 6] {
+    fn axis_coords(&self) -> [([f64; 3], [f64; 3]); 3] {
         let lg = self.legs;
         let il = self.inv_lc;
-        std::array::from_fn(|i| {
-            let (al, ga) = if i < 3 {
-                let f = lg.inv_wb[i] * lg.b[i];
-                let m = (lg.inv_wb[i] * il) * lg.rb[i];
-                self.kinv.solve(&f, &m)
-            } else {
-                let (al, ga) = self.kinv.moment_column(i - 3);
-                (al * il, ga * il)
-            };
+        std::array::from_fn(|j| {
+            let f = lg.inv_wb[j] * lg.b[j];
+            let m = (lg.inv_wb[j] * il) * lg.rb[j];
+            let (al, ga) = self.kinv.solve(&f, &m);
             (al.into(), ga.into())
         })
+    }
+
+    /// [`Structured::moment_coords`] from K̃⁻¹ directly: (α, γ) = [Q; T] (M_p/L_c)
+    /// ([`BlockInverse::moment_solve`]), β = 0.
+    #[inline]
+    fn moment_coords(&self, mp: &V3) -> ([f64; 3], [f64; 3]) {
+        let (al, ga) = self.kinv.moment_solve(&(mp * self.inv_lc));
+        (al.into(), ga.into())
     }
 }
 
@@ -733,10 +733,10 @@ mod tests {
         let (f, m) = (V3::new(0.3, -1.2, 0.7), V3::new(-0.4, 0.9, 2.1));
         let ((a1, g1), (a2, g2)) = (fac.solve(&f, &m), full.solve(&f, &m));
         assert!((a1 - a2).amax().max((g1 - g2).amax()) < 1e-14 * cond * size);
-        for c in 0..3 {
-            let ((a1, g1), (a2, g2)) = (fac.moment_column(c), full.moment_column(c));
-            assert!((a1 - a2).amax().max((g1 - g2).amax()) < 1e-14 * cond * size);
-        }
+        let ((a1, g1), (a2, g2)) = (fac.moment_solve(&m), full.moment_solve(&m));
+        assert!((a1 - a2).amax().max((g1 - g2).amax()) < 1e-14 * cond * size);
+        let (a3, g3) = full.solve(&V3::zeros(), &m);
+        assert!((a1 - a3).amax().max((g1 - g3).amax()) < 1e-14 * cond * size);
         let exact = norm1_blocks(&s);
         assert_eq!(full.norm1_bound(), exact);
         assert!(fac.norm1_bound() >= exact && fac.norm1_bound() < 20.0 * exact);

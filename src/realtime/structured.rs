@@ -87,53 +87,62 @@ pub(super) trait Structured {
         Some(self.ball_forces(&c, &V3::zeros(), &mp))
     }
 
-    /// The coordinates (α, γ) of the ball forces' responses to a unit axis moment on each leg
-    /// (c = e_j, N·m; then β_j = −1/(w_j·b_j), the other β zero) and to a unit platform moment
-    /// along each axis (M_p = e_k, N·m; β = 0), in N per N·m, `[(α_1..3, γ_1..3); 6]` in the
-    /// order c_1..3, M_p,x..z: the basis every friction load's effect is a combination of
-    /// (docs/model.md §7: friction changes only c and M_p). By default six homogeneous block
-    /// solves; a frame may form them from its block inverse directly.
+    /// The coordinates (α, γ) of the ball forces' responses U_j to a unit axis moment on each
+    /// leg (c = e_j, N·m; then β_j = −1/(w_j·b_j), the other β zero), in N per N·m,
+    /// `[(α_1..3, γ_1..3); 3]` for c_1..3: with [`Structured::moment_coords`] what every friction
+    /// load's effect is made of (docs/model.md §7: friction changes only c and M_p). By default
+    /// three homogeneous block solves; a frame may form them from its block inverse directly.
     #[inline]
-    fn unit_coords(&self) -> [([f64; 3], [f64; 3]); 6] {
+    fn axis_coords(&self) -> [([f64; 3], [f64; 3]); 3] {
         let z = V3::zeros();
-        std::array::from_fn(|i| {
-            let s = if i < 3 {
-                let mut c = [0.0; 3];
-                c[i] = 1.0;
-                self.coords(&c, &z, &z)
-            } else {
-                self.coords(&[0.0; 3], &z, &V3::ith(i - 3, 1.0))
-            };
+        std::array::from_fn(|j| {
+            let mut c = [0.0; 3];
+            c[j] = 1.0;
+            let s = self.coords(&c, &z, &z);
             (s.al, s.ga)
         })
     }
 
+    /// `M_p => (α, γ)` (N per N·m · N·m = N): the coordinates of the ball forces' response to a
+    /// platform moment M_p alone (c = 0, F_p = 0, so β = 0). By default one homogeneous block
+    /// solve; a frame may apply its block inverse to the moment rows directly.
+    #[inline]
+    fn moment_coords(&self, mp: &V3) -> ([f64; 3], [f64; 3]) {
+        let s = self.coords(&[0.0; 3], &V3::zeros(), mp);
+        (s.al, s.ga)
+    }
+
     /// `(law, ideal (α, β, γ)) => the reduced map s(x) = s0 + Y·x` of the ball-force coordinates on
     /// the six active normals x (columns R1..R3, S1..S3), by linearity in the changes (Δc, ΔM_p)
-    /// of the right-hand sides ([`Legs::moment_changes`]) over the basis
-    /// [`Structured::unit_coords`]: column R_j = −t_R,j U_j, column S_j = (t_S,j·a_j) U_j −
-    /// Σ_k t_S,j,k V_k (t the loads per unit normal; U_j, V_k the unit responses), and
-    /// s0 = s_ideal + Σ Δc_j U_j + Σ ΔM_p,k V_k for the viscous loads. β_n depends on c_n only,
-    /// so its row has two entries (columns R_n, S_n).
+    /// of the right-hand sides ([`Legs::moment_changes`]): column R_j = −t_R,j U_j, column
+    /// S_j = (t_S,j·a_j) U_j − V(t_S,j) (t the loads per unit normal; U_j the unit axis-moment
+    /// responses [`Structured::axis_coords`], V(m) the response to a platform moment m,
+    /// [`Structured::moment_coords`]), and s0 = s_ideal + Σ Δc_j U_j + V(ΔM_p) for the viscous
+    /// loads. β_n depends on c_n only, so its row has two entries (columns R_n, S_n).
     fn reduced(&self, law: &FrictionLaw, s_ideal: &Coords) -> Reduced {
         let lg = self.legs();
-        let uc = self.unit_coords();
+        let uc = self.axis_coords();
         let pn = &law.per_normal;
         let db: [f64; 3] = std::array::from_fn(|n| -lg.inv_wb[n]);
         let kr: [f64; 3] = std::array::from_fn(|j| -pn.revolute[j]);
         let ws: [f64; 3] = std::array::from_fn(|j| pn.spherical[j].dot(&lg.axis[j]));
         let (dc, dm) = lg.moment_changes(&law.viscous);
         let mut s0 = *s_ideal;
-        // The basis as 6-vectors (α_1..3, γ_1..3): u[i] for unit w_i (c_1..3, M_p,x..z).
-        let u: [[f64; 6]; 6] = uc.map(|(a, g)| [a[0], a[1], a[2], g[0], g[1], g[2]]);
+        // As 6-vectors (α_1..3, γ_1..3): u[j] = U_j, and V(ΔM_p) added to s_ideal.
+        let six = |(a, g): ([f64; 3], [f64; 3])| [a[0], a[1], a[2], g[0], g[1], g[2]];
+        let u: [[f64; 6]; 3] = uc.map(six);
+        let vm = six(self.moment_coords(&dm));
         let mut yc = [[0.0; 6]; 6];
         let mut v0 = [s0.al[0], s0.al[1], s0.al[2], s0.ga[0], s0.ga[1], s0.ga[2]];
+        for i in 0..6 {
+            v0[i] += vm[i];
+        }
         for j in 0..3 {
-            let ts = &pn.spherical[j];
+            let vs = six(self.moment_coords(&pn.spherical[j]));
             for i in 0..6 {
-                v0[i] += dc[j] * u[j][i] + dm[j] * u[3 + j][i];
+                v0[i] += dc[j] * u[j][i];
                 yc[j][i] = kr[j] * u[j][i];
-                yc[3 + j][i] = ws[j] * u[j][i] - (ts.x * u[3][i] + ts.y * u[4][i] + ts.z * u[5][i]);
+                yc[3 + j][i] = ws[j] * u[j][i] - vs[i];
             }
         }
         s0.al = [v0[0], v0[1], v0[2]];
