@@ -8,7 +8,8 @@
 //! evaluation, so the loop closure cannot drift. Each evaluation is one affine build
 //! ([`super::forward_affine`]) and one coupled solve ([`super::forward::solve`]).
 //!
-//! Integration: DOP853 (Dormand–Prince 8(5,3)) with error control ([`crate::integrate`]); each step is
+//! Integration: Verner's 9(8) pair with error control ([`crate::integrate::vern9`], 16
+//! evaluations per step; short landings by Dormand–Prince 5(4), [`SHORT_SPAN`]); each step is
 //! clipped to land exactly on the next requested time and the next break of the drive, or
 //! stretched to it when it lies at most [`LAND_STRETCH`] times the proposed step away (no sliver
 //! step after it).
@@ -32,7 +33,7 @@ use crate::friction::model::FrictionLaw;
 use crate::friction::stiction::{initial_states, solver_modes, switching, JointState};
 use crate::friction::stiction_regularized;
 use crate::friction::stiction_search::decide;
-use crate::integrate::{event, Dop853, Dopri5, Tolerances};
+use crate::integrate::{event, Dopri5, Tolerances, Vern9};
 use crate::kinematics::TaskCoordinates;
 use crate::model::Robot;
 use nalgebra::{SMatrix, SVector, Vector3};
@@ -49,14 +50,21 @@ pub const EVENT_TOL: f64 = 1e-13;
 pub const BREAK_SNAP: f64 = 1e-7;
 /// Sliding joints this slow at an event (m/s at the sliding surface) are decided with it.
 pub const GROUP_SPEED: f64 = 1e-9;
-/// A step that lands on an output time or a break this much shorter than the DOP853 step
-/// proposed (span ≤ SHORT_SPAN·h) is taken by Dormand–Prince 5(4): 6 evaluations instead of 12
+/// A step that lands on an output time or a break this much shorter than the Verner 9(8) step
+/// proposed (span ≤ SHORT_SPAN·h) is taken by Dormand–Prince 5(4): 6 evaluations instead of 16
 /// where the targets, not the accuracy, limit the step (dense output rows, a controller period).
-pub const SHORT_SPAN: f64 = 0.25;
+/// When its error estimate rejects it, the landing is taken by Verner 9(8) (whose proposal
+/// stands: the span is far below it).
+pub const SHORT_SPAN: f64 = 0.1;
+/// A long landing whose error estimate is at most this (a step the targets, not the accuracy,
+/// limited: output rows closer than the Verner proposal can grow) lets Dormand–Prince 5(4) try
+/// the next landing as short when it is no longer.
+pub const SHORT_TRY_ERR: f64 = 1e-3;
 /// A target (an output time, a break of the drive) at most this factor beyond the proposed
 /// step is reached by stretching that step instead of taking a sliver after it. The
-/// step-size rule's safety factor 0.9 (error ≈ 0.9⁸ ≈ 0.43 of the tolerance at the proposed
-/// step, order 8) leaves room: 1.05⁸ ≈ 1.48 brings the expected error to ≈ 0.64.
+/// step-size rule's safety factor 0.9 (error ≈ 0.9⁹ ≈ 0.39 of the tolerance at the proposed
+/// step, error estimate of order 8) leaves room: 1.05⁹ ≈ 1.55 brings the expected error to
+/// ≈ 0.60.
 pub const LAND_STRETCH: f64 = 1.05;
 /// Shortest step before a failing evaluation stops the run, s (relative to max(1, t)).
 pub const MIN_STEP: f64 = 1e-12;
@@ -177,7 +185,7 @@ pub struct Simulator {
     robot: Robot,
     task: TaskCoordinates,
     settings: Settings,
-    rk: Dop853,
+    rk: Vern9,
     t: f64,
     y: Y,
     states: [JointState; 9],
@@ -203,6 +211,10 @@ pub struct Simulator {
     last_trial: Option<(TrialKey, Trial)>,
     /// The step being taken is a short landing ([`SHORT_SPAN`]): Dormand–Prince 5(4).
     short: bool,
+    /// Dormand–Prince 5(4)'s own step proposal (s): from the first-step estimate at order 5,
+    /// then from its last landing. A landing this short is taken by it too (where the targets
+    /// keep the Verner proposal from growing to 1/[`SHORT_SPAN`] of their spacing).
+    h_short: f64,
     h: f64,
     /// Accepted steps.
     pub steps: usize,
@@ -236,7 +248,7 @@ impl Simulator {
             robot: robot.clone(),
             task,
             settings,
-            rk: Dop853::new(settings.tol),
+            rk: Vern9::new(settings.tol),
             t: t0,
             y,
             states: [JointState::Free; 9],
@@ -250,6 +262,7 @@ impl Simulator {
             last_at: None,
             last_trial: None,
             short: false,
+            h_short: 0.0,
             h: 0.0,
             steps: 0,
             rejected: 0,
@@ -263,8 +276,13 @@ impl Simulator {
         }
         let tau = sim.tau_at(drive, t0)?;
         sim.set_current(tau)?;
-        let h0 = sim.rk.initial_h(&sim.y, &sim.current.dy, settings.max_step);
-        sim.h = sim.refined_initial_h(drive, h0);
+        let h0 = crate::integrate::dopri5::initial_step(
+            &sim.rk.tol,
+            &sim.y,
+            &sim.current.dy,
+            settings.max_step,
+        );
+        (sim.h, sim.h_short) = sim.refined_initial_h(drive, h0);
         Ok(sim)
     }
 
@@ -303,32 +321,30 @@ impl Simulator {
         &self.robot
     }
 
-    /// `(drive, h₀ from the first derivatives) => the first step` by Hairer's estimate with one
-    /// evaluation at (t + h₀, y + h₀ ẏ) ([`crate::integrate::dopri5::refined_initial_step`],
-    /// order 8: DOP853), s; h₀ when that evaluation fails. The evaluation is counted in
-    /// [`Simulator::evaluations`].
-    fn refined_initial_h(&mut self, drive: &Drive, h0: f64) -> f64 {
+    /// `(drive, h₀ from the first derivatives) => the first step of Verner 9(8) and of
+    /// Dormand–Prince 5(4)` by Hairer's estimate with one evaluation at (t + h₀, y + h₀ ẏ)
+    /// ([`crate::integrate::dopri5::refined_initial_step`] at orders 9 and 5), s; h₀ when that
+    /// evaluation fails. The evaluation is counted in [`Simulator::evaluations`].
+    fn refined_initial_h(&mut self, drive: &Drive, h0: f64) -> (f64, f64) {
         let t1 = self.t + h0;
         let y1 = self.y + self.current.dy * h0;
         let Ok(tau) = self.tau_at(drive, t1) else {
-            return h0;
+            return (h0, h0);
         };
         let mut e = Self::take_spare(&mut self.scratch, &self.current);
+        let (y, dy0, h_max) = (self.y, self.current.dy, self.settings.max_step);
+        let tol = self.rk.tol;
         let h = match self.eval_into(&mut e, t1, &y1, tau) {
-            Ok(()) => crate::integrate::dopri5::refined_initial_step(
-                &self.rk.tol,
-                &self.y,
-                &self.current.dy,
-                h0,
-                &e.dy,
-                8,
-                self.settings.max_step,
-            ),
-            Err(_) => h0,
+            Ok(()) => [9, 5].map(|order| {
+                crate::integrate::dopri5::refined_initial_step(
+                    &tol, &y, &dy0, h0, &e.dy, order, h_max,
+                )
+            }),
+            Err(_) => [h0, h0],
         };
         self.rk.evaluations += 1;
         self.scratch = Some(e);
-        h
+        (h[0], h[1])
     }
 
     fn tau_at(&self, drive: &Drive, t: f64) -> Result<Vector3<f64>, SimError> {
@@ -573,6 +589,9 @@ impl Simulator {
         // The drive may be another one than the last call's: no trial carries over.
         self.last_trial = None;
         let mut after_reject = false;
+        // A short landing that Dormand–Prince 5(4) failed is taken by the long method (whose
+        // proposal, much longer than the span, stands).
+        let mut long_retry = false;
         while self.t < t_end {
             let next_break = drive
                 .breaks()
@@ -584,7 +603,7 @@ impl Simulator {
             let mut h = self.h.min(self.settings.max_step);
             let reach = (h * LAND_STRETCH).min(self.settings.max_step);
             let landing = reach >= span * (1.0 - 1e-12);
-            self.short = landing && span <= SHORT_SPAN * h;
+            self.short = landing && !long_retry && (span <= SHORT_SPAN * h || span <= self.h_short);
             if landing {
                 h = span;
             }
@@ -603,6 +622,11 @@ impl Simulator {
             };
             if !(step.err <= 1.0) {
                 self.rejected += 1;
+                if self.short {
+                    self.h_short = Dopri5::next_h(h, step.err, true);
+                    long_retry = true;
+                    continue;
+                }
                 self.h = self.next_h(h, step.err, true);
                 after_reject = true;
                 if self.h < h_min {
@@ -620,7 +644,15 @@ impl Simulator {
             let g0 = self.current.g;
             let crossing: Vec<usize> = (0..9).filter(|&j| g0[j] > 0.0 && g1[j] <= 0.0).collect();
             let h_next = self.next_h(h, step.err, after_reject);
+            if self.short {
+                self.h_short = h_next;
+            } else if landing && step.err <= SHORT_TRY_ERR {
+                // A landing that the targets, not the accuracy, limited: Dormand–Prince 5(4)
+                // is tried on the next one as short.
+                self.h_short = self.h_short.max(h);
+            }
             after_reject = false;
+            long_retry = false;
             // An event within BREAK_SNAP before a break of the drive is decided at the break,
             // under the drive's next piece (a reversal that the drive's own break causes).
             let at_break = landing
@@ -714,12 +746,12 @@ impl Simulator {
     }
 
     /// `(h, error norm, rejected just before) => next step length` by the rule of the method
-    /// that took the step (DOP853, or Dormand–Prince 5(4) for a short landing).
+    /// that took the step (Verner 9(8), or Dormand–Prince 5(4) for a short landing).
     fn next_h(&self, h: f64, err: f64, after_reject: bool) -> f64 {
         if self.short {
             Dopri5::next_h(h, err, after_reject)
         } else {
-            Dop853::next_h(h, err, after_reject)
+            Vern9::next_h(h, err, after_reject)
         }
     }
 
@@ -768,7 +800,7 @@ impl Simulator {
     /// g(t + h − snap) = g(t + h) − snap·ġ(t + h) with g = v·d and ġ = a·d, a = W Ẍ + w_b the
     /// joint accelerations (rad/s² or m/s²; d is fixed over a step). The remainder ½ snap² g̈
     /// (≈ 5e-15 s²·g̈) is far below the re-taken step's own error (rtol·|v|), at no
-    /// evaluation instead of a step's eleven. `None` when a crossing joint is stuck (its
+    /// evaluation instead of a step's fifteen. `None` when a crossing joint is stuck (its
     /// switching function, the cone margin, has no such derivative) or the end evaluation of
     /// this step is not at hand.
     fn sliding_g_before_end(&self, h: f64, crossing: &[usize], snap: f64) -> Option<[f64; 9]> {
@@ -1070,6 +1102,7 @@ impl<'a> SolveCtx<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::integrate::vern9;
     use crate::model::presets::preset;
 
     /// The regular preset from its trajectory's state at t = 0.1 s (every joint sliding) under
@@ -1101,14 +1134,15 @@ mod tests {
         assert_eq!(sim.evaluations(), n, "reused");
         sim.last_trial = None;
         let c = sim.trial(&drive, 1e-3).unwrap();
-        assert_eq!(sim.evaluations(), n + 12);
+        assert_eq!(sim.evaluations(), n + vern9::EVALUATIONS);
         assert_eq!((a.0, a.1, a.2), (b.0, b.1, b.2));
         assert_eq!((a.0, a.1, a.2), (c.0, c.1, c.2));
         // After a step the same h is a new trial from the new state.
         sim.advance_to(2e-3, &drive).unwrap();
+        sim.short = false;
         let m = sim.evaluations();
         let d = sim.trial(&drive, 1e-3).unwrap();
-        assert_eq!(sim.evaluations(), m + 12);
+        assert_eq!(sim.evaluations(), m + vern9::EVALUATIONS);
         sim.last_trial = None;
         let e = sim.trial(&drive, 1e-3).unwrap();
         assert_eq!((d.0, d.1, d.2), (e.0, e.1, e.2));

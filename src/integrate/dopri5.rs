@@ -141,6 +141,18 @@ impl Dopri5 {
     }
 }
 
+/// A right-hand side `(t (s), y) => dy/dt` that may fail (the state left the domain), as the
+/// steppers take it.
+pub trait Rhs<const N: usize, E>:
+    FnMut(f64, &SVector<f64, N>) -> Result<SVector<f64, N>, E>
+{
+}
+
+impl<const N: usize, E, F> Rhs<N, E> for F where
+    F: FnMut(f64, &SVector<f64, N>) -> Result<SVector<f64, N>, E>
+{
+}
+
 /// `(tolerances, y, y_new, component i) => atol + rtol·max(|y_i|, |y_new,i|)`: the scale of
 /// component i in the error norms of both steppers.
 #[inline]
