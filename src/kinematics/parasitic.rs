@@ -5,7 +5,7 @@
 //!
 //! Data flow: `(geometry, task coordinates, X, Ẋ, Ẍ, guess) => (p, ṗ, p̈, ∂p/∂X)`.
 
-use super::pose::{angular_motion_with, euler_rate_matrix, AngleTrig, FullState, TaskCoordinates};
+use super::pose::{angular_rate_terms, euler_rate_matrix, AngleTrig, FullState, TaskCoordinates};
 use super::State;
 use crate::dynamics::lagrange::JQ_COND_MAX;
 use crate::model::Geometry;
@@ -92,8 +92,9 @@ pub fn platform_joints(g: &Geometry, rot: &Matrix3<f64>) -> [Vector3<f64>; 3] {
     g.platform_joints.map(|s| rot * s)
 }
 
-/// [`constraints`] with r_n = R s_n ([`platform_joints`]) and the rate matrix E at p formed.
-#[inline]
+/// [`constraints`] with r_n = R s_n ([`platform_joints`]) and the rate matrix E at p formed
+/// (inlined: the real-time path's hot loop).
+#[inline(always)]
 pub fn constraints_from(
     g: &Geometry,
     p: &[f64; 6],
@@ -202,16 +203,16 @@ pub fn acceleration_rhs_with(
     jac: &SMatrix<f64, 3, 6>,
 ) -> Vector3<f64> {
     let rates = Vector3::new(v[3], v[4], v[5]);
-    let (omega, edot) = angular_motion_with(e, &rates, &Vector3::zeros());
+    let (omega, edot) = angular_rate_terms(e, &rates);
     acceleration_rhs_from(g, task_idx, &platform_joints(g, rot), &omega, &edot, a, jac)
 }
 
 /// [`acceleration_rhs`] with r_n = R s_n, the platform's ω and the rate term Ė ȧ (the angular
-/// acceleration at zero angle accelerations, [`angular_motion_with`]) formed. Per leg
+/// acceleration at zero angle accelerations, [`angular_rate_terms`]) formed. Per leg
 /// b_n = (Ė ȧ)·(r_n × a_n) + (ω·a_n)(ω·r_n) − (a_n·r_n)|ω|² (the triple product and
-/// ω × (ω × r) = ω (ω·r) − r |ω|² written out); C_t p̈_t = C p̈ while the parasitic entries of
-/// p̈ are still 0 (`task_idx` names the task entries: the others must be 0).
-#[inline]
+/// ω × (ω × r) = ω (ω·r) − r |ω|² written out); C_t p̈_t from the task columns `task_idx`
+/// ([`row_products`]). Inlined (the real-time path's hot loop).
+#[inline(always)]
 pub fn acceleration_rhs_from(
     g: &Geometry,
     task_idx: &[usize; 3],
@@ -221,9 +222,8 @@ pub fn acceleration_rhs_from(
     a: &[f64; 6],
     jac: &SMatrix<f64, 3, 6>,
 ) -> Vector3<f64> {
-    debug_assert!((0..6).all(|k| task_idx.contains(&k) || a[k] == 0.0));
     let ww = omega.dot(omega);
-    let ct = row_products(jac, a);
+    let ct = row_products(jac, task_idx, a);
     let mut out = Vector3::zeros();
     for n in 0..3 {
         let an = &g.revolute_axes[n];
@@ -234,17 +234,13 @@ pub fn acceleration_rhs_from(
     out
 }
 
-/// `(C, x) => C x` for the 3 × 6 constraint Jacobian, written out.
+/// `(C, columns k, x) => C_k x_k`, the products of the 3 × 6 constraint Jacobian's columns
+/// `cols` (the task columns) with those entries of x, written out: C x when the other entries
+/// of x are 0.
 #[inline(always)]
-pub fn row_products(jac: &SMatrix<f64, 3, 6>, x: &[f64; 6]) -> Vector3<f64> {
-    let row = |n: usize| {
-        jac[(n, 0)] * x[0]
-            + jac[(n, 1)] * x[1]
-            + jac[(n, 2)] * x[2]
-            + jac[(n, 3)] * x[3]
-            + jac[(n, 4)] * x[4]
-            + jac[(n, 5)] * x[5]
-    };
+pub fn row_products(jac: &SMatrix<f64, 3, 6>, cols: &[usize; 3], x: &[f64; 6]) -> Vector3<f64> {
+    let [k0, k1, k2] = *cols;
+    let row = |n: usize| jac[(n, k0)] * x[k0] + jac[(n, k1)] * x[k1] + jac[(n, k2)] * x[k2];
     Vector3::new(row(0), row(1), row(2))
 }
 
@@ -317,7 +313,10 @@ pub const XY_YAW_MIN_SIN2: f64 = 1e-6;
 /// Data flow: `(geometry constants, p with z, roll, pitch and the guess) => p with x, y, yaw`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct XyYaw {
+    /// The columns h_x = (a_n,x), h_y = (a_n,y) of H (the x and y columns of C), and
     /// λ = h_x × h_y, the left null vector of H.
+    hx: Vector3<f64>,
+    hy: Vector3<f64>,
     lambda: Vector3<f64>,
     /// H⁺ = (HᵀH)⁻¹Hᵀ, rows x, y (1).
     pinv: [[f64; 3]; 2],
@@ -352,6 +351,8 @@ impl XyYaw {
             })
         });
         Some(XyYaw {
+            hx,
+            hy,
             lambda,
             pinv,
             ra: std::array::from_fn(|n| g.base_joints[n].dot(&a[n])),
@@ -367,6 +368,34 @@ impl XyYaw {
         self.solve_joints(g, p, trig).is_some()
     }
 
+    /// `(yaw column k = ∂c/∂ψ, L_c) => (C_p⁻¹, κ₁)` of the parasitic block C_p = \[h_x h_y k\]
+    /// (columns x, y, yaw) by cofactors: the rows of C_p⁻¹ are (h_y × k, k × h_x, h_x × h_y)/det
+    /// with det = λ·k; κ₁ = ‖C_p D⁻¹‖₁ ‖D C_p⁻¹‖₁ of the non-dimensional block (D = diag(1, 1,
+    /// L_c): the yaw column / L_c), as the general real-time path ([`crate::realtime::general`])
+    /// forms it from the whole Jacobian. `None` for det = 0 or a non-finite κ₁.
+    #[inline(always)]
+    pub fn block_inverse(&self, k: &Vector3<f64>, lc: f64) -> Option<(Matrix3<f64>, f64)> {
+        let det = self.lambda.dot(k);
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let id = 1.0 / det;
+        let (r0, r1, r2) = (
+            self.hy.cross(k) * id,
+            k.cross(&self.hx) * id,
+            self.lambda * id,
+        );
+        let inv = Matrix3::from_rows(&[r0.transpose(), r1.transpose(), r2.transpose()]);
+        let l1 = |v: &Vector3<f64>| v.x.abs() + v.y.abs() + v.z.abs();
+        let (nx, ny, nk) = (l1(&self.hx), l1(&self.hy), l1(k) / lc);
+        let n_c = nx.max(ny).max(nk) + 0.0 * (nx + ny + nk);
+        let col = |j: usize| r0[j].abs() + r1[j].abs() + lc * r2[j].abs();
+        let (i0, i1, i2) = (col(0), col(1), col(2));
+        let n_i = i0.max(i1).max(i2) + 0.0 * (i0 + i1 + i2);
+        let cond = n_c * n_i;
+        cond.is_finite().then_some((inv, cond))
+    }
+
     /// [`XyYaw::solve`], returning on success the joints at yaw 0, w_n = M s_n (m, fixed
     /// frame; R s_n = R_z(ψ) w_n).
     #[inline(always)]
@@ -377,10 +406,15 @@ impl XyYaw {
         trig: &mut AngleTrig,
     ) -> Option<[Vector3<f64>; 3]> {
         let (s, c) = (trig.sin, trig.cos);
-        // M = R_y(pitch) R_x(roll): R at yaw 0.
-        let m = super::pose::rotation_from_sin_cos([s[0], s[1], 0.0], [c[0], c[1], 1.0]);
+        // w = M s with M = R_y(pitch) R_x(roll) (R at yaw 0) = [[cp, sp sr, sp cr], [0, cr, −sr],
+        // [−sp, cp sr, cp cr]]: with t = sr s_y + cr s_z, w = (cp s_x + sp t, cr s_y − sr s_z,
+        // cp t − sp s_x).
+        let ([sr, sp, _], [cr, cp, _]) = (s, c);
         let (mut av, mut bv, mut kv) = ([0.0; 3], [0.0; 3], [0.0; 3]);
-        let w = g.platform_joints.map(|s| m * s);
+        let w = g.platform_joints.map(|s| {
+            let t = sr * s.y + cr * s.z;
+            Vector3::new(cp * s.x + sp * t, cr * s.y - sr * s.z, cp * t - sp * s.x)
+        });
         for n in 0..3 {
             let a = &g.revolute_axes[n];
             let w = w[n];
@@ -404,10 +438,9 @@ impl XyYaw {
         let sign = if dc * cg + ds * sg >= 0.0 { 1.0 } else { -1.0 };
         let (cy, sy) = (c0 + sign * dc, s0 + sign * ds);
         let yaw = p[5] + angle_of(sy * cg - cy * sg, cy * cg + sy * sg);
+        let en: [f64; 3] = std::array::from_fn(|n| cy * av[n] + sy * bv[n] + kv[n]);
         let xy: [f64; 2] = std::array::from_fn(|i| {
-            -(0..3)
-                .map(|n| self.pinv[i][n] * (cy * av[n] + sy * bv[n] + kv[n]))
-                .sum::<f64>()
+            -(self.pinv[i][0] * en[0] + self.pinv[i][1] * en[1] + self.pinv[i][2] * en[2])
         });
         if !(xy[0].is_finite() && xy[1].is_finite() && yaw.is_finite()) {
             return None;

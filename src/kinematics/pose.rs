@@ -207,13 +207,23 @@ pub fn angular_motion(
     angular_motion_with(&euler_rate_matrix(pitch, yaw), rates, accs)
 }
 
-/// [`angular_motion`] with the rate matrix E already formed.
+/// [`angular_motion`] with the rate matrix E already formed: α = E ä + Ė ȧ
+/// ([`angular_rate_terms`]).
 #[inline]
 pub fn angular_motion_with(
     e: &Matrix3<f64>,
     rates: &Vector3<f64>,
     accs: &Vector3<f64>,
 ) -> (Vector3<f64>, Vector3<f64>) {
+    let (omega, edot) = angular_rate_terms(e, rates);
+    (omega, e * accs + edot)
+}
+
+/// `(E, angle rates ȧ) => (ω, Ė ȧ)`, rad/s and rad/s²: ω = E ȧ and the rate part of the angular
+/// acceleration, Ė ȧ = yaẇ ẑ × (pitcḣ e_pitch) + (yaẇ ẑ + pitcḣ e_pitch) × (roll̇ e_roll)
+/// (α = E ä + Ė ȧ, [`angular_motion`]), for a caller that has no ä yet.
+#[inline]
+pub fn angular_rate_terms(e: &Matrix3<f64>, rates: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let (e_r, e_p, e_y) = (
         e.column(0).into_owned(),
         e.column(1).into_owned(),
@@ -221,8 +231,8 @@ pub fn angular_motion_with(
     );
     let omega = e * rates;
     let w2 = e_y * rates[2] + e_p * rates[1];
-    let alpha = e * accs + (e_y * rates[2]).cross(&(e_p * rates[1])) + w2.cross(&(e_r * rates[0]));
-    (omega, alpha)
+    let edot = (e_y * rates[2]).cross(&(e_p * rates[1])) + w2.cross(&(e_r * rates[0]));
+    (omega, edot)
 }
 
 /// Largest angle change (rad) that [`AngleTrig::update`] applies by the addition theorem

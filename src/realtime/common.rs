@@ -217,8 +217,9 @@ impl From<RtError> for crate::Error {
 }
 
 /// Explicit inverse of a 3 × 3 matrix by cofactors, with κ₁ = ‖B‖₁‖B⁻¹‖₁; `None` if det = 0 or
-/// anything is non-finite. B => (B⁻¹, κ₁).
-#[inline]
+/// anything is non-finite. B => (B⁻¹, κ₁). Inlined (its result is returned in registers only
+/// when the caller sees it).
+#[inline(always)]
 pub(super) fn inverse3(b: &M3) -> Option<(M3, f64)> {
     let inv = inverse3_raw(b)?;
     let cond = norm1(b) * norm1(&inv);

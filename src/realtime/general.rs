@@ -10,9 +10,11 @@
 //!    Newton; otherwise Newton on
 //!    c_n = (O2 + R s_n − R_n)·a_n = 0 over
 //!    the three parasitic coordinates from the given guess, with the 3 × 3 block inverted by
-//!    cofactors; its non-dimensional (angle columns / L_c) 1-norm condition above
-//!    [`PARAMETRISATION_COND_MAX`] is a singular parametrisation. Rates ṗ = (∂p/∂X) Ẋ and
-//!    accelerations from C p̈ + b = 0 as in [`crate::kinematics::parasitic::solve`].
+//!    cofactors (the closed form's block \[h_x h_y ∂c/∂ψ\] by its cross products,
+//!    [`XyYaw::block_inverse`]); its non-dimensional (angle columns / L_c) 1-norm condition
+//!    above [`PARAMETRISATION_COND_MAX`] is a singular parametrisation. Rates ṗ = (∂p/∂X) Ẋ
+//!    and accelerations from C p̈ + b = 0 as in [`crate::kinematics::parasitic::solve`]. The
+//!    angles' sines and cosines by [`crate::kinematics::parasitic::small_sin_cos`].
 //! 2. **Legs in one pass** ([`Legs::from_axis_legs`]): per leg its kinematics turning about
 //!    its axis ([`super::kin::axis_leg`]: no leg rotation matrix, no intermediate
 //!    [`super::kin::Lean`]), its body wrenches and the elimination of step 3; then the type-I
@@ -46,7 +48,7 @@ use crate::kinematics::parasitic::{
     acceleration_rhs_from, angle_trig, constraints_from, newton, platform_joints, row_products,
     task_state_unchecked, ParasiticError, XyYaw,
 };
-use crate::kinematics::pose::{angular_motion_with, AngleTrig};
+use crate::kinematics::pose::{angular_rate_terms, AngleTrig};
 use crate::kinematics::{check_leg, leg_plane_basis, State};
 use crate::model::{Load, Robot};
 use nalgebra::{Matrix3, Vector3};
@@ -166,21 +168,27 @@ impl General {
             let e = trig.rate_matrix();
             let (c, jac) = constraints_from(g, &p, &r, &e);
             let tol = 1e-15 * lc.max(1.0);
-            (c.x.abs() <= tol && c.y.abs() <= tol && c.z.abs() <= tol)
-                .then(|| (trig.rotation(), e, r, jac))
+            (c.x.abs() <= tol && c.y.abs() <= tol && c.z.abs() <= tol).then(|| {
+                // C_p = [h_x h_y ∂c/∂ψ] with constant h_x, h_y: its cofactor inverse.
+                let inv = accept_block(cf.block_inverse(&jac.column(5).into_owned(), lc));
+                (trig.rotation(), e, r, jac, inv)
+            })
         });
-        let (rot, e, r, jac) = match closed {
+        let (rot, e, r, jac, inv) = match closed {
             Some(x) => x,
-            None => self.newton(g, &mut p, &mut trig)?,
+            None => {
+                let (rot, e, r, jac) = self.newton(g, &mut p, &mut trig)?;
+                (rot, e, r, jac, self.block_inverse(&jac))
+            }
         };
-        let inv = self.block_inverse(&jac).map_err(singular)?;
-        // ṗ_par = −C_p⁻¹ C_t ṗ_t (C_t ṗ_t = C ṗ: the parasitic rates are still 0).
-        let vp = -mul3v(&inv, &row_products(&jac, &v));
+        let inv = inv.map_err(singular)?;
+        // ṗ_par = −C_p⁻¹ C_t ṗ_t.
+        let vp = -mul3v(&inv, &row_products(&jac, &self.task_idx, &v));
         for j in 0..3 {
             v[par[j]] = vp[j];
         }
         // C p̈ = −b with b_n = a_n·((Ė ȧ) × r_n + ω × (ω × r_n)).
-        let (omega, edot) = angular_motion_with(&e, &V3::new(v[3], v[4], v[5]), &V3::zeros());
+        let (omega, edot) = angular_rate_terms(&e, &V3::new(v[3], v[4], v[5]));
         let rhs = acceleration_rhs_from(g, &self.task_idx, &r, &omega, &edot, &a, &jac);
         let ap = mul3v(&inv, &rhs);
         for j in 0..3 {
@@ -244,14 +252,9 @@ impl General {
     #[inline]
     fn block_inverse(&self, jac: &nalgebra::SMatrix<f64, 3, 6>) -> Result<M3, f64> {
         let nd = M3::from_fn(|i, j| jac[(i, self.par[j])] / self.par_scale[j]);
-        match inverse3(&nd) {
-            // C_p = C̃_p·D with D = diag(scale): C_p⁻¹ = D⁻¹ C̃_p⁻¹.
-            Some((inv, cond)) if cond <= PARASITIC_COND_MAX => {
-                Ok(M3::from_fn(|i, j| inv[(i, j)] / self.par_scale[i]))
-            }
-            Some((_, cond)) => Err(cond),
-            None => Err(f64::INFINITY),
-        }
+        // C_p = C̃_p·D with D = diag(scale): C_p⁻¹ = D⁻¹ C̃_p⁻¹.
+        let inv = accept_block(inverse3(&nd))?;
+        Ok(M3::from_fn(|i, j| inv[(i, j)] / self.par_scale[i]))
     }
 
     /// `(robot, X, Ẋ, Ẍ, guess) => z(N) = z0 + Y·N` at the sample (diagnostics and tests; the
@@ -269,6 +272,17 @@ impl General {
         let fr = GeneralFrame::new(self, &legs)?;
         let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
         Ok(fr.response(&law))
+    }
+}
+
+/// `(inverse, κ₁) or None => the inverse` when κ₁ ≤ [`PARASITIC_COND_MAX`], else `Err(κ₁)`
+/// (∞ when there was no inverse): the parasitic block's acceptance test.
+#[inline(always)]
+fn accept_block(inv: Option<(M3, f64)>) -> Result<M3, f64> {
+    match inv {
+        Some((inv, cond)) if cond <= PARASITIC_COND_MAX => Ok(inv),
+        Some((_, cond)) => Err(cond),
+        None => Err(f64::INFINITY),
     }
 }
 
@@ -445,37 +459,40 @@ impl<'k> GeneralFrame<'k> {
             M3::from_columns(&ru),
             M3::from_columns(&ra),
         ];
-        let kinv = schur_factors(&k).or_else(|| lu_inverse(&k).map(BlockInverse::Full));
-        let cond = match &kinv {
-            None => f64::INFINITY,
-            Some(inv) => {
-                let bound = norm1_blocks(&k) * inv.norm1_bound();
-                if bound <= BLOCK_COND_MAX {
-                    bound
-                } else {
-                    cond1_blocks(&k, &inv.blocks())
-                }
-            }
+        let kinv = match schur_factors(&k) {
+            Some(f) => f,
+            None => match lu_inverse(&k) {
+                Some(inv) => BlockInverse::Full(inv),
+                None => return Err(singularity(&k, f64::INFINITY)),
+            },
         };
-        let kinv = match kinv {
-            Some(inv) if cond <= BLOCK_COND_MAX => inv,
-            _ => {
-                // Which singularity: the constraint wrenches alone (Gram matrix of the γ
-                // columns [a_n; r_n × a_n/L_c]), else the actuation (type II).
-                let gram = k[1].tr_mul(&k[1]) + k[3].tr_mul(&k[3]);
-                let cc = inverse3(&gram).map_or(f64::INFINITY, |(_, c)| c.sqrt());
-                return Err(if !(cc <= BLOCK_COND_MAX) {
-                    RtError::Constraint { cond: cc }
-                } else {
-                    RtError::TypeII { cond }
-                });
+        let bound = norm1_blocks(&k) * kinv.norm1_bound();
+        if !(bound <= BLOCK_COND_MAX) {
+            let cond = cond1_blocks(&k, &kinv.blocks());
+            if !(cond <= BLOCK_COND_MAX) {
+                return Err(singularity(&k, cond));
             }
-        };
+        }
         Ok(GeneralFrame {
             legs,
             kinv,
             inv_lc: il,
         })
+    }
+}
+
+/// `(K̃ = [[A, B], [C, D]], κ₁(K̃)) =>` which singularity K̃ is at: a constraint singularity
+/// when the constraint wrenches alone are rank deficient (the Gram matrix of the γ columns
+/// [a_n; r_n × a_n/L_c], its κ₁'s square root above [`BLOCK_COND_MAX`]), else type II.
+#[cold]
+#[inline(never)]
+fn singularity(k: &[M3; 4], cond: f64) -> RtError {
+    let gram = k[1].tr_mul(&k[1]) + k[3].tr_mul(&k[3]);
+    let cc = inverse3(&gram).map_or(f64::INFINITY, |(_, c)| c.sqrt());
+    if !(cc <= BLOCK_COND_MAX) {
+        RtError::Constraint { cond: cc }
+    } else {
+        RtError::TypeII { cond }
     }
 }
 
@@ -486,7 +503,7 @@ impl Structured for GeneralFrame<'_> {
 
     /// `(c, F_p, M_p) => (α, β, γ)`: β_n = −c_n/(w_n·b_n), then (α, γ) = K̃⁻¹ [F_p − Σ β b;
     /// (M_p − Σ β r × b)/L_c] (F_S,n = α_n u_n + β_n b_n + γ_n a_n). Linear in (c, F_p, M_p).
-    #[inline]
+    #[inline(always)]
     fn coords(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> Coords {
         let lg = self.legs;
         let beta = lg.beta(c);
@@ -661,6 +678,34 @@ mod tests {
                     "{i} wb[{n}]"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn closed_form_block_inverse_equals_the_general_one() {
+        // The closed form's cofactor inverse of C_p = [h_x h_y ∂c/∂ψ] and its κ₁ equal the
+        // general block inverse's (the parasitic columns of the whole Jacobian, non-dimensional
+        // κ₁ of inverse3) along the sample path, on the tangent preset and tilted axes.
+        for robot in [preset("tsai-3rps").unwrap(), tilted()] {
+            let g = &robot.geometry;
+            let lc = g.characteristic_length();
+            let gen = General::new(&robot, lc, 1e-3 * lc);
+            let cf = gen.closed.unwrap();
+            for i in 0..8 {
+                let st = task_state(0.41 * i as f64);
+                let mut pm = PlatformMotion::default();
+                let p = gen
+                    .parasitic(&robot, &st, robot.parasitic_guess(), &mut pm)
+                    .unwrap();
+                let (_, jac) = crate::kinematics::parasitic::constraints(g, &p);
+                let (inv, cond) = cf.block_inverse(&jac.column(5).into_owned(), lc).unwrap();
+                let reference = gen.block_inverse(&jac).unwrap();
+                let nd = M3::from_fn(|i, j| jac[(i, gen.par[j])] / gen.par_scale[j]);
+                let (_, c) = inverse3(&nd).unwrap();
+                assert!((inv - reference).amax() <= 1e-13 * reference.amax(), "{i}");
+                assert!((cond - c).abs() <= 1e-12 * c, "{i}: {cond} vs {c}");
+            }
+            assert!(cf.block_inverse(&V3::zeros(), lc).is_none());
         }
     }
 

@@ -253,6 +253,69 @@ pub(super) struct Legs<'k> {
     pub(super) rho: [f64; 3],
 }
 
+/// Where [`Legs::assemble_legs`] takes each leg's [`LegTerms`] from (a trait rather than a
+/// closure so that each leg's terms are formed inline).
+pub(super) trait LegSource {
+    /// `(robot, leg n) => its terms`.
+    fn terms(&self, robot: &Robot, n: usize) -> LegTerms;
+}
+
+/// The lean kinematics of [`super::kin`] (rotation matrices and angular vectors per leg) and
+/// the legs' axes: the body wrenches by [`leg_wrenches`].
+struct LeanLegs<'a> {
+    kin: &'a Lean,
+    axis: &'a [V3; 3],
+}
+
+impl LegSource for LeanLegs<'_> {
+    #[inline(always)]
+    fn terms(&self, robot: &Robot, n: usize) -> LegTerms {
+        let lk = &self.kin.legs[n];
+        let (base, rod) = leg_wrenches(robot, lk, &robot.gravity);
+        LegTerms {
+            s: lk.s,
+            rho: lk.rho,
+            u: lk.u,
+            b: self.axis[n].cross(&lk.u),
+            qd: lk.qd,
+            wl: lk.base.omega,
+            cb: lk.base.pos,
+            cr: lk.rod.pos,
+            base,
+            rod,
+        }
+    }
+}
+
+/// The platform's motion, each leg turning about its revolute axis ([`axis_leg`]): the Euler
+/// moments by [`axis_euler`].
+struct AxisLegs<'a>(&'a PlatformMotion);
+
+impl LegSource for AxisLegs<'_> {
+    #[inline(always)]
+    fn terms(&self, robot: &Robot, n: usize) -> LegTerms {
+        let (g, a) = (&robot.gravity, &robot.geometry.revolute_axes[n]);
+        let (p, m) = (robot.base.com_offset, robot.rod.com_offset);
+        let l = axis_leg(robot, self.0, n);
+        let body = |b: &crate::model::LegBody, acc: &V3| {
+            let e = axis_euler(&b.inertia, l.w, l.al, &l.b, a, &l.u);
+            (b.mass * (acc - g), e)
+        };
+        LegTerms {
+            s: l.s,
+            rho: l.rho,
+            u: l.u,
+            b: l.b,
+            qd: l.qd,
+            wl: l.w * a,
+            cb: robot.geometry.base_joints[n] + p * l.u,
+            cr: l.s - m * l.u,
+            base: body(&robot.base, &l.base_acc),
+            rod: body(&robot.rod, &l.rod_acc),
+        }
+    }
+}
+
 /// One leg's result of [`Legs::leg`]: its terms, the dual t_n, r_n = S_n − c_p and r_n × b_n
 /// (m), 1/(w_n·b_n) (1/m), the ideal axis moment c_n (N·m) and whether |w·b|/ρ is below
 /// [`MIN_AXIS_LEVER`].
@@ -306,23 +369,8 @@ impl<'k> Legs<'k> {
         axis: &'k [V3; 3],
         basis: &'k [(V3, V3); 3],
     ) -> Legs<'k> {
-        let g = robot.gravity;
-        Legs::assemble_legs(robot, &kin.platform, &kin.o2, load, axis, basis, |n| {
-            let lk = &kin.legs[n];
-            let (base, rod) = leg_wrenches(robot, lk, &g);
-            LegTerms {
-                s: lk.s,
-                rho: lk.rho,
-                u: lk.u,
-                b: axis[n].cross(&lk.u),
-                qd: lk.qd,
-                wl: lk.base.omega,
-                cb: lk.base.pos,
-                cr: lk.rod.pos,
-                base,
-                rod,
-            }
-        })
+        let src = LeanLegs { kin, axis };
+        Legs::assemble_legs(robot, &kin.platform, &kin.o2, load, axis, basis, &src)
     }
 
     /// [`Legs::build`] for legs turning about their revolute axes only (the general path,
@@ -336,35 +384,15 @@ impl<'k> Legs<'k> {
         load: &Load,
         basis: &'k [(V3, V3); 3],
     ) -> Legs<'k> {
-        let g = robot.gravity;
         let axis = &robot.geometry.revolute_axes;
-        let (p, m) = (robot.base.com_offset, robot.rod.com_offset);
         let platform = platform_body(robot, pm);
-        Legs::assemble_legs(robot, &platform, &pm.o2, load, axis, basis, |n| {
-            let l = &axis_leg(robot, pm, n);
-            let a = &axis[n];
-            let body = |b: &crate::model::LegBody, acc: &V3| {
-                let e = axis_euler(&b.inertia, l.w, l.al, &l.b, a, &l.u);
-                (b.mass * (acc - g), e)
-            };
-            LegTerms {
-                s: l.s,
-                rho: l.rho,
-                u: l.u,
-                b: l.b,
-                qd: l.qd,
-                wl: l.w * a,
-                cb: robot.geometry.base_joints[n] + p * l.u,
-                cr: l.s - m * l.u,
-                base: body(&robot.base, &l.base_acc),
-                rod: body(&robot.rod, &l.rod_acc),
-            }
-        })
+        Legs::assemble_legs(robot, &platform, &pm.o2, load, axis, basis, &AxisLegs(pm))
     }
 
     /// `(robot, platform body, O2, load, axes, bases, leg n => its terms) => legs`: the
     /// platform's right-hand sides F_p = m (a − g) − F_load, M_p = Euler moment − M_load −
-    /// (O2 − c_p) × F_load, and per leg the elimination of [`Legs::leg`]. Written as one struct
+    /// (O2 − c_p) × F_load, and per leg (its terms from `src`) the elimination of [`Legs::leg`].
+    /// Written as one struct
     /// literal from the three legs' values (no zero-initialised fields to overwrite).
     #[inline(always)]
     fn assemble_legs(
@@ -374,7 +402,7 @@ impl<'k> Legs<'k> {
         load: &Load,
         axis: &'k [V3; 3],
         basis: &'k [(V3, V3); 3],
-        terms: impl Fn(usize) -> LegTerms,
+        src: &impl LegSource,
     ) -> Legs<'k> {
         let cp = platform.pos;
         let (pf, mut pm) = inertial_wrench(
@@ -384,8 +412,11 @@ impl<'k> Legs<'k> {
             &robot.gravity,
         );
         pm -= load.moment + (o2 - cp).cross(&load.force);
-        let leg = |n: usize| Legs::leg(robot, &axis[n], &cp, &terms(n));
-        let (l0, l1, l2) = (leg(0), leg(1), leg(2));
+        let (l0, l1, l2) = (
+            Legs::leg(robot, &axis[0], &cp, &src.terms(robot, 0)),
+            Legs::leg(robot, &axis[1], &cp, &src.terms(robot, 1)),
+            Legs::leg(robot, &axis[2], &cp, &src.terms(robot, 2)),
+        );
         let along_axis = [l0.along, l1.along, l2.along].iter().position(|&x| x);
         Legs {
             rn: &robot.geometry.base_joints,
