@@ -58,8 +58,12 @@ pub const GROUP_SPEED: f64 = 1e-9;
 pub const SHORT_SPAN: f64 = 0.1;
 /// A long landing whose error estimate is at most this (a step the targets, not the accuracy,
 /// limited: output rows closer than the Verner proposal can grow) lets Dormand–Prince 5(4) try
-/// the next landing as short when it is no longer.
+/// the next landing as short when it is no longer ...
 pub const SHORT_TRY_ERR: f64 = 1e-3;
+/// ... and whose span is at most this fraction of the Verner proposal (longer landings, at the
+/// drive's breaks of the bench run, are beyond Dormand–Prince 5(4)'s reach: tried, they were
+/// rejected and retaken).
+pub const SHORT_TRY_SPAN: f64 = 0.3;
 /// A target (an output time, a break of the drive) at most this factor beyond the proposed
 /// step is reached by stretching that step instead of taking a sliver after it. The
 /// step-size rule's safety factor 0.9 (error ≈ 0.9⁹ ≈ 0.39 of the tolerance at the proposed
@@ -646,7 +650,7 @@ impl Simulator {
             let h_next = self.next_h(h, step.err, after_reject);
             if self.short {
                 self.h_short = h_next;
-            } else if landing && step.err <= SHORT_TRY_ERR {
+            } else if landing && step.err <= SHORT_TRY_ERR && h <= SHORT_TRY_SPAN * self.h {
                 // A landing that the targets, not the accuracy, limited: Dormand–Prince 5(4)
                 // is tried on the next one as short.
                 self.h_short = self.h_short.max(h);
