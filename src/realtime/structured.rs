@@ -14,7 +14,7 @@ use super::common::{
 use super::kin::{axis_leg, platform_body, Body, Lean, PlatformMotion};
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
 use crate::friction::coupled::{
-    norms, spectral_radius, LinearResponse, NormalComponents, NormalVector, Response, FP_TOL,
+    converged, norms, spectral_radius, LinearResponse, NormalComponents, NormalVector, Response,
     NEWTON_MAX_ITER,
 };
 use crate::friction::model::{FrictionLaw, JointVelocities};
@@ -906,14 +906,6 @@ impl Reduced {
     }
 }
 
-/// `(F, x) => ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞)`, the reference's test; false when F has a NaN (a NaN
-/// in x or g makes F NaN), as `amax6` (NaN-propagating) would decide.
-#[inline(always)]
-fn converged(f: &[f64; 6], x: &[f64; 6]) -> bool {
-    let tol = FP_TOL * x.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
-    f.iter().all(|v| v.abs() <= tol)
-}
-
 /// `(x, g) => x − g`.
 #[inline(always)]
 fn residual(x: &[f64; 6], g: &[f64; 6]) -> [f64; 6] {
@@ -1187,6 +1179,7 @@ impl Reduced {
 mod tests {
     use super::super::common::amax6;
     use super::*;
+    use crate::friction::coupled::FP_TOL;
 
     #[test]
     fn convergence_test_is_the_nan_propagating_one() {
