@@ -330,13 +330,18 @@ fn sliding_response_into(
     let zf = &af.z_f.data.0;
     let za = &af.z_a.data.0;
     let ts = &af.t.data.0;
-    // T f_v and the Z_f f_v part of z0 over the non-zero viscous components.
+    // T f_v and the Z_f f_v part of z0 over the non-zero viscous components (two passes: the
+    // 24-long column sums stay plain vector loops).
     let mut tfv = Vector3::zeros();
+    for (i, &v) in fv.iter().enumerate() {
+        if v != 0.0 {
+            tfv += Vector3::from(ts[i]) * v;
+        }
+    }
     let z0 = &mut resp.z0.data.0[0];
     *z0 = af.z_b.data.0[0];
     for (i, &v) in fv.iter().enumerate() {
         if v != 0.0 {
-            tfv += Vector3::from(ts[i]) * v;
             axpy(z0, &zf[i], v);
         }
     }
