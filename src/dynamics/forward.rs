@@ -326,16 +326,25 @@ fn sliding_response_into(
     fv: &LoadVector,
     resp: &mut LinearResponse,
 ) {
-    // The columns as arrays (nalgebra's column-major storage): Z_f, Z_a 24 long, T 3 long.
+    // Plain arrays throughout (nalgebra's column-major storage; its small-vector operations and
+    // iterators cost ≈ 2× here): Z_f, Z_a columns 24 long, T's 3 long, A⁻¹ by columns. The
+    // same operations per entry in the same order as the matrix expressions of the doc.
     let zf = &af.z_f.data.0;
     let za = &af.z_a.data.0;
     let ts = &af.t.data.0;
+    let ai = &af.a_inv.data.0;
+    let a_inv = |x: &[f64; 3]| -> [f64; 3] {
+        std::array::from_fn(|r| ai[0][r] * x[0] + ai[1][r] * x[1] + ai[2][r] * x[2])
+    };
+    let fv = &fv.data.0[0];
     // T f_v and the Z_f f_v part of z0 over the non-zero viscous components (two passes: the
     // 24-long column sums stay plain vector loops).
-    let mut tfv = Vector3::zeros();
+    let mut tfv = [0.0; 3];
     for (i, &v) in fv.iter().enumerate() {
         if v != 0.0 {
-            tfv += Vector3::from(ts[i]) * v;
+            for (t, c) in tfv.iter_mut().zip(&ts[i]) {
+                *t += c * v;
+            }
         }
     }
     let z0 = &mut resp.z0.data.0[0];
@@ -345,28 +354,31 @@ fn sliding_response_into(
             axpy(z0, &zf[i], v);
         }
     }
-    let acc_v = acc0 - af.a_inv * tfv;
+    let d = a_inv(&tfv);
+    let acc0 = &acc0.data.0[0];
     for (k, zk) in za.iter().enumerate() {
-        axpy(z0, zk, acc_v[k]);
+        axpy(z0, zk, acc0[k] - d[k]);
     }
     for (j, (m, col)) in modes.iter().zip(resp.y.data.0.iter_mut()).enumerate() {
         // (A stuck joint, never passed here, would count as free.)
         let p = match m {
-            Mode::Slide { per_normal } => *per_normal,
-            Mode::Stick => Vector3::zeros(),
+            Mode::Slide { per_normal } => per_normal.data.0[0],
+            Mode::Stick => [0.0; 3],
         };
         let (o, len) = components(j);
-        let mut tc = Vector3::zeros();
-        for i in 0..len {
-            tc += Vector3::from(ts[o + i]) * p[i];
+        let mut tc = [0.0; 3];
+        for (i, &pi) in p.iter().enumerate().take(len) {
+            for (t, c) in tc.iter_mut().zip(&ts[o + i]) {
+                *t += c * pi;
+            }
         }
-        let u = -(af.a_inv * tc);
+        let u = a_inv(&tc).map(|v| -v);
         for (r, y) in col.iter_mut().enumerate() {
-            *y = za[0][r] * u.x + za[1][r] * u.y + za[2][r] * u.z;
+            *y = za[0][r] * u[0] + za[1][r] * u[1] + za[2][r] * u[2];
         }
-        for i in 0..len {
-            if p[i] != 0.0 {
-                axpy(col, &zf[o + i], p[i]);
+        for (i, &pi) in p.iter().enumerate().take(len) {
+            if pi != 0.0 {
+                axpy(col, &zf[o + i], pi);
             }
         }
     }

@@ -203,35 +203,39 @@ impl LinearResponse {
     /// and ball triples ([`group`]), each a dot product with its unit vector z_j/|z_j|.
     fn map_jacobian_at(&self, z: &NormalComponents, s: f64) -> SMatrix<f64, 9, 9> {
         let zs = &z.data.0[0];
-        // q[j]: joint j's components over their norm (the third zero for a revolute pair);
-        // `live[j]` false for a zero (or NaN) norm: that row is 0.
-        let mut q = [[0.0; 3]; 9];
+        // q: each component of z over its joint's norm (z's layout, [`group`]); `live[j]` false
+        // for a zero (or NaN) norm: that row is 0.
+        let mut q = [0.0; 24];
         let mut live = [true; 9];
-        let mut unit = |j: usize, g: &[f64]| {
+        for (j, l) in live.iter_mut().enumerate() {
+            let (o, len) = group(j);
+            let g = &zs[o..o + len];
             let nrm = g.iter().map(|v| v * v).sum::<f64>().sqrt();
             if nrm > 0.0 {
-                for (qi, zi) in q[j].iter_mut().zip(g) {
+                for (qi, zi) in q[o..o + len].iter_mut().zip(g) {
                     *qi = zi / nrm;
                 }
             } else {
-                live[j] = false;
+                *l = false;
             }
-        };
-        for leg in 0..3 {
-            let o = 8 * leg;
-            unit(leg, &zs[o..o + 2]);
-            unit(3 + leg, &zs[o + 2..o + 5]);
-            unit(6 + leg, &zs[o + 5..o + 8]);
         }
+        // Column c: the 24 products q_i Y_ic (one vector pass), summed per group in the order
+        // of the dot products (r[0] y[o] + r[1] y[o + 1], ...).
         let mut m = SMatrix::<f64, 9, 9>::zeros();
         for (mc, yc) in m.data.0.iter_mut().zip(&self.y.data.0) {
+            let mut e = [0.0; 24];
+            for ((ei, qi), yi) in e.iter_mut().zip(&q).zip(yc) {
+                *ei = qi * yi;
+            }
             for leg in 0..3 {
                 let o = 8 * leg;
-                let (r, p, b) = (&q[leg], &q[3 + leg], &q[6 + leg]);
-                mc[leg] = (r[0] * yc[o] + r[1] * yc[o + 1]) * s;
-                mc[3 + leg] = (p[0] * yc[o + 2] + p[1] * yc[o + 3] + p[2] * yc[o + 4]) * s;
-                mc[6 + leg] = (b[0] * yc[o + 5] + b[1] * yc[o + 6] + b[2] * yc[o + 7]) * s;
+                mc[leg] = e[o] + e[o + 1];
+                mc[3 + leg] = e[o + 2] + e[o + 3] + e[o + 4];
+                mc[6 + leg] = e[o + 5] + e[o + 6] + e[o + 7];
             }
+        }
+        if s != 1.0 {
+            m *= s;
         }
         for (j, _) in live.iter().enumerate().filter(|(_, &l)| !l) {
             for c in 0..9 {
