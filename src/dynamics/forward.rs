@@ -318,7 +318,8 @@ fn sliding_loads(modes: &Modes, fv: &LoadVector, n: &NormalVector) -> LoadVector
 /// from joint j's ≤ 3 components alone: the nine columns' own entries of T and Z_f, never
 /// K = Z_f − Z_a A⁻¹ T (15 columns) of [`stuck_response_into`] (equal to round-off:
 /// `sliding_response_equals_the_stuck_path_without_stuck_joints`). Over contiguous column
-/// slices: each column of Y written once from Z_a, then the ≤ 3 columns of Z_f added.
+/// slices: each column of Y written once from Z_a, then the ≤ 3 columns of Z_f added (not the
+/// prismatic ones of the structured build, exactly zero: [`Affine::structured`]).
 fn sliding_response_into(
     af: &Affine,
     acc0: &Vector3<f64>,
@@ -347,10 +348,13 @@ fn sliding_response_into(
             }
         }
     }
+    // Z_f's columns that are exactly zero (the prismatic forces' of the structured build) add
+    // nothing: skipped.
+    let live = |i: usize| !(af.structured && (3..6).contains(&i));
     let z0 = &mut resp.z0.data.0[0];
     *z0 = af.z_b.data.0[0];
     for (i, &v) in fv.iter().enumerate() {
-        if v != 0.0 {
+        if v != 0.0 && live(i) {
             axpy(z0, &zf[i], v);
         }
     }
@@ -377,7 +381,7 @@ fn sliding_response_into(
             *y = za[0][r] * u[0] + za[1][r] * u[1] + za[2][r] * u[2];
         }
         for (i, &pi) in p.iter().enumerate().take(len) {
-            if pi != 0.0 {
+            if pi != 0.0 && live(o + i) {
                 axpy(col, &zf[o + i], pi);
             }
         }

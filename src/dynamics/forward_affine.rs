@@ -103,6 +103,11 @@ pub struct Affine {
     pub v: LoadVector,
     /// Joint accelerations at Ẍ = 0 (velocity-product terms): a_joint = W Ẍ + w_b.
     pub w_b: LoadVector,
+    /// True when the structured build wrote the coefficients ([`super::forward_structured`]):
+    /// then the prismatic columns 3..6 of `z_f` are exactly zero (a prismatic friction force
+    /// changes τ_n alone: both leg COMs are on the leg axis, docs/model.md §5, §11.1), and the
+    /// sliding solve skips them. False for the dense build (round-off there).
+    pub structured: bool,
 }
 
 /// `kinematics => joint velocities` in the [`LoadVector`] layout: ω_base·a_n, q̇_n,
@@ -183,6 +188,7 @@ impl Affine {
             w: SMatrix::zeros(),
             v: LoadVector::zeros(),
             w_b: LoadVector::zeros(),
+            structured: false,
         };
         af.build(robot, task, pos, vel, &jac)?;
         Ok(af)
@@ -235,6 +241,7 @@ impl Affine {
             return Ok(());
         };
         self.a_inv = a_inv;
+        self.structured = true;
         self.v = joint_velocity_vector(&self.kin);
         self.w_b = joint_acceleration_vector(&self.kin);
         Ok(())
@@ -313,6 +320,7 @@ impl Affine {
             w,
             v,
             w_b,
+            structured: false,
         })
     }
 
@@ -352,6 +360,25 @@ mod tests {
     use super::*;
     use crate::dynamics::solve::solve_kinematics;
     use crate::model::presets::preset;
+
+    #[test]
+    fn the_structured_build_has_exactly_zero_prismatic_columns_of_z_f() {
+        // What the sliding solve relies on when it skips them (`Affine::structured`).
+        for name in ["zhang2018-regular", "tsai-3rps"] {
+            let robot = preset(name).unwrap();
+            let task = robot.task_coordinates();
+            let st = crate::trajectory::state_at(&robot, 0.37).unwrap();
+            let g = robot.parasitic_guess();
+            let af = Affine::new(&robot, task, &st.pos, &st.vel, g).unwrap();
+            assert!(af.structured, "{name}");
+            for c in 3..6 {
+                assert!(af.z_f.column(c).iter().all(|&v| v == 0.0), "{name} {c}");
+            }
+            let dense = Affine::new_dense(&robot, task, &st.pos, &st.vel, g).unwrap();
+            assert!(!dense.structured);
+            assert!((dense.z_f - af.z_f).amax() <= 1e-9 * af.z_f.amax());
+        }
+    }
 
     #[test]
     fn affine_maps_match_direct_solves() {
