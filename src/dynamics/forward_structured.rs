@@ -305,9 +305,7 @@ fn coefficients_opt(
     outputs(
         &legs,
         &b_times(&bm, &w.gin),
-        &w.fr,
-        &w.fb,
-        &[0.0; 3],
+        Some((&w.fr, &w.fb)),
         out.tau_b.as_mut_slice(),
         out.z_b.as_mut_slice(),
     );
@@ -319,9 +317,7 @@ fn coefficients_opt(
         outputs(
             &legs,
             &b_times(&bm, &gin),
-            &fr,
-            &fb,
-            &[0.0; 3],
+            Some((&fr, &fb)),
             &mut out.a.as_mut_slice()[t0..t1],
             &mut out.z_a.as_mut_slice()[z0..z1],
         );
@@ -333,19 +329,10 @@ fn coefficients_opt(
     // computed once, and (module doc) a revolute torque gives −O(B e_{c_n}), a ball torque
     // along e_k a_n[k] O(B e_{c_n}) − O(B e_{M_p,k}). A unit prismatic force changes τ_n by
     // −t_n·u_n = −1 and nothing else (the lateral force F_P − τ_n u_n and F_R keep their values).
-    let zero3 = [V3::zeros(); 3];
     let column_outputs = |col: usize| {
         let mut tz = [0.0; 27];
         let (tau, z) = tz.split_at_mut(3);
-        outputs(
-            &legs,
-            &bm.column(col).into_owned(),
-            &zero3,
-            &zero3,
-            &[0.0; 3],
-            tau,
-            z,
-        );
+        outputs(&legs, &bm.column(col).into_owned(), None, tau, z);
         tz
     };
     let oc = [column_outputs(0), column_outputs(1), column_outputs(2)];
@@ -549,27 +536,28 @@ impl Bodies<'_> {
     }
 }
 
-/// `(legs, F_S (9), f_r, f_b, f_P) => (τ, z)` written into `tau` (3) and `z` (24):
-/// F_P = F_S + f_r − f_P u, τ = t·F_P, lateral F_P − τ u, F_R = F_S + f_r + f_b; z per leg
-/// (F_R·e1, F_R·e2, lateral, F_S) in the layout of
-/// [`crate::dynamics::solve::normal_components`].
+/// `(legs, F_S (9), body forces (f_r, f_b) or None for zero ones) => (τ, z)` written into `tau`
+/// (3) and `z` (24): F_P = F_S + f_r, τ = t·F_P, lateral F_P − τ u, F_R = F_S + f_r + f_b (no
+/// prismatic force: it changes τ alone, [`coefficients_into`]); z per leg (F_R·e1, F_R·e2,
+/// lateral, F_S) in the layout of [`crate::dynamics::solve::normal_components`]. `None` (the
+/// friction columns, F_S alone) spares the additions of zeros.
 #[inline]
 fn outputs(
     legs: &[Leg; 3],
     fs: &SVector<f64, 9>,
-    fr: &[V3; 3],
-    fb: &[V3; 3],
-    fpris: &[f64; 3],
+    body: Option<(&[V3; 3], &[V3; 3])>,
     tau: &mut [f64],
     z: &mut [f64],
 ) {
     for n in 0..3 {
         let l = &legs[n];
         let f_s = V3::new(fs[3 * n], fs[3 * n + 1], fs[3 * n + 2]);
-        let fpv = f_s + fr[n] - fpris[n] * l.u;
+        let (fpv, f_r) = match body {
+            Some((fr, fb)) => (f_s + fr[n], f_s + fr[n] + fb[n]),
+            None => (f_s, f_s),
+        };
         let t = l.t.dot(&fpv);
         let lat = fpv - t * l.u;
-        let f_r = f_s + fr[n] + fb[n];
         tau[n] = t;
         let o = 8 * n;
         z[o] = f_r.dot(&l.e1);
