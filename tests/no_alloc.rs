@@ -131,6 +131,17 @@ fn solve_allocates_nothing() {
     let tsts = states(&tangent, 2001);
     run(&Solver::with_options(&tangent, all), &tsts);
     run(&Solver::new(&tangent), &tsts);
+    // τ_ideal alone: the general path's ideal route.
+    run(
+        &Solver::with_options(
+            &tangent,
+            Options {
+                friction: false,
+                reactions: false,
+            },
+        ),
+        &tsts,
+    );
     let mut tone = tangent.clone();
     tone.friction.coupling = Coupling::OnePass;
     run(&Solver::new(&tone), &tsts);

@@ -49,12 +49,26 @@ fn compare(robot: &Robot, st: &State, guess: [f64; 3]) -> Option<f64> {
     let mut out = Output::default();
     sv.solve_from(st, guess, &mut out)
         .unwrap_or_else(|e| panic!("real-time refused a sample the dense path solves: {e}"));
+    // τ_ideal alone (friction and reactions off: the general path's ideal route).
+    let ideal = Solver::with_options(
+        robot,
+        Options {
+            friction: false,
+            reactions: false,
+        },
+    );
+    let mut out_ideal = Output::default();
+    ideal
+        .solve_from(st, guess, &mut out_ideal)
+        .unwrap_or_else(|e| panic!("the ideal route refused a sample the dense path solves: {e}"));
+    assert_eq!(out_ideal.pose, out.pose);
     let tau = fr.reactions.drive();
     let scale = tau.amax().max(dense.ideal.drive().amax()).max(1.0);
     let mut worst = 0.0f64;
     for n in 0..3 {
         worst = worst.max(rel(out.tau[n], tau[n], scale));
         worst = worst.max(rel(out.tau_ideal[n], dense.ideal.drive()[n], scale));
+        worst = worst.max(rel(out_ideal.tau_ideal[n], dense.ideal.drive()[n], scale));
     }
     let (na, nb) = (out.normals.to_array(), fr.normals.to_array());
     let nscale = nb.iter().fold(1.0f64, |m, v| m.max(v.abs()));

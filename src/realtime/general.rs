@@ -80,6 +80,8 @@ pub(super) struct General {
     min_rho: f64,
     /// In-plane basis (e1, e2) of each leg plane (normal a_n), for the revolute normal.
     basis: [(V3, V3); 3],
+    /// ‖B‖₁ of the constant constraint-force block B = [a_1 a_2 a_3] of K̃ (module doc step 4).
+    norm_b: f64,
     /// The closed form of the parasitic (x, y, yaw) when the task coordinates are (z, roll,
     /// pitch) and the axes fix x and y (docs/model.md §10); `None`: Newton from the guess.
     closed: Option<XyYaw>,
@@ -99,6 +101,7 @@ impl General {
             inv_lc: 1.0 / lc,
             min_rho,
             basis: robot.geometry.revolute_axes.map(|a| leg_plane_basis(&a)),
+            norm_b: norm1(&M3::from_columns(&robot.geometry.revolute_axes)),
             closed: XyYaw::new(&robot.geometry, &par),
         }
     }
@@ -116,13 +119,53 @@ impl General {
     ) -> Result<(), RtError> {
         let mut pm = PlatformMotion::default();
         let pose = self.parasitic(robot, state, guess, &mut pm)?;
-        // Built in place (no `Result` around the large struct), then checked.
-        let legs = Legs::from_axis_legs(robot, &pm, load, &self.basis);
-        self.check_reach(robot, &legs)?;
-        let fr = GeneralFrame::new(self, &legs)?;
-        finish(&fr, &robot.friction, options, out)?;
+        let ideal = !options.friction && !options.reactions;
+        match ideal.then(|| self.ideal(robot, &pm, load)) {
+            Some(Some(tau)) => out.set_frictionless(tau?),
+            _ => {
+                // Built in place (no `Result` around the large struct), then checked.
+                let legs = Legs::from_axis_legs(robot, &pm, load, &self.basis);
+                self.check_reach(robot, &legs)?;
+                let fr = GeneralFrame::new(self, &legs)?;
+                finish(&fr, &robot.friction, options, out)?;
+            }
+        }
         out.pose = pose;
         Ok(())
+    }
+
+    /// `(robot, platform motion, load) => τ_ideal` (N) when only τ_ideal is asked for (module
+    /// doc steps 2–4; options friction and reactions off): the legs in one pass, their checks,
+    /// then K̃ (α, γ) = (f, m̃) for the ideal right-hand side by [`IdealSchur`] and
+    /// τ_n = α_n + t_n·f_r,n. The legs stay local here, so the terms only the friction law and
+    /// the reactions read are never stored. `None` when [`IdealSchur::new`] does not accept K̃
+    /// (κ₁(A) or the bound of κ₁(K̃) too large): the full route decides then (LU, the exact κ₁,
+    /// the singularity's kind), so both routes give the same result or error.
+    #[inline(always)]
+    fn ideal(
+        &self,
+        robot: &Robot,
+        pm: &PlatformMotion,
+        load: &Load,
+    ) -> Option<Result<V3, RtError>> {
+        let legs = Legs::from_axis_legs(robot, pm, load, &self.basis);
+        if let Err(e) = self.check_reach(robot, &legs) {
+            return Some(Err(e));
+        }
+        let k = platform_blocks(&legs, self.inv_lc);
+        let fac = IdealSchur::new(&k, self.norm_b)?;
+        let (_, f, m) = platform_rhs(&legs, &legs.c0, &legs.fp, &legs.mp, self.inv_lc);
+        let alpha = fac.alpha(&k[1], &f, &m);
+        let tau = V3::new(
+            legs.drive(0, alpha.x, 0.0),
+            legs.drive(1, alpha.y, 0.0),
+            legs.drive(2, alpha.z, 0.0),
+        );
+        Some(if tau.iter().all(|t| t.is_finite()) {
+            Ok(tau)
+        } else {
+            Err(RtError::NonFinite)
+        })
     }
 
     /// `legs => Ok` or the first failing check, in order: a leg (in order) at zero length or
@@ -441,6 +484,73 @@ fn lu_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
     Some(inv)
 }
 
+/// `(legs, 1/L_c) => K̃ = [[A, B], [C, D]]` (module doc step 4): A = [u_n], B = [a_n],
+/// C = [r_n × u_n]/L_c, D = [r_n × a_n]/L_c (r_n = S_n − c_p, m; C and D dimensionless).
+#[inline(always)]
+fn platform_blocks(legs: &Legs<'_>, il: f64) -> [M3; 4] {
+    let (u, a, r) = (&legs.u, &legs.axis, &legs.r);
+    let ru: [V3; 3] = std::array::from_fn(|n| r[n].cross(&u[n]) * il);
+    let ra: [V3; 3] = std::array::from_fn(|n| r[n].cross(&a[n]) * il);
+    [
+        M3::from_columns(u),
+        M3::from_columns(*a),
+        M3::from_columns(&ru),
+        M3::from_columns(&ra),
+    ]
+}
+
+/// `(legs, c, F_p, M_p, 1/L_c) => (β, f, m̃)`: β_n = −c_n/(w_n·b_n) (N) and the platform rows
+/// of K̃ (α, γ) = (f, m̃) with f = F_p − Σ β_n b_n (N), m̃ = (M_p − Σ β_n r_n × b_n)/L_c (N)
+/// (module doc steps 3–4).
+#[inline(always)]
+fn platform_rhs(lg: &Legs<'_>, c: &[f64; 3], fp: &V3, mp: &V3, il: f64) -> ([f64; 3], V3, V3) {
+    let beta = lg.beta(c);
+    let mut f = *fp;
+    let mut m = *mp;
+    for n in 0..3 {
+        f -= beta[n] * lg.b[n];
+        m -= beta[n] * lg.rb[n];
+    }
+    (beta, f, m * il)
+}
+
+/// K̃⁻¹ for the one right-hand side of the ideal route ([`General::ideal`]): the Schur
+/// factors A⁻¹, Y = C A⁻¹ and T = S⁻¹ with S = D − Y B (= D − C X), without X = A⁻¹ B, which
+/// only pays when many right-hand sides are solved ([`BlockInverse::Schur`]):
+/// γ = T (m̃ − Y f), α = A⁻¹ (f − B γ).
+struct IdealSchur {
+    ai: M3,
+    y: M3,
+    t: M3,
+}
+
+impl IdealSchur {
+    /// `([[A, B], [C, D]], ‖B‖₁) => factors`, `None` unless κ₁(A) ≤ [`SCHUR_COND_MAX`], S is
+    /// invertible and the bound ‖K̃‖₁ (‖A⁻¹‖ + (‖A⁻¹‖‖B‖ + 1)‖T‖(‖Y‖ + 1)) of κ₁(K̃) is at most
+    /// [`BLOCK_COND_MAX`] (the bound of [`BlockInverse::norm1_bound`] with ‖X‖ ≤ ‖A⁻¹‖‖B‖; NaN
+    /// fails). Where it accepts, the full route's bound accepts too.
+    #[inline(always)]
+    fn new(k: &[M3; 4], norm_b: f64) -> Option<Self> {
+        let [a, b, c, d] = k;
+        let (ai, ca) = inverse3(a)?;
+        if !(ca <= SCHUR_COND_MAX) {
+            return None;
+        }
+        let y = mul3(c, &ai);
+        let t = inverse3_raw(&(d - mul3(&y, b)))?;
+        let na = norm1(&ai);
+        let bound = na + (na * norm_b + 1.0) * norm1(&t) * (norm1(&y) + 1.0);
+        (norm1_blocks(k) * bound <= BLOCK_COND_MAX).then_some(IdealSchur { ai, y, t })
+    }
+
+    /// `(B, f, m̃) => α` of (α, γ) = K̃⁻¹ (f, m̃).
+    #[inline(always)]
+    fn alpha(&self, b: &M3, f: &V3, m: &V3) -> V3 {
+        let gamma = mul3v(&self.t, &(m - mul3v(&self.y, f)));
+        mul3v(&self.ai, &(f - mul3v(b, &gamma)))
+    }
+}
+
 impl<'k> GeneralFrame<'k> {
     /// `(constants, per-leg terms) => frame`: K̃⁻¹ over the legs' right-hand sides and vectors.
     /// The singularity test κ₁(K̃) ≤ [`BLOCK_COND_MAX`] first takes the upper bound
@@ -449,15 +559,7 @@ impl<'k> GeneralFrame<'k> {
     #[inline(always)]
     fn new(gen: &General, legs: &'k Legs<'k>) -> Result<GeneralFrame<'k>, RtError> {
         let il = gen.inv_lc;
-        let (u, a, r) = (&legs.u, &legs.axis, &legs.r);
-        let ru: [V3; 3] = std::array::from_fn(|n| r[n].cross(&u[n]) * il);
-        let ra: [V3; 3] = std::array::from_fn(|n| r[n].cross(&a[n]) * il);
-        let k = [
-            M3::from_columns(u),
-            M3::from_columns(*a),
-            M3::from_columns(&ru),
-            M3::from_columns(&ra),
-        ];
+        let k = platform_blocks(legs, il);
         let kinv = match schur_factors(&k) {
             Some(f) => f,
             None => match lu_inverse(&k) {
@@ -504,15 +606,8 @@ impl Structured for GeneralFrame<'_> {
     /// (M_p − Σ β r × b)/L_c] (F_S,n = α_n u_n + β_n b_n + γ_n a_n). Linear in (c, F_p, M_p).
     #[inline(always)]
     fn coords(&self, c: &[f64; 3], fp: &V3, mp: &V3) -> Coords {
-        let lg = self.legs;
-        let beta = lg.beta(c);
-        let mut f = *fp;
-        let mut m = *mp;
-        for n in 0..3 {
-            f -= beta[n] * lg.b[n];
-            m -= beta[n] * lg.rb[n];
-        }
-        let (alpha, gamma) = self.kinv.solve(&f, &(m * self.inv_lc));
+        let (beta, f, m) = platform_rhs(self.legs, c, fp, mp, self.inv_lc);
+        let (alpha, gamma) = self.kinv.solve(&f, &m);
         Coords {
             al: alpha.into(),
             be: beta,
@@ -748,6 +843,59 @@ mod tests {
     }
 
     #[test]
+    fn ideal_route_equals_the_full_route() {
+        // General::solve with friction and reactions off (General::ideal: the legs kept local,
+        // IdealSchur) gives the full route's τ_ideal (GeneralFrame, finish; reactions on) to
+        // round-off and the same error on every refused sample, over a scan of states that
+        // reaches out of the workspace, on the tangent preset and on tilted axes; and it
+        // refuses a non-finite result as the full route does.
+        let ideal = crate::realtime::Options {
+            friction: false,
+            reactions: false,
+        };
+        let full = crate::realtime::Options {
+            friction: false,
+            reactions: true,
+        };
+        for robot in [preset("tsai-3rps").unwrap(), tilted()] {
+            let lc = robot.geometry.characteristic_length();
+            let gen = General::new(&robot, lc, 1e-3 * lc);
+            let (mut ok, mut refused) = (0, 0);
+            for i in 0..400 {
+                let t = 0.173 * i as f64;
+                let mut st = task_state(t);
+                // Every other sample far out (z, roll, pitch up to ±0.3 m, ±0.9 rad more).
+                let far = (i % 2) as f64;
+                st.pos.x += (0.02 + 0.3 * far) * (0.31 * t).sin();
+                st.pos.y += (0.1 + 0.8 * far) * (0.23 * t).sin();
+                st.pos.z += (0.1 + 0.8 * far) * (0.19 * t).cos();
+                let guess = robot.parasitic_guess();
+                let (mut a, mut b) = (Output::default(), Output::default());
+                let ra = gen.solve(&robot, &ideal, &st, guess, &robot.load, &mut a);
+                let rb = gen.solve(&robot, &full, &st, guess, &robot.load, &mut b);
+                assert_eq!(ra, rb, "{i}");
+                if ra.is_ok() {
+                    let d = (a.tau_ideal - b.tau_ideal).amax();
+                    assert!(d <= 1e-12 * b.tau_ideal.amax().max(1.0), "{i}: {d:e}");
+                    assert_eq!(a.tau, a.tau_ideal);
+                    assert_eq!(a.status, b.status);
+                    assert_eq!(a.pose, b.pose);
+                    ok += 1;
+                } else {
+                    refused += 1;
+                }
+            }
+            assert!(ok > 150 && refused > 20, "{ok} solved, {refused} refused");
+            let mut heavy = robot.load.clone();
+            heavy.force.z = f64::INFINITY;
+            let st = task_state(0.3);
+            let mut a = Output::default();
+            let r = gen.solve(&robot, &ideal, &st, robot.parasitic_guess(), &heavy, &mut a);
+            assert_eq!(r, Err(RtError::NonFinite));
+        }
+    }
+
+    #[test]
     fn schur_and_lu_inverses_agree() {
         // A random-ish well-conditioned K̃: both routes give K̃⁻¹ to round-off.
         let m = |o: f64| M3::from_fn(|i, j| ((i * 3 + j) as f64 * 0.7 + o).sin());
@@ -782,6 +930,11 @@ mod tests {
         assert!((a1 - a2).amax().max((g1 - g2).amax()) < 1e-14 * cond * size);
         let (a3, g3) = full.solve(&V3::zeros(), &m);
         assert!((a1 - a3).amax().max((g1 - g3).amax()) < 1e-14 * cond * size);
+        // The ideal route's factors give the same α, and accept a K̃ this well conditioned.
+        let ideal = IdealSchur::new(&k, norm1(&k[1])).unwrap();
+        let a4 = ideal.alpha(&k[1], &f, &m);
+        let (a5, _) = fac.solve(&f, &m);
+        assert!((a4 - a5).amax() < 1e-14 * cond * size);
         let exact = norm1_blocks(&s);
         assert_eq!(full.norm1_bound(), exact);
         assert!(fac.norm1_bound() >= exact && fac.norm1_bound() < 20.0 * exact);
@@ -794,6 +947,8 @@ mod tests {
         let mut k2 = k;
         k2[0].set_column(2, &k2[0].column(0).into_owned());
         assert!(schur_inverse(&k2).is_none());
+        assert!(IdealSchur::new(&k2, norm1(&k2[1])).is_none());
+        assert!(IdealSchur::new(&kn, norm1(&kn[1])).is_none());
         let l2 = lu_inverse(&k2).unwrap();
         let i2 = k2[0] * l2[0] + k2[1] * l2[2];
         assert!((i2 - M3::identity()).amax() < 1e-12);
