@@ -80,7 +80,7 @@ pub(super) struct General {
     min_rho: f64,
     /// In-plane basis (e1, e2) of each leg plane (normal a_n), for the revolute normal.
     basis: [(V3, V3); 3],
-    /// ‖B‖₁ of the constant constraint-force block B = [a_1 a_2 a_3] of K̃ (module doc step 4).
+    /// ‖B‖₁ of the constant constraint-force block B = (a_1 a_2 a_3) of K̃ (module doc step 4).
     norm_b: f64,
     /// The closed form of the parasitic (x, y, yaw) when the task coordinates are (z, roll,
     /// pitch) and the axes fix x and y (docs/model.md §10); `None`: Newton from the guess.
@@ -484,8 +484,8 @@ fn lu_inverse(k: &[M3; 4]) -> Option<[M3; 4]> {
     Some(inv)
 }
 
-/// `(legs, 1/L_c) => K̃ = [[A, B], [C, D]]` (module doc step 4): A = [u_n], B = [a_n],
-/// C = [r_n × u_n]/L_c, D = [r_n × a_n]/L_c (r_n = S_n − c_p, m; C and D dimensionless).
+/// `(legs, 1/L_c) => K̃ = [[A, B], [C, D]]` (module doc step 4): A = (u_1 u_2 u_3),
+/// B = (a_1 a_2 a_3), C = (r_n × u_n)/L_c, D = (r_n × a_n)/L_c (r_n = S_n − c_p, m; C and D dimensionless).
 #[inline(always)]
 fn platform_blocks(legs: &Legs<'_>, il: f64) -> [M3; 4] {
     let (u, a, r) = (&legs.u, &legs.axis, &legs.r);
