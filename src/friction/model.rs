@@ -94,14 +94,15 @@ impl FrictionLaw {
         let per_normal = FrictionLoads {
             revolute: std::array::from_fn(|n| -rr * fr.coulomb * p.sign.sign(rr * v.revolute[n])),
             prismatic: std::array::from_fn(|n| -fp.coulomb * p.sign.sign(v.prismatic[n])),
+            // |ω_rel| once per joint: the speed r_S |ω| and the direction ω/|ω|.
             spherical: std::array::from_fn(|n| {
                 let w = v.spherical[n];
-                let speed = rs * w.norm();
-                let s = p.sign.sign(speed);
+                let wn = w.norm();
+                let s = p.sign.sign(rs * wn);
                 if s == 0.0 {
                     Vector3::zeros()
                 } else {
-                    -rs * fs.coulomb * s * w / w.norm()
+                    w * (-rs * fs.coulomb * s / wn)
                 }
             }),
         };

@@ -15,7 +15,7 @@ use super::kin::{axis_leg, platform_body, Body, Lean, PlatformMotion};
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
 use crate::friction::coupled::{
     converged, norms, spectral_radius, LinearResponse, NormalComponents, NormalVector, Response,
-    NEWTON_MAX_ITER,
+    FP_TOL, NEWTON_MAX_ITER,
 };
 use crate::friction::model::{FrictionLaw, JointVelocities};
 use crate::friction::FrictionLoads;
@@ -845,8 +845,16 @@ impl Reduced {
     /// `x => s(x) = s0 + Y·x`.
     #[inline(always)]
     pub(super) fn s(&self, x: &[f64; 6]) -> Coords {
-        let s0 = &self.s0;
-        let mut v = [s0.al[0], s0.al[1], s0.al[2], s0.ga[0], s0.ga[1], s0.ga[2]];
+        self.affine(&self.s0, x)
+    }
+
+    /// `(base, v) => base + Y·v`: s(x) from s0, and the change Y·v of s along a direction v
+    /// from zero ([`Reduced::jvp`]).
+    #[inline(always)]
+    fn affine(&self, base: &Coords, x: &[f64; 6]) -> Coords {
+        let mut v = [
+            base.al[0], base.al[1], base.al[2], base.ga[0], base.ga[1], base.ga[2],
+        ];
         for (col, &xc) in self.yc.iter().zip(x) {
             for (vi, yi) in v.iter_mut().zip(col) {
                 *vi += yi * xc;
@@ -854,7 +862,9 @@ impl Reduced {
         }
         Coords {
             al: [v[0], v[1], v[2]],
-            be: std::array::from_fn(|n| s0.be[n] + self.yb[n][0] * x[n] + self.yb[n][1] * x[3 + n]),
+            be: std::array::from_fn(|n| {
+                base.be[n] + self.yb[n][0] * x[n] + self.yb[n][1] * x[3 + n]
+            }),
             ga: [v[3], v[4], v[5]],
         }
     }
@@ -872,38 +882,75 @@ impl Reduced {
         g
     }
 
-    /// `(s(x), g) => ∂g/∂x` (6 × 6): the gradient of each norm in (α, β, γ) (0 for a zero norm,
-    /// as in the reference) times the rows of Y. Active order (R1, R2, R3, S1, S2, S3).
-    #[inline]
-    pub(super) fn jacobian(&self, s: &Coords, g: &[f64; 6]) -> M6 {
-        let mut m = [[0.0; 6]; 6];
+    /// `(s(x), g) =>` the gradient of each norm in the leg's (α, β, γ) (1, N/N): per leg
+    /// ∂N_R/∂(α, β) = (1 − c²)(α + h_u, β + h_b)/N_R and
+    /// ∂N_S/∂(α, β, γ) = (α + cγ, (1 − c²)β, γ + cα)/N_S, zero for a zero norm (as in the
+    /// reference). What [`Reduced::jacobian`] and [`Reduced::jvp`] multiply Y by.
+    #[inline(always)]
+    fn grad(&self, s: &Coords, g: &[f64; 6]) -> Grad {
+        let mut d = Grad::default();
         for n in 0..3 {
             let (a, b, c) = (s.al[n], s.be[n], s.ga[n]);
-            let yb = &self.yb[n];
             if g[n] > 0.0 {
                 let k = self.bb[n] / g[n];
-                let (pa, pb) = (k * (a + self.hu[n]), k * (b + self.hb[n]));
-                let row = &mut m[n];
-                for col in 0..6 {
-                    row[col] = pa * self.yc[col][n];
-                }
-                row[n] += pb * yb[0];
-                row[3 + n] += pb * yb[1];
+                d.r[n] = [k * (a + self.hu[n]), k * (b + self.hb[n])];
             }
             if g[3 + n] > 0.0 {
                 let k = 1.0 / g[3 + n];
                 let cn = self.c[n];
-                let (qa, qb, qg) = (k * (a + cn * c), k * self.bb[n] * b, k * (c + cn * a));
-                let row = &mut m[3 + n];
-                for col in 0..6 {
-                    row[col] = qa * self.yc[col][n] + qg * self.yc[col][3 + n];
-                }
-                row[n] += qb * yb[0];
-                row[3 + n] += qb * yb[1];
+                d.s[n] = [k * (a + cn * c), k * self.bb[n] * b, k * (c + cn * a)];
             }
+        }
+        d
+    }
+
+    /// `(s(x), g) => ∂g/∂x` (6 × 6): the gradient of each norm in (α, β, γ)
+    /// ([`Reduced::grad`]) times the rows of Y. Active order (R1, R2, R3, S1, S2, S3).
+    #[inline]
+    pub(super) fn jacobian(&self, s: &Coords, g: &[f64; 6]) -> M6 {
+        let d = self.grad(s, g);
+        let mut m = [[0.0; 6]; 6];
+        for n in 0..3 {
+            let yb = &self.yb[n];
+            let [pa, pb] = d.r[n];
+            let row = &mut m[n];
+            for col in 0..6 {
+                row[col] = pa * self.yc[col][n];
+            }
+            row[n] += pb * yb[0];
+            row[3 + n] += pb * yb[1];
+            let [qa, qb, qg] = d.s[n];
+            let row = &mut m[3 + n];
+            for col in 0..6 {
+                row[col] = qa * self.yc[col][n] + qg * self.yc[col][3 + n];
+            }
+            row[n] += qb * yb[0];
+            row[3 + n] += qb * yb[1];
         }
         m
     }
+
+    /// `(gradients at s(x), v) => (∂g/∂x)·v` (N), without forming ∂g/∂x: the change Y·v of the
+    /// coordinates ([`Reduced::affine`] from zero) dotted with each norm's gradient.
+    #[inline(always)]
+    fn jvp(&self, d: &Grad, v: &[f64; 6]) -> [f64; 6] {
+        let t = self.affine(&Coords::default(), v);
+        let mut out = [0.0; 6];
+        for n in 0..3 {
+            let (a, b, c) = (t.al[n], t.be[n], t.ga[n]);
+            out[n] = d.r[n][0] * a + d.r[n][1] * b;
+            out[3 + n] = d.s[n][0] * a + d.s[n][1] * b + d.s[n][2] * c;
+        }
+        out
+    }
+}
+
+/// The gradients of the six norms in their leg's ball-force coordinates at one s
+/// ([`Reduced::grad`]): per leg ∂N_R/∂(α, β) and ∂N_S/∂(α, β, γ) (N_R does not depend on γ).
+#[derive(Debug, Clone, Copy, Default)]
+struct Grad {
+    r: [[f64; 2]; 3],
+    s: [[f64; 3]; 3],
 }
 
 /// `(x, g) => x − g`.
@@ -976,16 +1023,25 @@ impl ChordFactor {
     }
 }
 
-/// Largest ratio ‖F(x_{k+1})‖₂/‖F(x_k)‖₂ of a substitution step after which [`substitution`]
-/// goes on: a step costs one evaluation of g(s(x)) (≈ 1/10 of the chord's Jacobian and
-/// factorisation), so substitution pays while each step gains at least a decimal.
+/// Largest ratio ‖F(x_{k+1})‖₂/‖F(x_k)‖₂ of a step of [`substitution`] after which it goes
+/// on: a step costs one evaluation of g(s(x)) and a few products (∂g/∂x)·v, less than the
+/// chord's Jacobian and factorisation, so the steps pay while each gains at least a decimal.
 pub const SUBSTITUTION_RATE_MAX: f64 = 0.1;
 
-/// Substitution (Picard) steps x ← g(s(x)) on F(x) = x − g(s0 + Y x), no Jacobian: from
-/// (x, s(x), g(s(x)), F(x)) at step k, each step taken while it lowers ‖F‖₂, going on while the
-/// ratio is at most [`SUBSTITUTION_RATE_MAX`] (the loop gain ρ of docs/model.md §7 sets it; a
-/// few per cent on the tangent preset), until the reference's test ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞)
-/// holds or [`CHORD_MAX_ITER`] steps. A step that does not lower ‖F‖₂ (or a NaN) is not taken.
+/// Most products (∂g/∂x)·v a step of [`substitution`] adds to the plain substitution step
+/// (the terms M F, M² F, … of the Neumann series of the Newton step (I − M)⁻¹ F).
+pub const NEUMANN_TERMS: usize = 3;
+
+/// Substitution steps on F(x) = x − g(s0 + Y x) with the Newton step's Neumann series, no
+/// Jacobian formed or factored: from (x, s(x), g(s(x)), F(x)) at step k, the step
+/// x ← x − (F + M F + M² F + …) with M = ∂g/∂x at x applied as products
+/// ([`Reduced::jvp`]); with no term it is plain substitution x ← g(s(x)). Up to
+/// [`NEUMANN_TERMS`] terms, fewer once a term is below the convergence tolerance
+/// FP_TOL·max(1, ‖x‖∞): a term shrinks by about the loop gain ρ of docs/model.md §7 (a few per
+/// cent on the tangent preset), so a step divides the error by ≈ ρ^(terms + 1), down to the
+/// Newton step's own quadratic error. Each step is taken while it lowers ‖F‖₂ (not a NaN),
+/// going on while the ratio is at most [`SUBSTITUTION_RATE_MAX`], until the reference's test
+/// ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞) holds or [`CHORD_MAX_ITER`] steps.
 /// `(map, state, k) => (state, k, converged)` (the state at the last step taken).
 #[inline(always)]
 #[allow(clippy::type_complexity)]
@@ -999,15 +1055,16 @@ fn substitution(
         if converged(&f, &x) {
             return ((x, s, g, f), k, true);
         }
-        let sn = red.s(&g);
+        let xn = neumann_step(red, &x, &s, &g, &f);
+        let sn = red.s(&xn);
         let gn = red.norms(&sn);
-        let fnew = residual(&g, &gn);
+        let fnew = residual(&xn, &gn);
         let nnew = norm6(&fnew);
         if !(nnew < fnorm) {
             break;
         }
         let fast = nnew <= SUBSTITUTION_RATE_MAX * fnorm;
-        (x, s, g, f, fnorm) = (g, sn, gn, fnew, nnew);
+        (x, s, g, f, fnorm) = (xn, sn, gn, fnew, nnew);
         k += 1;
         if !fast {
             break;
@@ -1015,6 +1072,26 @@ fn substitution(
     }
     let done = converged(&f, &x);
     ((x, s, g, f), k, done)
+}
+
+/// `(map, x, s(x), g, F) => x − Σ_{i ≤ m} M^i F` (the step of [`substitution`], m ≤
+/// [`NEUMANN_TERMS`]; the first term is x − F = g).
+#[inline(always)]
+fn neumann_step(red: &Reduced, x: &[f64; 6], s: &Coords, g: &[f64; 6], f: &[f64; 6]) -> [f64; 6] {
+    let tol = FP_TOL * x.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
+    let d = red.grad(s, g);
+    let mut xn = *g;
+    let mut t = *f;
+    for _ in 0..NEUMANN_TERMS {
+        t = red.jvp(&d, &t);
+        for i in 0..6 {
+            xn[i] -= t[i];
+        }
+        if t.iter().all(|v| v.abs() <= tol) {
+            break;
+        }
+    }
+    xn
 }
 
 /// Chord (simplified Newton) iteration on F(x) = x − g(s0 + Y x) from the frictionless normals
@@ -1179,7 +1256,6 @@ impl Reduced {
 mod tests {
     use super::super::common::amax6;
     use super::*;
-    use crate::friction::coupled::FP_TOL;
 
     #[test]
     fn convergence_test_is_the_nan_propagating_one() {
@@ -1324,10 +1400,11 @@ mod tests {
 
     #[test]
     fn substitution_then_chord_reaches_newtons_fixed_point() {
-        // Y scaled from a loop gain of a few per cent to one above 1: substitution converges
-        // alone at small gain, hands a better start to the chord at medium gain, takes no step
-        // when it does not lower ‖F‖; wherever the chord converges after it, the point is
-        // Newton's (and the plain chord's) to 1e-10, with s = s(x), ∂g/∂x at x.
+        // Y scaled from a loop gain of a few per cent to one above 1: the substitution steps
+        // (with their Neumann terms) converge alone at small gain, hand a better start to the
+        // chord at medium gain (rarer since the terms: 7 of 120 here), take no step when they
+        // do not lower ‖F‖; wherever the chord converges after them, the point is Newton's (and
+        // the plain chord's) to 1e-10, with s = s(x), ∂g/∂x at x.
         let mut k = 5;
         let (mut alone, mut handed, mut none) = (0, 0, 0);
         for scale in [0.03, 0.3, 1.0, 3.0, 30.0, 100.0] {
@@ -1369,8 +1446,66 @@ mod tests {
             }
         }
         assert!(
-            alone >= 10 && handed >= 10 && none >= 10,
+            alone >= 10 && handed >= 5 && none >= 10,
             "{alone} {handed} {none}"
         );
+    }
+    #[test]
+    fn jacobian_products_equal_the_jacobian() {
+        // (∂g/∂x)·v from the gradients and Y·v (Reduced::jvp) equals the formed ∂g/∂x times v.
+        let mut k = 13;
+        for _ in 0..20 {
+            let (red, _, _, x) = random_point(&mut k);
+            let s = red.s(&x);
+            let g = red.norms(&s);
+            let m = red.jacobian(&s, &g);
+            let v: [f64; 6] = std::array::from_fn(|_| 100.0 * rnd(&mut k));
+            let p = red.jvp(&red.grad(&s, &g), &v);
+            let scale = amax6(&v) * m.iter().flatten().fold(0.0_f64, |a, b| a.max(b.abs()));
+            for i in 0..6 {
+                let mv: f64 = (0..6).map(|c| m[i][c] * v[c]).sum();
+                assert!((p[i] - mv).abs() <= 1e-13 * scale, "{i}: {} vs {mv}", p[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn neumann_terms_take_fewer_steps_than_plain_substitution() {
+        // At loop gains of a few per cent to ≈ 0.3 the steps with the Neumann terms reach the
+        // reference tolerance in at most half the plain substitution steps x ← g(s(x)) (the
+        // same test, the same start), at the same fixed point to 1e-11.
+        let mut k = 17;
+        let (mut fewer, mut tried) = (0, 0);
+        for scale in [0.1, 0.3, 1.0] {
+            for _ in 0..20 {
+                let (mut red, _, _) = random_map(&mut k);
+                for col in red.yc.iter_mut() {
+                    col.iter_mut().for_each(|v| *v *= scale);
+                }
+                red.yb.iter_mut().flatten().for_each(|v| *v *= scale);
+                let mut x = red.norms(&red.s0);
+                let mut plain = 0;
+                let mut f = residual(&x, &red.norms(&red.s(&x)));
+                while !converged(&f, &x) && plain < 200 {
+                    x = red.norms(&red.s(&x));
+                    f = residual(&x, &red.norms(&red.s(&x)));
+                    plain += 1;
+                }
+                let x0 = red.norms(&red.s0);
+                let s0 = red.s(&x0);
+                let g0 = red.norms(&s0);
+                let ((xs, _, _, _), ks, done) =
+                    substitution(&red, (x0, s0, g0, residual(&x0, &g0)), 0);
+                if !converged(&f, &x) || !done {
+                    continue;
+                }
+                tried += 1;
+                assert!((0..6).all(|i| (x[i] - xs[i]).abs() <= 1e-11 * amax6(&x)));
+                if 2 * ks <= plain {
+                    fewer += 1;
+                }
+            }
+        }
+        assert!(tried >= 30 && fewer == tried, "{fewer} of {tried}");
     }
 }
