@@ -9,7 +9,9 @@
 //! ([`super::forward_affine`]) and one coupled solve ([`super::forward::solve`]).
 //!
 //! Integration: Verner's 9(8) pair with error control ([`crate::integrate::vern9`], 16
-//! evaluations per step; short landings by Dormand–Prince 5(4), [`SHORT_SPAN`]); each step is
+//! evaluations per step; landings on a target much closer than its proposal by cheaper pairs,
+//! [`Method`]: DOP853, 12 evaluations, [`MID_SPAN`]; Dormand–Prince 5(4), 6, [`SHORT_SPAN`]);
+//! each step is
 //! clipped to land exactly on the next requested time and the next break of the drive, or
 //! stretched to it when it lies at most [`LAND_STRETCH`] times the proposed step away (no sliver
 //! step after it).
@@ -33,7 +35,7 @@ use crate::friction::model::FrictionLaw;
 use crate::friction::stiction::{initial_states, solver_modes, switching, JointState};
 use crate::friction::stiction_regularized;
 use crate::friction::stiction_search::decide;
-use crate::integrate::{event, Dopri5, Tolerances, Vern9};
+use crate::integrate::{event, Dop853, Dopri5, Tolerances, Vern9};
 use crate::kinematics::TaskCoordinates;
 use crate::model::Robot;
 use nalgebra::{SMatrix, SVector, Vector3};
@@ -56,6 +58,13 @@ pub const GROUP_SPEED: f64 = 1e-9;
 /// When its error estimate rejects it, the landing is taken by Verner 9(8) (whose proposal
 /// stands: the span is far below it).
 pub const SHORT_SPAN: f64 = 0.1;
+/// A landing on an output time or a break at most this fraction of the Verner 9(8) proposal
+/// away (and beyond Dormand–Prince 5(4)'s reach) is taken by DOP853: 12 evaluations instead of
+/// 16 (docs/model.md §11.1). On the regular preset at rtol 1e-9, DOP853's error estimate at the
+/// Verner proposal h is ≈ 20–160 (in the units of the tolerance, order 8): at 0.6·h it is
+/// ≈ 20–160 × 0.6⁸ ≈ 0.3–2.7, and the landings of 1 s of motion (spans 0.13–0.55 of h) came out
+/// at 7e-6–0.33 (2026-12-24). When its estimate rejects the landing, Verner 9(8) takes it.
+pub const MID_SPAN: f64 = 0.6;
 /// A long landing whose error estimate is at most this (a step the targets, not the accuracy,
 /// limited: output rows closer than the Verner proposal can grow) lets Dormand–Prince 5(4) try
 /// the next landing as short when it is no longer ...
@@ -74,6 +83,37 @@ pub const LAND_STRETCH: f64 = 1.05;
 pub const MIN_STEP: f64 = 1e-12;
 
 pub use crate::model::forward::Stiction;
+
+/// The pair that takes a step (cheapest first; module doc): every step that does not land on
+/// a target, and every landing the cheaper pairs cannot reach, is Verner 9(8)'s.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Method {
+    /// Dormand–Prince 5(4), 6 evaluations ([`SHORT_SPAN`]).
+    Short,
+    /// DOP853, 12 evaluations ([`MID_SPAN`]).
+    Mid,
+    /// Verner 9(8), 16 evaluations.
+    Long,
+}
+
+impl Method {
+    /// The next dearer pair (a rejected landing is retaken by it); Verner 9(8) for itself.
+    fn dearer(self) -> Self {
+        match self {
+            Method::Short => Method::Mid,
+            Method::Mid | Method::Long => Method::Long,
+        }
+    }
+
+    /// `(h, error norm, rejected just before) => next step length` by this pair's rule.
+    fn next_h(self, h: f64, err: f64, after_reject: bool) -> f64 {
+        match self {
+            Method::Short => Dopri5::next_h(h, err, after_reject),
+            Method::Mid => Dop853::next_h(h, err, after_reject),
+            Method::Long => Vern9::next_h(h, err, after_reject),
+        }
+    }
+}
 
 /// Integration settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -124,13 +164,13 @@ type Trial = (
     Option<NormalVector>,
 );
 
-/// Everything a trial step depends on besides the drive: (t, y, h, short step, drive segment, joint
-/// states, stuck-friction weights, warm normals, parasitic guess).
+/// Everything a trial step depends on besides the drive: (t, y, h, the pair taking it, drive
+/// segment, joint states, stuck-friction weights, warm normals, parasitic guess).
 type TrialKey = (
     f64,
     Y,
     f64,
-    bool,
+    Method,
     usize,
     [JointState; 9],
     Option<LoadVector>,
@@ -213,12 +253,15 @@ pub struct Simulator {
     /// it without re-stepping. Always the most recent trial (cleared when one fails), so
     /// `last` is still its end-of-step evaluation.
     last_trial: Option<(TrialKey, Trial)>,
-    /// The step being taken is a short landing ([`SHORT_SPAN`]): Dormand–Prince 5(4).
-    short: bool,
+    /// The pair taking the step ([`Method`]).
+    method: Method,
     /// Dormand–Prince 5(4)'s own step proposal (s): from the first-step estimate at order 5,
     /// then from its last landing. A landing this short is taken by it too (where the targets
     /// keep the Verner proposal from growing to 1/[`SHORT_SPAN`] of their spacing).
     h_short: f64,
+    /// DOP853's own step proposal (s): from the first-step estimate at order 8, then from its
+    /// last landing. A landing this short, beyond Dormand–Prince 5(4)'s reach, is taken by it.
+    h_mid: f64,
     h: f64,
     /// Accepted steps.
     pub steps: usize,
@@ -265,8 +308,9 @@ impl Simulator {
             current,
             last_at: None,
             last_trial: None,
-            short: false,
+            method: Method::Long,
             h_short: 0.0,
+            h_mid: 0.0,
             h: 0.0,
             steps: 0,
             rejected: 0,
@@ -286,7 +330,7 @@ impl Simulator {
             &sim.current.dy,
             settings.max_step,
         );
-        (sim.h, sim.h_short) = sim.refined_initial_h(drive, h0);
+        [sim.h, sim.h_mid, sim.h_short] = sim.refined_initial_h(drive, h0);
         Ok(sim)
     }
 
@@ -325,30 +369,30 @@ impl Simulator {
         &self.robot
     }
 
-    /// `(drive, h₀ from the first derivatives) => the first step of Verner 9(8) and of
+    /// `(drive, h₀ from the first derivatives) => the first step of Verner 9(8), DOP853 and
     /// Dormand–Prince 5(4)` by Hairer's estimate with one evaluation at (t + h₀, y + h₀ ẏ)
-    /// ([`crate::integrate::dopri5::refined_initial_step`] at orders 9 and 5), s; h₀ when that
+    /// ([`crate::integrate::dopri5::refined_initial_step`] at orders 9, 8 and 5), s; h₀ when that
     /// evaluation fails. The evaluation is counted in [`Simulator::evaluations`].
-    fn refined_initial_h(&mut self, drive: &Drive, h0: f64) -> (f64, f64) {
+    fn refined_initial_h(&mut self, drive: &Drive, h0: f64) -> [f64; 3] {
         let t1 = self.t + h0;
         let y1 = self.y + self.current.dy * h0;
         let Ok(tau) = self.tau_at(drive, t1) else {
-            return (h0, h0);
+            return [h0; 3];
         };
         let mut e = Self::take_spare(&mut self.scratch, &self.current);
         let (y, dy0, h_max) = (self.y, self.current.dy, self.settings.max_step);
         let tol = self.rk.tol;
         let h = match self.eval_into(&mut e, t1, &y1, tau) {
-            Ok(()) => [9, 5].map(|order| {
+            Ok(()) => [9, 8, 5].map(|order| {
                 crate::integrate::dopri5::refined_initial_step(
                     &tol, &y, &dy0, h0, &e.dy, order, h_max,
                 )
             }),
-            Err(_) => [h0, h0],
+            Err(_) => [h0; 3],
         };
         self.rk.evaluations += 1;
         self.scratch = Some(e);
-        (h[0], h[1])
+        h
     }
 
     fn tau_at(&self, drive: &Drive, t: f64) -> Result<Vector3<f64>, SimError> {
@@ -508,7 +552,7 @@ impl Simulator {
             self.t,
             self.y,
             h,
-            self.short,
+            self.method,
             self.seg,
             self.states,
             self.weights,
@@ -552,16 +596,26 @@ impl Simulator {
             }
             Ok(dy)
         };
-        let r = if this.short {
-            let mut rk5 = Dopri5 {
-                tol: rk.tol,
-                evaluations: rk.evaluations,
-            };
-            let r = rk5.step(&mut f, t0, &y0, &k1, h);
-            rk.evaluations = rk5.evaluations;
-            r
-        } else {
-            rk.step(&mut f, t0, &y0, &k1, h)
+        let r = match this.method {
+            Method::Short => {
+                let mut rk5 = Dopri5 {
+                    tol: rk.tol,
+                    evaluations: rk.evaluations,
+                };
+                let r = rk5.step(&mut f, t0, &y0, &k1, h);
+                rk.evaluations = rk5.evaluations;
+                r
+            }
+            Method::Mid => {
+                let mut rk8 = Dop853 {
+                    tol: rk.tol,
+                    evaluations: rk.evaluations,
+                };
+                let r = rk8.step(&mut f, t0, &y0, &k1, h);
+                rk.evaluations = rk8.evaluations;
+                r
+            }
+            Method::Long => rk.step(&mut f, t0, &y0, &k1, h),
         };
         self.rk = rk;
         self.scratch = Some(work);
@@ -593,9 +647,9 @@ impl Simulator {
         // The drive may be another one than the last call's: no trial carries over.
         self.last_trial = None;
         let mut after_reject = false;
-        // A short landing that Dormand–Prince 5(4) failed is taken by the long method (whose
-        // proposal, much longer than the span, stands).
-        let mut long_retry = false;
+        // A landing that a cheaper pair failed is taken by the next dearer one (Verner 9(8)'s
+        // proposal, much longer than the span, stands): the cheapest pair allowed.
+        let mut cheapest = Method::Short;
         while self.t < t_end {
             let next_break = drive
                 .breaks()
@@ -607,7 +661,16 @@ impl Simulator {
             let mut h = self.h.min(self.settings.max_step);
             let reach = (h * LAND_STRETCH).min(self.settings.max_step);
             let landing = reach >= span * (1.0 - 1e-12);
-            self.short = landing && !long_retry && (span <= SHORT_SPAN * h || span <= self.h_short);
+            self.method = if !landing {
+                Method::Long
+            } else if cheapest == Method::Short && (span <= SHORT_SPAN * h || span <= self.h_short)
+            {
+                Method::Short
+            } else if cheapest <= Method::Mid && (span <= MID_SPAN * h || span <= self.h_mid) {
+                Method::Mid
+            } else {
+                Method::Long
+            };
             if landing {
                 h = span;
             }
@@ -626,9 +689,13 @@ impl Simulator {
             };
             if !(step.err <= 1.0) {
                 self.rejected += 1;
-                if self.short {
-                    self.h_short = Dopri5::next_h(h, step.err, true);
-                    long_retry = true;
+                match self.method {
+                    Method::Short => self.h_short = Dopri5::next_h(h, step.err, true),
+                    Method::Mid => self.h_mid = Dop853::next_h(h, step.err, true),
+                    Method::Long => {}
+                }
+                if self.method != Method::Long {
+                    cheapest = self.method.dearer();
                     continue;
                 }
                 self.h = self.next_h(h, step.err, true);
@@ -648,15 +715,17 @@ impl Simulator {
             let g0 = self.current.g;
             let crossing: Vec<usize> = (0..9).filter(|&j| g0[j] > 0.0 && g1[j] <= 0.0).collect();
             let h_next = self.next_h(h, step.err, after_reject);
-            if self.short {
+            if self.method == Method::Short {
                 self.h_short = h_next;
+            } else if self.method == Method::Mid {
+                self.h_mid = h_next;
             } else if landing && step.err <= SHORT_TRY_ERR && h <= SHORT_TRY_SPAN * self.h {
                 // A landing that the targets, not the accuracy, limited: Dormand–Prince 5(4)
                 // is tried on the next one as short.
                 self.h_short = self.h_short.max(h);
             }
             after_reject = false;
-            long_retry = false;
+            cheapest = Method::Short;
             // An event within BREAK_SNAP before a break of the drive is decided at the break,
             // under the drive's next piece (a reversal that the drive's own break causes).
             let at_break = landing
@@ -749,14 +818,10 @@ impl Simulator {
         Ok(())
     }
 
-    /// `(h, error norm, rejected just before) => next step length` by the rule of the method
-    /// that took the step (Verner 9(8), or Dormand–Prince 5(4) for a short landing).
+    /// `(h, error norm, rejected just before) => next step length` by the rule of the pair
+    /// that took the step ([`Method`]).
     fn next_h(&self, h: f64, err: f64, after_reject: bool) -> f64 {
-        if self.short {
-            Dopri5::next_h(h, err, after_reject)
-        } else {
-            Vern9::next_h(h, err, after_reject)
-        }
+        self.method.next_h(h, err, after_reject)
     }
 
     /// Sliding ball joints: the reference direction follows ω̂_rel (oriented along the previous
@@ -1143,7 +1208,7 @@ mod tests {
         assert_eq!((a.0, a.1, a.2), (c.0, c.1, c.2));
         // After a step the same h is a new trial from the new state.
         sim.advance_to(2e-3, &drive).unwrap();
-        sim.short = false;
+        sim.method = Method::Long;
         let m = sim.evaluations();
         let d = sim.trial(&drive, 1e-3).unwrap();
         assert_eq!(sim.evaluations(), m + vern9::EVALUATIONS);
@@ -1171,6 +1236,91 @@ mod tests {
             let d = (sim.y().fixed_rows::<6>(0) - fine.y().fixed_rows::<6>(0)).amax();
             assert!(d <= 1e-10, "target {f}·h: {d:e}");
         }
+    }
+
+    /// A landing beyond Dormand–Prince 5(4)'s reach and within [`MID_SPAN`] of the Verner
+    /// proposal is one DOP853 step (12 evaluations, not 16): it ends on the target exactly and
+    /// agrees with a run of short steps to the tolerance.
+    #[test]
+    fn a_mid_landing_is_one_dop853_step() {
+        let (mut sim, drive) = sliding_sim();
+        sim.advance_to(0.05, &drive).unwrap();
+        let (t0, h, n, steps) = (sim.t(), sim.h, sim.evaluations(), sim.steps);
+        sim.h_short = 0.0;
+        let target = t0 + 0.4 * h;
+        sim.advance_to(target, &drive).unwrap();
+        assert_eq!(sim.method, Method::Mid);
+        assert_eq!((sim.steps - steps, sim.rejected), (1, 0));
+        assert_eq!(sim.evaluations() - n, 12);
+        assert_eq!(sim.t(), target);
+        let (mut fine, drive) = sliding_sim();
+        fine.settings.max_step = 0.1 * h;
+        fine.advance_to(target, &drive).unwrap();
+        let d = (sim.y().fixed_rows::<6>(0) - fine.y().fixed_rows::<6>(0)).amax();
+        assert!(d <= 1e-10, "{d:e}");
+    }
+
+    /// The regular preset under the inverse drive along its trajectory over 0.5 s (the bench
+    /// run's inputs: its breaks at the reference's reversals) from the trajectory's start:
+    /// `=> (simulator, drive)`.
+    fn inverse_sim() -> (Simulator, Drive) {
+        let robot = preset("zhang2018-regular").unwrap();
+        let task = robot.task_coordinates();
+        let r = robot.clone();
+        let reference = move |t: f64| crate::trajectory::state_at(&r, t).unwrap();
+        let drive = Drive::Inverse(Box::new(
+            super::super::forward_drive::InverseDrive::new(
+                &robot,
+                task,
+                Box::new(reference),
+                0.5,
+                robot.parasitic_guess(),
+            )
+            .unwrap(),
+        ));
+        let st = crate::trajectory::state_at(&robot, 0.0).unwrap();
+        let guess = robot.parasitic_guess();
+        let settings = Settings::default();
+        let sim =
+            Simulator::new(&robot, task, settings, 0.0, &st.pos, &st.vel, &drive, guess).unwrap();
+        (sim, drive)
+    }
+
+    /// A landing that DOP853's error estimate rejects (here: at 0.9 of an error-limited Verner
+    /// proposal, inside a segment of the drive, where DOP853's estimate is ≈ 20–160 at the
+    /// proposal) is retaken by Verner 9(8) with the same length: one rejection, 12 + 16
+    /// evaluations, and the state of the Verner step taken directly.
+    #[test]
+    fn a_rejected_mid_landing_is_retaken_by_verner() {
+        let (mut sim, drive) = inverse_sim();
+        sim.advance_to(0.25, &drive).unwrap();
+        let mut direct = Simulator {
+            robot: sim.robot.clone(),
+            current: sim.current.clone(),
+            scratch: sim.scratch.clone(),
+            last: sim.last.clone(),
+            last_trial: None,
+            events: Vec::new(),
+            ..sim
+        };
+        let (t0, h, n, steps) = (sim.t(), sim.h, sim.evaluations(), sim.steps);
+        let rejected = sim.rejected;
+        let target = t0 + 0.9 * h;
+        // Inside the drive's segment (no break, no event on the way).
+        assert_eq!(drive.segment_of(t0), drive.segment_of(target));
+        sim.h_short = 0.0;
+        sim.h_mid = f64::INFINITY;
+        sim.advance_to(target, &drive).unwrap();
+        assert_eq!((sim.steps - steps, sim.rejected - rejected), (1, 1));
+        assert_eq!(sim.evaluations() - n, 12 + vern9::EVALUATIONS);
+        assert_eq!(sim.method, Method::Long);
+        direct.h_short = 0.0;
+        direct.h_mid = 0.0;
+        direct.advance_to(target, &drive).unwrap();
+        assert_eq!(direct.method, Method::Long);
+        assert_eq!(direct.steps - steps, 1);
+        let d = (sim.y() - direct.y()).amax();
+        assert!(d <= 1e-15 * sim.y().amax(), "{d:e}");
     }
 
     /// The switching functions just before a step's end by the Taylor step back
