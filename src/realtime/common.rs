@@ -308,13 +308,15 @@ pub(super) fn gain_bound(m: &M6, x: &[f64; 6]) -> f64 {
     let all_pos = x.iter().all(|&v| v > 0.0);
     let mut plain = 0.0_f64;
     let mut weighted = 0.0_f64;
+    // Each row's |M_ij| formed once, summed in pairs (both sums straight-line code; the
+    // weighted one is discarded unless every x_j > 0).
     for (i, row) in m.iter().enumerate() {
-        let s: f64 = row.iter().map(|v| v.abs()).sum();
+        let a = row.map(f64::abs);
+        let s = (a[0] + a[1]) + (a[2] + a[3]) + (a[4] + a[5]);
         plain = plain.max(s);
-        if all_pos {
-            let w: f64 = row.iter().zip(x).map(|(v, xj)| v.abs() * xj).sum();
-            weighted = weighted.max(w / x[i]);
-        }
+        let w =
+            (a[0] * x[0] + a[1] * x[1]) + (a[2] * x[2] + a[3] * x[3]) + (a[4] * x[4] + a[5] * x[5]);
+        weighted = weighted.max(w / x[i]);
     }
     if all_pos {
         plain.min(weighted)

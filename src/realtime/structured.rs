@@ -730,7 +730,8 @@ pub(super) fn fixed_point<F: Structured>(
         n
     };
     let fast = chord(&red, F::SUBSTITUTION_FIRST).or_else(|| newton(&red));
-    if let Some((x, k, m, s)) = fast {
+    if let Some((x, k, s, g)) = fast {
+        let m = red.jacobian(&s, &g);
         let b = gain_bound(&m, &x);
         if b < 1.0 {
             return Ok((active(&x), k, Status::Newton, b, Some(s)));
@@ -1101,15 +1102,16 @@ fn neumann_step(red: &Reduced, x: &[f64; 6], s: &Coords, g: &[f64; 6], f: &[f64;
 /// ‖J0⁻¹(∂g/∂x(x) − ∂g/∂x(x_c))‖, tiny when the normals move little. Stops at
 /// ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞) (the reference's test); gives up (None) when ‖F‖ fails to halve in
 /// a chord step or after [`CHORD_MAX_ITER`] steps in all.
-/// `(map, substitute) => Some((x, steps, ∂g/∂x at x, s(x)))`.
-fn chord(red: &Reduced, substitute: bool) -> Option<([f64; 6], usize, M6, Coords)> {
+/// `(map, substitute) => Some((x, steps, s(x), g(s(x))))` (the caller forms ∂g/∂x at x for the
+/// acceptance only).
+fn chord(red: &Reduced, substitute: bool) -> Option<([f64; 6], usize, Coords, [f64; 6])> {
     let x = red.norms(&red.s0);
     let s = red.s(&x);
     let g = red.norms(&s);
     let f = residual(&x, &g);
     let ((mut x, mut s, mut g, mut f), k0) = if substitute {
         match substitution(red, (x, s, g, f), 0) {
-            ((x, s, g, _), k, true) => return Some((x, k, red.jacobian(&s, &g), s)),
+            ((x, s, g, _), k, true) => return Some((x, k, s, g)),
             (state, k, false) => (state, k),
         }
     } else {
@@ -1120,8 +1122,7 @@ fn chord(red: &Reduced, substitute: bool) -> Option<([f64; 6], usize, M6, Coords
     let mut fn_prev = f64::INFINITY;
     for k in k0..=CHORD_MAX_ITER {
         if converged(&f, &x) {
-            let m = if k > k0 { red.jacobian(&s, &g) } else { m0 };
-            return Some((x, k, m, s));
+            return Some((x, k, s, g));
         }
         let fnorm = norm6(&f);
         if !(fnorm < 0.5 * fn_prev) || k == CHORD_MAX_ITER {
@@ -1142,8 +1143,8 @@ fn chord(red: &Reduced, substitute: bool) -> Option<([f64; 6], usize, M6, Coords
 /// Newton on F(x) = x − g(s0 + Y x) over the six active normals from the frictionless
 /// normals g(s0), with the reference's backtracking (sufficient decrease 1e-4, halving to
 /// 1e-6) and convergence test ‖F‖∞ ≤ FP_TOL·max(1, ‖x‖∞), at most NEWTON_MAX_ITER steps.
-/// `map => Some((x, steps, ∂g/∂x at x, s(x)))`, `None` when not converged.
-fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6, Coords)> {
+/// `map => Some((x, steps, s(x), g(s(x))))`, `None` when not converged.
+fn newton(red: &Reduced) -> Option<([f64; 6], usize, Coords, [f64; 6])> {
     let mut x = red.norms(&red.s0);
     let mut s = red.s(&x);
     let mut g = red.norms(&s);
@@ -1151,7 +1152,7 @@ fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6, Coords)> {
     let mut f = residual(&x, &g);
     for k in 0..NEWTON_MAX_ITER {
         if converged(&f, &x) {
-            return Some((x, k, m, s));
+            return Some((x, k, s, g));
         }
         let step = Lu::new(identity_minus(&m))?.solve(&f);
         if !step.iter().all(|v| v.is_finite()) {
@@ -1178,7 +1179,7 @@ fn newton(red: &Reduced) -> Option<([f64; 6], usize, M6, Coords)> {
             }
         }
     }
-    converged(&f, &x).then_some((x, NEWTON_MAX_ITER, m, s))
+    converged(&f, &x).then_some((x, NEWTON_MAX_ITER, s, g))
 }
 
 /// The z rows of the active groups: per leg the revolute pair then the ball force.
@@ -1381,18 +1382,17 @@ mod tests {
 
     #[test]
     fn chord_reaches_the_fixed_point_of_the_map() {
-        // The chord's x is a fixed point of g(s(x)) to the reference tolerance, its s is s(x),
-        // and its Jacobian is the one at x.
+        // The chord's x is a fixed point of g(s(x)) to the reference tolerance, its s is s(x)
+        // and its g is g(s(x)).
         let mut k = 3;
         for _ in 0..20 {
             let (red, _, _) = random_map(&mut k);
-            let (x, steps, m, s) = chord(&red, false).expect("small gain: the chord converges");
+            let (x, steps, s, g) = chord(&red, false).expect("small gain: the chord converges");
             assert!(steps > 0);
             assert_eq!(s, red.s(&x));
-            let g = red.norms(&s);
+            assert_eq!(g, red.norms(&s));
             let f = residual(&x, &g);
             assert!(amax6(&f) <= FP_TOL * amax6(&x).max(1.0));
-            assert_eq!(m, red.jacobian(&s, &g));
             let (xn, _, _, _) = newton(&red).expect("Newton converges too");
             assert!((0..6).all(|i| (x[i] - xn[i]).abs() <= 1e-11 * amax6(&x)));
         }
@@ -1404,7 +1404,7 @@ mod tests {
         // (with their Neumann terms) converge alone at small gain, hand a better start to the
         // chord at medium gain (rarer since the terms: 7 of 120 here), take no step when they
         // do not lower ‖F‖; wherever the chord converges after them, the point is Newton's (and
-        // the plain chord's) to 1e-10, with s = s(x), ∂g/∂x at x.
+        // the plain chord's) to 1e-10, with s = s(x), g = g(s(x)).
         let mut k = 5;
         let (mut alone, mut handed, mut none) = (0, 0, 0);
         for scale in [0.03, 0.3, 1.0, 3.0, 30.0, 100.0] {
@@ -1429,13 +1429,12 @@ mod tests {
                     (0, false) => none += 1,
                     _ => handed += 1,
                 }
-                let Some((x, steps, m, s)) = chord(&red, true) else {
+                let Some((x, steps, s, g)) = chord(&red, true) else {
                     continue;
                 };
                 assert!(steps >= ks);
                 assert_eq!(s, red.s(&x));
-                let g = red.norms(&s);
-                assert_eq!(m, red.jacobian(&s, &g));
+                assert_eq!(g, red.norms(&s));
                 assert!(amax6(&residual(&x, &g)) <= FP_TOL * amax6(&x).max(1.0));
                 let (xn, _, _, _) = newton(&red).expect("Newton converges where the chord did");
                 let close = |y: &[f64; 6]| (0..6).all(|i| (x[i] - y[i]).abs() <= 1e-10 * amax6(&x));
