@@ -106,14 +106,30 @@ pub fn constraints_from(
     let mut jac = SMatrix::<f64, 3, 6>::zeros();
     for n in 0..3 {
         let a = g.revolute_axes[n];
-        c[n] = (o2 + r[n] - g.base_joints[n]).dot(&a);
-        let era = e.tr_mul(&r[n].cross(&a));
+        let (cn, ra) = leg_plane(g, &o2, &r[n], n);
+        c[n] = cn;
+        let era = e.tr_mul(&ra);
         for k in 0..3 {
             jac[(n, k)] = a[k];
             jac[(n, 3 + k)] = era[k];
         }
     }
     (c, jac)
+}
+
+/// `(geometry, O2, r_n = R s_n, leg n) => (c_n, r_n × a_n)`: the leg-plane constraint
+/// c_n = (O2 + r_n − R_n)·a_n (m) and the moment arm product r_n × a_n (m) whose components
+/// along the angle-rate axes are the angle columns of C (row n of C = [a_nᵀ, (Eᵀ (r_n × a_n))ᵀ])
+/// and which the acceleration terms b_n reuse ([`acceleration_rhs_from`]).
+#[inline(always)]
+pub fn leg_plane(
+    g: &Geometry,
+    o2: &Vector3<f64>,
+    r: &Vector3<f64>,
+    n: usize,
+) -> (f64, Vector3<f64>) {
+    let a = &g.revolute_axes[n];
+    ((o2 + r - g.base_joints[n]).dot(a), r.cross(a))
 }
 
 /// `(task coordinates, X, Ẋ, Ẍ, guess) => (p, ṗ, p̈)` with the task entries set
@@ -204,31 +220,32 @@ pub fn acceleration_rhs_with(
 ) -> Vector3<f64> {
     let rates = Vector3::new(v[3], v[4], v[5]);
     let (omega, edot) = angular_rate_terms(e, &rates);
-    acceleration_rhs_from(g, task_idx, &platform_joints(g, rot), &omega, &edot, a, jac)
+    let r = platform_joints(g, rot);
+    let ra = std::array::from_fn(|n| r[n].cross(&g.revolute_axes[n]));
+    let ct = row_products(jac, task_idx, a);
+    acceleration_rhs_from(g, &r, &ra, &omega, &edot, &ct)
 }
 
-/// [`acceleration_rhs`] with r_n = R s_n, the platform's ω and the rate term Ė ȧ (the angular
-/// acceleration at zero angle accelerations, [`angular_rate_terms`]) formed. Per leg
+/// [`acceleration_rhs`] with r_n = R s_n, r_n × a_n ([`leg_plane`]), the platform's ω, the rate
+/// term Ė ȧ (the angular acceleration at zero angle accelerations, [`angular_rate_terms`]) and
+/// C_t p̈_t (the task columns' part, [`row_products`]) formed. Per leg
 /// b_n = (Ė ȧ)·(r_n × a_n) + (ω·a_n)(ω·r_n) − (a_n·r_n)|ω|² (the triple product and
-/// ω × (ω × r) = ω (ω·r) − r |ω|² written out); C_t p̈_t from the task columns `task_idx`
-/// ([`row_products`]). Inlined (the real-time path's hot loop).
+/// ω × (ω × r) = ω (ω·r) − r |ω|² written out). Inlined (the real-time path's hot loop).
 #[inline(always)]
 pub fn acceleration_rhs_from(
     g: &Geometry,
-    task_idx: &[usize; 3],
     r: &[Vector3<f64>; 3],
+    ra: &[Vector3<f64>; 3],
     omega: &Vector3<f64>,
     edot: &Vector3<f64>,
-    a: &[f64; 6],
-    jac: &SMatrix<f64, 3, 6>,
+    ct: &Vector3<f64>,
 ) -> Vector3<f64> {
     let ww = omega.dot(omega);
-    let ct = row_products(jac, task_idx, a);
     let mut out = Vector3::zeros();
     for n in 0..3 {
         let an = &g.revolute_axes[n];
         let rn = &r[n];
-        let b = edot.dot(&rn.cross(an)) + omega.dot(an) * omega.dot(rn) - an.dot(rn) * ww;
+        let b = edot.dot(&ra[n]) + omega.dot(an) * omega.dot(rn) - an.dot(rn) * ww;
         out[n] = -(b + ct[n]);
     }
     out
@@ -322,6 +339,8 @@ pub struct XyYaw {
     pinv: [[f64; 3]; 2],
     /// R_n·a_n, m.
     ra: [f64; 3],
+    /// ‖h_x‖₁, ‖h_y‖₁ (the constant columns' part of ‖C_p‖₁).
+    l1_h: [f64; 2],
 }
 
 impl XyYaw {
@@ -356,6 +375,7 @@ impl XyYaw {
             lambda,
             pinv,
             ra: std::array::from_fn(|n| g.base_joints[n].dot(&a[n])),
+            l1_h: [hx.abs().sum(), hy.abs().sum()],
         })
     }
 
@@ -387,7 +407,7 @@ impl XyYaw {
         );
         let inv = Matrix3::from_rows(&[r0.transpose(), r1.transpose(), r2.transpose()]);
         let l1 = |v: &Vector3<f64>| v.x.abs() + v.y.abs() + v.z.abs();
-        let (nx, ny, nk) = (l1(&self.hx), l1(&self.hy), l1(k) / lc);
+        let ([nx, ny], nk) = (self.l1_h, l1(k) / lc);
         let n_c = nx.max(ny).max(nk) + 0.0 * (nx + ny + nk);
         let col = |j: usize| r0[j].abs() + r1[j].abs() + lc * r2[j].abs();
         let (i0, i1, i2) = (col(0), col(1), col(2));
@@ -498,12 +518,15 @@ pub fn small_sin_cos(x: f64) -> (f64, f64) {
 /// (as [`AngleTrig::new`], which calls `sin_cos`).
 #[inline(always)]
 pub fn angle_trig(p: &[f64; 6]) -> AngleTrig {
-    let angle = [p[3], p[4], p[5]];
-    let sc = angle.map(small_sin_cos);
+    let ((s0, c0), (s1, c1), (s2, c2)) = (
+        small_sin_cos(p[3]),
+        small_sin_cos(p[4]),
+        small_sin_cos(p[5]),
+    );
     AngleTrig {
-        angle,
-        sin: sc.map(|v| v.0),
-        cos: sc.map(|v| v.1),
+        angle: [p[3], p[4], p[5]],
+        sin: [s0, s1, s2],
+        cos: [c0, c1, c2],
     }
 }
 

@@ -163,6 +163,7 @@ pub fn euler_rate_matrix(pitch: f64, yaw: f64) -> Matrix3<f64> {
 
 /// `(sin, cos) of (roll, pitch, yaw) => R = R_z(yaw)·R_y(pitch)·R_x(roll)`, over any number
 /// type (f64, or the dual numbers of the Lagrange derivatives): the one place of the formula.
+#[inline(always)]
 pub fn rotation_from_sin_cos<T>(s: [T; 3], c: [T; 3]) -> Matrix3<T>
 where
     T: nalgebra::Scalar
@@ -222,7 +223,7 @@ pub fn angular_motion_with(
 /// `(E, angle rates ȧ) => (ω, Ė ȧ)`, rad/s and rad/s²: ω = E ȧ and the rate part of the angular
 /// acceleration, Ė ȧ = yaẇ ẑ × (pitcḣ e_pitch) + (yaẇ ẑ + pitcḣ e_pitch) × (roll̇ e_roll)
 /// (α = E ä + Ė ȧ, [`angular_motion`]), for a caller that has no ä yet.
-#[inline]
+#[inline(always)]
 pub fn angular_rate_terms(e: &Matrix3<f64>, rates: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let (e_r, e_p, e_y) = (
         e.column(0).into_owned(),

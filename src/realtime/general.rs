@@ -45,7 +45,7 @@ use super::structured::{finish, Coords, Legs, Structured};
 use crate::friction::coupled::LinearResponse;
 use crate::friction::model::FrictionLaw;
 use crate::kinematics::parasitic::{
-    acceleration_rhs_from, angle_trig, constraints_from, newton, platform_joints, row_products,
+    acceleration_rhs_from, angle_trig, constraints_from, leg_plane, newton, platform_joints,
     task_state_unchecked, ParasiticError, XyYaw,
 };
 use crate::kinematics::pose::{angular_rate_terms, AngleTrig};
@@ -117,8 +117,7 @@ impl General {
         load: &Load,
         out: &mut Output,
     ) -> Result<(), RtError> {
-        let mut pm = PlatformMotion::default();
-        let pose = self.parasitic(robot, state, guess, &mut pm)?;
+        let (pm, pose) = self.parasitic(robot, state, guess)?;
         let ideal = !options.friction && !options.reactions;
         match ideal.then(|| self.ideal(robot, &pm, load)) {
             Some(Some(tau)) => out.set_frictionless(tau?),
@@ -153,7 +152,10 @@ impl General {
             return Some(Err(e));
         }
         let k = platform_blocks(&legs, self.inv_lc);
-        let fac = IdealSchur::new(&k, self.norm_b)?;
+        let l1 = |v: &V3| v.x.abs() + v.y.abs() + v.z.abs();
+        let r = &legs.r;
+        let r_max = l1(&r[0]).max(l1(&r[1])).max(l1(&r[2])) * self.inv_lc;
+        let fac = IdealSchur::new(&k, self.norm_b, r_max)?;
         let (_, f, m) = platform_rhs(&legs, &legs.c0, &legs.fp, &legs.mp, self.inv_lc);
         let alpha = fac.alpha(&k[1], &f, &m);
         let tau = V3::new(
@@ -181,100 +183,90 @@ impl General {
         legs.check()
     }
 
-    /// `(X, Ẋ, Ẍ, guess) => p, and the platform's motion into pm` (module doc, step 1: R, R s_n,
-    /// v, a, ω, α at p); errors are [`RtError::Parametrisation`] (or [`RtError::NonFinite`]),
-    /// pm then unspecified.
+    /// `(X, Ẋ, Ẍ, guess) => (the platform's motion, p)` (module doc, step 1: R, R s_n, v, a, ω,
+    /// α at p, m, m/s, m/s², rad/s, rad/s²); errors are [`RtError::Parametrisation`] (or
+    /// [`RtError::NonFinite`]).
     /// The sines and cosines of the angles are computed once and again only for the parasitic
     /// angles Newton moves; R s_n of the last evaluation serves the accelerations and the leg
-    /// kinematics. Where the closed form applies its result is certified by the residual alone
-    /// (max |c_n| ≤ 1e-15·max(L_c, 1) m, Newton's own stop, so Newton would take 0 steps), with
-    /// R s_n = R_z(ψ) (M s_n) from the closed form's M s_n; otherwise Newton polishes it.
+    /// kinematics. Where the closed form applies ([`General::closed_form`]) its result is
+    /// certified by the residual alone, and everything after it runs with the closed form's
+    /// constant layout ([`platform_motion`]); otherwise Newton polishes it.
     #[inline]
     pub(super) fn parasitic(
         &self,
         robot: &Robot,
         state: &State,
         guess: [f64; 3],
-        pm: &mut PlatformMotion,
-    ) -> Result<[f64; 6], RtError> {
+    ) -> Result<(PlatformMotion, [f64; 6]), RtError> {
         let g = &robot.geometry;
-        let (par, lc) = (&self.par, self.lc);
         // Not tested here: p, ṗ, p̈ are tested after the solve (a non-finite guess fails the
         // residual test and then Newton's).
-        let (mut p, mut v, mut a) = task_state_unchecked(&self.map, par, state, guess);
+        let (mut p, v, a) = task_state_unchecked(&self.map, &self.par, state, guess);
         let singular = |cond: f64| RtError::Parametrisation(ParasiticError::Singular { cond });
         let mut trig = angle_trig(&p);
-        let closed = self.closed.as_ref().and_then(|cf| {
-            let w = cf.solve_joints(g, &mut p, &mut trig)?;
-            let (sy, cy) = (trig.sin[2], trig.cos[2]);
-            let r = w.map(|w| V3::new(cy * w.x - sy * w.y, sy * w.x + cy * w.y, w.z));
-            let e = trig.rate_matrix();
-            let (c, jac) = constraints_from(g, &p, &r, &e);
-            let tol = 1e-15 * lc.max(1.0);
-            (c.x.abs() <= tol && c.y.abs() <= tol && c.z.abs() <= tol).then(|| {
-                // C_p = [h_x h_y ∂c/∂ψ] with constant h_x, h_y: its cofactor inverse.
-                let inv = accept_block(cf.block_inverse(&jac.column(5).into_owned(), lc));
-                (trig.rotation(), e, r, jac, inv)
-            })
-        });
-        let (rot, e, r, jac, inv) = match closed {
-            Some(x) => x,
-            None => {
-                let (rot, e, r, jac) = self.newton(g, &mut p, &mut trig)?;
-                (rot, e, r, jac, self.block_inverse(&jac))
+        if let Some(cf) = &self.closed {
+            if let Some((r, ra, inv)) = self.closed_form(g, cf, &mut p, &mut trig) {
+                // The closed form's layout, known here: parasitic (x, y, yaw), task (z, roll,
+                // pitch), so that every index below is a constant.
+                let inv = inv.map_err(singular)?;
+                let state = (p, v, a);
+                return platform_motion(g, [[0, 1, 5], [2, 3, 4]], state, &trig, &r, &ra, &inv);
             }
-        };
-        let inv = inv.map_err(singular)?;
-        // ṗ_par = −C_p⁻¹ C_t ṗ_t.
-        let vp = -mul3v(&inv, &row_products(&jac, &self.task_idx, &v));
-        for j in 0..3 {
-            v[par[j]] = vp[j];
         }
-        // C p̈ = −b with b_n = a_n·((Ė ȧ) × r_n + ω × (ω × r_n)).
-        let (omega, edot) = angular_rate_terms(&e, &V3::new(v[3], v[4], v[5]));
-        let rhs = acceleration_rhs_from(g, &self.task_idx, &r, &omega, &edot, &a, &jac);
-        let ap = mul3v(&inv, &rhs);
-        for j in 0..3 {
-            a[par[j]] = ap[j];
-        }
-        // x·0 is 0 for a finite x, NaN otherwise: one sum tests all 18 entries.
-        let z: f64 = p.iter().chain(&v).chain(&a).map(|x| x * 0.0).sum();
-        if z != 0.0 {
-            return Err(RtError::NonFinite);
-        }
-        // α = E ä + Ė ȧ.
-        *pm = PlatformMotion {
-            o2: V3::new(p[0], p[1], p[2]),
-            rot,
-            joints: r,
-            vel: V3::new(v[0], v[1], v[2]),
-            acc: V3::new(a[0], a[1], a[2]),
-            omega,
-            alpha: mul3v(&e, &V3::new(a[3], a[4], a[5])) + edot,
-        };
-        Ok(p)
+        let (r, jac) = self.newton(g, &mut p, &mut trig)?;
+        let inv = self.block_inverse(&jac).map_err(singular)?;
+        let ra = std::array::from_fn(|n| r[n].cross(&g.revolute_axes[n]));
+        let layout = [self.par, self.task_idx];
+        platform_motion(g, layout, (p, v, a), &trig, &r, &ra, &inv)
     }
 
-    /// `(geometry, p holding the start, its trig) => (R, E, R s_n, C)` at the solution, p and
-    /// trig updated: Newton on c(p) = 0 over the parasitic coordinates
-    /// ([`crate::kinematics::parasitic::newton`]) with the 3 × 3 block inverted by cofactors.
+    /// `(geometry, closed form, p with the guess, its trig) => (R s_n, R s_n × a_n, C_p⁻¹ or
+    /// κ₁)` with p and trig at the closed form's (x, y, yaw) when its leg-plane residual
+    /// certifies it (max |c_n| ≤ 1e-15·max(L_c, 1) m, Newton's own stop, so Newton would take 0
+    /// steps; R s_n = R_z(ψ) (M s_n) from the closed form's M s_n); `None`: Newton decides
+    /// (p, trig then as the closed form left them, or untouched). C_p = [h_x h_y ∂c/∂ψ] with
+    /// ∂c_n/∂ψ = ẑ·(r_n × a_n) by [`XyYaw::block_inverse`].
     #[allow(clippy::type_complexity)]
+    #[inline(always)]
+    fn closed_form(
+        &self,
+        g: &crate::model::Geometry,
+        cf: &XyYaw,
+        p: &mut [f64; 6],
+        trig: &mut AngleTrig,
+    ) -> Option<([V3; 3], [V3; 3], Result<M3, f64>)> {
+        let w = cf.solve_joints(g, p, trig)?;
+        let (sy, cy) = (trig.sin[2], trig.cos[2]);
+        let r = w.map(|w| V3::new(cy * w.x - sy * w.y, sy * w.x + cy * w.y, w.z));
+        let o2 = V3::new(p[0], p[1], p[2]);
+        let (c0, ra0) = leg_plane(g, &o2, &r[0], 0);
+        let (c1, ra1) = leg_plane(g, &o2, &r[1], 1);
+        let (c2, ra2) = leg_plane(g, &o2, &r[2], 2);
+        let tol = 1e-15 * self.lc.max(1.0);
+        if !(c0.abs() <= tol && c1.abs() <= tol && c2.abs() <= tol) {
+            return None;
+        }
+        let inv = accept_block(cf.block_inverse(&V3::new(ra0.z, ra1.z, ra2.z), self.lc));
+        Some((r, [ra0, ra1, ra2], inv))
+    }
+    /// `(geometry, p holding the start, its trig) => (R s_n, C)` at the solution, p and trig
+    /// updated (R and E follow from trig): Newton on c(p) = 0 over the parasitic coordinates
+    /// ([`crate::kinematics::parasitic::newton`]) with the 3 × 3 block inverted by cofactors.
     fn newton(
         &self,
         g: &crate::model::Geometry,
         p: &mut [f64; 6],
         trig: &mut AngleTrig,
-    ) -> Result<(M3, M3, [V3; 3], nalgebra::SMatrix<f64, 3, 6>), RtError> {
-        let (mut rot, mut e, mut r) = (M3::zeros(), M3::zeros(), [V3::zeros(); 3]);
+    ) -> Result<([V3; 3], nalgebra::SMatrix<f64, 3, 6>), RtError> {
+        let mut r = [V3::zeros(); 3];
         let (_, jac, _) = newton(
             p,
             &self.par,
             self.lc,
             |p| {
                 trig.update(p);
-                (rot, e) = (trig.rotation(), trig.rate_matrix());
-                r = platform_joints(g, &rot);
-                constraints_from(g, p, &r, &e)
+                r = platform_joints(g, &trig.rotation());
+                constraints_from(g, p, &r, &trig.rate_matrix())
             },
             |jac, c| {
                 let inv = self
@@ -287,7 +279,7 @@ impl General {
             ParasiticError::NonFinite => RtError::NonFinite,
             e => RtError::Parametrisation(e),
         })?;
-        Ok((rot, e, r, jac))
+        Ok((r, jac))
     }
 
     /// `C => C_p⁻¹` (the parasitic columns), or the non-dimensional κ₁ when above
@@ -308,14 +300,69 @@ impl General {
         state: &State,
         guess: [f64; 3],
     ) -> Result<LinearResponse, RtError> {
-        let mut pm = PlatformMotion::default();
-        self.parasitic(robot, state, guess, &mut pm)?;
+        let (pm, _) = self.parasitic(robot, state, guess)?;
         let legs = Legs::from_axis_legs(robot, &pm, &robot.load, &self.basis);
         self.check_reach(robot, &legs)?;
         let fr = GeneralFrame::new(self, &legs)?;
         let law = FrictionLaw::from_velocities(&robot.friction, fr.joint_velocities());
         Ok(fr.response(&law))
     }
+}
+
+/// `(geometry, [parasitic indices, task indices], (p, ṗ, p̈) with p solved and the task rates
+/// and accelerations set, trig of p, r_n = R s_n, r_n × a_n, C_p⁻¹) => p`, the platform's
+/// platform's motion (module doc step 1; docs/model.md §10): row n of C is
+/// [a_nᵀ, (Eᵀ (r_n × a_n))ᵀ], ṗ_par = −C_p⁻¹ C_t ṗ_t, C_p p̈_par = −(C_t p̈_t + b)
+/// ([`acceleration_rhs_from`]), α = E ä + Ė ȧ; [`RtError::NonFinite`] if p, ṗ or p̈ is not
+/// finite. Inlined into each caller, so a constant layout (the closed
+/// form's) makes every index a constant.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn platform_motion(
+    g: &crate::model::Geometry,
+    [par, task]: [[usize; 3]; 2],
+    (p, mut v, mut a): ([f64; 6], [f64; 6], [f64; 6]),
+    trig: &AngleTrig,
+    r: &[V3; 3],
+    ra: &[V3; 3],
+    inv: &M3,
+) -> Result<(PlatformMotion, [f64; 6]), RtError> {
+    let (rot, e) = (trig.rotation(), trig.rate_matrix());
+    let ax = &g.revolute_axes;
+    let eta: [V3; 3] = std::array::from_fn(|n| e.tr_mul(&ra[n]));
+    // C_t x_t = Σ over the task columns k of C_(n, k) x_k.
+    let row = |n: usize, x: &[f64; 6]| {
+        let col = |k: usize| if k < 3 { ax[n][k] } else { eta[n][k - 3] };
+        col(task[0]) * x[task[0]] + col(task[1]) * x[task[1]] + col(task[2]) * x[task[2]]
+    };
+    let ct = |x: &[f64; 6]| V3::new(row(0, x), row(1, x), row(2, x));
+    let vp = -mul3v(inv, &ct(&v));
+    for j in 0..3 {
+        v[par[j]] = vp[j];
+    }
+    let (omega, edot) = angular_rate_terms(&e, &V3::new(v[3], v[4], v[5]));
+    let ap = mul3v(
+        inv,
+        &acceleration_rhs_from(g, r, ra, &omega, &edot, &ct(&a)),
+    );
+    for j in 0..3 {
+        a[par[j]] = ap[j];
+    }
+    // x·0 is 0 for a finite x, NaN otherwise: one sum tests all 18 entries.
+    let z: f64 = p.iter().chain(&v).chain(&a).map(|x| x * 0.0).sum();
+    if z != 0.0 {
+        return Err(RtError::NonFinite);
+    }
+    let pm = PlatformMotion {
+        o2: V3::new(p[0], p[1], p[2]),
+        rot,
+        joints: *r,
+        vel: V3::new(v[0], v[1], v[2]),
+        acc: V3::new(a[0], a[1], a[2]),
+        omega,
+        alpha: mul3v(&e, &V3::new(a[3], a[4], a[5])) + edot,
+    };
+    Ok((pm, p))
 }
 
 /// `(inverse, κ₁) or None => the inverse` when κ₁ ≤ [`PARASITIC_COND_MAX`], else `Err(κ₁)`
@@ -522,25 +569,35 @@ struct IdealSchur {
     ai: M3,
     y: M3,
     t: M3,
+    /// The accepted bound of κ₁(K̃) (read by the tests).
+    #[cfg_attr(not(test), allow(dead_code))]
+    bound: f64,
 }
 
 impl IdealSchur {
-    /// `([[A, B], [C, D]], ‖B‖₁) => factors`, `None` unless κ₁(A) ≤ [`SCHUR_COND_MAX`], S is
-    /// invertible and the bound ‖K̃‖₁ (‖A⁻¹‖ + (‖A⁻¹‖‖B‖ + 1)‖T‖(‖Y‖ + 1)) of κ₁(K̃) is at most
-    /// [`BLOCK_COND_MAX`] (the bound of [`BlockInverse::norm1_bound`] with ‖X‖ ≤ ‖A⁻¹‖‖B‖; NaN
-    /// fails). Where it accepts, the full route's bound accepts too.
+    /// `([[A, B], [C, D]], ‖B‖₁, max_n ‖r_n‖₁/L_c) => factors`, `None` (the full route
+    /// decides) unless the bound √3·‖A⁻¹‖₁ of κ₁(A) is at most [`SCHUR_COND_MAX`], S is
+    /// invertible and the bound (√3 + c)(a + (a b + 1) t (c a + 1)) of κ₁(K̃) is at most
+    /// [`BLOCK_COND_MAX`], with a = ‖A⁻¹‖₁, b = ‖B‖₁, t = ‖T‖₁ and c = √3·max_n ‖r_n‖₁/L_c
+    /// (NaN fails). The bound is [`BlockInverse::norm1_bound`]'s with ‖X‖ ≤ ‖A⁻¹‖‖B‖,
+    /// ‖Y‖ ≤ ‖C‖‖A⁻¹‖ and the column norms of K̃ bounded from the unit u_n, a_n
+    /// (‖v‖₁ ≤ √3 for |v| = 1, ‖r × v‖₁ ≤ √3 |r| ≤ √3 ‖r‖₁): ‖A‖₁ ≤ √3, ‖C‖₁, ‖D‖₁ ≤ c,
+    /// ‖K̃‖₁ ≤ √3 + c. So where it accepts, κ₁(K̃) ≤ [`BLOCK_COND_MAX`] and the full route
+    /// accepts too.
     #[inline(always)]
-    fn new(k: &[M3; 4], norm_b: f64) -> Option<Self> {
+    fn new(k: &[M3; 4], norm_b: f64, r_max: f64) -> Option<Self> {
+        const SQRT3: f64 = 1.732_050_807_568_877_2;
         let [a, b, c, d] = k;
-        let (ai, ca) = inverse3(a)?;
-        if !(ca <= SCHUR_COND_MAX) {
+        let ai = inverse3_raw(a)?;
+        let na = norm1(&ai);
+        if !(SQRT3 * na <= SCHUR_COND_MAX) {
             return None;
         }
         let y = mul3(c, &ai);
         let t = inverse3_raw(&(d - mul3(&y, b)))?;
-        let na = norm1(&ai);
-        let bound = na + (na * norm_b + 1.0) * norm1(&t) * (norm1(&y) + 1.0);
-        (norm1_blocks(k) * bound <= BLOCK_COND_MAX).then_some(IdealSchur { ai, y, t })
+        let nc = SQRT3 * r_max;
+        let bound = (SQRT3 + nc) * (na + (na * norm_b + 1.0) * norm1(&t) * (nc * na + 1.0));
+        (bound <= BLOCK_COND_MAX).then_some(IdealSchur { ai, y, t, bound })
     }
 
     /// `(B, f, m̃) => α` of (α, γ) = K̃⁻¹ (f, m̃).
@@ -678,9 +735,7 @@ mod tests {
             for i in 0..8 {
                 let t = 0.23 * i as f64;
                 let st = task_state(t);
-                let mut pm = PlatformMotion::default();
-                gen.parasitic(&robot, &st, robot.parasitic_guess(), &mut pm)
-                    .unwrap();
+                let (pm, _) = gen.parasitic(&robot, &st, robot.parasitic_guess()).unwrap();
                 let legs = Legs::from_axis_legs(&robot, &pm, &robot.load, &gen.basis);
                 gen.check_reach(&robot, &legs).unwrap();
                 let fr = GeneralFrame::new(&gen, &legs).unwrap();
@@ -723,9 +778,7 @@ mod tests {
         let axes = robot.geometry.revolute_axes;
         for i in 0..8 {
             let st = task_state(0.37 * i as f64);
-            let mut pm = PlatformMotion::default();
-            gen.parasitic(&robot, &st, robot.parasitic_guess(), &mut pm)
-                .unwrap();
+            let (pm, _) = gen.parasitic(&robot, &st, robot.parasitic_guess()).unwrap();
             let one = Legs::from_axis_legs(&robot, &pm, &robot.load, &gen.basis);
             gen.check_reach(&robot, &one).unwrap();
             let mut kin = crate::realtime::kin::Lean::default();
@@ -788,10 +841,7 @@ mod tests {
             let cf = gen.closed.unwrap();
             for i in 0..8 {
                 let st = task_state(0.41 * i as f64);
-                let mut pm = PlatformMotion::default();
-                let p = gen
-                    .parasitic(&robot, &st, robot.parasitic_guess(), &mut pm)
-                    .unwrap();
+                let (_, p) = gen.parasitic(&robot, &st, robot.parasitic_guess()).unwrap();
                 let (_, jac) = crate::kinematics::parasitic::constraints(g, &p);
                 let (inv, cond) = cf.block_inverse(&jac.column(5).into_owned(), lc).unwrap();
                 let reference = gen.block_inverse(&jac).unwrap();
@@ -819,12 +869,11 @@ mod tests {
         for i in 0..12 {
             let t = 0.31 * i as f64;
             let st = task_state(t);
-            let (mut a, mut b) = (PlatformMotion::default(), PlatformMotion::default());
-            let pa = closed
-                .parasitic(&robot, &st, robot.parasitic_guess(), &mut a)
+            let (a, pa) = closed
+                .parasitic(&robot, &st, robot.parasitic_guess())
                 .unwrap();
-            let pb = plain
-                .parasitic(&robot, &st, robot.parasitic_guess(), &mut b)
+            let (b, pb) = plain
+                .parasitic(&robot, &st, robot.parasitic_guess())
                 .unwrap();
             for k in 0..6 {
                 assert!((pa[k] - pb[k]).abs() < 1e-13, "{i} p[{k}]");
@@ -875,6 +924,18 @@ mod tests {
                 let rb = gen.solve(&robot, &full, &st, guess, &robot.load, &mut b);
                 assert_eq!(ra, rb, "{i}");
                 if ra.is_ok() {
+                    // The ideal route's bound of κ₁(K̃) bounds the exact κ₁ (and accepts here).
+                    let (pm, _) = gen.parasitic(&robot, &st, guess).unwrap();
+                    let legs = Legs::from_axis_legs(&robot, &pm, &robot.load, &gen.basis);
+                    let k = platform_blocks(&legs, gen.inv_lc);
+                    let l1 = |v: &V3| v.x.abs() + v.y.abs() + v.z.abs();
+                    let r_max = legs.r.iter().map(l1).fold(0.0, f64::max) * gen.inv_lc;
+                    let fac = IdealSchur::new(&k, gen.norm_b, r_max).unwrap();
+                    let exact = cond1_blocks(&k, &schur_inverse(&k).unwrap());
+                    assert!(
+                        fac.bound >= exact && fac.bound < 1e3 * exact,
+                        "{i}: {exact:e}"
+                    );
                     let d = (a.tau_ideal - b.tau_ideal).amax();
                     assert!(d <= 1e-12 * b.tau_ideal.amax().max(1.0), "{i}: {d:e}");
                     assert_eq!(a.tau, a.tau_ideal);
@@ -931,7 +992,8 @@ mod tests {
         let (a3, g3) = full.solve(&V3::zeros(), &m);
         assert!((a1 - a3).amax().max((g1 - g3).amax()) < 1e-14 * cond * size);
         // The ideal route's factors give the same α, and accept a K̃ this well conditioned.
-        let ideal = IdealSchur::new(&k, norm1(&k[1])).unwrap();
+        let r_max = norm1(&k[2]).max(norm1(&k[3]));
+        let ideal = IdealSchur::new(&k, norm1(&k[1]), r_max).unwrap();
         let a4 = ideal.alpha(&k[1], &f, &m);
         let (a5, _) = fac.solve(&f, &m);
         assert!((a4 - a5).amax() < 1e-14 * cond * size);
@@ -947,8 +1009,9 @@ mod tests {
         let mut k2 = k;
         k2[0].set_column(2, &k2[0].column(0).into_owned());
         assert!(schur_inverse(&k2).is_none());
-        assert!(IdealSchur::new(&k2, norm1(&k2[1])).is_none());
-        assert!(IdealSchur::new(&kn, norm1(&kn[1])).is_none());
+        assert!(IdealSchur::new(&k2, norm1(&k2[1]), r_max).is_none());
+        assert!(IdealSchur::new(&kn, norm1(&kn[1]), r_max).is_none());
+        assert!(IdealSchur::new(&k, norm1(&k[1]), f64::NAN).is_none());
         let l2 = lu_inverse(&k2).unwrap();
         let i2 = k2[0] * l2[0] + k2[1] * l2[2];
         assert!((i2 - M3::identity()).amax() < 1e-12);
