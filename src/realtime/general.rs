@@ -172,15 +172,37 @@ impl General {
 
     /// `legs => Ok` or the first failing check, in order: a leg (in order) at zero length or
     /// outside its stroke ([`RtError::Reach`], type I), then a leg along its axis
-    /// ([`Legs::check`]) (module doc step 2).
+    /// ([`Legs::check`]) (module doc step 2). The three legs' checks are first taken together
+    /// (ρ_n finite and above ρ_min, q_n = ρ_n − L_n within the stroke, m); only when one fails
+    /// does [`General::reach_error`] find which, with its error.
     #[inline(always)]
     fn check_reach(&self, robot: &Robot, legs: &Legs<'_>) -> Result<(), RtError> {
         let g = &robot.geometry;
-        for n in 0..3 {
+        let [lo, hi] = g.stroke.unwrap_or([f64::NEG_INFINITY, f64::INFINITY]);
+        let ok = |n: usize| {
             let (rho, q) = (legs.rho[n], legs.rho[n] - g.zero_lengths[n]);
-            check_leg(n, rho, q, self.min_rho, g.stroke).map_err(RtError::Reach)?;
+            rho > self.min_rho && rho < f64::INFINITY && q >= lo && q <= hi
+        };
+        if !(ok(0) & ok(1) & ok(2)) {
+            return Err(self.reach_error(robot, legs.rho));
         }
         legs.check()
+    }
+
+    /// `ρ_1..3 (m) => the first leg's reach error` ([`check_leg`] in leg order; the cold side
+    /// of [`General::check_reach`], given the lengths only so that the legs stay local;
+    /// `RtError::NonFinite` should none fail, i.e. a q_n that is NaN without a stroke).
+    #[cold]
+    #[inline(never)]
+    fn reach_error(&self, robot: &Robot, rho: [f64; 3]) -> RtError {
+        let g = &robot.geometry;
+        for (n, &rho) in rho.iter().enumerate() {
+            let q = rho - g.zero_lengths[n];
+            if let Err(e) = check_leg(n, rho, q, self.min_rho, g.stroke) {
+                return RtError::Reach(e);
+            }
+        }
+        RtError::NonFinite
     }
 
     /// `(X, Ẋ, Ẍ, guess) => (the platform's motion, p)` (module doc, step 1: R, R s_n, v, a, ω,
@@ -953,6 +975,66 @@ mod tests {
             let mut a = Output::default();
             let r = gen.solve(&robot, &ideal, &st, robot.parasitic_guess(), &heavy, &mut a);
             assert_eq!(r, Err(RtError::NonFinite));
+        }
+    }
+
+    #[test]
+    fn combined_reach_test_equals_the_per_leg_checks() {
+        // check_reach (the three legs' checks taken together, reach_error on failure) returns
+        // what check_leg in leg order, then Legs::check, return: leg lengths at, below and
+        // above ρ_min, infinite and NaN, q at and just beyond the stroke's ends, with and
+        // without a stroke, in every leg.
+        let base = preset("tsai-3rps").unwrap();
+        let lc = base.geometry.characteristic_length();
+        let gen = General::new(&base, lc, 1e-3 * lc);
+        let (pm, _) = gen
+            .parasitic(&base, &task_state(0.2), base.parasitic_guess())
+            .unwrap();
+        let mut legs = Legs::from_axis_legs(&base, &pm, &base.load, &gen.basis);
+        let home = legs.rho;
+        let l0 = base.geometry.zero_lengths;
+        let q: [f64; 3] = std::array::from_fn(|n| home[n] - l0[n]);
+        let (lo, hi) = (
+            q.iter().fold(1.0, |m: f64, &v| m.min(v)) - 0.05,
+            q[0].max(q[1]).max(q[2]) + 0.05,
+        );
+        for stroke in [Some([lo, hi]), None] {
+            let mut robot = base.clone();
+            robot.geometry.stroke = stroke;
+            let g = &robot.geometry;
+            let eps = 1e-12;
+            let mut values = vec![gen.min_rho, gen.min_rho * (1.0 + eps), 0.5 * gen.min_rho];
+            values.extend([f64::INFINITY, f64::NAN, -1.0, 0.0]);
+            for n in 0..3 {
+                for q in [lo, hi, lo - eps, hi + eps, 0.5 * (lo + hi)] {
+                    values.push(l0[n] + q);
+                }
+            }
+            let mut checked = 0;
+            for n in 0..3 {
+                for &v in &values {
+                    legs.rho = home;
+                    legs.rho[n] = v;
+                    let mut reference = Ok(());
+                    for m in 0..3 {
+                        let (rho, q) = (legs.rho[m], legs.rho[m] - l0[m]);
+                        if let Err(e) = check_leg(m, rho, q, gen.min_rho, g.stroke) {
+                            reference = Err(RtError::Reach(e));
+                            break;
+                        }
+                    }
+                    let reference = reference.and_then(|_| legs.check());
+                    let got = gen.check_reach(&robot, &legs);
+                    // NaN payloads compare unequal: compare the formatted errors.
+                    assert_eq!(
+                        format!("{got:?}"),
+                        format!("{reference:?}"),
+                        "leg {n}, ρ {v}"
+                    );
+                    checked += reference.is_err() as usize;
+                }
+            }
+            assert!(checked >= 15, "{checked}");
         }
     }
 
