@@ -150,11 +150,24 @@ struct Search<'a> {
     viscous: &'a LoadVector,
     warm: Option<&'a NormalVector>,
     zset: [bool; 9],
+    /// The largest eigenvalue of Wᵀ W (the scale of [`LOCK_RANK_TOL`]), once per search.
+    w_scale: f64,
 }
 
 /// `(W, stuck set) => rank of the stuck rows W_S` (eigenvalues of W_Sᵀ W_S above
 /// [`LOCK_RANK_TOL`] times the largest of Wᵀ W).
 pub fn stuck_rank(w: &SMatrix<f64, NF, 3>, stuck: &[bool; 9]) -> usize {
+    stuck_rank_scaled(w, stuck, rank_scale(w))
+}
+
+/// `W => the largest eigenvalue of Wᵀ W`, the scale of [`stuck_rank`]'s threshold.
+fn rank_scale(w: &SMatrix<f64, NF, 3>) -> f64 {
+    (w.transpose() * w).symmetric_eigenvalues().amax()
+}
+
+/// [`stuck_rank`] with the scale ([`rank_scale`]) given: `(W, stuck set, largest eigenvalue
+/// of Wᵀ W) => rank of W_S`.
+fn stuck_rank_scaled(w: &SMatrix<f64, NF, 3>, stuck: &[bool; 9], full: f64) -> usize {
     let mut ws = SMatrix::<f64, NF, 3>::zeros();
     for j in (0..9).filter(|&j| stuck[j]) {
         let (o, len) = components(j);
@@ -162,7 +175,6 @@ pub fn stuck_rank(w: &SMatrix<f64, NF, 3>, stuck: &[bool; 9]) -> usize {
             ws.set_row(i, &w.row(i));
         }
     }
-    let full = (w.transpose() * w).symmetric_eigenvalues().amax();
     if !(full > 0.0) {
         return 0;
     }
@@ -171,6 +183,11 @@ pub fn stuck_rank(w: &SMatrix<f64, NF, 3>, stuck: &[bool; 9]) -> usize {
 }
 
 impl Search<'_> {
+    /// [`stuck_rank`] on the search's W with its scale computed once.
+    fn rank(&self, stuck: &[bool; 9]) -> usize {
+        stuck_rank_scaled(&self.af.w, stuck, self.w_scale)
+    }
+
     fn solve(&self, states: &[JointState; 9]) -> Result<Forward, ForwardError> {
         self.solve_w(states, None)
     }
@@ -230,10 +247,10 @@ impl Search<'_> {
             .map(|j| {
                 let mut one = [false; 9];
                 one[j] = true;
-                stuck_rank(&self.af.w, &one)
+                self.rank(&one)
             })
             .sum();
-        if own <= stuck_rank(&self.af.w, &stuck) {
+        if own <= self.rank(&stuck) {
             return None;
         }
         let mut fw = self.solve(&cs).ok()?;
@@ -383,7 +400,7 @@ impl Search<'_> {
     /// `stuck set => outcome` (module doc, conditions 1–3).
     fn evaluate(&self, stuck: &[bool; 9]) -> Outcome {
         let released: Vec<usize> = (0..9).filter(|&j| self.zset[j] && !stuck[j]).collect();
-        if !released.is_empty() && stuck_rank(&self.af.w, stuck) >= 3 {
+        if !released.is_empty() && self.rank(stuck) >= 3 {
             return Outcome::Inconsistent(
                 "the stuck joints lock the mechanism while others slip".into(),
             );
@@ -469,6 +486,7 @@ pub fn decide(
         viscous,
         warm,
         zset,
+        w_scale: rank_scale(&af.w),
     };
     let mask_of = |st: &[bool; 9]| (0..9).fold(0usize, |m, j| m | ((st[j] as usize) << j));
     let mut tried = std::collections::HashSet::new();
