@@ -78,10 +78,12 @@ fn reversals_at_the_drive_breaks_are_decided_there() {
 
 #[test]
 fn short_landings_agree_with_long_steps() {
-    let (_, drive, mut long) = setup(0.3);
-    let (_, drive2, mut rows) = setup(0.3);
-    long.advance_to(0.3, &drive).unwrap();
-    for i in 1..=300 {
+    // 1 s: past breaks where a Dormand–Prince landing is rejected (the rows after them must
+    // return to it, not stay with DOP853).
+    let (_, drive, mut long) = setup(1.0);
+    let (_, drive2, mut rows) = setup(1.0);
+    long.advance_to(1.0, &drive).unwrap();
+    for i in 1..=1000 {
         rows.advance_to(1e-3 * i as f64, &drive2).unwrap();
     }
     let d = (long.y() - rows.y()).amax();
@@ -93,7 +95,7 @@ fn short_landings_agree_with_long_steps() {
     );
     assert!(d <= 1e-9, "{d:e}");
     assert!(
-        rows.evaluations() < 7 * 300 + long.evaluations(),
+        rows.evaluations() < 7 * 1000 + long.evaluations(),
         "{}",
         rows.evaluations()
     );

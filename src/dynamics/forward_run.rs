@@ -715,13 +715,20 @@ impl Simulator {
             let g0 = self.current.g;
             let crossing: Vec<usize> = (0..9).filter(|&j| g0[j] > 0.0 && g1[j] <= 0.0).collect();
             let h_next = self.next_h(h, step.err, after_reject);
-            if self.method == Method::Short {
-                self.h_short = h_next;
-            } else if self.method == Method::Mid {
-                self.h_mid = h_next;
-            } else if landing && step.err <= SHORT_TRY_ERR && h <= SHORT_TRY_SPAN * self.h {
-                // A landing that the targets, not the accuracy, limited: Dormand–Prince 5(4)
-                // is tried on the next one as short.
+            match self.method {
+                Method::Short => self.h_short = h_next,
+                Method::Mid => self.h_mid = h_next,
+                Method::Long => {}
+            }
+            if self.method != Method::Short
+                && landing
+                && step.err <= SHORT_TRY_ERR
+                && h <= SHORT_TRY_SPAN * self.h
+            {
+                // A landing (by DOP853 or Verner 9(8)) that the targets, not the accuracy,
+                // limited: Dormand–Prince 5(4) is tried on the next one as short (rows every
+                // 1 ms after a rejected Dormand–Prince landing at a break would otherwise stay
+                // DOP853's: 12 evaluations per row instead of 6).
                 self.h_short = self.h_short.max(h);
             }
             after_reject = false;
