@@ -168,7 +168,10 @@ pub enum Failure {
 }
 
 impl LinearResponse {
-    /// `N => z0 + s·Y·N` (nine axpys over Y's contiguous columns).
+    /// `N => z0 + s·Y·N` (nine axpys over Y's contiguous columns). Kept out of line: inlined
+    /// into the forward chord it cost ≈ 220 instructions more per evaluation (register
+    /// pressure; callgrind, `examples/forward_profile step`).
+    #[inline(never)]
     pub fn z(&self, n: &NormalVector, s: f64) -> NormalComponents {
         let mut z = self.z0;
         let zs = &mut z.data.0[0];
