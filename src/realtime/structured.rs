@@ -15,7 +15,7 @@ use super::kin::{axis_leg, platform_body, Body, Lean, PlatformMotion};
 use crate::dynamics::newton_euler::{LegReactions, Normals, Reactions};
 use crate::friction::coupled::{
     converged, norms, spectral_radius, LinearResponse, NormalComponents, NormalVector, Response,
-    FP_TOL, NEWTON_MAX_ITER,
+    NEWTON_MAX_ITER,
 };
 use crate::friction::model::{FrictionLaw, JointVelocities};
 use crate::friction::FrictionLoads;
@@ -1076,10 +1076,10 @@ fn substitution(
 }
 
 /// `(map, x, s(x), g, F) => x − Σ_{i ≤ m} M^i F` (the step of [`substitution`], m ≤
-/// [`NEUMANN_TERMS`]; the first term is x − F = g).
+/// [`NEUMANN_TERMS`]; the first term is x − F = g; a term below the fixed point's own
+/// tolerance, [`converged`] at x, ends the series).
 #[inline(always)]
 fn neumann_step(red: &Reduced, x: &[f64; 6], s: &Coords, g: &[f64; 6], f: &[f64; 6]) -> [f64; 6] {
-    let tol = FP_TOL * x.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
     let d = red.grad(s, g);
     let mut xn = *g;
     let mut t = *f;
@@ -1088,7 +1088,7 @@ fn neumann_step(red: &Reduced, x: &[f64; 6], s: &Coords, g: &[f64; 6], f: &[f64;
         for i in 0..6 {
             xn[i] -= t[i];
         }
-        if t.iter().all(|v| v.abs() <= tol) {
+        if converged(&t, x) {
             break;
         }
     }
@@ -1257,6 +1257,7 @@ impl Reduced {
 mod tests {
     use super::super::common::amax6;
     use super::*;
+    use crate::friction::coupled::FP_TOL;
 
     #[test]
     fn convergence_test_is_the_nan_propagating_one() {
